@@ -1,0 +1,99 @@
+"""Newtonian and Lennard-Jones force laws (SPEC §1), the reference implementation.
+
+Sign convention: a positive magnitude is **repulsive** (pushes the robot away from the
+other body), a negative one attractive. Every magnitude is clamped to ``±fmax`` of its
+interaction.
+
+These functions are written with plain ``+ - * /`` and ``sqrt`` in a fixed evaluation
+order, and the Newtonian power through ``math.pow`` (the C library's ``pow``), so the
+compiled batch kernel (``world.kernels``) reproduces them bit for bit. numpy's own
+``np.power`` uses vector math on AVX-512 machines and differs in the last bit.
+
+Decisions (see docs/physics.md):
+- LJ: ``F = 24 eps (2 d q^12 - c q^6) / r`` with ``q = D / r``, D the desired distance;
+  this is Fig 3.4's ``24 eps (2 d D^12 / r^13 - c D^6 / r^7)`` with the r^-13 term
+  repulsive (the text, not the figure's label).
+- Newtonian: ``F = G / r^p``, repulsive for ``r < D``, attractive for ``D <= r <= 1.5 D``,
+  zero beyond ``1.5 D``.
+- Obstacles: distance to the obstacle centre, desired distance = the obstacle sensing
+  range (``Ro + 20``, or ``Ro + 25`` with the safety zone); obstacles only repel
+  (a negative magnitude becomes 0); inside the safety margin the magnitude is ``fmax``.
+- Goal: a virtual particle perceived at ``min(r, 1.5 R)`` with desired distance R, so
+  far from the goal the pull is constant (the thesis' evolved goal law, Figs 4.10, 4.13)
+  and near it the swarm settles around the goal instead of collapsing onto it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from agents.genome import LENNARD_JONES
+
+NEWTONIAN_CUTOFF = 1.5  # Newtonian force is zero beyond 1.5 x desired distance
+GOAL_APPARENT_RANGE = 1.5  # goal perceived at most 1.5 R away
+
+
+def _pow(r: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Elementwise ``r ** p`` through libm ``pow`` (bit-identical to the kernel)."""
+    r, p = np.broadcast_arrays(np.asarray(r, np.float64), np.asarray(p, np.float64))
+    out = np.empty(r.shape)
+    flat_r, flat_p, flat_o = r.ravel(), p.ravel(), out.reshape(-1)
+    for i in range(flat_r.size):
+        flat_o[i] = math.pow(flat_r[i], flat_p[i])
+    return out
+
+
+def pair_magnitude(
+    law: int, genome: np.ndarray, base: int, r: np.ndarray, desired: np.ndarray
+) -> np.ndarray:
+    """Signed, clamped magnitude of one interaction block.
+
+    genome: ``(..., G)``; base: index of the block's first allele; r, desired: ``(...)``
+    distances in world units (r > 0). Returns ``(...)``, positive = repulsive. The
+    Newtonian cut-off is not applied here (see :func:`robot_robot`).
+    """
+    g = np.asarray(genome, dtype=np.float64)
+    r = np.asarray(r, dtype=np.float64)
+    if law == LENNARD_JONES:
+        eps, c, d, fmax = g[..., base], g[..., base + 1], g[..., base + 2], g[..., base + 3]
+        inv = 1.0 / r
+        q = desired * inv
+        q2 = q * q
+        q6 = q2 * q2 * q2
+        q12 = q6 * q6
+        f = 24.0 * eps * (2.0 * d * q12 - c * q6) * inv
+    else:
+        big_g, p, fmax = g[..., base], g[..., base + 1], g[..., base + 2]
+        mag = big_g / _pow(r, p)
+        f = np.where(r < desired, mag, -mag)
+    return np.minimum(np.maximum(f, -fmax), fmax)
+
+
+def robot_robot(law: int, genome, r, desired):
+    """Robot-robot magnitude (block 0); Newtonian zero beyond 1.5 x desired."""
+    f = pair_magnitude(law, genome, 0, r, desired)
+    if law != LENNARD_JONES:
+        f = np.where(r <= NEWTONIAN_CUTOFF * desired, f, 0.0)
+    return f
+
+
+def obstacle_robot(law: int, genome, r, sense_range, safety_inner):
+    """Obstacle-robot magnitude (block 1): repulsive only, fmax inside ``safety_inner``.
+
+    r: distance to the obstacle centre; sense_range: the desired distance (Ro + 20 or
+    Ro + 25); safety_inner: 0 without the safety zone, else Ro + 10 (20 for Ro = 10).
+    """
+    spec_block = 3 if law != LENNARD_JONES else 4
+    f = pair_magnitude(law, genome, spec_block, r, sense_range)
+    f = np.maximum(f, 0.0)
+    fmax = np.asarray(genome, dtype=np.float64)[..., 2 * spec_block - 1]
+    return np.where(r < safety_inner, fmax, f)
+
+
+def goal_robot(law: int, genome, r, desired):
+    """Goal-robot magnitude (block 2), the goal seen at ``min(r, 1.5 desired)``."""
+    block = 3 if law != LENNARD_JONES else 4
+    r_eff = np.minimum(r, GOAL_APPARENT_RANGE * desired)
+    return pair_magnitude(law, genome, 2 * block, r_eff, desired)

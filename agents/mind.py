@@ -1,0 +1,184 @@
+"""The robot's mind: one pure step function over arrays with a leading robot axis.
+
+``mind_step(state, perception, inbox, tick, config) -> (state, command, outbox)``
+
+The batch engine calls it for B*N robots at once, an agent process for one robot, the
+Maxelbot body for one robot on hardware; the code is the same. It does no I/O.
+
+The physics controller (Fig 3.4): damp the velocity by the friction, add the forces
+from sensed robots, obstacles and the goal, ``dv = dt F / m``, clamp the speed to Vmax.
+The result is the velocity command; the body (the world, or the motors) moves.
+
+Friction decision (SPEC §1): ``v <- (1 - Fr) v``: Fr is the *amount* of damping, as the
+text and the physicomimetics NetLogo models say (Fig 3.4's ``FR = 0.9`` is Fr = 0.1 here).
+
+Summation order is fixed (robots by ascending id, then obstacles by ascending index,
+then the goal) and every expression is written exactly as in ``world.kernels`` so the
+compiled kernel reproduces this function bit for bit.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from agents import laws
+from agents.genome import LENNARD_JONES, spec_for
+from agents.perception import Perception
+
+SQRT2 = float(np.sqrt(2.0))
+HEXAGONAL = 0
+SQUARE = 1
+FORMATIONS = {"hexagonal": HEXAGONAL, "square": SQUARE}
+
+
+@dataclass(frozen=True)
+class MindConfig:
+    """Constants shared by every robot of a run (from the scenario).
+
+    law: ``genome.NEWTONIAN`` or ``genome.LENNARD_JONES``; desired: R in units;
+    formation: ``HEXAGONAL`` or ``SQUARE`` (two spins: unlike rest at R, like at √2 R);
+    vmax: units/tick; dt: ticks per step; mass: robot mass;
+    obstacle_margin: obstacles are sensed up to ``radius + margin`` (20, or 25 with the
+    safety zone); safety_zone: inside ``radius + 10`` the obstacle repels with fmax.
+    learner: the DAEDALUS learner settings, or None for a fixed-rules robot.
+    """
+
+    law: int = LENNARD_JONES
+    desired: float = 50.0
+    formation: int = HEXAGONAL
+    vmax: float = 20.0
+    dt: float = 1.0
+    mass: float = 1.0
+    obstacle_margin: float = 20.0
+    safety_zone: bool = False
+    learner: object | None = None
+
+    @property
+    def genome_size(self) -> int:
+        return spec_for(self.law).size
+
+
+@dataclass
+class MindState:
+    """Per-robot state, leading axis N.
+
+    ids: ``(N,)`` int64 robot ids (keys of randomness and messages); seed: run seed;
+    rules: ``(N, G)`` force-law genome of each robot; spin: ``(N,)`` int8;
+    worthiness: ``(N,)`` self-worth (DAEDALUS, starts at 1000);
+    mutation_rate: ``(N,)`` fraction of each allele's range used as mutation sigma;
+    rules_version: ``(N,)`` int64, bumped whenever the rules change;
+    learner: learner-specific arrays (``agents.learner``), empty without a learner.
+    """
+
+    ids: np.ndarray
+    seed: int
+    rules: np.ndarray
+    spin: np.ndarray
+    worthiness: np.ndarray
+    mutation_rate: np.ndarray
+    rules_version: np.ndarray
+    learner: dict = field(default_factory=dict)
+
+    @property
+    def n(self) -> int:
+        return self.ids.shape[0]
+
+    def select(self, index) -> MindState:
+        """A copy holding only the robots at ``index`` (array or slice)."""
+        return replace(
+            self,
+            ids=self.ids[index].copy(),
+            rules=self.rules[index].copy(),
+            spin=self.spin[index].copy(),
+            worthiness=self.worthiness[index].copy(),
+            mutation_rate=self.mutation_rate[index].copy(),
+            rules_version=self.rules_version[index].copy(),
+            learner={k: v[index].copy() for k, v in self.learner.items()},
+        )
+
+
+def initial_state(
+    ids: np.ndarray, seed: int, rules: np.ndarray, spin: np.ndarray | None = None,
+    mutation_rate: np.ndarray | float = 0.0, worthiness: float = 1000.0,
+) -> MindState:
+    """A fresh state for robots ``ids`` (``(N,)``) with rules ``(N, G)``."""
+    ids = np.asarray(ids, dtype=np.int64)
+    n = ids.shape[0]
+    return MindState(
+        ids=ids,
+        seed=int(seed),
+        rules=np.array(rules, dtype=np.float64).reshape(n, -1),
+        spin=np.zeros(n, np.int8) if spin is None else np.asarray(spin, np.int8),
+        worthiness=np.full(n, float(worthiness)),
+        mutation_rate=np.broadcast_to(np.asarray(mutation_rate, np.float64), (n,)).copy(),
+        rules_version=np.zeros(n, np.int64),
+    )
+
+
+def norm(v: np.ndarray) -> np.ndarray:
+    """Euclidean norm over the last axis, summed in axis order (matches the kernel)."""
+    r2 = v[..., 0] * v[..., 0]
+    for k in range(1, v.shape[-1]):
+        r2 = r2 + v[..., k] * v[..., k]
+    return np.sqrt(r2)
+
+
+def net_force(cfg: MindConfig, rules: np.ndarray, spin: np.ndarray, p: Perception) -> np.ndarray:
+    """Sum of virtual forces ``(N, D)`` from the perceived robots, obstacles and goal."""
+    law = cfg.law
+    n, dim = p.velocity.shape
+    force = np.zeros((n, dim))
+    for k in range(p.robot_id.shape[1]):
+        rel = p.robot_rel[:, k, :]
+        r = norm(rel)
+        ok = (p.robot_id[:, k] >= 0) & (r > 0.0)
+        r_safe = np.where(ok, r, 1.0)
+        desired = np.full(n, cfg.desired)
+        if cfg.formation == SQUARE:
+            desired = np.where(p.robot_spin[:, k] == spin, SQRT2 * cfg.desired, desired)
+        f = np.where(ok, laws.robot_robot(law, rules, r_safe, desired), 0.0)
+        force = force - (f * (1.0 / r_safe))[:, None] * rel
+    for k in range(p.obstacle_radius.shape[1]):
+        rel = p.obstacle_rel[:, k, :]
+        radius = p.obstacle_radius[:, k]
+        r = norm(rel)
+        ok = (radius > 0.0) & (r > 0.0)
+        r_safe = np.where(ok, r, 1.0)
+        sense = radius + cfg.obstacle_margin
+        inner = np.where(cfg.safety_zone, radius + 10.0, 0.0)
+        f = np.where(ok, laws.obstacle_robot(law, rules, r_safe, sense, inner), 0.0)
+        force = force - (f * (1.0 / r_safe))[:, None] * rel
+    r = norm(p.goal)
+    ok = r > 0.0
+    r_safe = np.where(ok, r, 1.0)
+    f = np.where(ok, laws.goal_robot(law, rules, r_safe, np.full(n, cfg.desired)), 0.0)
+    force = force - (f * (1.0 / r_safe))[:, None] * p.goal
+    return force
+
+
+def control(cfg: MindConfig, rules: np.ndarray, spin: np.ndarray, p: Perception) -> np.ndarray:
+    """Velocity command ``(N, D)`` in units/tick (Fig 3.4). Inactive robots stop."""
+    force = net_force(cfg, rules, spin, p)
+    fr = rules[:, spec_for(cfg.law).friction_index]
+    v = (1.0 - fr)[:, None] * p.velocity
+    v = v + cfg.dt * force / cfg.mass
+    speed = norm(v)
+    fast = speed > cfg.vmax
+    v = np.where(fast[:, None], v * cfg.vmax / np.where(fast, speed, 1.0)[:, None], v)
+    return np.where(p.active[:, None], v, 0.0)
+
+
+def mind_step(state: MindState, perception: Perception, inbox, tick: int, cfg: MindConfig):
+    """One tick of N minds: learn (if a learner is configured), then control.
+
+    Returns ``(state, command (N, D), outbox)``; the outbox is None without a learner.
+    """
+    outbox = None
+    if cfg.learner is not None:
+        from agents.learner import learn  # the learner lives in its own module
+
+        state, outbox = learn(state, perception, inbox, tick, cfg)
+    command = control(cfg, state.rules, state.spin, perception)
+    return state, command, outbox

@@ -1,0 +1,31 @@
+"""``daedalus bench``: benchmarks that compare side by side in one run."""
+
+from __future__ import annotations
+
+import sys
+
+from daedalus.cli.common import positive_int, print_json
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("bench", help="benchmarks (engine: batch kernel vs reference mind step)")
+    p.add_argument("what", choices=["engine"], help="what to measure")
+    p.add_argument("--envs", type=positive_int, default=20, help="environments in the batch")
+    p.add_argument("--steps", type=positive_int, default=2000, help="steps of the training world")
+    p.add_argument("--ref-steps", type=positive_int, default=100,
+                   help="steps over which the reference is timed (same window for the kernel)")
+    p.add_argument("--scale-steps", type=positive_int, default=50, help="steps of the scale runs")
+    p.add_argument("--threads", type=positive_int, default=1, help="numba threads")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=main)
+
+
+def main(args) -> int:
+    from daedalus.bench.engine import bench_engine
+
+    report = (lambda s: print(s, file=sys.stderr)) if args.json else print
+    out = bench_engine(envs=args.envs, steps=args.steps, ref_steps=min(args.ref_steps, args.steps),
+                       scale_steps=args.scale_steps, threads=args.threads, report=report)
+    if args.json:
+        print_json(out)
+    return 0

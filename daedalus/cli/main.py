@@ -1,0 +1,57 @@
+"""The ``daedalus`` command: one entry point, one module per subcommand.
+
+Every subcommand module has ``add_parser(subparsers)`` and ``main(args) -> int``. User
+mistakes (bad scenario, bad option, unreadable file) print one line and exit 2; no
+traceback. Ctrl-C exits 130.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from daedalus import __version__
+
+COMMANDS = {
+    "batch": "daedalus.cli.batch",
+    "bench": "daedalus.cli.bench",
+    "scenarios": "daedalus.cli.scenarios",
+}
+
+
+class UserError(Exception):
+    """An error caused by the user's input; printed as one line, exit code 2."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="daedalus",
+        description="Distributed evolution for swarm robotics (physicomimetics + DAEDALUS).",
+    )
+    parser.add_argument("--version", action="version", version=f"daedalus {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name, module in COMMANDS.items():
+        importlib.import_module(module).add_parser(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    from agents.params import RulesError
+    from world.scenario import ScenarioError
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except (UserError, ScenarioError, RulesError) as exc:
+        print(f"daedalus {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"daedalus {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+def run() -> None:
+    sys.exit(main())

@@ -1,0 +1,263 @@
+"""The batch engine: B environments x N robots per step.
+
+State is held as arrays with a leading batch axis (``pos: (B, N, D) float64``). Each
+step either runs the compiled kernel (``mode="kernel"``: medium + controller + body in
+one pass) or the reference path (``mode="reference"``: ``world.perceive`` ->
+``agents.mind.mind_step`` -> ``world.body``), and a test holds the two equal bit for
+bit. Environment ``b`` depends only on its own seed: the same environment gives the
+same trajectory alone or inside a batch.
+
+The scenario rules of the corridor (stages, robots left behind, repairs) are applied
+by ``world.stages`` after each step; the learner, if any, runs inside the mind step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from agents.genome import LAW_NAMES, pad, spec_for
+from agents.mind import FORMATIONS, SQUARE, MindConfig, MindState, initial_state, mind_step
+from world import kernels, stages
+from world.body import BodyConfig, contacts, move
+from world.generator import Layout, generate
+from world.perceive import perceive
+from world.scenario import Scenario
+
+
+@dataclass
+class StepResult:
+    """What one step produced, per environment.
+
+    tick: the tick just completed (1-based count of steps); lcc: ``(B,)`` largest
+    connected component (active robots within 1.5 R) at the start of the step;
+    at_goal: ``(B, N)`` after the move; inside/hit: ``(B, N)`` in an obstacle / entered
+    one; dist_nbrs: ``(B, N)`` robots within 1.5 R; active: ``(B, N)``; stage: ``(B, N)``;
+    closed: stages closed this step as ``(env, stage, survivors, damaged_survivors)``;
+    done: ``(B,)`` environments finished.
+    """
+
+    tick: int
+    lcc: np.ndarray
+    at_goal: np.ndarray
+    inside: np.ndarray
+    hit: np.ndarray
+    dist_nbrs: np.ndarray
+    active: np.ndarray
+    stage: np.ndarray
+    closed: list
+    done: np.ndarray
+
+
+def mind_config(sc: Scenario, learner=None) -> MindConfig:
+    return MindConfig(
+        law=LAW_NAMES[sc.controller_law],
+        desired=sc.R,
+        formation=FORMATIONS[sc.robots_formation],
+        vmax=sc.robots_vmax,
+        dt=sc.robots_dt,
+        mass=sc.robots_mass,
+        obstacle_margin=sc.obstacle_margin,
+        safety_zone=sc.obstacles_safety_zone,
+        learner=learner,
+    )
+
+
+def body_config(sc: Scenario) -> BodyConfig:
+    ext = np.array(sc.extent)
+    return BodyConfig(
+        vmax=sc.robots_vmax,
+        dt=sc.robots_dt,
+        friction=sc.robots_friction,
+        walls=sc.world_walls,
+        wall_low=np.zeros(sc.world_dimension),
+        wall_high=ext,
+        noise=sc.noise_actuation,
+        robot_radius=sc.robots_radius,
+        reach=sc.goal_radius,
+    )
+
+
+class BatchEngine:
+    """B environments of one scenario.
+
+    seeds: one seed per environment; rules: ``(G,)`` for every robot, or ``(B, N, G)``;
+    minds: optional per-environment :class:`MindState` list (overrides rules; needed
+    for learners); mode: ``"kernel"`` or ``"reference"``; visible_k: how many visible
+    robot ids per robot the kernel reports in ``vis_ids`` (message routing; 0 = none).
+    """
+
+    def __init__(self, scenario: Scenario, seeds, rules=None, *, minds=None, learner=None,
+                 mode: str = "kernel", visible_k: int | None = None):
+        if mode not in ("kernel", "reference"):
+            raise ValueError(f"mode must be 'kernel' or 'reference', got {mode!r}")
+        self.sc = scenario
+        self.mode = mode
+        self.seeds = np.array([int(s) for s in seeds], dtype=np.int64)
+        self.cfg = mind_config(scenario, learner)
+        self.body = body_config(scenario)
+        self.spec = spec_for(self.cfg.law)
+        self.layouts: list[Layout] = [generate(scenario, int(s)) for s in self.seeds]
+        b, n, d = len(self.seeds), scenario.robots_count, scenario.world_dimension
+        self.B, self.N, self.D = b, n, d
+        self.obstacles = np.stack([lay.obstacles for lay in self.layouts])  # (B, M, D)
+        self.radii = np.stack([lay.radii for lay in self.layouts])  # (B, M)
+        self.goals = np.stack([lay.goals for lay in self.layouts])  # (B, S, D)
+        self.spin = np.stack([lay.spin for lay in self.layouts])  # (B, N)
+        rmax = self.radii.max() if self.radii.size else 0.0
+        cell = max(rmax + scenario.obstacle_margin, rmax + scenario.robots_radius, 1.0)
+        self.ogrid = kernels.obstacle_grids(self.obstacles, self.radii, cell,
+                                            scenario.sensor_range + rmax)
+        self.visible_k = 0 if visible_k is None else visible_k
+        if minds is None:
+            if rules is None:
+                raise ValueError("give rules or minds")
+            rules = np.asarray(rules, dtype=np.float64)
+            if rules.ndim == 1:
+                rules = np.broadcast_to(rules, (b, n, rules.shape[0]))
+            self.spec.check(rules)
+            minds = [initial_state(np.arange(n), int(s), rules[e], self.spin[e])
+                     for e, s in enumerate(self.seeds)]
+        self.minds: list[MindState] = minds
+        self.reset()
+
+    # ------------------------------------------------------------------ state
+    def reset(self, env_index=None) -> None:
+        """Reset every environment (None) or the ones listed to their start."""
+        idx = range(self.B) if env_index is None else np.atleast_1d(env_index)
+        if env_index is None:
+            b, n, d = self.B, self.N, self.D
+            self.pos = np.zeros((b, n, d))
+            self.vel = np.zeros((b, n, d))
+            self.inside = np.zeros((b, n), bool)
+            self.hit = np.zeros((b, n), bool)
+            self.damaged = np.zeros((b, n), bool)
+            self.at_goal = np.zeros((b, n), bool)
+            self.stage = np.zeros((b, n), np.int64)
+            self.active = np.ones((b, n), bool)
+            self.stage_tick = np.zeros(b, np.int64)
+            self.done = np.zeros(b, bool)
+            self.tick = 0
+            self._spare = None
+        self._goal_cache = None
+        self._genomes = None
+        for e in idx:
+            self.pos[e] = self.layouts[e].start
+            self.vel[e] = 0.0
+            for arr in (self.inside, self.hit, self.damaged, self.at_goal):
+                arr[e] = False
+            self.stage[e] = 0
+            self.active[e] = True
+            self.stage_tick[e] = 0
+            self.done[e] = False
+
+    def goal_of_robots(self) -> np.ndarray:
+        """``(B, N, D)`` each robot's current goal centre."""
+        s = np.minimum(self.stage, self.goals.shape[1] - 1)
+        return np.take_along_axis(self.goals, s[..., None], axis=1)
+
+    def rules(self) -> np.ndarray:
+        """``(B, N, G)`` every robot's current rules."""
+        return np.stack([m.rules for m in self.minds])
+
+    # ------------------------------------------------------------------ step
+    def rules_changed(self) -> None:
+        """Call after changing ``minds[e].rules`` so the kernel sees the new genomes."""
+        self._genomes = None
+
+    def step(self) -> StepResult:
+        """Advance every live environment by one step."""
+        if self._goal_cache is None:
+            self._goal_cache = self.goal_of_robots()
+        goal = self._goal_cache
+        if self.cfg.learner is not None:
+            raise ValueError("engines with a learner are driven by world.online")
+        if self.mode == "kernel":
+            out = self._kernel_step(goal)
+        else:
+            out = self._reference_step(goal)
+        new_pos, new_vel, inside, hit, at_goal, dist_nbrs, lcc = out
+        if self.done.any():
+            live = ~self.done
+            new_pos[~live] = self.pos[~live]
+            new_vel[~live] = self.vel[~live]
+            inside = np.where(live[:, None], inside, self.inside)
+            hit = hit & live[:, None]
+            at_goal = np.where(live[:, None], at_goal, self.at_goal)
+            self.stage_tick += live
+        else:
+            self.stage_tick += 1
+        self._spare = (self.pos, self.vel)
+        self.pos, self.vel = new_pos, new_vel
+        self.inside, self.hit, self.at_goal = inside, hit, at_goal
+        self.damaged = self.damaged | inside
+        self.tick += 1
+        closed = stages.apply(self)
+        if closed:
+            self._goal_cache = None
+        return StepResult(
+            tick=self.tick, lcc=lcc, at_goal=at_goal, inside=inside, hit=hit,
+            dist_nbrs=dist_nbrs, active=self.active.copy(), stage=self.stage.copy(),
+            closed=closed, done=self.done.copy(),
+        )
+
+    def _kernel_step(self, goal):
+        b, n, d = self.B, self.N, self.D
+        sc = self.sc
+        if self._genomes is None:
+            self._genomes = pad(self.rules())
+        if self._spare is not None and self._spare[0].shape == (b, n, d):
+            out_pos, out_vel = self._spare
+        else:
+            out_pos, out_vel = np.empty((b, n, d)), np.empty((b, n, d))
+        out_inside = np.empty((b, n), bool)
+        out_hit = np.empty((b, n), bool)
+        out_at_goal = np.empty((b, n), bool)
+        out_dist = np.empty((b, n), np.int32)
+        out_lcc = np.empty(b, np.int64)
+        self.vis_count = np.empty((b, n), np.int32)
+        self.vis_ids = np.empty((b, n, self.visible_k), np.int64)
+        cells, items, meta = self.ogrid
+        kernels.fused_step(
+            self.pos, self.vel, self.active, goal, self._genomes, self.spin, self.inside,
+            self.seeds, self.tick, self.obstacles, self.radii, cells, items, meta,
+            self.cfg.law, self.cfg.formation == SQUARE, sc.R, sc.sensor_range, 1.5 * sc.R,
+            sc.obstacles_occlusion, sc.obstacle_margin, sc.obstacles_safety_zone, sc.robots_vmax,
+            sc.robots_dt, sc.robots_mass, sc.robots_radius, sc.goal_radius, sc.world_walls,
+            self.body.wall_low, self.body.wall_high, sc.noise_sensor, sc.noise_actuation,
+            out_pos, out_vel, out_inside, out_hit, out_at_goal, out_dist, out_lcc,
+            self.vis_count, self.vis_ids,
+        )
+        return out_pos, out_vel, out_inside, out_hit, out_at_goal, out_dist, out_lcc
+
+    def perception(self, e: int, goal: np.ndarray | None = None):
+        """The reference perception of environment ``e`` at the current tick."""
+        sc = self.sc
+        goal = self.goal_of_robots()[e] if goal is None else goal
+        return perceive(
+            self.pos[e], self.vel[e], goal, self.spin[e], self.obstacles[e], self.radii[e],
+            sensor_range=sc.sensor_range, obstacle_margin=sc.obstacle_margin,
+            occlusion=sc.obstacles_occlusion, noise=sc.noise_sensor, seed=int(self.seeds[e]),
+            tick=self.tick, hit=self.hit[e], damaged=self.damaged[e], at_goal=self.at_goal[e],
+            stage=self.stage[e], active=self.active[e],
+        )
+
+    def _reference_step(self, goal):
+        from world.metrics_core import connectivity_stats
+
+        b, n, d = self.B, self.N, self.D
+        out = [np.empty((b, n, d)), np.empty((b, n, d)), np.empty((b, n), bool),
+               np.empty((b, n), bool), np.empty((b, n), bool), np.empty((b, n), np.int32),
+               np.empty(b, np.int64)]
+        for e in range(b):
+            p = self.perception(e, goal[e])
+            self.minds[e], command, _ = mind_step(self.minds[e], p, None, self.tick, self.cfg)
+            new_pos, new_vel = move(self.body, self.pos[e], self.vel[e], command,
+                                    np.ones(n, bool), int(self.seeds[e]), np.arange(n), self.tick)
+            inside, at_goal = contacts(self.body, new_pos, self.obstacles[e], self.radii[e], goal[e])
+            dist_nbrs, lcc = connectivity_stats(self.pos[e], self.active[e], 1.5 * self.sc.R)
+            out[0][e], out[1][e], out[2][e] = new_pos, new_vel, inside
+            out[3][e] = inside & ~self.inside[e]
+            out[4][e], out[5][e], out[6][e] = at_goal, dist_nbrs, lcc
+        return tuple(out)

@@ -1,0 +1,530 @@
+"""Compiled hot loop of the batch engine (numba): medium + controller + body in one pass.
+
+``fused_step`` does, for B environments x N robots, exactly what the reference path
+does with ``world.medium`` (who perceives whom), ``agents.mind.control`` (the force
+law) and ``world.body`` (integration, collisions, goal): same sets, same summation
+order (robots by ascending id, obstacles by ascending index, then the goal), same
+expressions, so the results are bit-identical (tests/test_kernel_equivalence.py).
+
+Cost grows with neighbours, not N^2: robots are binned into a uniform grid (cell >=
+the largest interaction range) each step, obstacles into a static grid per
+environment; each robot scans the 3 x 3 cells around it (x, y; z is checked by
+distance). Swarms of at most ``BRUTE_FORCE_MAX`` robots skip the robot grid.
+
+No fastmath: contraction into FMA would change the last bit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+BRUTE_FORCE_MAX = 64
+MAX_CELLS_PER_AXIS = 2048
+
+_M1 = np.uint64(0xBF58476D1CE4E5B9)
+_M2 = np.uint64(0x94D049BB133111EB)
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_TO_UNIT = 1.0 / 9007199254740992.0
+
+
+# ----------------------------------------------------------------------------- rng
+@nb.njit(cache=True, inline="always")
+def _mix(z):
+    z = (z ^ (z >> np.uint64(30))) * _M1
+    z = (z ^ (z >> np.uint64(27))) * _M2
+    return z ^ (z >> np.uint64(31))
+
+
+@nb.njit(cache=True)
+def key(seed, robot, tick, purpose, extra):
+    """Bit-identical to ``agents.rng.key`` for non-negative int64 inputs."""
+    z = _mix(np.uint64(seed) * _GOLDEN + np.uint64(purpose))
+    z = _mix(z + np.uint64(robot) * _GOLDEN)
+    z = _mix(z + np.uint64(tick) * _GOLDEN)
+    z = _mix(z + np.uint64(extra) * _GOLDEN)
+    return z
+
+
+@nb.njit(cache=True)
+def uniform1(k, i):
+    """The i-th uniform (1-based) of key k, as ``agents.rng.uniform``."""
+    z = _mix(k + np.uint64(i) * _GOLDEN)
+    return np.float64(z >> np.uint64(11)) * _TO_UNIT
+
+
+# ----------------------------------------------------------------------------- laws
+@nb.njit(cache=True, inline="always")
+def pair_magnitude(law, g, base, r, desired):
+    """Scalar twin of ``agents.laws.pair_magnitude``; g: genome row ``(G,)``."""
+    if law == 1:
+        eps = g[base]
+        c = g[base + 1]
+        d = g[base + 2]
+        fmax = g[base + 3]
+        inv = 1.0 / r
+        q = desired * inv
+        q2 = q * q
+        q6 = q2 * q2 * q2
+        q12 = q6 * q6
+        f = 24.0 * eps * (2.0 * d * q12 - c * q6) * inv
+    else:
+        big_g = g[base]
+        p = g[base + 1]
+        fmax = g[base + 2]
+        mag = big_g / math.pow(r, p)
+        f = mag if r < desired else -mag
+    return min(max(f, -fmax), fmax)
+
+
+@nb.njit(cache=True, inline="always")
+def robot_robot(law, g, r, desired):
+    f = pair_magnitude(law, g, 0, r, desired)
+    if law != 1 and not (r <= 1.5 * desired):
+        f = 0.0
+    return f
+
+
+@nb.njit(cache=True, inline="always")
+def obstacle_robot(law, g, r, sense, inner):
+    block = 4 if law == 1 else 3
+    f = pair_magnitude(law, g, block, r, sense)
+    f = max(f, 0.0)
+    if r < inner:
+        f = g[2 * block - 1]
+    return f
+
+
+@nb.njit(cache=True, inline="always")
+def goal_robot(law, g, r, desired):
+    block = 4 if law == 1 else 3
+    r_eff = min(r, 1.5 * desired)
+    return pair_magnitude(law, g, 2 * block, r_eff, desired)
+
+
+# ----------------------------------------------------------------------------- grids
+@nb.njit(cache=True)
+def build_grid(pts, n, cell, x0, y0, nx, ny, start, items):
+    """Counting sort of ``pts[:n]`` (x, y) into cells; ``start`` has nx*ny + 1 slots.
+
+    Items within a cell keep ascending index order. Returns nothing; fills start/items.
+    """
+    ncell = nx * ny
+    for c in range(ncell + 1):
+        start[c] = 0
+    for i in range(n):
+        cx = min(max(int((pts[i, 0] - x0) / cell), 0), nx - 1)
+        cy = min(max(int((pts[i, 1] - y0) / cell), 0), ny - 1)
+        start[cy * nx + cx + 1] += 1
+    for c in range(ncell):
+        start[c + 1] += start[c]
+    fill = start[:ncell].copy()
+    for i in range(n):
+        cx = min(max(int((pts[i, 0] - x0) / cell), 0), nx - 1)
+        cy = min(max(int((pts[i, 1] - y0) / cell), 0), ny - 1)
+        c = cy * nx + cx
+        items[fill[c]] = i
+        fill[c] += 1
+
+
+@nb.njit(cache=True)
+def grid_shape(pts, n, cell):
+    """(x0, y0, cell, nx, ny) covering ``pts[:n]``; cells grow if the box is huge."""
+    x0 = pts[0, 0]
+    x1 = x0
+    y0 = pts[0, 1]
+    y1 = y0
+    for i in range(1, n):
+        x0 = min(x0, pts[i, 0])
+        x1 = max(x1, pts[i, 0])
+        y0 = min(y0, pts[i, 1])
+        y1 = max(y1, pts[i, 1])
+    span = max(x1 - x0, y1 - y0)
+    cell = max(cell, span / (MAX_CELLS_PER_AXIS - 1))
+    nx = int((x1 - x0) / cell) + 1
+    ny = int((y1 - y0) / cell) + 1
+    return x0, y0, cell, nx, ny
+
+
+@nb.njit(cache=True)
+def _insertion_sort(buf, n):
+    for a in range(1, n):
+        v = buf[a]
+        b = a - 1
+        while b >= 0 and buf[b] > v:
+            buf[b + 1] = buf[b]
+            b -= 1
+        buf[b + 1] = v
+
+
+@nb.njit(cache=True)
+def _find(parent, i):
+    while parent[i] != i:
+        parent[i] = parent[parent[i]]
+        i = parent[i]
+    return i
+
+
+# ----------------------------------------------------------------------------- step
+SQRT3 = math.sqrt(3.0)
+SQRT2 = math.sqrt(2.0)
+P_SENSOR_ROBOT, P_SENSOR_OBSTACLE, P_SENSOR_GOAL, P_ACTUATION = 4, 14, 15, 5
+# r2 > r^2 (1 + 1e-9) implies sqrt(r2) > r exactly: skip the sqrt of far pairs.
+_PREFILTER = 1.0 + 1e-9
+
+
+@nb.njit(cache=True, inline="always")
+def _noise_factor(seed, robot, tick, purpose, extra, sigma):
+    u = uniform1(key(seed, robot, tick, purpose, extra), 1)
+    return 1.0 + sigma * SQRT3 * (2.0 * u - 1.0)
+
+
+@nb.njit(cache=True, inline="always")
+def _cell_of(x, x0, cell, nx):
+    return min(max(int((x - x0) / cell), 0), nx - 1)
+
+
+@nb.njit(cache=True)
+def _blocked(pos, lo, hi, obs, rad, ocells, oitems, ox0, oy0, ocell, onx, ony, scan, dim):
+    """True if an obstacle blocks the segment pos[lo] -> pos[hi] (lo < hi).
+
+    Scans ``scan`` cells around pos[lo]: every obstacle within the pair's reach.
+    """
+    cx = _cell_of(pos[lo, 0], ox0, ocell, onx)
+    cy = _cell_of(pos[lo, 1], oy0, ocell, ony)
+    for gy in range(max(cy - scan, 0), min(cy + scan + 1, ony)):
+        for gx in range(max(cx - scan, 0), min(cx + scan + 1, onx)):
+            c = gy * onx + gx
+            for s in range(ocells[c], ocells[c + 1]):
+                m = oitems[s]
+                den = 0.0
+                num = 0.0
+                for k in range(dim):
+                    ab = pos[hi, k] - pos[lo, k]
+                    ca = obs[m, k] - pos[lo, k]
+                    if k == 0:
+                        den = ab * ab
+                        num = ca * ab
+                    else:
+                        den = den + ab * ab
+                        num = num + ca * ab
+                q = num / den if den > 0.0 else 0.0
+                q = min(max(q, 0.0), 1.0)
+                d2 = 0.0
+                for k in range(dim):
+                    ab = pos[hi, k] - pos[lo, k]
+                    e = (pos[lo, k] + q * ab) - obs[m, k]
+                    d2 = e * e if k == 0 else d2 + e * e
+                if math.sqrt(d2) < rad[m]:
+                    return True
+    return False
+
+
+@nb.njit(cache=True, parallel=True)
+def fused_step(
+    pos, vel, active, goal, genomes, spin, was_inside, seeds, tick,
+    obs, rad, ocells, oitems, ometa,
+    law, square, desired, sensor_range, conn_range, occlusion,
+    margin, safety, vmax, dt, mass, robot_radius, reach,
+    walls, wall_low, wall_high, noise_sensor, noise_act,
+    out_pos, out_vel, out_inside, out_hit, out_at_goal, out_dist_nbrs, out_lcc,
+    out_vis_count, out_vis_ids,
+):
+    """One step of B environments; see the module docstring.
+
+    Inputs: pos, vel ``(B, N, D)``; active ``(B, N)`` bool; goal ``(B, N, D)`` each robot's
+    current goal; genomes ``(B, N, 13)`` (padded); spin ``(B, N)`` int8; was_inside
+    ``(B, N)`` bool (inside an obstacle after the previous move); seeds ``(B,)`` int64;
+    obs ``(B, M, D)``, rad ``(B, M)``; ocells/oitems/ometa: static obstacle grids
+    (:func:`obstacle_grids`); wall_low/high ``(D,)`` (y, z kept inside when walls).
+    Outputs (written): out_pos/out_vel ``(B, N, D)``; out_inside/out_hit/out_at_goal
+    ``(B, N)``; out_dist_nbrs ``(B, N)`` robots within conn_range (active pairs);
+    out_lcc ``(B,)`` largest connected component of active robots; out_vis_count
+    ``(B, N)`` and out_vis_ids ``(B, N, K)`` visible robots (ids ascending, first K).
+    """
+    nb_env, n, dim = pos.shape
+    kout = out_vis_ids.shape[2]
+    fri = 12 if law == 1 else 9
+    reach_cell = max(sensor_range, conn_range)
+    pre2 = reach_cell * reach_cell * _PREFILTER
+    noisy = noise_sensor > 0.0
+    for b in nb.prange(nb_env):
+        p = pos[b]
+        seed = seeds[b]
+        buf = np.empty(max(n, 1), np.int64)
+        obuf = np.empty(max(oitems.shape[1], 1), np.int64)
+        parent = np.arange(n)
+        x0, y0, cell, nx, ny = grid_shape(p, n, reach_cell)
+        if n > BRUTE_FORCE_MAX:
+            cstart = np.empty(nx * ny + 1, np.int64)
+            citems = np.empty(n, np.int64)
+            build_grid(p, n, cell, x0, y0, nx, ny, cstart, citems)
+        else:
+            cstart = np.empty(1, np.int64)
+            citems = np.empty(1, np.int64)
+        ox0 = ometa[b, 0]
+        oy0 = ometa[b, 1]
+        ocell = ometa[b, 2]
+        onx = int(ometa[b, 3])
+        ony = int(ometa[b, 4])
+        oscan = int(ometa[b, 5])
+        occ = ocells[b]
+        oit = oitems[b]
+        for i in range(n):
+            g = genomes[b, i]
+            cnt = 0
+            if n <= BRUTE_FORCE_MAX:
+                for j in range(n):
+                    if j != i:
+                        buf[cnt] = j
+                        cnt += 1
+            else:
+                cx = _cell_of(p[i, 0], x0, cell, nx)
+                cy = _cell_of(p[i, 1], y0, cell, ny)
+                for gy in range(max(cy - 1, 0), min(cy + 2, ny)):
+                    for gx in range(max(cx - 1, 0), min(cx + 2, nx)):
+                        c = gy * nx + gx
+                        for s in range(cstart[c], cstart[c + 1]):
+                            j = citems[s]
+                            if j != i:
+                                buf[cnt] = j
+                                cnt += 1
+                _insertion_sort(buf, cnt)
+            f0 = 0.0
+            f1 = 0.0
+            f2 = 0.0
+            nvis = 0
+            ndist = 0
+            for t in range(cnt):
+                j = buf[t]
+                e0 = p[j, 0] - p[i, 0]
+                e1 = p[j, 1] - p[i, 1]
+                e2 = 0.0
+                r2 = e0 * e0 + e1 * e1
+                if dim == 3:
+                    e2 = p[j, 2] - p[i, 2]
+                    r2 = r2 + e2 * e2
+                if r2 > pre2:
+                    continue
+                r = math.sqrt(r2)
+                if active[b, i] and active[b, j] and r <= conn_range:
+                    ndist += 1
+                    if i < j:
+                        ri = _find(parent, i)
+                        rj = _find(parent, j)
+                        if ri != rj:
+                            parent[max(ri, rj)] = min(ri, rj)
+                if not (r <= sensor_range):
+                    continue
+                if occlusion and _blocked(p, min(i, j), max(i, j), obs[b], rad[b], occ, oit,
+                                          ox0, oy0, ocell, onx, ony, oscan, dim):
+                    continue
+                if nvis < kout:
+                    out_vis_ids[b, i, nvis] = j
+                nvis += 1
+                rn = r
+                if noisy:
+                    fac = _noise_factor(seed, i, tick, P_SENSOR_ROBOT, j, noise_sensor)
+                    e0 = e0 * fac
+                    e1 = e1 * fac
+                    e2 = e2 * fac
+                    rn2 = e0 * e0 + e1 * e1
+                    if dim == 3:
+                        rn2 = rn2 + e2 * e2
+                    rn = math.sqrt(rn2)
+                if rn > 0.0:
+                    want = desired
+                    if square and spin[b, j] == spin[b, i]:
+                        want = SQRT2 * desired
+                    s = robot_robot(law, g, rn, want) * (1.0 / rn)
+                    f0 = f0 - s * e0
+                    f1 = f1 - s * e1
+                    f2 = f2 - s * e2
+            out_vis_count[b, i] = nvis
+            out_dist_nbrs[b, i] = ndist
+            # obstacles: candidates from the static grid, ascending index
+            ocnt = 0
+            cx = _cell_of(p[i, 0], ox0, ocell, onx)
+            cy = _cell_of(p[i, 1], oy0, ocell, ony)
+            for gy in range(max(cy - 1, 0), min(cy + 2, ony)):
+                for gx in range(max(cx - 1, 0), min(cx + 2, onx)):
+                    c = gy * onx + gx
+                    for s in range(occ[c], occ[c + 1]):
+                        obuf[ocnt] = oit[s]
+                        ocnt += 1
+            if ocnt > 1:
+                _insertion_sort(obuf, ocnt)
+            for t in range(ocnt):
+                m = obuf[t]
+                e0 = obs[b, m, 0] - p[i, 0]
+                e1 = obs[b, m, 1] - p[i, 1]
+                e2 = 0.0
+                r2 = e0 * e0 + e1 * e1
+                if dim == 3:
+                    e2 = obs[b, m, 2] - p[i, 2]
+                    r2 = r2 + e2 * e2
+                sense = rad[b, m] + margin
+                if r2 > sense * sense * _PREFILTER:
+                    continue
+                rn = math.sqrt(r2)
+                if not (rn <= sense):
+                    continue
+                if noisy:
+                    fac = _noise_factor(seed, i, tick, P_SENSOR_OBSTACLE, m, noise_sensor)
+                    e0 = e0 * fac
+                    e1 = e1 * fac
+                    e2 = e2 * fac
+                    rn2 = e0 * e0 + e1 * e1
+                    if dim == 3:
+                        rn2 = rn2 + e2 * e2
+                    rn = math.sqrt(rn2)
+                if rn > 0.0:
+                    inner = rad[b, m] + 10.0 if safety else 0.0
+                    s = obstacle_robot(law, g, rn, sense, inner) * (1.0 / rn)
+                    f0 = f0 - s * e0
+                    f1 = f1 - s * e1
+                    f2 = f2 - s * e2
+            # goal
+            e0 = goal[b, i, 0] - p[i, 0]
+            e1 = goal[b, i, 1] - p[i, 1]
+            e2 = goal[b, i, 2] - p[i, 2] if dim == 3 else 0.0
+            if noisy:
+                fac = _noise_factor(seed, i, tick, P_SENSOR_GOAL, 0, noise_sensor)
+                e0 = e0 * fac
+                e1 = e1 * fac
+                e2 = e2 * fac
+            rn2 = e0 * e0 + e1 * e1
+            if dim == 3:
+                rn2 = rn2 + e2 * e2
+            rn = math.sqrt(rn2)
+            if rn > 0.0:
+                s = goal_robot(law, g, rn, desired) * (1.0 / rn)
+                f0 = f0 - s * e0
+                f1 = f1 - s * e1
+                f2 = f2 - s * e2
+            # controller (Fig 3.4)
+            fr = g[fri]
+            v0 = (1.0 - fr) * vel[b, i, 0]
+            v1 = (1.0 - fr) * vel[b, i, 1]
+            v2 = (1.0 - fr) * vel[b, i, 2] if dim == 3 else 0.0
+            v0 = v0 + dt * f0 / mass
+            v1 = v1 + dt * f1 / mass
+            sp2 = v0 * v0 + v1 * v1
+            if dim == 3:
+                v2 = v2 + dt * f2 / mass
+                sp2 = sp2 + v2 * v2
+            speed = math.sqrt(sp2)
+            if speed > vmax:
+                v0 = v0 * vmax / speed
+                v1 = v1 * vmax / speed
+                v2 = v2 * vmax / speed
+            if not active[b, i]:
+                v0 = 0.0
+                v1 = 0.0
+                v2 = 0.0
+            # body (world.body.move): actuation noise, speed limit, walls
+            if noise_act > 0.0:
+                ka = key(seed, i, tick, P_ACTUATION, 0)
+                v0 = v0 + noise_act * vmax * SQRT3 * (2.0 * uniform1(ka, 1) - 1.0)
+                v1 = v1 + noise_act * vmax * SQRT3 * (2.0 * uniform1(ka, 2) - 1.0)
+                if dim == 3:
+                    v2 = v2 + noise_act * vmax * SQRT3 * (2.0 * uniform1(ka, 3) - 1.0)
+            sp2 = v0 * v0 + v1 * v1
+            if dim == 3:
+                sp2 = sp2 + v2 * v2
+            speed = math.sqrt(sp2)
+            if speed > vmax:
+                v0 = v0 * vmax / speed
+                v1 = v1 * vmax / speed
+                v2 = v2 * vmax / speed
+            q0 = p[i, 0] + v0 * dt
+            q1 = p[i, 1] + v1 * dt
+            q2 = p[i, 2] + v2 * dt if dim == 3 else 0.0
+            if walls:
+                if q1 < wall_low[1]:
+                    q1 = wall_low[1]
+                    v1 = 0.0
+                elif q1 > wall_high[1]:
+                    q1 = wall_high[1]
+                    v1 = 0.0
+                if dim == 3:
+                    if q2 < wall_low[2]:
+                        q2 = wall_low[2]
+                        v2 = 0.0
+                    elif q2 > wall_high[2]:
+                        q2 = wall_high[2]
+                        v2 = 0.0
+            out_vel[b, i, 0] = v0
+            out_vel[b, i, 1] = v1
+            out_pos[b, i, 0] = q0
+            out_pos[b, i, 1] = q1
+            if dim == 3:
+                out_vel[b, i, 2] = v2
+                out_pos[b, i, 2] = q2
+            # collisions and goal on the new position
+            inside = False
+            cx = _cell_of(q0, ox0, ocell, onx)
+            cy = _cell_of(q1, oy0, ocell, ony)
+            for gy in range(max(cy - 1, 0), min(cy + 2, ony)):
+                for gx in range(max(cx - 1, 0), min(cx + 2, onx)):
+                    c = gy * onx + gx
+                    for s in range(occ[c], occ[c + 1]):
+                        m = oit[s]
+                        e0 = q0 - obs[b, m, 0]
+                        e1 = q1 - obs[b, m, 1]
+                        r2 = e0 * e0 + e1 * e1
+                        if dim == 3:
+                            e2 = q2 - obs[b, m, 2]
+                            r2 = r2 + e2 * e2
+                        if math.sqrt(r2) < rad[b, m] + robot_radius:
+                            inside = True
+            out_inside[b, i] = inside
+            out_hit[b, i] = inside and not was_inside[b, i]
+            e0 = goal[b, i, 0] - q0
+            e1 = goal[b, i, 1] - q1
+            r2 = e0 * e0 + e1 * e1
+            if dim == 3:
+                e2 = goal[b, i, 2] - q2
+                r2 = r2 + e2 * e2
+            out_at_goal[b, i] = math.sqrt(r2) <= reach
+        # largest connected component among active robots
+        sizes = np.zeros(n, np.int64)
+        best = 0
+        for i in range(n):
+            if active[b, i]:
+                root = _find(parent, i)
+                sizes[root] += 1
+                if sizes[root] > best:
+                    best = sizes[root]
+        out_lcc[b] = best
+
+
+def obstacle_grids(obs: np.ndarray, rad: np.ndarray, cell: float, occlusion_reach: float):
+    """Static obstacle grids for B environments.
+
+    obs: ``(B, M, D)``; rad: ``(B, M)``; cell: >= the reach of sensing and collisions
+    (``max radius + margin``), so they scan 3 x 3 cells; occlusion_reach: sensor range +
+    max radius, scanned as ``ceil(reach / cell)`` cells around a robot.
+    Returns ``(cells (B, C+1) int64, items (B, M) int64, meta (B, 6) float64)`` with meta
+    ``[x0, y0, cell, nx, ny, occlusion_scan]``; C is the largest cell count.
+    """
+    b, m = rad.shape
+    metas, starts, items = [], [], np.zeros((b, max(m, 1)), np.int64)
+    for e in range(b):
+        if m == 0:
+            metas.append((0.0, 0.0, cell, 1, 1, 1))
+            starts.append(np.zeros(2, np.int64))
+            continue
+        x0, y0, c, nx, ny = grid_shape(obs[e], m, cell)
+        start = np.empty(nx * ny + 1, np.int64)
+        build_grid(obs[e], m, c, x0, y0, nx, ny, start, items[e])
+        metas.append((x0, y0, c, nx, ny, max(1, int(np.ceil(occlusion_reach / c)))))
+        starts.append(start)
+    width = max(len(s) for s in starts)
+    cells = np.zeros((b, width), np.int64)
+    for e, s in enumerate(starts):
+        cells[e, : len(s)] = s
+        cells[e, len(s):] = s[-1]
+    return cells, items, np.array(metas, dtype=np.float64)

@@ -1,0 +1,123 @@
+"""The medium: who perceives whom, and whose messages reach whom (SPEC §2).
+
+One pure, vectorized definition used for sensing and for radio:
+- a robot perceives another robot within range ``rng`` (distance <= rng) unless the
+  line of sight is obstructed: some obstacle of radius ``r`` has ``minD < r``, with
+  ``minD`` the distance from its centre to the segment between the two robots
+  (standard point-segment distance, parameter clamped to [0, 1]); grazing
+  (``minD == r``) stays visible;
+- a robot senses an obstacle whose centre is within ``radius + margin``;
+- the goal is perceived at any distance.
+
+Visibility is symmetric by construction: the segment is always taken from the robot
+with the lower index to the one with the higher index, so rounding cannot make A see
+B while B does not see A.
+
+These functions are the specification; ``world.kernels`` computes the same sets with
+cell lists for large swarms, and a test holds the two equal.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def _norm(v: np.ndarray) -> np.ndarray:
+    r2 = v[..., 0] * v[..., 0]
+    for k in range(1, v.shape[-1]):
+        r2 = r2 + v[..., k] * v[..., k]
+    return np.sqrt(r2)
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    s = a[..., 0] * b[..., 0]
+    for k in range(1, a.shape[-1]):
+        s = s + a[..., k] * b[..., k]
+    return s
+
+
+def segment_distance(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Distance from points ``c`` to segments ``ab``; arrays ``(..., D)`` broadcast.
+
+    ``q = clamp(((c - a) . (b - a)) / |b - a|^2, 0, 1)``, then ``|a + q (b - a) - c|``.
+    A degenerate segment (a == b) gives ``|a - c|``.
+    """
+    ab = b - a
+    den = _dot(ab, ab)
+    num = _dot(c - a, ab)
+    q = np.where(den > 0.0, num / np.where(den > 0.0, den, 1.0), 0.0)
+    q = np.minimum(np.maximum(q, 0.0), 1.0)
+    closest = a + q[..., None] * ab
+    return _norm(closest - c)
+
+
+def line_of_sight(a: np.ndarray, b: np.ndarray, centres: np.ndarray, radii: np.ndarray):
+    """True where no obstacle blocks segment ``ab``.
+
+    a, b: ``(..., D)``; centres: ``(..., M, D)``; radii: ``(..., M)`` (a radius of 0 never
+    blocks). Returns ``(...)`` bool.
+    """
+    if centres.shape[-2] == 0:
+        return np.ones(np.broadcast_shapes(a.shape[:-1], b.shape[:-1]), bool)
+    d = segment_distance(a[..., None, :], b[..., None, :], centres)
+    return ~np.any(d < radii, axis=-1)
+
+
+def robot_visibility(
+    pos: np.ndarray,
+    rng: float,
+    obstacles: np.ndarray | None = None,
+    radii: np.ndarray | None = None,
+    occlusion: bool = False,
+) -> np.ndarray:
+    """Who perceives whom: ``(B, N, N)`` bool, symmetric, False on the diagonal.
+
+    pos: ``(B, N, D)`` robot positions; rng: range in units; obstacles: ``(B, M, D)``;
+    radii: ``(B, M)``; occlusion: apply obstructed perception.
+    """
+    pos = np.asarray(pos, dtype=np.float64)
+    b, n, _ = pos.shape
+    rel = pos[:, None, :, :] - pos[:, :, None, :]  # rel[b, i, j] = pos[j] - pos[i]
+    vis = _norm(rel) <= rng
+    idx = np.arange(n)
+    vis[:, idx, idx] = False
+    # Symmetrize through the lower-index robot: range is computed from i's side for
+    # i < j and mirrored, so |pos_j - pos_i| rounding cannot break symmetry.
+    upper = np.triu(np.ones((n, n), bool), 1)
+    vis = np.where(upper, vis, np.swapaxes(vis, 1, 2))
+    vis[:, idx, idx] = False
+    if occlusion and obstacles is not None and obstacles.shape[1] > 0:
+        ii, jj = np.nonzero(upper)
+        a = pos[:, ii, :]  # (B, P, D) lower-index end
+        bb = pos[:, jj, :]
+        clear = line_of_sight(a, bb, obstacles[:, None, :, :], radii[:, None, :])  # (B, P)
+        block = np.zeros((b, n, n), bool)
+        block[:, ii, jj] = ~clear
+        block[:, jj, ii] = ~clear
+        vis &= ~block
+    return vis
+
+
+def obstacle_visibility(
+    pos: np.ndarray, obstacles: np.ndarray, radii: np.ndarray, margin: float
+) -> np.ndarray:
+    """Which obstacles each robot senses: ``(B, N, M)`` bool.
+
+    pos: ``(B, N, D)``; obstacles: ``(B, M, D)``; radii: ``(B, M)``; an obstacle is sensed
+    when the distance to its centre is <= radius + margin.
+    """
+    rel = obstacles[:, None, :, :] - pos[:, :, None, :]
+    return _norm(rel) <= (radii[:, None, :] + margin)
+
+
+def deliveries(visible: np.ndarray, sender: np.ndarray, receiver: np.ndarray) -> np.ndarray:
+    """Which messages the medium delivers: ``visible[b, receiver, sender]``.
+
+    visible: ``(B, N, N)`` from :func:`robot_visibility` at the radio range; sender,
+    receiver: ``(B, P)`` robot indices (-1 = none). Returns ``(B, P)`` bool.
+    """
+    b = np.arange(visible.shape[0])[:, None]
+    ok = (sender >= 0) & (receiver >= 0)
+    s = np.where(ok, sender, 0)
+    r = np.where(ok, receiver, 0)
+    return ok & visible[b, r, s]

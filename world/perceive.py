@@ -1,0 +1,102 @@
+"""Turn ground truth into each robot's perception, through the medium (reference path).
+
+Used by the batch engine's reference path and by the world process, so the agents of
+a distributed run perceive exactly what the kernel's robots perceive.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agents import rng
+from agents.perception import Perception
+from world import medium
+from world.kernels import P_SENSOR_GOAL, P_SENSOR_OBSTACLE, P_SENSOR_ROBOT, SQRT3
+
+
+def _pad_lists(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Row-wise indices of True entries, ascending, padded with -1: ``(N, K)``."""
+    counts = mask.sum(axis=1)
+    k = int(counts.max()) if len(counts) else 0
+    out = np.full((mask.shape[0], k), -1, np.int64)
+    rows, cols = np.nonzero(mask)
+    slot = np.arange(len(rows)) - np.repeat(np.cumsum(counts) - counts, counts)
+    out[rows, slot] = cols
+    return out, counts
+
+
+def _noise(sigma, seed, observer, tick, purpose, observed):
+    if sigma <= 0.0:
+        return 1.0
+    u = rng.uniform(seed, observer, tick, purpose, 1, observed)[..., 0]
+    return 1.0 + sigma * SQRT3 * (2.0 * u - 1.0)
+
+
+def perceive(
+    pos: np.ndarray,
+    vel: np.ndarray,
+    goal: np.ndarray,
+    spin: np.ndarray,
+    obstacles: np.ndarray,
+    radii: np.ndarray,
+    *,
+    sensor_range: float,
+    obstacle_margin: float,
+    occlusion: bool,
+    noise: float,
+    seed: int,
+    tick: int,
+    hit: np.ndarray,
+    damaged: np.ndarray,
+    at_goal: np.ndarray,
+    stage: np.ndarray,
+    active: np.ndarray,
+    visible: np.ndarray | None = None,
+) -> Perception:
+    """Perception of the N robots of one environment.
+
+    pos, vel, goal: ``(N, D)``; spin ``(N,)``; obstacles ``(M, D)``, radii ``(M,)``;
+    flags ``(N,)``. ``visible`` (``(N, N)``) may be passed when already computed.
+    Robot ids are the indices 0..N-1.
+    """
+    n = len(pos)
+    if visible is None:
+        visible = medium.robot_visibility(
+            pos[None], sensor_range, obstacles[None], radii[None], occlusion
+        )[0]
+    ids, _ = _pad_lists(visible)
+    valid = ids >= 0
+    safe = np.where(valid, ids, 0)
+    observer = np.arange(n)[:, None]
+    rel = pos[safe] - pos[:, None, :]
+    rel = rel * np.asarray(_noise(noise, seed, observer, tick, P_SENSOR_ROBOT, safe))[..., None]
+    rel = np.where(valid[..., None], rel, 0.0)
+
+    if len(radii):
+        seen = medium.obstacle_visibility(pos[None], obstacles[None], radii[None], obstacle_margin)[0]
+    else:
+        seen = np.zeros((n, 0), bool)
+    oids, _ = _pad_lists(seen)
+    ovalid = oids >= 0
+    osafe = np.where(ovalid, oids, 0)
+    orel = (obstacles[osafe] if len(radii) else np.zeros(osafe.shape + (pos.shape[1],))) - pos[:, None, :]
+    orel = orel * np.asarray(_noise(noise, seed, observer, tick, P_SENSOR_OBSTACLE, osafe))[..., None]
+    orel = np.where(ovalid[..., None], orel, 0.0)
+    orad = np.where(ovalid, radii[osafe] if len(radii) else 0.0, 0.0)
+
+    g = goal - pos
+    g = g * np.asarray(_noise(noise, seed, np.arange(n), tick, P_SENSOR_GOAL, 0))[..., None]
+    return Perception(
+        velocity=vel.copy(),
+        goal=g,
+        robot_rel=rel,
+        robot_id=ids,
+        robot_spin=np.where(valid, spin[safe], 0).astype(np.int8),
+        obstacle_rel=orel,
+        obstacle_radius=orad,
+        hit=hit.copy(),
+        damaged=damaged.copy(),
+        at_goal=at_goal.copy(),
+        stage=stage.copy(),
+        active=active.copy(),
+    )

@@ -1,0 +1,53 @@
+"""Scenario rules applied by the world, never by a learner (SPEC §5, thesis §6.4.1).
+
+Field: one stage; the run ends after ``steps`` steps.
+
+Corridor: every active robot heads for the goal of the current stage. The stage closes
+when every active robot is within the goal radius, or when ``steps`` steps have passed
+since it opened. Then robots at the goal go on to the next stage and are repaired
+(``damaged`` cleared); the others are left behind: inactive, stopped, still bodies
+that others can sense. The run ends after the last stage or when nobody is left.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def apply(engine) -> list[tuple[int, int, int, int]]:
+    """Close stages that are due; returns ``(env, stage, survivors, damaged_survivors)``."""
+    sc = engine.sc
+    closed = []
+    last = sc.world_stages - 1
+    timeout_any = (engine.stage_tick >= sc.world_steps) & ~engine.done
+    if sc.world_kind == "field":
+        due = timeout_any
+    else:
+        act = engine.active
+        all_in = (act.any(axis=1)) & ~(act & ~engine.at_goal).any(axis=1)
+        due = timeout_any | (all_in & ~engine.done)
+    if not due.any():
+        return closed
+    for e in np.nonzero(due)[0]:
+        act = engine.active[e]
+        arrived = act & engine.at_goal[e]
+        timeout = engine.stage_tick[e] >= sc.world_steps
+        if sc.world_kind == "field":
+            if timeout:
+                closed.append((int(e), 0, int(arrived.sum()), int((arrived & engine.damaged[e]).sum())))
+                engine.done[e] = True
+            continue
+        if not (timeout or (act.any() and arrived[act].all())):
+            continue
+        s = int(engine.stage[e][act].max()) if act.any() else last
+        closed.append((int(e), s, int(arrived.sum()), int((arrived & engine.damaged[e]).sum())))
+        engine.active[e] = arrived
+        engine.vel[e][~arrived] = 0.0
+        engine.stage_tick[e] = 0
+        if s >= last or not arrived.any():
+            engine.done[e] = True
+        else:
+            engine.stage[e][arrived] = s + 1
+            engine.damaged[e][arrived] = False
+            engine.at_goal[e][arrived] = False
+    return closed
