@@ -106,7 +106,9 @@ class BatchEngine:
         self.goals = np.stack([lay.goals for lay in self.layouts])  # (B, S, D)
         self.spin = np.stack([lay.spin for lay in self.layouts])  # (B, N)
         rmax = self.radii.max() if self.radii.size else 0.0
-        cell = max(rmax + scenario.obstacle_margin, rmax + scenario.robots_radius, 1.0)
+        # One 3 x 3 scan must cover sensing at the old position and collisions at the new.
+        travel = scenario.robots_vmax * scenario.robots_dt * (1.0 + 1e-6)
+        cell = max(rmax + scenario.obstacle_margin, rmax + scenario.robots_radius + travel, 1.0)
         self.ogrid = kernels.obstacle_grids(self.obstacles, self.radii, cell,
                                             scenario.sensor_range + rmax)
         self.visible_k = 0 if visible_k is None else visible_k

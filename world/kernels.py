@@ -31,14 +31,14 @@ _TO_UNIT = 1.0 / 9007199254740992.0
 
 
 # ----------------------------------------------------------------------------- rng
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def _mix(z):
     z = (z ^ (z >> np.uint64(30))) * _M1
     z = (z ^ (z >> np.uint64(27))) * _M2
     return z ^ (z >> np.uint64(31))
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def key(seed, robot, tick, purpose, extra):
     """Bit-identical to ``agents.rng.key`` for non-negative int64 inputs."""
     z = _mix(np.uint64(seed) * _GOLDEN + np.uint64(purpose))
@@ -48,7 +48,7 @@ def key(seed, robot, tick, purpose, extra):
     return z
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def uniform1(k, i):
     """The i-th uniform (1-based) of key k, as ``agents.rng.uniform``."""
     z = _mix(k + np.uint64(i) * _GOLDEN)
@@ -56,7 +56,7 @@ def uniform1(k, i):
 
 
 # ----------------------------------------------------------------------------- laws
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def pair_magnitude(law, g, base, r, desired):
     """Scalar twin of ``agents.laws.pair_magnitude``; g: genome row ``(G,)``."""
     if law == 1:
@@ -79,7 +79,7 @@ def pair_magnitude(law, g, base, r, desired):
     return min(max(f, -fmax), fmax)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def robot_robot(law, g, r, desired):
     f = pair_magnitude(law, g, 0, r, desired)
     if law != 1 and not (r <= 1.5 * desired):
@@ -87,7 +87,7 @@ def robot_robot(law, g, r, desired):
     return f
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def obstacle_robot(law, g, r, sense, inner):
     block = 4 if law == 1 else 3
     f = pair_magnitude(law, g, block, r, sense)
@@ -97,7 +97,7 @@ def obstacle_robot(law, g, r, sense, inner):
     return f
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def goal_robot(law, g, r, desired):
     block = 4 if law == 1 else 3
     r_eff = min(r, 1.5 * desired)
@@ -105,7 +105,7 @@ def goal_robot(law, g, r, desired):
 
 
 # ----------------------------------------------------------------------------- grids
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def build_grid(pts, n, cell, x0, y0, nx, ny, start, items):
     """Counting sort of ``pts[:n]`` (x, y) into cells; ``start`` has nx*ny + 1 slots.
 
@@ -129,7 +129,7 @@ def build_grid(pts, n, cell, x0, y0, nx, ny, start, items):
         fill[c] += 1
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def grid_shape(pts, n, cell):
     """(x0, y0, cell, nx, ny) covering ``pts[:n]``; cells grow if the box is huge."""
     x0 = pts[0, 0]
@@ -148,7 +148,7 @@ def grid_shape(pts, n, cell):
     return x0, y0, cell, nx, ny
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _insertion_sort(buf, n):
     for a in range(1, n):
         v = buf[a]
@@ -159,7 +159,7 @@ def _insertion_sort(buf, n):
         buf[b + 1] = v
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _find(parent, i):
     while parent[i] != i:
         parent[i] = parent[parent[i]]
@@ -175,18 +175,18 @@ P_SENSOR_ROBOT, P_SENSOR_OBSTACLE, P_SENSOR_GOAL, P_ACTUATION = 4, 14, 15, 5
 _PREFILTER = 1.0 + 1e-9
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def _noise_factor(seed, robot, tick, purpose, extra, sigma):
     u = uniform1(key(seed, robot, tick, purpose, extra), 1)
     return 1.0 + sigma * SQRT3 * (2.0 * u - 1.0)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def _cell_of(x, x0, cell, nx):
     return min(max(int((x - x0) / cell), 0), nx - 1)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _blocked(pos, lo, hi, obs, rad, ocells, oitems, ox0, oy0, ocell, onx, ony, scan, dim):
     """True if an obstacle blocks the segment pos[lo] -> pos[hi] (lo < hi).
 
@@ -222,7 +222,7 @@ def _blocked(pos, lo, hi, obs, rad, ocells, oitems, ox0, oy0, ocell, onx, ony, s
     return False
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True, parallel=True, error_model="numpy")
 def fused_step(
     pos, vel, active, goal, genomes, spin, was_inside, seeds, tick,
     obs, rad, ocells, oitems, ometa,
@@ -238,7 +238,8 @@ def fused_step(
     current goal; genomes ``(B, N, 13)`` (padded); spin ``(B, N)`` int8; was_inside
     ``(B, N)`` bool (inside an obstacle after the previous move); seeds ``(B,)`` int64;
     obs ``(B, M, D)``, rad ``(B, M)``; ocells/oitems/ometa: static obstacle grids
-    (:func:`obstacle_grids`); wall_low/high ``(D,)`` (y, z kept inside when walls).
+    (:func:`obstacle_grids`) whose cell is >= max(radius + margin, radius + robot_radius +
+    vmax dt); wall_low/high ``(D,)`` (y, z kept inside when walls).
     Outputs (written): out_pos/out_vel ``(B, N, D)``; out_inside/out_hit/out_at_goal
     ``(B, N)``; out_dist_nbrs ``(B, N)`` robots within conn_range (active pairs);
     out_lcc ``(B,)`` largest connected component of active robots; out_vis_count
@@ -463,23 +464,19 @@ def fused_step(
             if dim == 3:
                 out_vel[b, i, 2] = v2
                 out_pos[b, i, 2] = q2
-            # collisions and goal on the new position
+            # collisions and goal on the new position; the candidates of the old position
+            # cover it because the grid cell is >= max radius + robot radius + vmax dt
             inside = False
-            cx = _cell_of(q0, ox0, ocell, onx)
-            cy = _cell_of(q1, oy0, ocell, ony)
-            for gy in range(max(cy - 1, 0), min(cy + 2, ony)):
-                for gx in range(max(cx - 1, 0), min(cx + 2, onx)):
-                    c = gy * onx + gx
-                    for s in range(occ[c], occ[c + 1]):
-                        m = oit[s]
-                        e0 = q0 - obs[b, m, 0]
-                        e1 = q1 - obs[b, m, 1]
-                        r2 = e0 * e0 + e1 * e1
-                        if dim == 3:
-                            e2 = q2 - obs[b, m, 2]
-                            r2 = r2 + e2 * e2
-                        if math.sqrt(r2) < rad[b, m] + robot_radius:
-                            inside = True
+            for t in range(ocnt):
+                m = obuf[t]
+                e0 = q0 - obs[b, m, 0]
+                e1 = q1 - obs[b, m, 1]
+                r2 = e0 * e0 + e1 * e1
+                if dim == 3:
+                    e2 = q2 - obs[b, m, 2]
+                    r2 = r2 + e2 * e2
+                if math.sqrt(r2) < rad[b, m] + robot_radius:
+                    inside = True
             out_inside[b, i] = inside
             out_hit[b, i] = inside and not was_inside[b, i]
             e0 = goal[b, i, 0] - q0

@@ -40,7 +40,7 @@ def lattice(n: int, spacing: float, rng: np.random.Generator) -> np.ndarray:
 
 def bench_engine(envs: int = 20, steps: int = 2000, ref_steps: int = 100,
                  scale=(1000, 10000), scale_steps: int = 50, threads: int = 1,
-                 report=print) -> dict:
+                 repeats: int = 3, report=print) -> dict:
     import numba
 
     from agents import params
@@ -54,13 +54,17 @@ def bench_engine(envs: int = 20, steps: int = 2000, ref_steps: int = 100,
     warm = _engine(sc, 1, rules)
     warm.step()  # compile (cached on disk after the first run)
 
-    eng = _engine(sc, envs, rules)
-    t_window = _timed_steps(eng, ref_steps)
-    t_rest = _timed_steps(eng, steps - ref_steps)
-    full_rate = envs * n * steps / (t_window + t_rest)
+    # Best of `repeats` full runs: the machine is shared, the minimum is the least noisy.
+    t_window, t_full = np.inf, np.inf
+    for _ in range(repeats):
+        eng = _engine(sc, envs, rules)
+        tw = _timed_steps(eng, ref_steps)
+        t_window = min(t_window, tw)
+        t_full = min(t_full, tw + _timed_steps(eng, steps - ref_steps))
+    full_rate = envs * n * steps / t_full
     window_rate = envs * n * ref_steps / t_window
-    report(f"kernel: {envs} envs x {n} robots x {steps} steps in {t_window + t_rest:.2f} s "
-           f"= {full_rate / 1e6:.2f} M robot-steps/s")
+    report(f"kernel: {envs} envs x {n} robots x {steps} steps in {t_full:.2f} s (best of "
+           f"{repeats}) = {full_rate / 1e6:.2f} M robot-steps/s")
     ref = _engine(sc, envs, rules, mode="reference")
     t_ref = _timed_steps(ref, ref_steps)
     ref_rate = envs * n * ref_steps / t_ref
@@ -75,6 +79,7 @@ def bench_engine(envs: int = 20, steps: int = 2000, ref_steps: int = 100,
         "obstacles": sc.obstacles_count,
         "steps": steps,
         "envs": envs,
+        "repeats": repeats,
         "robot_steps_per_s": full_rate,
         "window_steps": ref_steps,
         "window_robot_steps_per_s": window_rate,
@@ -115,5 +120,5 @@ def _scale_rate(n: int, steps: int, rules) -> tuple[float, float]:
     eng = BatchEngine(sc, [7], rules)
     eng.pos[0] = lattice(n, sc.R, np.random.default_rng(7))
     eng.step()
-    t = _timed_steps(eng, steps)
+    t = min(_timed_steps(eng, steps) for _ in range(3))
     return n * steps / t, steps / t

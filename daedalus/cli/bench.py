@@ -16,6 +16,7 @@ def add_parser(sub) -> None:
                    help="steps over which the reference is timed (same window for the kernel)")
     p.add_argument("--scale-steps", type=positive_int, default=50, help="steps of the scale runs")
     p.add_argument("--threads", type=positive_int, default=1, help="numba threads")
+    p.add_argument("--repeats", type=positive_int, default=3, help="repetitions (best is kept)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=main)
 
@@ -25,7 +26,8 @@ def main(args) -> int:
 
     report = (lambda s: print(s, file=sys.stderr)) if args.json else print
     out = bench_engine(envs=args.envs, steps=args.steps, ref_steps=min(args.ref_steps, args.steps),
-                       scale_steps=args.scale_steps, threads=args.threads, report=report)
+                       scale_steps=args.scale_steps, threads=args.threads,
+                       repeats=args.repeats, report=report)
     if args.json:
         print_json(out)
     return 0

@@ -1,0 +1,5 @@
+"""``python -m daedalus`` runs the ``daedalus`` command."""
+
+from daedalus.cli.main import run
+
+run()

@@ -1,0 +1,48 @@
+"""The performance module against hand-made runs, and the graph primitive against the kernel."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from observer.metrics import Accumulator, aggregate
+from world.metrics_core import connectivity_stats
+
+
+def test_accumulator_definitions():
+    acc = Accumulator(1, 10)
+    live = np.array([True])
+    at_goal = np.zeros((1, 10), bool)
+    inside = np.zeros((1, 10), bool)
+    inside[0, 3] = True
+    acc.update(1, np.array([10]), at_goal, inside, live)
+    at_goal[0, :7] = True
+    acc.update(2, np.array([6]), at_goal, np.zeros((1, 10), bool), live)
+    at_goal[0, :8] = True
+    acc.update(3, np.array([9]), at_goal, np.zeros((1, 10), bool), live)
+    (r,) = acc.results()
+    assert r.collisions == 1
+    assert r.connectivity == 6
+    assert r.reachability == 80.0
+    assert r.time_to_goal == 3
+    assert list(r.at_goal_series) == [0.0, 70.0, 80.0]
+
+
+def test_time_to_goal_none_when_never_80_percent():
+    acc = Accumulator(1, 5)
+    at = np.zeros((1, 5), bool)
+    at[0, :3] = True
+    acc.update(1, np.array([5]), at, np.zeros((1, 5), bool), np.array([True]))
+    (r,) = acc.results()
+    assert r.time_to_goal is None
+    agg = aggregate([r, r])
+    assert agg["time_to_goal"] is None and agg["reachability"]["mean"] == 60.0
+
+
+def test_connectivity_stats_components():
+    pos = np.array([[0, 0], [70, 0], [140, 0], [400, 0], [470, 0], [1000, 0]], float)
+    counts, lcc = connectivity_stats(pos, np.ones(6, bool), 75.0)
+    assert lcc == 3
+    assert counts.tolist() == [1, 2, 1, 1, 1, 0]
+    active = np.array([True, False, True, True, True, True])
+    _, lcc = connectivity_stats(pos, active, 75.0)
+    assert lcc == 2
