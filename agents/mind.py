@@ -125,37 +125,63 @@ def norm(v: np.ndarray) -> np.ndarray:
     return np.sqrt(r2)
 
 
+def _accumulate(force: np.ndarray, contrib: np.ndarray) -> np.ndarray:
+    """``force - contrib[:, 0] - contrib[:, 1] - ...`` in that order (exact, like the kernel).
+
+    force: ``(N, D)``; contrib: ``(N, K, D)``. One robot is summed with Python floats
+    (the same IEEE operations, without numpy's per-call cost).
+    """
+    n, k, dim = contrib.shape
+    if k == 0:
+        return force
+    if n == 1:
+        out = force[0].tolist()
+        for row in contrib[0].tolist():
+            for c in range(dim):
+                out[c] = out[c] - row[c]
+        return np.array([out])
+    for j in range(k):
+        force = force - contrib[:, j, :]
+    return force
+
+
 def net_force(cfg: MindConfig, rules: np.ndarray, spin: np.ndarray, p: Perception) -> np.ndarray:
-    """Sum of virtual forces ``(N, D)`` from the perceived robots, obstacles and goal."""
+    """Sum of virtual forces ``(N, D)`` from the perceived robots, obstacles and goal.
+
+    Each contribution is ``-(f / r) rel`` with f the clamped magnitude (positive =
+    repulsive); contributions are summed robots first (ascending id), then obstacles
+    (ascending index), then the goal.
+    """
     law = cfg.law
     n, dim = p.velocity.shape
+    g = rules[:, None, :]  # (N, 1, G) broadcast over neighbours
     force = np.zeros((n, dim))
-    for k in range(p.robot_id.shape[1]):
-        rel = p.robot_rel[:, k, :]
-        r = norm(rel)
-        ok = (p.robot_id[:, k] >= 0) & (r > 0.0)
-        r_safe = np.where(ok, r, 1.0)
-        desired = np.full(n, cfg.desired)
-        if cfg.formation == SQUARE:
-            desired = np.where(p.robot_spin[:, k] == spin, SQRT2 * cfg.desired, desired)
-        f = np.where(ok, laws.robot_robot(law, rules, r_safe, desired), 0.0)
-        force = force - (f * (1.0 / r_safe))[:, None] * rel
-    for k in range(p.obstacle_radius.shape[1]):
-        rel = p.obstacle_rel[:, k, :]
-        radius = p.obstacle_radius[:, k]
-        r = norm(rel)
-        ok = (radius > 0.0) & (r > 0.0)
-        r_safe = np.where(ok, r, 1.0)
-        sense = radius + cfg.obstacle_margin
-        inner = np.where(cfg.safety_zone, radius + 10.0, 0.0)
-        f = np.where(ok, laws.obstacle_robot(law, rules, r_safe, sense, inner), 0.0)
-        force = force - (f * (1.0 / r_safe))[:, None] * rel
+
+    rel = p.robot_rel
+    r = norm(rel)  # (N, K)
+    ok = (p.robot_id >= 0) & (r > 0.0)
+    r_safe = np.where(ok, r, 1.0)
+    desired = np.full(r.shape, cfg.desired)
+    if cfg.formation == SQUARE:
+        desired = np.where(p.robot_spin == spin[:, None], SQRT2 * cfg.desired, desired)
+    f = np.where(ok, laws.robot_robot(law, g, r_safe, desired), 0.0)
+    force = _accumulate(force, (f * (1.0 / r_safe))[..., None] * rel)
+
+    rel = p.obstacle_rel
+    radius = p.obstacle_radius
+    r = norm(rel)
+    ok = (radius > 0.0) & (r > 0.0)
+    r_safe = np.where(ok, r, 1.0)
+    sense = radius + cfg.obstacle_margin
+    inner = radius + 10.0 if cfg.safety_zone else np.zeros(radius.shape)
+    f = np.where(ok, laws.obstacle_robot(law, g, r_safe, sense, inner), 0.0)
+    force = _accumulate(force, (f * (1.0 / r_safe))[..., None] * rel)
+
     r = norm(p.goal)
     ok = r > 0.0
     r_safe = np.where(ok, r, 1.0)
     f = np.where(ok, laws.goal_robot(law, rules, r_safe, np.full(n, cfg.desired)), 0.0)
-    force = force - (f * (1.0 / r_safe))[:, None] * p.goal
-    return force
+    return force - (f * (1.0 / r_safe))[:, None] * p.goal
 
 
 def control(cfg: MindConfig, rules: np.ndarray, spin: np.ndarray, p: Perception) -> np.ndarray:

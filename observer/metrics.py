@@ -122,3 +122,20 @@ def aggregate(runs: list[RunMetrics]) -> dict:
         "time_to_goal_runs": len(ttg),
     }
     return out
+
+
+def from_record(rec) -> RunMetrics:
+    """Metrics of a recorded run (``world.record.Record``), with the same accumulator
+    as the batch engine, so live, batch and recorded runs are measured alike."""
+    n = rec.n
+    acc = Accumulator(1, n)
+    live = np.array([True])
+    for t in rec.ticks:
+        flags = np.frombuffer(t["flags"], np.uint8)
+        inside = (flags & 1).astype(bool)[None]
+        at_goal = (flags & 4).astype(bool)[None]
+        closed = [(0, s, v, d) for s, v, d in t.get("closed", [])]
+        acc.update(int(t["tick"]), np.array([t["lcc"]]), at_goal, inside, live, closed)
+    if not rec.ticks:
+        return RunMetrics(0, n, 0.0, None, 0, np.zeros(0), np.zeros(0))
+    return acc.results()[0]

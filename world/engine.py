@@ -169,17 +169,54 @@ class BatchEngine:
         self._genomes = None
 
     def step(self) -> StepResult:
-        """Advance every live environment by one step."""
-        if self._goal_cache is None:
-            self._goal_cache = self.goal_of_robots()
-        goal = self._goal_cache
+        """Advance every live environment by one step (the minds run in this process)."""
         if self.cfg.learner is not None:
             raise ValueError("engines with a learner are driven by world.online")
+        goal = self._goal()
         if self.mode == "kernel":
-            out = self._kernel_step(goal)
-        else:
-            out = self._reference_step(goal)
-        new_pos, new_vel, inside, hit, at_goal, dist_nbrs, lcc = out
+            return self._finish(*self._kernel_step(goal))
+        commands = np.zeros((self.B, self.N, self.D))
+        for e in range(self.B):
+            p = self.perception(e, goal[e])
+            self.minds[e], commands[e], _ = mind_step(self.minds[e], p, None, self.tick, self.cfg)
+        return self.apply(commands, np.ones((self.B, self.N), bool))
+
+    def apply(self, commands: np.ndarray, has_command: np.ndarray,
+              external: np.ndarray | None = None, external_pos: np.ndarray | None = None,
+              external_vel: np.ndarray | None = None) -> StepResult:
+        """Move the bodies by external commands (the world process; reference path).
+
+        commands: ``(B, N, D)`` velocity commands; has_command: ``(B, N)`` False = coast;
+        external: ``(B, N)`` bodies whose pose comes from outside (hardware) with
+        ``external_pos``/``external_vel`` ``(B, N, D)`` instead of integration.
+        """
+        from world.metrics_core import connectivity_stats
+
+        goal = self._goal()
+        b, n, d = self.B, self.N, self.D
+        new_pos, new_vel = np.empty((b, n, d)), np.empty((b, n, d))
+        inside, at_goal = np.empty((b, n), bool), np.empty((b, n), bool)
+        dist_nbrs, lcc = np.empty((b, n), np.int32), np.empty(b, np.int64)
+        for e in range(b):
+            new_pos[e], new_vel[e] = move(self.body, self.pos[e], self.vel[e], commands[e],
+                                          has_command[e], int(self.seeds[e]), np.arange(n),
+                                          self.tick)
+            if external is not None and external[e].any():
+                new_pos[e][external[e]] = external_pos[e][external[e]]
+                new_vel[e][external[e]] = external_vel[e][external[e]]
+            inside[e], at_goal[e] = contacts(self.body, new_pos[e], self.obstacles[e],
+                                             self.radii[e], goal[e])
+            dist_nbrs[e], lcc[e] = connectivity_stats(self.pos[e], self.active[e], 1.5 * self.sc.R)
+        hit = inside & ~self.inside
+        return self._finish(new_pos, new_vel, inside, hit, at_goal, dist_nbrs, lcc)
+
+    def _goal(self) -> np.ndarray:
+        if self._goal_cache is None:
+            self._goal_cache = self.goal_of_robots()
+        return self._goal_cache
+
+    def _finish(self, new_pos, new_vel, inside, hit, at_goal, dist_nbrs, lcc) -> StepResult:
+        """Commit one step's results, apply the stage rules, report."""
         if self.done.any():
             live = ~self.done
             new_pos[~live] = self.pos[~live]
@@ -244,22 +281,3 @@ class BatchEngine:
             tick=self.tick, hit=self.hit[e], damaged=self.damaged[e], at_goal=self.at_goal[e],
             stage=self.stage[e], active=self.active[e],
         )
-
-    def _reference_step(self, goal):
-        from world.metrics_core import connectivity_stats
-
-        b, n, d = self.B, self.N, self.D
-        out = [np.empty((b, n, d)), np.empty((b, n, d)), np.empty((b, n), bool),
-               np.empty((b, n), bool), np.empty((b, n), bool), np.empty((b, n), np.int32),
-               np.empty(b, np.int64)]
-        for e in range(b):
-            p = self.perception(e, goal[e])
-            self.minds[e], command, _ = mind_step(self.minds[e], p, None, self.tick, self.cfg)
-            new_pos, new_vel = move(self.body, self.pos[e], self.vel[e], command,
-                                    np.ones(n, bool), int(self.seeds[e]), np.arange(n), self.tick)
-            inside, at_goal = contacts(self.body, new_pos, self.obstacles[e], self.radii[e], goal[e])
-            dist_nbrs, lcc = connectivity_stats(self.pos[e], self.active[e], 1.5 * self.sc.R)
-            out[0][e], out[1][e], out[2][e] = new_pos, new_vel, inside
-            out[3][e] = inside & ~self.inside[e]
-            out[4][e], out[5][e], out[6][e] = at_goal, dist_nbrs, lcc
-        return tuple(out)

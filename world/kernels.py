@@ -525,3 +525,36 @@ def obstacle_grids(obs: np.ndarray, rad: np.ndarray, cell: float, occlusion_reac
         cells[e, : len(s)] = s
         cells[e, len(s):] = s[-1]
     return cells, items, np.array(metas, dtype=np.float64)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def visibility(pos, obs, rad, ocells, oitems, ometa, rng, occlusion):
+    """Who perceives whom in one environment: ``(N, N)`` bool, as ``world.medium``.
+
+    pos ``(N, D)``; obs ``(M, D)``; rad ``(M,)``; the static grid of
+    :func:`obstacle_grids` for this environment (``ocells (C+1,)``, ``oitems (M,)``,
+    ``ometa (6,)``). Pairs are tested once (i < j) and mirrored.
+    """
+    n, dim = pos.shape
+    vis = np.zeros((n, n), np.bool_)
+    pre2 = rng * rng * _PREFILTER
+    ox0 = ometa[0]
+    oy0 = ometa[1]
+    ocell = ometa[2]
+    onx = int(ometa[3])
+    ony = int(ometa[4])
+    oscan = int(ometa[5])
+    for i in range(n):
+        for j in range(i + 1, n):
+            r2 = 0.0
+            for k in range(dim):
+                e = pos[j, k] - pos[i, k]
+                r2 = e * e if k == 0 else r2 + e * e
+            if r2 > pre2 or not (math.sqrt(r2) <= rng):
+                continue
+            if occlusion and _blocked(pos, i, j, obs, rad, ocells, oitems, ox0, oy0, ocell,
+                                      onx, ony, oscan, dim):
+                continue
+            vis[i, j] = True
+            vis[j, i] = True
+    return vis

@@ -121,3 +121,26 @@ def deliveries(visible: np.ndarray, sender: np.ndarray, receiver: np.ndarray) ->
     s = np.where(ok, sender, 0)
     r = np.where(ok, receiver, 0)
     return ok & visible[b, r, s]
+
+
+def route(outboxes: dict[int, list[dict]], visible: np.ndarray) -> dict[int, list[dict]]:
+    """Deliver radio messages through the medium: ``{receiver: [messages]}``.
+
+    outboxes: ``{sender: [message maps with "to" (-1 = broadcast)]}``; visible:
+    ``(N, N)`` bool at the radio range (``visible[receiver, sender]``). The world stamps
+    ``"from"`` (a sender cannot claim another id). Each receiver's inbox is ordered by
+    sender id, then by the sender's outbox order; a message to a robot out of range or
+    out of sight is lost, as on a real radio.
+    """
+    inbox: dict[int, list[dict]] = {}
+    for sender in sorted(outboxes):
+        for msg in outboxes[sender]:
+            to = msg["to"]
+            stamped = dict(msg)
+            stamped["from"] = sender
+            if to < 0:
+                for receiver in np.nonzero(visible[:, sender])[0].tolist():
+                    inbox.setdefault(receiver, []).append(stamped)
+            elif to < visible.shape[0] and visible[to, sender]:
+                inbox.setdefault(to, []).append(stamped)
+    return inbox

@@ -6,8 +6,6 @@ import argparse
 import json
 import sys
 
-from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 
 def positive_int(text: str) -> int:
@@ -64,7 +62,13 @@ def rules_for(sc):
     return params.load(sc.controller_law, sc.controller_rules)
 
 
-def progress_bar(console: Console | None = None, enabled: bool = True) -> Progress:
+def progress_bar(console=None, enabled: bool = True):
+    from rich.console import Console
+    from rich.progress import (
+        BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
     return Progress(
         TextColumn("[bold]{task.description}"),
         BarColumn(),

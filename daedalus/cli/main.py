@@ -14,7 +14,11 @@ import sys
 from daedalus import __version__
 
 COMMANDS = {
+    "run": "daedalus.cli.run",
     "batch": "daedalus.cli.batch",
+    "world": "daedalus.cli.world",
+    "agent": "daedalus.cli.agent",
+    "launch": "daedalus.cli.launch",
     "bench": "daedalus.cli.bench",
     "scenarios": "daedalus.cli.scenarios",
 }

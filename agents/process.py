@@ -1,0 +1,389 @@
+"""One robot as an independent asyncio OS process talking only through Zenoh.
+
+The agent joins the world (a query on the join key: it gets its config, seed and
+rules), declares its liveliness token, then answers every perception with an action:
+the velocity command of ``agents.mind.mind_step`` (N = 1) and the outbox. It holds its
+own rules, worthiness and mutation rate. It never sees another robot's keys.
+
+- The world goes silent (no perception for the join reply's ``silence`` seconds, or its
+  liveliness token disappears): the body stops and the agent waits, asking to join
+  again from time to time (a restarted world takes it back).
+- ``ended``/``aborted`` status, SIGINT or SIGTERM: the body stops, the session closes,
+  the process exits 0 (clean). A refused join exits 1.
+- ``--noop``: answer with a zero command and no mind (the transport floor benchmark).
+- ``--checkpoint FILE``: the agent's own state (rules, worthiness, mutation rate) is
+  written atomically every 50 ticks and on exit, and offered to the world on rejoin.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import os
+import signal
+import time
+from pathlib import Path
+
+import msgpack
+import numpy as np
+
+from agents.body import Body, SimBody
+from agents.mind import MindConfig, MindState, initial_state, mind_step
+from agents.perception import Perception
+from world.protocol import keys
+from world.protocol.messages import (
+    FLAG_ACTIVE, FLAG_AT_GOAL, FLAG_DAMAGED, FLAG_HIT, ActionMsg, CommandMsg, JoinReply,
+    JoinRequest, PerceptionMsg, PoseMsg, ProtocolError, StatusMsg,
+)
+from world.protocol.transport import bridge, liveliness_bridge, zenoh_config
+
+log = logging.getLogger("daedalus.agent")
+CHECKPOINT_EVERY = 50
+
+
+def perception_of(m: PerceptionMsg) -> Perception:
+    """The mind's view (N = 1) of a decoded perception message."""
+    dim = m.vel.size
+    return Perception(
+        velocity=m.vel.reshape(1, dim),
+        goal=m.goal.reshape(1, dim),
+        robot_rel=m.robot_rel.reshape(1, -1, dim),
+        robot_id=m.robot_id.reshape(1, -1),
+        robot_spin=m.robot_spin.astype(np.int8).reshape(1, -1),
+        obstacle_rel=m.obstacle_rel.reshape(1, -1, dim),
+        obstacle_radius=m.obstacle_radius.reshape(1, -1),
+        hit=np.array([bool(m.flags & FLAG_HIT)]),
+        damaged=np.array([bool(m.flags & FLAG_DAMAGED)]),
+        at_goal=np.array([bool(m.flags & FLAG_AT_GOAL)]),
+        stage=np.array([m.stage], np.int64),
+        active=np.array([bool(m.flags & FLAG_ACTIVE)]),
+    )
+
+
+def mind_config_of(mind: dict) -> MindConfig:
+    """MindConfig from the join reply's ``mind`` map (validated)."""
+    try:
+        learner = mind.get("learner")
+        if learner is not None:
+            from agents.learner import LearnerConfig
+
+            learner = LearnerConfig.from_dict(learner)
+        return MindConfig(
+            law=int(mind["law"]), desired=float(mind["desired"]),
+            formation=int(mind["formation"]), vmax=float(mind["vmax"]), dt=float(mind["dt"]),
+            mass=float(mind["mass"]), obstacle_margin=float(mind["obstacle_margin"]),
+            safety_zone=bool(mind["safety_zone"]), learner=learner,
+        )
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ProtocolError(f"bad mind config ({exc})") from None
+
+
+def mind_config_map(cfg: MindConfig) -> dict:
+    """The inverse of :func:`mind_config_of` (the world sends this)."""
+    return {
+        "law": cfg.law, "desired": cfg.desired, "formation": cfg.formation, "vmax": cfg.vmax,
+        "dt": cfg.dt, "mass": cfg.mass, "obstacle_margin": cfg.obstacle_margin,
+        "safety_zone": cfg.safety_zone,
+        "learner": None if cfg.learner is None else cfg.learner.to_dict(),
+    }
+
+
+class Agent:
+    """Robot ``agent_id`` of run ``run``, connected to the router at ``connect``."""
+
+    def __init__(self, run: str, agent_id: int, connect: str, *, body: Body | None = None,
+                 noop: bool = False, checkpoint: str | None = None,
+                 zenoh_kwargs: dict | None = None, join_timeout: float = 60.0,
+                 parent_pid: int | None = None):
+        self.run = keys.check_run(run)
+        self.id = agent_id
+        self.connect = connect
+        self.body = body or SimBody()
+        self.noop = noop
+        self.checkpoint = Path(checkpoint) if checkpoint else None
+        self.zenoh_kwargs = zenoh_kwargs or {}
+        self.join_timeout = join_timeout
+        self.cfg: MindConfig | None = None
+        self.state: MindState | None = None
+        self.dim = 2
+        self.silence = 3.0
+        self.invalid: dict[str, int] = {}
+        self.ticks = 0
+        self.exit_reason = ""
+        self.parent_pid = parent_pid
+
+    # ------------------------------------------------------------------ run
+    def run_sync(self) -> int:
+        return asyncio.run(self.run_async())
+
+    async def run_async(self) -> int:
+        import zenoh
+
+        loop = asyncio.get_running_loop()
+        stop = asyncio.Event()
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            try:
+                loop.add_signal_handler(sig, stop.set)
+            except (NotImplementedError, RuntimeError, ValueError):  # not the main thread
+                pass
+        if self.parent_pid:
+            asyncio.ensure_future(self._watch_parent(stop))
+        cfg = zenoh_config("client", connect=[self.connect], **self.zenoh_kwargs)
+        try:
+            session = await loop.run_in_executor(None, zenoh.open, cfg)
+        except Exception as exc:  # zenoh raises ZError for unreachable routers
+            log.error("agent %d: cannot open Zenoh session to %s: %s", self.id, self.connect, exc)
+            return 1
+        try:
+            return await self._serve(session, loop, stop)
+        finally:
+            self.body.stop()
+            self._write_checkpoint()
+            await loop.run_in_executor(None, session.close)
+
+    async def _watch_parent(self, stop: asyncio.Event) -> None:
+        """Stop when the launcher that started us is gone (nothing is left running)."""
+        while not stop.is_set():
+            if os.getppid() != self.parent_pid:
+                log.warning("agent %d: launcher %d is gone; stopping", self.id, self.parent_pid)
+                self.exit_reason = "launcher gone"
+                stop.set()
+                return
+            await asyncio.sleep(0.5)
+
+    async def _serve(self, session, loop, stop: asyncio.Event) -> int:
+        """Declare everything, join, then react to messages until told to stop.
+
+        Zenoh callbacks hand each payload to the loop (``bridge``); the handlers run on
+        the loop thread and answer at once, so a tick costs one loop wake-up.
+        """
+        import zenoh
+
+        self._stop = stop
+        self._code = 0
+        self._last_seen = time.monotonic()
+        self._world_gone = False
+        pub = session.declare_publisher(keys.action(self.run, self.id),
+                                        congestion_control=zenoh.CongestionControl.BLOCK)
+        pose_pub = session.declare_publisher(keys.pose(self.run, self.id),
+                                             congestion_control=zenoh.CongestionControl.BLOCK)
+        self._pub, self._pose_pub = pub, pose_pub
+        token = session.liveliness().declare_token(keys.alive(self.run, "agent", self.id))
+        subs = [
+            session.declare_subscriber(keys.perception(self.run, self.id),
+                                       bridge(loop, lambda k, d: self._on_perception(d))),
+            session.declare_subscriber(keys.status(self.run),
+                                       bridge(loop, lambda k, d: self._on_status(d))),
+            session.declare_subscriber(keys.all_commands(self.run),
+                                       bridge(loop, lambda k, d: self._on_command(d))),
+            session.liveliness().declare_subscriber(
+                keys.alive(self.run, "world", 0),
+                liveliness_bridge(loop, lambda k, alive: self._on_world(alive))),
+        ]
+        stopper = asyncio.ensure_future(stop.wait())
+        try:
+            code = await self._join(session, loop, stopper, deadline=time.monotonic() + self.join_timeout)
+            if code is not None:
+                return code
+            self._last_seen = time.monotonic()
+            while not stop.is_set():
+                await asyncio.wait({stopper}, timeout=max(self.silence / 4, 0.05))
+                if stop.is_set():
+                    break
+                if time.monotonic() - self._last_seen >= self.silence or self._world_gone:
+                    self.body.stop()
+                    log.warning("agent %d: world silent for %.1f s; body stopped, rejoining",
+                                self.id, time.monotonic() - self._last_seen)
+                    self._world_gone = False
+                    code = await self._join(session, loop, stopper, deadline=None)
+                    if code is not None:
+                        return code
+                    self._last_seen = time.monotonic()
+            if not self.exit_reason:
+                self.exit_reason = "signal"
+            return self._code
+        finally:
+            stopper.cancel()
+            for s in subs:
+                s.undeclare()
+            pub.undeclare()
+            pose_pub.undeclare()
+            token.undeclare()
+
+    def _finish(self, code: int, reason: str) -> None:
+        self.body.stop()
+        self._code = code
+        self.exit_reason = reason
+        self._stop.set()
+
+    def _on_world(self, alive: bool) -> None:
+        if not alive and self.state is not None:
+            self.body.stop()
+            self._world_gone = True
+            log.warning("agent %d: the world left; body stopped", self.id)
+
+    # ------------------------------------------------------------------ join
+    async def _join(self, session, loop, stopper, deadline: float | None) -> int | None:
+        """Ask to join until accepted; None when joined, else an exit code."""
+        req = JoinRequest(self.run, self.id, self.body.kind, os.getpid(), self._checkpoint_state())
+        payload = req.encode()
+        while not stopper.done():
+            replies = await loop.run_in_executor(None, self._query_join, session, payload)
+            for data in replies:
+                try:
+                    reply = JoinReply.decode(data)
+                except ProtocolError as exc:
+                    self._count(f"join reply: {exc}")
+                    log.warning("agent %d: ignoring an invalid join reply (%s)", self.id, exc)
+                    continue
+                if not reply.accepted:
+                    log.error("agent %d: join refused: %s", self.id, reply.reason)
+                    self.exit_reason = f"refused: {reply.reason}"
+                    return 1
+                self._adopt(reply)
+                log.info("agent %d: joined run %s at tick %d", self.id, self.run, reply.tick)
+                return None
+            if deadline is not None and time.monotonic() > deadline:
+                log.error("agent %d: no world answered on %s", self.id, self.connect)
+                self.exit_reason = "no world"
+                return 1
+            await asyncio.wait({stopper}, timeout=0.5)
+        self.exit_reason = "signal"
+        return 0
+
+    def _query_join(self, session, payload: bytes) -> list[bytes]:
+        import zenoh
+
+        # No consolidation: a consolidating get holds replies until the query's final
+        # message, and drops them if that is late; the first answer is all we need.
+        replies = session.get(keys.join(self.run), payload=payload, timeout=2.0,
+                              consolidation=zenoh.ConsolidationMode.NONE)
+        for reply in replies:
+            if reply.ok is not None:
+                return [reply.ok.payload.to_bytes()]
+        return []
+
+    def _adopt(self, reply: JoinReply) -> None:
+        self.cfg = mind_config_of(reply.mind)
+        self.dim = reply.dim
+        self.silence = reply.silence_timeout
+        kept = self.state if self.state is not None and self.state.rules.size == reply.rules.size else None
+        if kept is not None and self.cfg.learner is not None:
+            return  # a rejoin after silence: the mind keeps what it learned
+        self.state = initial_state(np.array([self.id]), reply.seed, reply.rules[None, :],
+                                   np.array([reply.spin], np.int8), reply.mutation_rate,
+                                   reply.worthiness)
+        self.state.rules_version[:] = reply.rules_version
+        if self.cfg.learner is not None:
+            from agents.learner import init_learner
+
+            self.state = init_learner(self.state, self.cfg)
+
+    # ------------------------------------------------------------------ tick
+    def _on_perception(self, data: bytes) -> None:
+        if self.state is None or self._stop.is_set():
+            return
+        try:
+            m = PerceptionMsg.decode(data, self.run, self.id)
+        except ProtocolError as exc:
+            self._count(str(exc))
+            return
+        self._last_seen = time.monotonic()
+        pub, pose_pub = self._pub, self._pose_pub
+        if self.noop:
+            pub.put(ActionMsg(self.run, m.tick, self.id, np.zeros(m.vel.size)).encode())
+            return
+        if m.paused:
+            self.body.stop()
+            return
+        p = self.body.sense(perception_of(m))
+        self.state, command, outbox = mind_step(self.state, p, _inbox_of(m), m.tick, self.cfg)
+        self.body.act(command[0])
+        st = self.state
+        pub.put(ActionMsg(
+            self.run, m.tick, self.id, command[0], outbox=_outbox_list(outbox),
+            worthiness=float(st.worthiness[0]), mutation_rate=float(st.mutation_rate[0]),
+            rules_version=int(st.rules_version[0]),
+            stuck=bool(st.learner["stuck"][0]) if "stuck" in st.learner else False,
+        ).encode())
+        measured = self.body.pose()
+        if measured is not None:
+            pose_pub.put(PoseMsg(self.run, m.tick, self.id, measured[0], measured[1]).encode())
+        self.ticks += 1
+        if self.ticks % CHECKPOINT_EVERY == 0:
+            self._write_checkpoint(m.tick)
+
+    def _on_status(self, data: bytes) -> None:
+        try:
+            s = StatusMsg.decode(data)
+        except ProtocolError as exc:
+            self._count(f"status: {exc}")
+            return
+        if s.run != self.run:
+            return
+        self._last_seen = time.monotonic()
+        if s.state in ("ended", "aborted") and self.state is not None:
+            log.info("agent %d: run %s at tick %d", self.id, s.state, s.tick)
+            self._finish(0, s.state)
+        elif s.state == "paused":
+            self.body.stop()
+
+    def _on_command(self, data: bytes) -> None:
+        try:
+            c = CommandMsg.decode(data)
+        except ProtocolError as exc:
+            self._count(f"command: {exc}")
+            return
+        if c.run != self.run:
+            return
+        if c.verb in ("abort", "stop", "pause"):
+            self.body.stop()
+            log.warning("agent %d: operator %s: %s (body stopped)", self.id, c.operator, c.verb)
+        if c.verb == "abort":
+            self._finish(0, "aborted")
+
+    def _count(self, reason: str) -> None:
+        self.invalid[reason] = self.invalid.get(reason, 0) + 1
+
+    # ------------------------------------------------------------------ checkpoint
+    def _checkpoint_state(self) -> dict | None:
+        if self.checkpoint is None or not self.checkpoint.is_file():
+            return None
+        try:
+            raw = msgpack.unpackb(self.checkpoint.read_bytes(), raw=False)
+            return {"rules": np.frombuffer(raw["rules"], "<f8").copy(),
+                    "worthiness": float(raw["worthiness"]),
+                    "mutation_rate": float(raw["mutation_rate"]),
+                    "rules_version": int(raw["rules_version"]), "tick": int(raw["tick"])}
+        except (OSError, ValueError, KeyError, TypeError, msgpack.UnpackException) as exc:
+            log.warning("agent %d: ignoring unreadable checkpoint %s (%s)", self.id, self.checkpoint, exc)
+            return None
+
+    def _write_checkpoint(self, tick: int = 0) -> None:
+        if self.checkpoint is None or self.state is None:
+            return
+        st = self.state
+        data = msgpack.packb({
+            "v": 1, "id": self.id, "run": self.run, "tick": tick,
+            "rules": st.rules[0].astype("<f8").tobytes(), "worthiness": float(st.worthiness[0]),
+            "mutation_rate": float(st.mutation_rate[0]), "rules_version": int(st.rules_version[0]),
+        }, use_bin_type=True)
+        tmp = self.checkpoint.with_suffix(".tmp")
+        try:
+            self.checkpoint.parent.mkdir(parents=True, exist_ok=True)
+            tmp.write_bytes(data)
+            os.replace(tmp, self.checkpoint)
+        except OSError as exc:
+            log.warning("agent %d: cannot write checkpoint %s (%s)", self.id, self.checkpoint, exc)
+
+
+def _inbox_of(m: PerceptionMsg):
+    return m.inbox or None
+
+
+def _outbox_list(outbox) -> list:
+    if outbox is None:
+        return []
+    from agents.learner import outbox_to_messages
+
+    return outbox_to_messages(outbox)

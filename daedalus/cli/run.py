@@ -1,0 +1,135 @@
+"""``daedalus run``: the main job. A world with its router on loopback, one OS process
+per robot, the online corridor by default, live progress, a run directory with the
+record and a summary."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import sys
+import time
+
+from daedalus.cli.common import positive_int, print_json
+from daedalus.cli.worldopts import add_world_options, make_run_dir, scenario_of, summary_of, world_options
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("run", help="the main job: world + N agent processes on this machine")
+    add_world_options(p, default_scenario="corridor")
+    p.add_argument("--agents", type=positive_int, default=None,
+                   help="agent processes = robots (default: the scenario's, 60 in the corridor)")
+    p.add_argument("--no-dashboard", action="store_true", help="plain log lines instead")
+    p.add_argument("--json", action="store_true", help="print the final metrics as JSON")
+    p.set_defaults(func=main)
+
+
+def main(args) -> int:
+    from world.protocol.transport import free_port
+
+    sc = scenario_of(args, args.agents)
+    run_dir = make_run_dir(args, sc)
+    listen = f"tcp/127.0.0.1:{free_port()}"
+    opts = world_options(args, sc, listen=listen, expected=sc.robots_count, run_dir=run_dir)
+    (run_dir / "config.json").write_text(json.dumps({
+        "scenario": sc.to_dict(), "seed": args.seed, "run": opts.run, "listen": listen,
+        "agents": sc.robots_count, "deadline": opts.deadline, "rate": opts.rate}, indent=2))
+    summary = asyncio.run(_run(opts, args, run_dir))
+    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    if args.json:
+        print_json(summary)
+    else:
+        _print_summary(summary)
+    return 0 if summary["state"] in ("ended",) else 1
+
+
+async def _run(opts, args, run_dir) -> dict:
+    from daedalus.launcher import Launcher
+    from world.process import World
+
+    world = World(opts)
+    show = _Progress(world, dashboard=not args.no_dashboard and sys.stderr.isatty())
+    task = asyncio.ensure_future(world.run_async(progress=show.update))
+    ready = asyncio.ensure_future(world.ready.wait())
+    await asyncio.wait({task, ready}, return_when=asyncio.FIRST_COMPLETED)
+    if task.done():
+        task.result()  # the world failed to start: raise its error
+    la = Launcher(list(range(opts.scenario.robots_count)), opts.listen, world.run,
+                  log_dir=run_dir / "agents")
+    await la.start()
+    show.start()
+    try:
+        stats = await task
+    finally:
+        show.stop()
+        if not await la.wait(10.0):
+            await la.stop()
+    wall = stats.finished - stats.started if stats.started else 0.0
+    return summary_of(run_dir, stats, {"wall_seconds": round(wall, 2),
+                                       "agents": opts.scenario.robots_count})
+
+
+class _Progress:
+    """Live rich progress (tick rate, live agents, % at goal) or plain log lines."""
+
+    def __init__(self, world, dashboard: bool):
+        self.world = world
+        self.dashboard = dashboard
+        self.live = None
+        self.last = 0.0
+
+    def start(self) -> None:
+        if self.dashboard:
+            from rich.live import Live
+
+            self.live = Live(self._render(), refresh_per_second=4, transient=False)
+            self.live.start()
+
+    def stop(self) -> None:
+        if self.live is not None:
+            self.live.update(self._render())
+            self.live.stop()
+
+    def update(self, world) -> None:
+        now = time.monotonic()
+        if now - self.last < (0.25 if self.dashboard else 2.0):
+            return
+        self.last = now
+        if self.live is not None:
+            self.live.update(self._render())
+        elif not self.dashboard:
+            print(self._line(), file=sys.stderr, flush=True)
+
+    def _numbers(self):
+        w = self.world
+        eng = w.engine
+        act = eng.active[0]
+        at_goal = 100.0 * (eng.at_goal[0] & act).sum() / max(act.sum(), 1)
+        stage = int(eng.stage[0][act].max()) + 1 if act.any() else eng.sc.world_stages
+        return w.stats, int(w.joined.sum()), eng.N, at_goal, stage, int(act.sum())
+
+    def _line(self) -> str:
+        s, live, n, at_goal, stage, active = self._numbers()
+        return (f"tick {s.ticks:6d} | {s.tick_rate:6.1f} ticks/s | agents {live}/{n} | "
+                f"stage {stage} | active {active} | at goal {at_goal:5.1f}% | "
+                f"invalid {s.invalid_total}")
+
+    def _render(self):
+        from rich.panel import Panel
+        from rich.table import Table
+
+        s, live, n, at_goal, stage, active = self._numbers()
+        t = Table.grid(padding=(0, 2))
+        t.add_row("tick", f"{s.ticks}", "tick rate", f"{s.tick_rate:.1f}/s")
+        t.add_row("agents", f"{live}/{n} live", "deaths/rejoins", f"{s.deaths}/{s.rejoins}")
+        t.add_row("stage", f"{stage} of {self.world.engine.sc.world_stages}", "active robots", f"{active}")
+        t.add_row("at goal", f"{at_goal:.1f}%", "invalid messages", f"{s.invalid_total}")
+        return Panel(t, title=f"daedalus run {self.world.run} [{s.state}]")
+
+
+def _print_summary(s: dict) -> None:
+    print(f"run ended ({s['state']}) after {s['ticks']} ticks; record and summary in {s['run_dir']}")
+    print(f"  survivors per goal: {s['survivors']}  (damaged on arrival: {s['damaged_survivors']})")
+    print(f"  collisions {s['collisions']}, connectivity {s['connectivity']}, "
+          f"reachability {s['reachability']:.1f}%, time to goal {s['time_to_goal']}")
+    print(f"  agents alive {s['agents_alive']}, invalid messages {s['invalid_messages']}, "
+          f"{s.get('mean_ticks_per_s')} ticks/s")

@@ -1,0 +1,136 @@
+"""Start one OS process per agent on this machine and keep track of them.
+
+Agents are started with ``subprocess`` (never ``fork``: a Zenoh session opened after a
+fork in a process that holds one hangs). Each agent watches its parent and stops if
+the launcher disappears, so a killed launcher leaves nothing running; a normal stop
+sends SIGTERM, waits, then SIGKILLs stragglers.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import os
+import signal
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from world.protocol.transport import AGENT_ENV
+
+
+def parse_ids(text: str) -> list[int]:
+    """``"0-59,70,80-82"`` -> sorted unique ids; raises ValueError on bad input."""
+    ids: set[int] = set()
+    for part in text.split(","):
+        part = part.strip()
+        if not part:
+            continue
+        lo, sep, hi = part.partition("-")
+        try:
+            a = int(lo)
+            b = int(hi) if sep else a
+        except ValueError:
+            raise ValueError(f"agent ids {text!r}: expected e.g. 0-59,70") from None
+        if a < 0 or b < a:
+            raise ValueError(f"agent ids {text!r}: bad range {part!r}")
+        if b - a > 100_000:
+            raise ValueError(f"agent ids {text!r}: range too large")
+        ids.update(range(a, b + 1))
+    if not ids:
+        raise ValueError("no agent ids given")
+    return sorted(ids)
+
+
+@dataclass
+class AgentProc:
+    id: int
+    proc: asyncio.subprocess.Process
+    started: float
+    returncode: int | None = None
+
+
+@dataclass
+class Launcher:
+    """Agents ``ids`` of run ``run`` connecting to ``connect``.
+
+    extra: more ``daedalus agent`` arguments; log_dir: one log file per agent (else
+    their output is discarded); on_exit(id, code) is called as each one exits.
+    """
+
+    ids: list[int]
+    connect: str
+    run: str
+    extra: list[str] = field(default_factory=list)
+    log_dir: Path | None = None
+    on_exit: Callable[[int, int], None] | None = None
+    per_agent_extra: Callable[[int], list[str]] | None = None
+    nice: int = 0
+    procs: dict[int, AgentProc] = field(default_factory=dict)
+
+    def command(self, k: int) -> list[str]:
+        cmd = [sys.executable, "-m", "daedalus", "agent", "--id", str(k), "--connect",
+               self.connect, "--run", self.run, "--parent-pid", str(os.getpid()),
+               "--nice", str(self.nice), *self.extra]
+        if self.per_agent_extra is not None:
+            cmd += self.per_agent_extra(k)
+        return cmd
+
+    async def start(self) -> None:
+        for k in self.ids:
+            await self.start_one(k)
+
+    async def start_one(self, k: int) -> AgentProc:
+        out = asyncio.subprocess.DEVNULL
+        if self.log_dir is not None:
+            self.log_dir.mkdir(parents=True, exist_ok=True)
+            out = open(self.log_dir / f"agent-{k}.log", "ab")
+        env = {**AGENT_ENV, **os.environ, "PYTHONUNBUFFERED": "1"}
+        env.pop("PYTHONDONTWRITEBYTECODE", None)  # let a hundred starts share cached bytecode
+        proc = await asyncio.create_subprocess_exec(
+            *self.command(k), stdin=asyncio.subprocess.DEVNULL, stdout=out, stderr=out, env=env)
+        if out is not asyncio.subprocess.DEVNULL:
+            out.close()
+        ap = AgentProc(k, proc, time.monotonic())
+        self.procs[k] = ap
+        asyncio.ensure_future(self._watch(ap))
+        return ap
+
+    async def _watch(self, ap: AgentProc) -> None:
+        code = await ap.proc.wait()
+        ap.returncode = code
+        if self.on_exit is not None:
+            self.on_exit(ap.id, code)
+
+    def running(self) -> list[int]:
+        return [k for k, ap in self.procs.items() if ap.returncode is None]
+
+    async def wait(self, timeout: float | None = None) -> bool:
+        """Wait for every agent to exit; False on timeout."""
+        waits = [ap.proc.wait() for ap in self.procs.values() if ap.returncode is None]
+        if not waits:
+            return True
+        try:
+            await asyncio.wait_for(asyncio.gather(*waits), timeout)
+            return True
+        except asyncio.TimeoutError:
+            return False
+
+    def kill(self, k: int, sig: int = signal.SIGKILL) -> None:
+        ap = self.procs.get(k)
+        if ap is not None and ap.returncode is None:
+            try:
+                ap.proc.send_signal(sig)
+            except ProcessLookupError:
+                pass
+
+    async def stop(self, grace: float = 5.0) -> None:
+        """SIGTERM everyone, wait ``grace`` seconds, SIGKILL the rest, reap all."""
+        for k in self.running():
+            self.kill(k, signal.SIGTERM)
+        if not await self.wait(grace):
+            for k in self.running():
+                self.kill(k, signal.SIGKILL)
+            await self.wait(5.0)
+        await asyncio.sleep(0)  # let the exit watchers run

@@ -1,0 +1,96 @@
+"""Real processes on loopback for the integration tests: a world, agents, waits with
+timeouts (never bare sleeps), and cleanup that leaves nothing running."""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from world.protocol.transport import AGENT_ENV, free_port
+from world.record import RecordError, read
+
+
+def wait_until(predicate, timeout: float, what: str, poll: float = 0.05):
+    """Poll ``predicate`` until it returns a truthy value; fail after ``timeout`` s."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(poll)  # polling interval of a bounded wait, not synchronization
+    raise TimeoutError(f"timed out after {timeout:.0f} s waiting for {what}")
+
+
+def port_open(port: int) -> bool:
+    with socket.socket() as s:
+        s.settimeout(0.2)
+        return s.connect_ex(("127.0.0.1", port)) == 0
+
+
+class Cluster:
+    """A world process and agent processes for one test."""
+
+    def __init__(self, tmp: Path, *, robots: int, scenario: str = "corridor", seed: int = 3,
+                 max_ticks: int = 200, extra_world: list[str] | None = None):
+        self.port = free_port()
+        self.endpoint = f"tcp/127.0.0.1:{self.port}"
+        self.run_dir = tmp / "run"
+        self.run = "t"
+        self.robots = robots
+        self.procs: dict[int, subprocess.Popen] = {}
+        self.logs = tmp / "logs"
+        self.logs.mkdir(exist_ok=True)
+        self.env = {**AGENT_ENV, **os.environ}
+        cmd = [sys.executable, "-m", "daedalus", "world", "--scenario", scenario,
+               "--robots", str(robots), "--seed", str(seed), "--run", self.run,
+               "--listen", self.endpoint, "--run-dir", str(self.run_dir), "--max-ticks",
+               str(max_ticks), "--json", "--log-level", "WARNING", *(extra_world or [])]
+        self.world = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=open(self.logs / "world.log", "wb"),
+                                      env=self.env)
+        wait_until(lambda: port_open(self.port) or self.world.poll() is not None, 60, "the router")
+        assert self.world.poll() is None, (self.logs / "world.log").read_text()
+
+    def start_agent(self, k: int, *extra: str) -> subprocess.Popen:
+        cmd = [sys.executable, "-m", "daedalus", "agent", "--id", str(k), "--connect",
+               self.endpoint, "--run", self.run, "--log-level", "INFO", *extra]
+        p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL,
+                             stderr=open(self.logs / f"agent-{k}.log", "ab"), env=self.env)
+        self.procs[k] = p
+        return p
+
+    def start_agents(self, ids) -> None:
+        for k in ids:
+            self.start_agent(k)
+
+    def record(self):
+        try:
+            return read(self.run_dir)
+        except (RecordError, OSError):
+            return None
+
+    def ticks(self) -> int:
+        rec = self.record()
+        return len(rec.ticks) if rec is not None else 0
+
+    def wait_world(self, timeout: float) -> dict:
+        import json
+
+        out, _ = self.world.communicate(timeout=timeout)
+        assert self.world.returncode == 0, (self.logs / "world.log").read_text()[-3000:]
+        return json.loads(out)
+
+    def close(self) -> None:
+        for p in [*self.procs.values(), self.world]:
+            if p.poll() is None:
+                p.send_signal(signal.SIGTERM)
+        for p in [*self.procs.values(), self.world]:
+            try:
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait(timeout=10)

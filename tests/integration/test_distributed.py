@@ -1,0 +1,118 @@
+"""Integration over real Zenoh on loopback with real agent processes."""
+
+from __future__ import annotations
+
+import signal
+import time
+
+import numpy as np
+import pytest
+
+from agents import params
+from observer.batch import env_seeds
+from tests.integration.harness import Cluster, wait_until
+from world import scenario
+from world.engine import BatchEngine
+
+pytestmark = pytest.mark.integration
+
+
+@pytest.fixture
+def cluster_factory(tmp_path):
+    made = []
+
+    def make(**kw):
+        c = Cluster(tmp_path, **kw)
+        made.append(c)
+        return c
+
+    yield make
+    for c in made:
+        c.close()
+
+
+def test_distributed_run_equals_the_batch_engine(cluster_factory):
+    """20 agent processes, 220 ticks: every pose equal to the batch engine's, exactly."""
+    ticks, robots, seed = 220, 20, 3
+    c = cluster_factory(robots=robots, seed=seed, max_ticks=ticks)
+    c.start_agents(range(robots))
+    summary = c.wait_world(timeout=240)
+    assert summary["world_ticks"] == ticks and summary["coasted"] == 0
+    assert summary["invalid_messages"] == 0
+    rec = c.record()
+    assert rec.end is not None and not rec.torn
+    got = rec.positions()
+    sc = scenario.load("corridor", robots_count=robots)
+    eng = BatchEngine(sc, env_seeds(seed, 1), params.load("lj"), mode="kernel")
+    assert np.array_equal(eng.obstacles[0], np.frombuffer(rec.header["obstacles"]).reshape(-1, 2))
+    for t in range(ticks):
+        eng.step()
+        assert np.array_equal(eng.pos[0], got[t]), f"pose differs at tick {t + 1}"
+    # the metrics of the run equal the batch metrics of the same steps
+    from observer.metrics import Accumulator, from_record
+
+    eng2 = BatchEngine(sc, env_seeds(seed, 1), params.load("lj"))
+    acc = Accumulator(1, robots)
+    for _ in range(ticks):
+        res = eng2.step()
+        acc.update(res.tick, res.lcc, res.at_goal, res.inside, np.array([True]), res.closed)
+    batch, live = acc.results()[0], from_record(rec)
+    assert batch.summary() == live.summary()
+
+
+def test_agents_exit_when_the_run_ends_and_nothing_is_left(cluster_factory):
+    c = cluster_factory(robots=4, max_ticks=30)
+    c.start_agents(range(4))
+    c.wait_world(timeout=120)
+    for p in c.procs.values():
+        assert p.wait(timeout=30) == 0
+
+
+def test_agent_exits_cleanly_on_sigterm(cluster_factory):
+    c = cluster_factory(robots=2, max_ticks=100000)
+    a = c.start_agent(0)
+    c.start_agent(1)
+    wait_until(lambda: c.ticks() > 5, 60, "ticks")
+    a.send_signal(signal.SIGTERM)
+    assert a.wait(timeout=15) == 0
+
+
+def test_a_refused_id_exits_1(cluster_factory):
+    c = cluster_factory(robots=2, max_ticks=100000)
+    c.start_agent(0)
+    c.start_agent(1)
+    wait_until(lambda: c.ticks() > 2, 60, "ticks")
+    intruder = c.start_agent(1)
+    assert intruder.wait(timeout=30) == 1
+    assert "taken" in (c.logs / "agent-1.log").read_text()
+
+
+@pytest.mark.chaos
+def test_sigkill_three_of_twenty_detected_within_a_second_and_one_rejoins(cluster_factory):
+    c = cluster_factory(robots=20, max_ticks=400)
+    c.start_agents(range(20))
+    wait_until(lambda: c.ticks() >= 60, 120, "60 ticks")
+    victims = [3, 11, 17]
+    killed = {}
+    for k in victims:
+        c.procs[k].send_signal(signal.SIGKILL)
+        killed[k] = time.time()
+        c.procs[k].wait(timeout=10)
+    wait_until(lambda: len([e for e in (c.record().events if c.record() else [])
+                            if e["kind"] == "death"]) >= 3, 30, "three deaths")
+    c.start_agent(11)  # a new process takes robot 11 back
+    summary = c.wait_world(timeout=240)
+    rec = c.record()
+    deaths = {e["id"]: e for e in rec.events if e["kind"] == "death"}
+    assert set(deaths) == set(victims)
+    for k in victims:
+        latency = deaths[k]["detected"] - killed[k]
+        assert 0.0 <= latency < 1.0, f"agent {k}: death seen after {latency:.3f} s"
+    rejoins = [e for e in rec.events if e["kind"] == "rejoin"]
+    assert [e["id"] for e in rejoins] == [11]
+    assert summary["world_ticks"] == 400 and rec.end["state"] == "ended"
+    # the dead bodies stayed in the world as inert robots: still recorded every tick
+    assert rec.positions().shape == (400, 20, 2)
+    flags = np.frombuffer(rec.ticks[-1]["flags"], np.uint8)
+    alive = (flags & 32).astype(bool)
+    assert alive[11] and not alive[3] and not alive[17]

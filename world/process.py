@@ -1,0 +1,560 @@
+"""The world process: physics and radio for a distributed run, over Zenoh.
+
+It owns the ground truth (the batch engine with B = 1), admits agents through the join
+queryable, and runs lockstep ticks: publish every joined agent its perception (range
+AND line of sight through ``world.medium``) and its inbox, wait until every live agent
+answered or the per-tick deadline passed, integrate (a missing answer coasts), route
+the outboxes through the medium, record the tick. Robots never see each other's keys.
+
+Real-time mode (``rate``) ticks at a fixed rate whatever the stragglers do. Agent death
+is noticed through liveliness (SIGKILL within milliseconds, a hung process after the
+lease); the body stays as an inert robot others still sense, and a process with that
+id may rejoin and take it back.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import os
+import signal
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from agents.process import mind_config_map
+from daedalus import __version__
+from world import kernels, medium
+from world.engine import BatchEngine
+from world.protocol import keys
+from world.protocol.messages import (
+    FLAG_ACTIVE, FLAG_AT_GOAL, FLAG_DAMAGED, FLAG_HIT, ActionMsg, CommandMsg, JoinReply,
+    JoinRequest, PerceptionMsg, PoseMsg, ProtocolError, StatusMsg, encode_map, f8, i4,
+)
+from world.protocol.transport import Coalescer, bridge, liveliness_bridge, zenoh_config
+from world.record import RecordWriter
+from world.scenario import Scenario
+
+log = logging.getLogger("daedalus.world")
+
+
+@dataclass
+class WorldOptions:
+    """How to run the world. ``rules``: ``(N, G)`` initial rules per robot;
+    ``mutation_rates``: ``(N,)``; ``deadline``: seconds a lockstep tick waits for
+    stragglers; ``rate``: ticks per second in real-time mode (None = lockstep);
+    ``expected``: agents to wait for before tick 0 (``join_timeout`` seconds at most);
+    ``bare``: benchmark floor (no physics, no perception, empty messages)."""
+
+    scenario: Scenario
+    run: str
+    seed: int
+    rules: np.ndarray
+    listen: str | None = None
+    connect: str | None = None
+    expected: int = 0
+    join_timeout: float = 60.0
+    deadline: float = 2.0
+    rate: float | None = None
+    max_ticks: int | None = None
+    run_dir: Path | None = None
+    mutation_rates: np.ndarray | None = None
+    learner: object | None = None
+    bare: bool = False
+    silence_timeout: float = 3.0
+    zenoh_kwargs: dict = field(default_factory=dict)
+
+
+@dataclass
+class WorldStats:
+    """Counters of a run, reported in the summary."""
+
+    ticks: int = 0
+    joins: int = 0
+    rejoins: int = 0
+    deaths: int = 0
+    coasted: int = 0
+    late: int = 0
+    invalid: dict = field(default_factory=dict)
+    state: str = "waiting"
+    started: float = 0.0
+    finished: float = 0.0
+    tick_rate: float = 0.0
+
+    @property
+    def mean_tick_rate(self) -> float:
+        wall = self.finished - self.started
+        return self.ticks / wall if wall > 0 and self.started else 0.0
+
+    @property
+    def invalid_total(self) -> int:
+        return sum(self.invalid.values())
+
+
+class World:
+    def __init__(self, opts: WorldOptions):
+        self.o = opts
+        sc = opts.scenario
+        self.run = keys.check_run(opts.run)
+        self.engine = BatchEngine(sc, [opts.seed], opts.rules[None] if opts.rules.ndim == 2
+                                  else opts.rules, mode="reference", learner=None)
+        self.N, self.D = self.engine.N, self.engine.D
+        self.rules = np.array(opts.rules if opts.rules.ndim == 2
+                              else np.broadcast_to(opts.rules, (self.N, opts.rules.size)))
+        self.mutation_rates = (np.zeros(self.N) if opts.mutation_rates is None
+                               else np.asarray(opts.mutation_rates, np.float64))
+        self.worthiness = np.full(self.N, 1000.0)
+        self.rules_version = np.zeros(self.N, np.int64)
+        self.stuck = np.zeros(self.N, bool)
+        self.alive = np.zeros(self.N, bool)  # liveliness token present
+        self.joined = np.zeros(self.N, bool)  # admitted and answering
+        self.ever_joined = np.zeros(self.N, bool)
+        self.pid = np.zeros(self.N, np.int64)
+        self.external = np.zeros(self.N, bool)  # hardware bodies: pose from reports
+        self.ext_pos = np.zeros((self.N, self.D))
+        self.ext_vel = np.zeros((self.N, self.D))
+        self.stats = WorldStats()
+        self.events: list[dict] = []
+        self.inbox: dict[int, list[dict]] = {}
+        self.exchanges: list = []
+        self._actions: dict[int, ActionMsg] = {}
+        self._pending: set[int] = set()
+        self._answered = asyncio.Event()
+        self._stop = asyncio.Event()
+        self._resume = asyncio.Event()
+        self._resume.set()
+        self._joined_event = asyncio.Event()
+        self.ready = asyncio.Event()  # set once the router listens and keys are declared
+        self.paused = False
+        self.abort_reason = ""
+        self.record: RecordWriter | None = None
+        self._last_status = 0.0
+        self._status_state = "waiting"
+        self.cfg_map = mind_config_map(replace(self.engine.cfg, learner=opts.learner))
+
+    # ------------------------------------------------------------------ lifecycle
+    def request_stop(self, reason: str = "stop") -> None:
+        self.abort_reason = self.abort_reason or reason
+        self._stop.set()
+        self._resume.set()
+        self._answered.set()
+
+    async def run_async(self, progress: Callable[[World], None] | None = None) -> WorldStats:
+        import zenoh
+
+        loop = asyncio.get_running_loop()
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            try:
+                loop.add_signal_handler(sig, self.request_stop, "signal")
+            except (NotImplementedError, RuntimeError, ValueError):
+                pass
+        o = self.o
+        if o.connect:
+            cfg = zenoh_config("client", connect=[o.connect], **o.zenoh_kwargs)
+        else:
+            cfg = zenoh_config("router", listen=[o.listen or "tcp/127.0.0.1:7447"], **o.zenoh_kwargs)
+        session = await loop.run_in_executor(None, zenoh.open, cfg)
+        try:
+            return await self._serve(session, loop, progress)
+        finally:
+            if self.record is not None:
+                self.record.close()
+            await loop.run_in_executor(None, session.close)
+
+    async def _serve(self, session, loop, progress) -> WorldStats:
+        import zenoh
+
+        run = self.run
+        block = zenoh.CongestionControl.BLOCK
+        self.pubs = [session.declare_publisher(keys.perception(run, k), congestion_control=block)
+                     for k in range(self.N)]
+        self.status_pub = session.declare_publisher(keys.status(run), congestion_control=block)
+        self.tele_pub = session.declare_publisher(keys.telemetry(run, "world"),
+                                                  congestion_control=zenoh.CongestionControl.DROP)
+        token = session.liveliness().declare_token(keys.alive(run, "world", 0))
+        decls = [
+            session.declare_subscriber(keys.all_actions(run), Coalescer(loop, self._on_action).callback),
+            session.declare_subscriber(keys.all_poses(run), bridge(loop, self._on_pose)),
+            session.declare_subscriber(keys.all_commands(run), bridge(loop, self._on_command)),
+            session.liveliness().declare_subscriber(keys.alive_role(run, "agent"),
+                                                    liveliness_bridge(loop, self._on_alive),
+                                                    history=True),
+            session.declare_queryable(keys.join(run), self._query_callback(loop)),
+        ]
+        try:
+            self._open_record()
+            self.ready.set()
+            await self._wait_for_agents()
+            if not self._stop.is_set():
+                await self._tick_loop(progress)
+            return self.stats
+        finally:
+            self.stats.finished = time.monotonic()
+            self._set_state("aborted" if self.abort_reason == "abort" else "ended")
+            self._close_record()
+            for d in decls:
+                d.undeclare()
+            token.undeclare()
+            for p in self.pubs:
+                p.undeclare()
+            self.status_pub.undeclare()
+            self.tele_pub.undeclare()
+
+    # ------------------------------------------------------------------ joining
+    def _query_callback(self, loop):
+        def callback(query) -> None:
+            payload = query.payload.to_bytes() if query.payload is not None else b""
+            try:
+                loop.call_soon_threadsafe(self._on_join, query, payload)
+            except RuntimeError:
+                pass
+
+        return callback
+
+    def _on_join(self, query, payload: bytes) -> None:
+        try:
+            req = JoinRequest.decode(payload)
+        except ProtocolError as exc:
+            self._count(f"join: {exc}")
+            query.drop()
+            return
+        k = req.id
+        reply = self._admit(req)
+        try:
+            query.reply(query.key_expr, reply.encode())
+        finally:
+            query.drop()
+        if reply.accepted:
+            log.info("agent %d joined (pid %d, %s body)", k, req.pid, req.body)
+
+    def _admit(self, req: JoinRequest) -> JoinReply:
+        k = req.id
+        if req.run != self.run:
+            return JoinReply(False, self.run, k, reason=f"this world runs {self.run!r}")
+        if k >= self.N:
+            return JoinReply(False, self.run, k, reason=f"id {k} out of range 0..{self.N - 1}")
+        if self.joined[k] and self.pid[k] != req.pid:
+            return JoinReply(False, self.run, k, reason=f"id {k} is taken by pid {self.pid[k]}")
+        if self.stats.state in ("ended", "aborted"):
+            return JoinReply(False, self.run, k, reason="the run is over")
+        again = self.joined[k] and self.pid[k] == req.pid
+        if req.state is not None and req.state["rules"].size == self.rules.shape[1]:
+            self.rules[k] = req.state["rules"]
+            self.worthiness[k] = req.state["worthiness"]
+            self.mutation_rates[k] = req.state["mutation_rate"]
+            self.rules_version[k] = req.state["rules_version"]
+        if not again:
+            kind = "rejoin" if self.ever_joined[k] else "join"
+            self.stats.rejoins += kind == "rejoin"
+            self.stats.joins += kind == "join"
+            self._event(kind, k, pid=req.pid, body=req.body, resumed=req.state is not None)
+        self.joined[k] = True
+        self.alive[k] = True
+        self.ever_joined[k] = True
+        self.pid[k] = req.pid
+        self.external[k] = req.body == "maxelbot"
+        if self.joined.sum() >= self.o.expected:
+            self._joined_event.set()
+        return JoinReply(
+            True, self.run, k, seed=int(self.engine.seeds[0]), tick=self.engine.tick,
+            n_robots=self.N, dim=self.D, mind=self.cfg_map, rules=self.rules[k],
+            spin=int(self.engine.spin[0, k]), worthiness=float(self.worthiness[k]),
+            mutation_rate=float(self.mutation_rates[k]),
+            rules_version=int(self.rules_version[k]), silence_timeout=self.o.silence_timeout,
+        )
+
+    def _on_alive(self, key: str, alive: bool) -> None:
+        k = keys.agent_id_of(key)
+        if k is None or not 0 <= k < self.N:
+            self._count("liveliness id")
+            return
+        self.alive[k] = alive
+        if self.stats.state in ("ended", "aborted"):
+            self.joined[k] &= alive  # agents leaving after the end are not deaths
+            return
+        if not alive and self.joined[k]:
+            self.joined[k] = False
+            self.stats.deaths += 1
+            self._event("death", k, detected=time.time())
+            log.warning("agent %d died at tick %d; its body stays as an inert robot", k,
+                        self.engine.tick)
+            self._pending.discard(k)
+            if not self._pending:
+                self._answered.set()
+
+    async def _wait_for_agents(self) -> None:
+        if self.o.expected <= 0:
+            return
+        self._set_state("waiting")
+        try:
+            await asyncio.wait_for(self._first_of(self._joined_event, self._stop),
+                                   timeout=self.o.join_timeout)
+        except asyncio.TimeoutError:
+            log.warning("%d of %d agents joined within %.0f s; starting with them",
+                        int(self.joined.sum()), self.o.expected, self.o.join_timeout)
+
+    @staticmethod
+    async def _first_of(*events: asyncio.Event) -> None:
+        waiters = [asyncio.ensure_future(e.wait()) for e in events]
+        try:
+            await asyncio.wait(waiters, return_when=asyncio.FIRST_COMPLETED)
+        finally:
+            for w in waiters:
+                w.cancel()
+
+    # ------------------------------------------------------------------ ticking
+    async def _tick_loop(self, progress) -> None:
+        eng = self.engine
+        self.stats.started = time.monotonic()
+        self._set_state("running")
+        rate_t0, rate_ticks = time.monotonic(), 0
+        period = 1.0 / self.o.rate if self.o.rate else None
+        next_tick = time.monotonic()
+        while not self._stop.is_set() and not eng.done[0]:
+            if self.o.max_ticks is not None and eng.tick >= self.o.max_ticks:
+                break
+            if self.paused:
+                await self._first_of(self._resume, self._stop)
+                continue
+            t = eng.tick
+            visible = self._publish(t)
+            wait = self.o.deadline
+            if period is not None:
+                next_tick += period
+                wait = max(0.0, next_tick - time.monotonic())
+            if self._pending:
+                try:
+                    await asyncio.wait_for(self._answered.wait(), timeout=wait)
+                except asyncio.TimeoutError:
+                    pass
+            elif period is not None:
+                await asyncio.sleep(wait)
+            if self._stop.is_set():
+                break
+            self._integrate(t, visible)
+            rate_ticks += 1
+            now = time.monotonic()
+            if now - rate_t0 >= 1.0:
+                self.stats.tick_rate = rate_ticks / (now - rate_t0)
+                rate_t0, rate_ticks = now, 0
+            if now - self._last_status >= 1.0:
+                self._publish_status()
+            if progress is not None:
+                progress(self)
+
+    def _publish(self, t: int) -> np.ndarray | None:
+        """Send tick ``t``'s perceptions; returns the radio visibility for routing."""
+        self._actions = {}
+        self._answered.clear()
+        live = np.nonzero(self.joined)[0]
+        self._pending = set(live.tolist())
+        if not self._pending:
+            self._answered.set()
+        if self.o.bare:
+            empty = np.zeros(0)
+            for k in live:
+                self.pubs[k].put(PerceptionMsg(
+                    self.run, t, int(k), self.N, np.zeros(self.D), np.zeros(self.D),
+                    np.zeros(0, np.int64), np.zeros((0, self.D)), np.zeros(0, np.int8),
+                    np.zeros((0, self.D)), empty, FLAG_ACTIVE, 0).encode())
+            return None
+        eng, sc = self.engine, self.o.scenario
+        cells, items, meta = eng.ogrid
+        pos = eng.pos[0]
+        vis = kernels.visibility(pos, eng.obstacles[0], eng.radii[0], cells[0], items[0], meta[0],
+                                 sc.sensor_range, sc.obstacles_occlusion)
+        radio = vis if sc.radio_range == sc.sensor_range else kernels.visibility(
+            pos, eng.obstacles[0], eng.radii[0], cells[0], items[0], meta[0], sc.radio_range,
+            sc.obstacles_occlusion)
+        p = _with_visible(eng, vis)
+        counts = (p.robot_id >= 0).sum(axis=1)
+        ocounts = (p.obstacle_radius > 0).sum(axis=1)
+        flags = (p.hit * FLAG_HIT | p.damaged * FLAG_DAMAGED | p.at_goal * FLAG_AT_GOAL
+                 | p.active * FLAG_ACTIVE).astype(int)
+        for k in live.tolist():
+            c, oc = counts[k], ocounts[k]
+            self.pubs[k].put(PerceptionMsg(
+                self.run, t, k, self.N, p.velocity[k], p.goal[k], p.robot_id[k, :c],
+                p.robot_rel[k, :c], p.robot_spin[k, :c], p.obstacle_rel[k, :oc],
+                p.obstacle_radius[k, :oc], int(flags[k]), int(p.stage[k]),
+                inbox=self.inbox.get(k, []), paused=False).encode())
+        return radio
+
+    def _on_action(self, key: str, data: bytes) -> None:
+        k = keys.agent_id_of(key)
+        try:
+            a = ActionMsg.decode(data, self.run, self.N, self.D, self.o.scenario.robots_vmax)
+        except ProtocolError as exc:
+            self._count(str(exc))
+            return
+        if k != a.id:
+            self._count("id does not match key")
+            return
+        if not self.joined[k]:
+            self._count("action from an agent that has not joined")
+            return
+        if a.tick != self.engine.tick or k not in self._pending:
+            self.stats.late += 1
+            return
+        self._actions[k] = a
+        self._pending.discard(k)
+        if not self._pending:
+            self._answered.set()
+
+    def _on_pose(self, key: str, data: bytes) -> None:
+        k = keys.agent_id_of(key)
+        try:
+            m = PoseMsg.decode(data, self.run, self.N, self.D)
+        except ProtocolError as exc:
+            self._count(f"pose: {exc}")
+            return
+        if k != m.id or not self.external[k]:
+            self._count("pose from a body that is not external")
+            return
+        self.ext_pos[k], self.ext_vel[k] = m.pos, m.vel
+
+    def _integrate(self, t: int, radio: np.ndarray | None) -> None:
+        eng = self.engine
+        commands = np.zeros((1, self.N, self.D))
+        has = np.zeros((1, self.N), bool)
+        outboxes: dict[int, list[dict]] = {}
+        for k, a in self._actions.items():
+            commands[0, k] = a.command
+            has[0, k] = True
+            self.worthiness[k] = a.worthiness
+            self.mutation_rates[k] = a.mutation_rate
+            self.rules_version[k] = a.rules_version
+            self.stuck[k] = a.stuck
+            if a.outbox:
+                outboxes[k] = a.outbox
+        self.stats.coasted += int(self.joined.sum()) - len(self._actions)
+        if self.o.bare:
+            eng.tick += 1
+            self.stats.ticks = eng.tick
+            return
+        ext = self.external & self.joined
+        res = eng.apply(commands, has, ext[None] if ext.any() else None,
+                        self.ext_pos[None], self.ext_vel[None])
+        self.inbox = medium.route(outboxes, radio) if outboxes else {}
+        self.exchanges = [[m["from"], r, m["k"]] for r, msgs in self.inbox.items()
+                          for m in msgs if m["k"] == "rules"]
+        self.stats.ticks = eng.tick
+        self._record_tick(res)
+        self._telemetry(res)
+
+    # ------------------------------------------------------------------ operator
+    def _on_command(self, key: str, data: bytes) -> None:
+        try:
+            c = CommandMsg.decode(data)
+        except ProtocolError as exc:
+            self._count(f"command: {exc}")
+            return
+        if c.run != self.run:
+            return
+        self._event("command", -1, verb=c.verb, operator=c.operator, reason=c.reason)
+        log.warning("operator %s: %s %s", c.operator, c.verb, c.reason)
+        if c.verb == "pause":
+            self.paused = True
+            self._resume.clear()
+            self._set_state("paused")
+        elif c.verb == "resume":
+            self.paused = False
+            self._resume.set()
+            self._set_state("running")
+        elif c.verb in ("stop", "abort"):
+            self.request_stop(c.verb)
+
+    # ------------------------------------------------------------------ output
+    def _count(self, reason: str) -> None:
+        self.stats.invalid[reason] = self.stats.invalid.get(reason, 0) + 1
+
+    def _event(self, kind: str, agent: int, **detail) -> None:
+        ev = {"t": "event", "tick": self.engine.tick, "kind": kind, "id": int(agent),
+              "wall": time.time(), **detail}
+        self.events.append(ev)
+        if self.record is not None:
+            self.record.write(ev)
+
+    def _set_state(self, state: str) -> None:
+        self.stats.state = state
+        self._status_state = state
+        self._publish_status()
+
+    def _publish_status(self) -> None:
+        self._last_status = time.monotonic()
+        if hasattr(self, "status_pub"):
+            self.status_pub.put(StatusMsg(self.run, self._status_state, self.engine.tick).encode())
+
+    def _open_record(self) -> None:
+        if self.o.run_dir is None:
+            return
+        eng, sc = self.engine, self.o.scenario
+        self.record = RecordWriter(Path(self.o.run_dir) / "record.dmr")
+        lay = eng.layouts[0]
+        self.record.write({
+            "t": "header", "v": 1, "daedalus": __version__, "run": self.run,
+            "scenario": sc.to_dict(), "seed": int(eng.seeds[0]), "n": self.N, "dim": self.D,
+            "obstacles": f8(lay.obstacles), "radii": f8(lay.radii), "goals": f8(lay.goals),
+            "start": f8(lay.start), "rules": f8(self.rules), "created": time.time(),
+            "pid": os.getpid(), "mode": "bare" if self.o.bare else "lockstep" if not self.o.rate
+            else f"realtime {self.o.rate:g} Hz",
+        })
+
+    def _record_tick(self, res) -> None:
+        if self.record is None:
+            return
+        eng = self.engine
+        flags = (res.inside[0] * 1 | res.hit[0] * 2 | res.at_goal[0] * 4 | res.active[0] * 8
+                 | eng.damaged[0] * 16 | self.joined * 32).astype(np.uint8)
+        self.record.write({
+            "t": "tick", "tick": eng.tick, "pos": f8(eng.pos[0]), "vel": f8(eng.vel[0]),
+            "flags": flags.tobytes(), "stage": i4(eng.stage[0]), "lcc": int(res.lcc[0]),
+            "closed": [[int(s), int(v), int(d)] for _, s, v, d in res.closed],
+            "commands": len(self._actions), "exchanges": self.exchanges,
+            "w": f8(self.worthiness), "mu": f8(self.mutation_rates),
+            "rv": i4(self.rules_version), "stuck": self.stuck.astype(np.uint8).tobytes(),
+        })
+
+    def _close_record(self) -> None:
+        if self.record is None:
+            return
+        rec, self.record = self.record, None
+        s = self.stats
+        rec.write({
+            "t": "end", "tick": self.engine.tick, "state": s.state, "reason": self.abort_reason,
+            "joins": s.joins, "rejoins": s.rejoins, "deaths": s.deaths, "coasted": s.coasted,
+            "late": s.late, "invalid": dict(s.invalid), "agents_alive": int(self.joined.sum()),
+        })
+        rec.close()
+
+    def _telemetry(self, res) -> None:
+        eng = self.engine
+        self.tele_pub.put(encode_map("telemetry", {
+            "run": self.run, "tick": eng.tick, "state": self.stats.state,
+            "rate": self.stats.tick_rate, "pos": f8(eng.pos[0]), "n": self.N, "dim": self.D,
+            "joined": self.joined.astype(np.uint8).tobytes(),
+            "ever": self.ever_joined.astype(np.uint8).tobytes(),
+            "flags": ((res.inside[0] * 1 | res.at_goal[0] * 4 | res.active[0] * 8
+                       | eng.damaged[0] * 16).astype(np.uint8)).tobytes(),
+            "stage": i4(eng.stage[0]), "lcc": int(res.lcc[0]), "w": f8(self.worthiness),
+            "mu": f8(self.mutation_rates), "rv": i4(self.rules_version),
+            "stuck": self.stuck.astype(np.uint8).tobytes(), "invalid": dict(self.stats.invalid),
+            "deaths": self.stats.deaths, "rejoins": self.stats.rejoins,
+        }))
+
+
+def _with_visible(eng: BatchEngine, vis: np.ndarray):
+    """The reference perception of env 0 with a precomputed visibility matrix."""
+    from world.perceive import perceive
+
+    sc = eng.sc
+    return perceive(
+        eng.pos[0], eng.vel[0], eng.goal_of_robots()[0], eng.spin[0], eng.obstacles[0],
+        eng.radii[0], sensor_range=sc.sensor_range, obstacle_margin=sc.obstacle_margin,
+        occlusion=sc.obstacles_occlusion, noise=sc.noise_sensor, seed=int(eng.seeds[0]),
+        tick=eng.tick, hit=eng.hit[0], damaged=eng.damaged[0], at_goal=eng.at_goal[0],
+        stage=eng.stage[0], active=eng.active[0], visible=vis,
+    )

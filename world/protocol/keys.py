@@ -1,0 +1,100 @@
+"""Every Zenoh key expression of a run, built in one place.
+
+```
+daedalus/<run>/agent/<id>/perception   world -> agent
+daedalus/<run>/agent/<id>/action       agent -> world
+daedalus/<run>/agent/<id>/pose         hardware body -> world (external pose)
+daedalus/<run>/alive/<role>/<id>       liveliness tokens (world, agent, observer)
+daedalus/<run>/telemetry/<topic>       world and agents -> observers (read-only view)
+daedalus/<run>/command/<verb>          operator -> world and agents
+daedalus/<run>/world/join              queryable: an agent asks to join, gets its config
+daedalus/<run>/world/status            world -> everyone: running, paused, ended
+```
+Run names and ids are validated so a key can never contain ``/``, ``*`` or ``$``.
+"""
+
+from __future__ import annotations
+
+import re
+
+_RUN = re.compile(r"^[A-Za-z0-9_.-]{1,64}$")
+ROOT = "daedalus"
+
+
+def check_run(run: str) -> str:
+    if not isinstance(run, str) or not _RUN.match(run):
+        raise ValueError(f"run name {run!r}: use 1-64 letters, digits, '_', '.', '-'")
+    return run
+
+
+def _id(agent_id: int) -> int:
+    if isinstance(agent_id, bool) or not isinstance(agent_id, int) or agent_id < 0:
+        raise ValueError(f"agent id must be an integer >= 0, got {agent_id!r}")
+    return agent_id
+
+
+def perception(run: str, agent_id: int) -> str:
+    return f"{ROOT}/{check_run(run)}/agent/{_id(agent_id)}/perception"
+
+
+def action(run: str, agent_id: int) -> str:
+    return f"{ROOT}/{check_run(run)}/agent/{_id(agent_id)}/action"
+
+
+def pose(run: str, agent_id: int) -> str:
+    return f"{ROOT}/{check_run(run)}/agent/{_id(agent_id)}/pose"
+
+
+def all_actions(run: str) -> str:
+    return f"{ROOT}/{check_run(run)}/agent/*/action"
+
+
+def all_poses(run: str) -> str:
+    return f"{ROOT}/{check_run(run)}/agent/*/pose"
+
+
+def alive(run: str, role: str, ident: int | str) -> str:
+    if role not in ("world", "agent", "observer", "operator"):
+        raise ValueError(f"unknown role {role!r}")
+    return f"{ROOT}/{check_run(run)}/alive/{role}/{ident}"
+
+
+def alive_role(run: str, role: str) -> str:
+    return f"{ROOT}/{check_run(run)}/alive/{role}/*"
+
+
+def telemetry(run: str, topic: str) -> str:
+    return f"{ROOT}/{check_run(run)}/telemetry/{topic}"
+
+
+def all_telemetry(run: str) -> str:
+    return f"{ROOT}/{check_run(run)}/telemetry/**"
+
+
+def command(run: str, verb: str) -> str:
+    return f"{ROOT}/{check_run(run)}/command/{verb}"
+
+
+def all_commands(run: str) -> str:
+    return f"{ROOT}/{check_run(run)}/command/*"
+
+
+def join(run: str) -> str:
+    return f"{ROOT}/{check_run(run)}/world/join"
+
+
+def status(run: str) -> str:
+    return f"{ROOT}/{check_run(run)}/world/status"
+
+
+def agent_id_of(key: str) -> int | None:
+    """The agent id in ``daedalus/<run>/agent/<id>/...`` or ``.../alive/agent/<id>``."""
+    parts = key.split("/")
+    try:
+        if len(parts) >= 5 and parts[2] in ("agent",):
+            return int(parts[3])
+        if len(parts) >= 5 and parts[2] == "alive":
+            return int(parts[4])
+    except ValueError:
+        return None
+    return None
