@@ -32,8 +32,18 @@ from agents.mind import MindConfig, MindState, initial_state, mind_step
 from agents.perception import Perception
 from world.protocol import keys
 from world.protocol.messages import (
-    FLAG_ACTIVE, FLAG_AT_GOAL, FLAG_DAMAGED, FLAG_HIT, ActionMsg, CommandMsg, JoinReply,
-    JoinRequest, PerceptionMsg, PoseMsg, ProtocolError, StatusMsg,
+    FLAG_ACTIVE,
+    FLAG_AT_GOAL,
+    FLAG_DAMAGED,
+    FLAG_HIT,
+    ActionMsg,
+    CommandMsg,
+    JoinReply,
+    JoinRequest,
+    PerceptionMsg,
+    PoseMsg,
+    ProtocolError,
+    StatusMsg,
 )
 from world.protocol.transport import bridge, liveliness_bridge, zenoh_config
 

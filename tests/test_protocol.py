@@ -10,7 +10,13 @@ from hypothesis import strategies as st
 
 from world.protocol import keys
 from world.protocol.messages import (
-    ActionMsg, CommandMsg, JoinReply, JoinRequest, PerceptionMsg, PoseMsg, ProtocolError,
+    ActionMsg,
+    CommandMsg,
+    JoinReply,
+    JoinRequest,
+    PerceptionMsg,
+    PoseMsg,
+    ProtocolError,
     StatusMsg,
 )
 

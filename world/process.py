@@ -31,8 +31,21 @@ from world import kernels, medium
 from world.engine import BatchEngine
 from world.protocol import keys
 from world.protocol.messages import (
-    FLAG_ACTIVE, FLAG_AT_GOAL, FLAG_DAMAGED, FLAG_HIT, ActionMsg, CommandMsg, JoinReply,
-    JoinRequest, PerceptionMsg, PoseMsg, ProtocolError, StatusMsg, encode_map, f8, i4,
+    FLAG_ACTIVE,
+    FLAG_AT_GOAL,
+    FLAG_DAMAGED,
+    FLAG_HIT,
+    ActionMsg,
+    CommandMsg,
+    JoinReply,
+    JoinRequest,
+    PerceptionMsg,
+    PoseMsg,
+    ProtocolError,
+    StatusMsg,
+    encode_map,
+    f8,
+    i4,
 )
 from world.protocol.transport import Coalescer, bridge, liveliness_bridge, zenoh_config
 from world.record import RecordWriter

@@ -11,11 +11,12 @@ A file with an unknown key, a wrong type or a value out of range raises
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, fields
 from importlib import resources
 from pathlib import Path
 from typing import Any
+
+import tomllib
 
 
 class ScenarioError(ValueError):

@@ -6,7 +6,12 @@ import argparse
 import sys
 
 from daedalus.cli.common import (
-    add_scenario_options, positive_int, print_json, progress_bar, rules_for, scenario_from_args,
+    add_scenario_options,
+    positive_int,
+    print_json,
+    progress_bar,
+    rules_for,
+    scenario_from_args,
 )
 
 

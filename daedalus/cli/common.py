@@ -7,7 +7,6 @@ import json
 import sys
 
 
-
 def positive_int(text: str) -> int:
     try:
         value = int(text)
@@ -65,7 +64,11 @@ def rules_for(sc):
 def progress_bar(console=None, enabled: bool = True):
     from rich.console import Console
     from rich.progress import (
-        BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn,
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
         TimeRemainingColumn,
     )
 

@@ -23,7 +23,7 @@ def add_parser(sub) -> None:
 
 def main(args) -> int:
     from daedalus.cli.main import UserError
-    from daedalus.launcher import Launcher, parse_ids
+    from daedalus.launcher import parse_ids
 
     try:
         ids = parse_ids(args.agents)

@@ -19,6 +19,8 @@ COMMANDS = {
     "world": "daedalus.cli.world",
     "agent": "daedalus.cli.agent",
     "launch": "daedalus.cli.launch",
+    "evolve": "daedalus.cli.evolve",
+    "experiment": "daedalus.cli.experiment",
     "bench": "daedalus.cli.bench",
     "scenarios": "daedalus.cli.scenarios",
 }

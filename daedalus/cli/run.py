@@ -10,7 +10,13 @@ import sys
 import time
 
 from daedalus.cli.common import positive_int, print_json
-from daedalus.cli.worldopts import add_world_options, make_run_dir, scenario_of, summary_of, world_options
+from daedalus.cli.worldopts import (
+    add_world_options,
+    make_run_dir,
+    scenario_of,
+    summary_of,
+    world_options,
+)
 
 
 def add_parser(sub) -> None:

@@ -6,7 +6,13 @@ import asyncio
 import logging
 
 from daedalus.cli.common import print_json
-from daedalus.cli.worldopts import add_world_options, make_run_dir, scenario_of, summary_of, world_options
+from daedalus.cli.worldopts import (
+    add_world_options,
+    make_run_dir,
+    scenario_of,
+    summary_of,
+    world_options,
+)
 from world.protocol.transport import add_zenoh_arguments, check_endpoint, port_free
 
 

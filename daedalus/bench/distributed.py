@@ -1,0 +1,88 @@
+"""Benchmark of the distributed lockstep: real world, real agent processes, real Zenoh.
+
+For each agent count, alternately: the full run (corridor physics, perception through
+the medium, the mind in every agent) and the floor (the same lockstep with no-op
+agents: the world sends empty perceptions and integrates nothing). Alternating keeps a
+shared, noisy machine from favouring one side; medians are reported, and the ratio
+``bare / full`` (1.0 = no cost above the transport floor).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def _rss_mb(pid: int) -> float | None:
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024.0
+    except OSError:
+        return None
+    return None
+
+
+async def _one(n: int, bare: bool, ticks: int, seed: int) -> tuple[float, list[float]]:
+    from agents import params
+    from daedalus.launcher import Launcher
+    from observer.batch import env_seeds
+    from world import scenario
+    from world.process import World, WorldOptions
+    from world.protocol.transport import free_port
+
+    sc = scenario.load("corridor", robots_count=n)
+    rules = params.load("lj")
+    listen = f"tcp/127.0.0.1:{free_port()}"
+    run = f"bench{n}{'b' if bare else 'f'}"
+    world = World(WorldOptions(
+        scenario=sc, run=run, seed=env_seeds(seed, 1)[0],
+        rules=np.broadcast_to(rules, (n, rules.size)).copy(), listen=listen, expected=n,
+        join_timeout=180.0, deadline=5.0, max_ticks=ticks, bare=bare))
+    task = asyncio.ensure_future(world.run_async())
+    await asyncio.wait({task, asyncio.ensure_future(world.ready.wait())},
+                       return_when=asyncio.FIRST_COMPLETED)
+    la = Launcher(list(range(n)), listen, run, extra=["--noop"] if bare else [])
+    await la.start()
+    rss: list[float] = []
+    deadline = time.monotonic() + 600
+    while not task.done() and time.monotonic() < deadline:
+        await asyncio.wait({task}, timeout=0.2)
+        if not rss and world.stats.ticks >= ticks // 2:
+            rss = [r for r in (_rss_mb(ap.proc.pid) for ap in la.procs.values()) if r]
+    if not task.done():
+        world.request_stop("bench timeout")
+    stats = await task
+    if not await la.wait(30):
+        await la.stop()
+    return stats.mean_tick_rate, rss
+
+
+def bench_distributed(counts=(20, 60, 100), ticks: int = 300, repeats: int = 2, seed: int = 1,
+                      report=print) -> dict:
+    rows = []
+    for n in counts:
+        full, bare, rss = [], [], []
+        for _ in range(repeats):
+            b_rate, _ = asyncio.run(_one(n, True, ticks, seed))
+            f_rate, f_rss = asyncio.run(_one(n, False, ticks, seed))
+            bare.append(b_rate)
+            full.append(f_rate)
+            rss += f_rss
+            report(f"{n} agents: full {f_rate:.1f} ticks/s, bare {b_rate:.1f} ticks/s")
+        row = {
+            "agents": n, "ticks": ticks, "repeats": repeats,
+            "ticks_per_s": statistics.median(full), "bare_ticks_per_s": statistics.median(bare),
+            "ratio": statistics.median(bare) / statistics.median(full),
+            "agent_rss_mb_median": statistics.median(rss) if rss else None,
+            "agent_rss_mb_max": max(rss) if rss else None,
+        }
+        rows.append(row)
+        report(f"{n} agents: median full {row['ticks_per_s']:.1f} ticks/s, bare "
+               f"{row['bare_ticks_per_s']:.1f} ticks/s, ratio {row['ratio']:.2f}; agent RSS "
+               f"median {row['agent_rss_mb_median'] or 0:.1f} MB, max {row['agent_rss_mb_max'] or 0:.1f} MB")
+    return {"runs": rows}

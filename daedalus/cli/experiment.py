@@ -1,0 +1,117 @@
+"""``daedalus experiment offline|online``: the thesis' result tables and figures.
+
+``offline`` runs the Chapter 5 study on the batch engine and writes ``offline.csv``,
+``tables.md`` (ours beside the thesis in every cell) and the PNG figures 5.4/5.5
+(5.7/5.8 with the safety zone). ``--quick`` is a small version for the test suite.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from daedalus.cli.common import positive_int, print_json
+
+
+def _counts(text: str) -> tuple[int, ...]:
+    try:
+        values = tuple(int(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected counts like 20,40,60, got {text!r}") from None
+    if not values or any(v < 0 for v in values):
+        raise argparse.ArgumentTypeError(f"expected counts like 20,40,60, got {text!r}")
+    return values
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("experiment", help="reproduce the thesis' tables and figures")
+    kinds = p.add_subparsers(dest="kind", metavar="KIND")
+    kinds.required = True
+    off = kinds.add_parser("offline", help="Chapter 5: both laws over robots x obstacles",
+                           formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    off.add_argument("--quick", action="store_true",
+                     help="small grid (20 and 100 robots and obstacles, 2 runs, 300 steps)")
+    off.add_argument("--runs", type=positive_int, help="runs per cell (default 50)")
+    off.add_argument("--robots", type=_counts, help="robot counts (default 20,40,60,80,100)")
+    off.add_argument("--obstacles", type=_counts, help="obstacle counts (default 20,...,100)")
+    off.add_argument("--steps", type=positive_int, help="permitted steps (default 2000)")
+    off.add_argument("--laws", default="newtonian,lj", help="laws to run")
+    off.add_argument("--safety", choices=["both", "off", "on"], default="both",
+                     help="safety zone settings to run")
+    off.add_argument("--rules-lj", help="LJ parameter set (default: the shipped default)")
+    off.add_argument("--rules-newtonian", help="Newtonian parameter set")
+    off.add_argument("--seed", type=int, default=1, help="seed of the environment layouts")
+    off.add_argument("--workers", type=positive_int, help="local processes (default: all cores)")
+    off.add_argument("--dask", metavar="ADDRESS", help="run the cells on a Dask cluster")
+    off.add_argument("--out", type=Path, default=None, help="output directory "
+                     "(default runs/experiment-offline-TIME)")
+    off.add_argument("--json", action="store_true", help="print the file list as JSON")
+    off.set_defaults(func=main_offline)
+    try:
+        from daedalus.cli import experiment_online
+    except ImportError:  # the online study arrives with the learner
+        return
+    experiment_online.add_parser(kinds)
+
+
+def main_offline(args) -> int:
+    from agents import params
+    from daedalus.cli.common import progress_bar
+    from daedalus.cli.main import UserError
+    from observer.evaluators import make_evaluator
+    from observer.experiments.offline import OfflineGrid, run_grid, write_csv
+    from observer.experiments.offline_report import plot_series, tables_markdown
+
+    laws = tuple(x.strip() for x in args.laws.split(",") if x.strip())
+    bad = [x for x in laws if x not in ("lj", "newtonian")]
+    if bad or not laws:
+        raise UserError(f"--laws: unknown law(s) {bad}; choose from lj,newtonian")
+    rules = {k: v for k, v in (("lj", args.rules_lj), ("newtonian", args.rules_newtonian)) if v}
+    for law, name in rules.items():
+        params.load(law, name)  # fail now, with the file's name, not inside a worker
+    safety = {"both": (False, True), "off": (False,), "on": (True,)}[args.safety]
+    over = {k: v for k, v in (("runs", args.runs), ("robots", args.robots),
+                              ("obstacles", args.obstacles), ("steps", args.steps)) if v}
+    common = dict(laws=laws, safety=safety, seed=args.seed, rules=rules, **over)
+    grid = OfflineGrid.quick(**common) if args.quick else OfflineGrid(**common)
+    out = args.out or Path("runs") / f"experiment-offline-{time.strftime('%Y%m%d-%H%M%S')}"
+    out.mkdir(parents=True, exist_ok=True)
+    cells = grid.cells()
+    try:
+        evaluator = make_evaluator(args.workers, args.dask)
+    except RuntimeError as exc:
+        raise UserError(str(exc)) from None
+    tty = sys.stderr.isatty()
+    t0 = time.monotonic()
+    try:
+        with progress_bar(enabled=tty) as bar:
+            task = bar.add_task("Chapter 5 grid", total=len(cells), info="")
+
+            def progress(row: dict) -> None:
+                msg = (f"{row['law']} {'safety ' if row['safety_zone'] else ''}{row['robots']}r "
+                       f"{row['obstacles']}o: reach {row['reachability']:.0f}%")
+                bar.update(task, advance=1, info=msg)
+                if not tty:
+                    print(msg, file=sys.stderr, flush=True)
+
+            rows = run_grid(grid, evaluator, progress)
+    finally:
+        evaluator.close()
+    wall = time.monotonic() - t0
+    files = [write_csv(rows, out / "offline.csv")]
+    title = f"Chapter 5 performance study ({'quick' if args.quick else 'full'} grid, seed {args.seed})"
+    md = out / "tables.md"
+    md.write_text(tables_markdown(rows, title) + f"\nWall time: {wall:.0f} s with "
+                  f"{evaluator.workers} workers.\n", encoding="utf-8")
+    files.append(md)
+    for s in safety:
+        files += plot_series(rows, s, out)
+    result = {"out": str(out), "cells": len(rows), "seconds": round(wall, 1),
+              "files": [str(f) for f in files]}
+    if args.json:
+        print_json(result)
+    else:
+        print(f"{len(rows)} cells in {wall:.0f} s; tables in {md}")
+    return 0

@@ -1,0 +1,232 @@
+"""The offline EA run (thesis Fig 4.5): generations, checkpoints, resume.
+
+A run lives in a directory:
+
+- ``checkpoint.json``: everything needed to continue (config, scenario overrides, the
+  current population and its penalties, the history), written atomically after every
+  generation (write a temporary file, fsync, rename);
+- ``history.csv``: generation, best, mean, worst penalty, wall seconds;
+- ``best.json``: the best genome so far as a parameter file with its provenance.
+
+Randomness: generation g draws from ``rng.generator(seed, g, PURPOSE)``, and the n
+environment instances are fixed for the whole run (Fig 4.5: "generate n random
+instances of environments" before the first generation). So a run killed after
+generation g and resumed gives bit for bit the same populations as an unbroken run.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from agents import params, rng
+from agents.genome import spec_for
+from observer.ea import EAConfig, next_generation, random_population
+from observer.fitness import Weights, evaluate_task
+from world import scenario as scenario_mod
+
+CHECKPOINT = "checkpoint.json"
+FORMAT = 1
+
+
+class EvolutionError(ValueError):
+    """A run directory that cannot be resumed; the message is one line."""
+
+
+@dataclass
+class EvolutionState:
+    generation: int  # populations evaluated so far (1 = the initial one)
+    population: np.ndarray  # (P, G)
+    penalty: np.ndarray  # (P,)
+    history: list[dict] = field(default_factory=list)
+    best: np.ndarray | None = None
+    best_penalty: float = float("inf")
+
+
+def _env_seeds(seed: int, n: int) -> list[int]:
+    return [rng.derive_seed(seed, j, rng.PURPOSE["scenario"]) for j in range(n)]
+
+
+def _chunks(p: int, workers: int, envs: int) -> list[slice]:
+    """Split P individuals into tasks: ~4 per worker, each of at least one individual."""
+    per = max(1, int(np.ceil(p / max(1, 4 * workers))))
+    # A batch of about 50 environments keeps the kernel's arrays in cache.
+    per = min(per, max(1, 50 // max(1, envs)))
+    return [slice(i, min(i + per, p)) for i in range(0, p, per)]
+
+
+def read_bounds(law: str, path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds from a JSON file ``{allele: [low, high]}``; alleles not named keep the
+    thesis bounds; every bound must lie inside the thesis bounds."""
+    spec = spec_for(law)
+    try:
+        doc = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError) as exc:
+        raise EvolutionError(f"{path}: cannot read bounds file ({exc})") from None
+    if not isinstance(doc, dict):
+        raise EvolutionError(f"{path}: expected an object {{allele: [low, high]}}")
+    low, high = spec.low.copy(), spec.high.copy()
+    for name, pair in doc.items():
+        if name not in spec.names:
+            raise EvolutionError(f"{path}: unknown allele {name!r} for law {law} "
+                                 f"(alleles: {', '.join(spec.names)})")
+        i = spec.names.index(name)
+        ok = (isinstance(pair, list) and len(pair) == 2
+              and all(isinstance(v, (int, float)) for v in pair))
+        if not ok or not spec.low[i] <= pair[0] <= pair[1] <= spec.high[i]:
+            raise EvolutionError(f"{path}: {name} bounds {pair!r} must be [low, high] inside "
+                                 f"[{spec.low[i]:g}, {spec.high[i]:g}]")
+        low[i], high[i] = float(pair[0]), float(pair[1])
+    return low, high
+
+
+class Evolution:
+    """One EA run: ``law``, a scenario with ``overrides``, an :class:`EAConfig`, a seed."""
+
+    def __init__(self, out: Path, law: str, cfg: EAConfig, seed: int,
+                 scenario: str = "field", overrides: dict | None = None,
+                 weights: Weights = Weights(), command: str = "",
+                 bounds: tuple[np.ndarray, np.ndarray] | None = None):
+        cfg.validate()
+        self.out = Path(out)
+        self.law, self.cfg, self.seed = law, cfg, int(seed)
+        self.scenario_name = scenario
+        self.overrides = dict(overrides or {})
+        self.overrides["controller_law"] = law
+        self.scenario = scenario_mod.load(scenario, **self.overrides)
+        self.weights = weights
+        self.command = command
+        self.spec = spec_for(law)
+        self.low, self.high = (self.spec.low, self.spec.high) if bounds is None else bounds
+        self.env_seeds = _env_seeds(self.seed, cfg.envs)
+        self.state: EvolutionState | None = None
+
+    # ---------------------------------------------------------------- persistence
+    def _doc(self) -> dict:
+        s = self.state
+        return {
+            "format": FORMAT, "law": self.law, "seed": self.seed, "config": self.cfg.to_dict(),
+            "scenario": self.scenario_name, "overrides": self.overrides,
+            "weights": self.weights.to_dict(), "command": self.command,
+            "bounds": [self.low.tolist(), self.high.tolist()],
+            "generation": s.generation, "population": s.population.tolist(),
+            "penalty": s.penalty.tolist(), "history": s.history,
+            "best": None if s.best is None else s.best.tolist(), "best_penalty": s.best_penalty,
+        }
+
+    def save(self) -> None:
+        self.out.mkdir(parents=True, exist_ok=True)
+        tmp = self.out / (CHECKPOINT + ".tmp")
+        with open(tmp, "w", encoding="utf-8") as fh:
+            json.dump(self._doc(), fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+        tmp.replace(self.out / CHECKPOINT)
+        self._write_history()
+        params.write(self.out / "best.json", self.law, self.state.best, self.provenance())
+
+    def _write_history(self) -> None:
+        tmp = self.out / "history.csv.tmp"
+        with open(tmp, "w", newline="", encoding="utf-8") as fh:
+            w = csv.writer(fh)
+            w.writerow(["generation", "best", "mean", "worst", "best_so_far", "seconds"])
+            for h in self.state.history:
+                w.writerow([h["generation"], h["best"], h["mean"], h["worst"], h["best_so_far"],
+                            h["seconds"]])
+        tmp.replace(self.out / "history.csv")
+
+    def provenance(self) -> dict:
+        return {
+            "kind": "evolved", "command": self.command, "seed": self.seed, "law": self.law,
+            "scenario": self.scenario_name, "overrides": self.overrides,
+            "config": self.cfg.to_dict(), "weights": self.weights.to_dict(),
+            "bounds": {n: [float(lo), float(hi)] for n, lo, hi in
+                       zip(self.spec.names, self.low, self.high)},
+            "generations_done": self.state.generation, "best_penalty": self.state.best_penalty,
+            "best_per_generation": [h["best"] for h in self.state.history],
+            "mean_per_generation": [h["mean"] for h in self.state.history],
+        }
+
+    @classmethod
+    def resume(cls, out: Path, generations: int | None = None) -> Evolution:
+        """Reopen a run directory; ``generations`` may extend the run."""
+        path = Path(out) / CHECKPOINT
+        try:
+            doc = json.loads(path.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            raise EvolutionError(f"{out}: no {CHECKPOINT} (not an evolve run directory)") from None
+        except (OSError, json.JSONDecodeError) as exc:
+            raise EvolutionError(f"{path}: unreadable checkpoint ({exc})") from None
+        if doc.get("format") != FORMAT:
+            raise EvolutionError(f"{path}: checkpoint format {doc.get('format')}, expected {FORMAT}")
+        cfg = EAConfig(**doc["config"])
+        if generations is not None:
+            cfg = EAConfig(**{**doc["config"], "generations": generations})
+        ev = cls(out, doc["law"], cfg, doc["seed"], doc["scenario"], doc["overrides"],
+                 Weights(**doc["weights"]), doc["command"],
+                 tuple(np.array(b) for b in doc["bounds"]))
+        ev.state = EvolutionState(
+            generation=int(doc["generation"]), population=np.array(doc["population"]),
+            penalty=np.array(doc["penalty"]), history=list(doc["history"]),
+            best=None if doc["best"] is None else np.array(doc["best"]),
+            best_penalty=float(doc["best_penalty"]))
+        return ev
+
+    # ---------------------------------------------------------------- running
+    def _evaluate(self, evaluator, genomes: np.ndarray) -> np.ndarray:
+        parts = _chunks(len(genomes), evaluator.workers, len(self.env_seeds))
+        tasks = [(self.scenario, genomes[s], self.env_seeds, self.weights) for s in parts]
+        results = evaluator.map(evaluate_task, tasks)
+        return np.concatenate(results, axis=0).mean(axis=1)
+
+    def _record(self, started: float) -> None:
+        s = self.state
+        i = int(np.argmin(s.penalty))
+        if s.penalty[i] < s.best_penalty:
+            s.best, s.best_penalty = s.population[i].copy(), float(s.penalty[i])
+        s.history.append({
+            "generation": s.generation, "best": float(s.penalty.min()),
+            "mean": float(s.penalty.mean()), "worst": float(s.penalty.max()),
+            "best_so_far": s.best_penalty, "seconds": round(time.monotonic() - started, 3),
+        })
+
+    @property
+    def finished(self) -> bool:
+        return self.state is not None and self.state.generation >= self.cfg.generations
+
+    def run(self, evaluator, progress: Callable[[dict], None] | None = None,
+            stop: Callable[[], bool] | None = None) -> EvolutionState:
+        """Run (or continue) to ``cfg.generations``; checkpoint after each generation."""
+        low, high = self.low, self.high
+        if self.state is None:
+            t0 = time.monotonic()
+            pop = random_population(rng.generator(self.seed, 0, rng.PURPOSE["ea_init"]),
+                                    self.cfg.population, low, high)
+            self.state = EvolutionState(1, pop, self._evaluate(evaluator, pop))
+            self._record(t0)
+            self.save()
+            if progress:
+                progress(self.state.history[-1])
+        while not self.finished and not (stop and stop()):
+            t0 = time.monotonic()
+            s = self.state
+            g = rng.generator(self.seed, s.generation, rng.PURPOSE["selection"])
+            pop, elites = next_generation(g, s.population, s.penalty, self.cfg, low, high)
+            penalty = np.empty(len(pop))
+            order = np.argsort(s.penalty, kind="stable")
+            penalty[:elites] = s.penalty[order[:elites]]
+            penalty[elites:] = self._evaluate(evaluator, pop[elites:])
+            self.state = EvolutionState(s.generation + 1, pop, penalty, s.history, s.best,
+                                        s.best_penalty)
+            self._record(t0)
+            self.save()
+            if progress:
+                progress(self.state.history[-1])
+        return self.state

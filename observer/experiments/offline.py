@@ -1,0 +1,118 @@
+"""The Chapter 5 performance study: both laws x robots x obstacles x runs, +/- safety zone.
+
+Each cell (law, safety zone, robots, obstacles) is one task: ``runs`` environments of
+the offline field on the batch engine with the law's default parameter set (the
+evolved one when shipped), measured by the performance module. Cells are spread over
+the evaluator's workers (a process pool by default). Environment seeds derive from
+(seed, cell-independent run index), so the same obstacle layouts are shared by both
+laws and both safety settings of a (robots, obstacles) pair.
+"""
+
+from __future__ import annotations
+
+import csv
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from observer.thesis_offline import COUNTS, thesis_value
+
+# Figs 5.4/5.5 (and 5.7/5.8 with the safety zone): 20 and 100 robots through 100 obstacles.
+SERIES_CELLS = {(20, 100), (100, 100)}
+METRICS = ("collisions", "connectivity", "reachability", "time_to_goal")
+
+
+@dataclass(frozen=True)
+class OfflineGrid:
+    robots: tuple[int, ...] = COUNTS
+    obstacles: tuple[int, ...] = COUNTS
+    runs: int = 50
+    laws: tuple[str, ...] = ("newtonian", "lj")
+    safety: tuple[bool, ...] = (False, True)
+    steps: int = 2000
+    seed: int = 1
+    rules: dict = field(default_factory=dict)  # law -> parameter set name or path
+
+    @classmethod
+    def quick(cls, **kw) -> OfflineGrid:
+        """A small grid for the test suite: every table gets cells, briefly."""
+        base = dict(robots=(20, 100), obstacles=(20, 100), runs=2, steps=300)
+        base.update(kw)
+        return cls(**base)
+
+    def cells(self) -> list[tuple[str, bool, int, int]]:
+        out = [(law, s, r, o) for law in self.laws for s in self.safety
+               for r in self.robots for o in self.obstacles]
+        # Biggest first, so the pool's last tasks are short ones.
+        return sorted(out, key=lambda c: -c[2] * (c[3] + 20))
+
+
+def run_cell(task: tuple) -> dict:
+    """One cell; picklable for pools. ``task = (law, safety, robots, obstacles, grid)``."""
+    import numba
+
+    from agents import params
+    from observer.batch import run_batch
+    from observer.metrics import aggregate
+    from world import scenario
+
+    law, safety, robots, obstacles, grid = task
+    numba.set_num_threads(1)
+    t0 = time.monotonic()
+    sc = scenario.load("field", controller_law=law, robots_count=robots,
+                       obstacles_count=obstacles, obstacles_safety_zone=safety,
+                       world_steps=grid.steps)
+    rules = params.load(law, grid.rules.get(law, "default"))
+    runs = run_batch(sc, rules, grid.runs, grid.seed, batch=min(grid.runs, 25))
+    agg = aggregate(runs)
+    row = {
+        "law": law, "safety_zone": safety, "robots": robots, "obstacles": obstacles,
+        "runs": agg["runs"], "steps": grid.steps,
+        "collisions": agg["collisions"]["mean"], "connectivity": agg["connectivity"]["mean"],
+        "reachability": agg["reachability"]["mean"],
+        "time_to_goal": None if agg["time_to_goal"] is None else agg["time_to_goal"]["mean"],
+        "time_to_goal_runs": agg["time_to_goal_runs"],
+        "collisions_std": agg["collisions"]["std"], "reachability_std": agg["reachability"]["std"],
+        "rules": str(params.resolve(law, grid.rules.get(law, "default")).name),
+        "seconds": round(time.monotonic() - t0, 2),
+    }
+    if (robots, obstacles) in SERIES_CELLS:
+        row["connectivity_series"] = np.mean([r.connectivity_series for r in runs], axis=0)
+        row["at_goal_series"] = np.mean([r.at_goal_series for r in runs], axis=0)
+    return row
+
+
+def run_grid(grid: OfflineGrid, evaluator, progress: Callable[[dict], None] | None = None
+             ) -> list[dict]:
+    """Every cell of the grid, in the order of :meth:`OfflineGrid.cells`."""
+    tasks = [(*c, grid) for c in grid.cells()]
+    rows = []
+    for row in evaluator.imap(run_cell, tasks):
+        rows.append(row)
+        if progress:
+            progress(row)
+    return rows
+
+
+CSV_COLUMNS = ["law", "safety_zone", "robots", "obstacles", "runs", "steps", "collisions",
+               "connectivity", "reachability", "time_to_goal", "time_to_goal_runs",
+               "collisions_std", "reachability_std", "thesis_collisions", "thesis_connectivity",
+               "thesis_reachability", "thesis_time_to_goal", "rules", "seconds"]
+
+
+def write_csv(rows: list[dict], path: Path) -> Path:
+    """One row per cell with the thesis' value beside each of ours."""
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, CSV_COLUMNS, extrasaction="ignore")
+        w.writeheader()
+        for r in sorted(rows, key=lambda r: (r["law"], r["safety_zone"], r["robots"],
+                                             r["obstacles"])):
+            full = dict(r)
+            for m in METRICS:
+                full[f"thesis_{m}"] = thesis_value(r["law"], r["safety_zone"], m, r["robots"],
+                                                   r["obstacles"])
+            w.writerow(full)
+    return Path(path)

@@ -1,0 +1,81 @@
+"""The global observer's fitness of a force law (thesis §4.3, eq 4.2): a minimised penalty.
+
+For one run of T permitted steps with N robots:
+
+    R = (w1 * P_collision + w2 * P_nocohesion + w3 * P_notreach) / T
+
+- P_collision: robots inside an obstacle, summed over every step;
+- P_nocohesion: ``|neighbours - 6|`` per robot (neighbours within 1.5 R), summed over
+  every step and robot (6 = the neighbours of a robot inside a hexagonal lattice);
+- P_notreach: added when fewer than 80% of the robots are within 4 R of the goal at the
+  end: the number of robots missing from that 80% quota, times T (so it is on the same
+  per-step scale as the other two terms and gives a gradient, not a cliff).
+
+The fitness of an individual is the mean of R over the n environment instances.
+DECIDE (SPEC §4): the weights default to ``w1 = 10000, w2 = 1, w3 = 10``. A robot
+crossing an obstacle spends only one to three steps inside it, so with T = 2000 one
+collision costs about 5-15, like one robot missing from the goal (10), and a missing
+robot costs ten times one missing lattice neighbour. With ``w1 = 10`` (tried first) the
+EA happily traded 25 collided robots out of 40 for a tighter lattice.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from observer.metrics import TIME_TO_GOAL_FRACTION
+from world.engine import BatchEngine
+from world.scenario import Scenario
+
+
+@dataclass(frozen=True)
+class Weights:
+    collision: float = 10000.0
+    cohesion: float = 1.0
+    notreach: float = 10.0
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def evaluate(scenario: Scenario, genomes: np.ndarray, env_seeds: list[int],
+             weights: Weights = Weights(), threads: int | None = None) -> np.ndarray:
+    """Penalties ``(K, n)`` of genomes ``(K, G)`` on the n environments ``env_seeds``.
+
+    All K x n runs go through one batch engine (environment ``k * n + j`` is genome k on
+    environment j); every run's result depends only on its genome and its seed.
+    """
+    if threads is not None:
+        import numba
+
+        numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
+    genomes = np.atleast_2d(np.asarray(genomes, dtype=np.float64))
+    k, n = genomes.shape[0], len(env_seeds)
+    nrob = scenario.robots_count
+    seeds = [int(s) for s in env_seeds] * k
+    rules = np.repeat(genomes, n, axis=0)[:, None, :].repeat(nrob, axis=1)  # (K*n, N, G)
+    eng = BatchEngine(scenario, seeds, rules)
+    collide = np.zeros(k * n)
+    cohesion = np.zeros(k * n)
+    res = None
+    while not eng.done.all():
+        live = ~eng.done
+        res = eng.step()
+        collide += np.where(live, res.inside.sum(axis=1), 0)
+        cohesion += np.where(live, np.abs(res.dist_nbrs - 6).sum(axis=1), 0)
+    permitted = scenario.world_steps * scenario.world_stages
+    quota = math.ceil(TIME_TO_GOAL_FRACTION * nrob - 1e-9)
+    at_goal = eng.at_goal.sum(axis=1)
+    missing = np.maximum(quota - at_goal, 0) * permitted
+    total = (weights.collision * collide + weights.cohesion * cohesion
+             + weights.notreach * missing) / permitted
+    return total.reshape(k, n)
+
+
+def evaluate_task(task: tuple) -> np.ndarray:
+    """Picklable entry point for pools and Dask: ``(scenario, genomes, seeds, weights)``."""
+    scenario, genomes, seeds, weights = task
+    return evaluate(scenario, genomes, seeds, weights, threads=1)

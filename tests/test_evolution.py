@@ -1,0 +1,127 @@
+"""The EA run: determinism, kill -9 and resume, Dask, the CLI's errors."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from observer.ea import EAConfig
+from observer.evaluators import SerialEvaluator
+from observer.evolution import Evolution, EvolutionError, read_bounds
+from observer.fitness import evaluate
+from world import scenario
+
+SMALL = {"robots_count": 8, "obstacles_count": 8, "world_steps": 60}
+SMALL_ARGS = ["--robots", "8", "--obstacles", "8", "--steps", "60"]
+
+
+def _run(out, generations=4, seed=5):
+    ev = Evolution(out, "lj", EAConfig(population=6, generations=generations, envs=2), seed,
+                   overrides=SMALL)
+    return ev.run(SerialEvaluator())
+
+
+def test_same_seed_same_evolution(tmp_path):
+    a, b = _run(tmp_path / "a"), _run(tmp_path / "b")
+    assert np.array_equal(a.population, b.population)
+    assert a.history[-1]["best"] == b.history[-1]["best"]
+    c = _run(tmp_path / "c", seed=6)
+    assert not np.array_equal(a.population, c.population)
+
+
+def test_history_and_files(tmp_path):
+    st = _run(tmp_path / "r")
+    assert [h["generation"] for h in st.history] == [1, 2, 3, 4]
+    best = [h["best_so_far"] for h in st.history]
+    assert best == sorted(best, reverse=True)  # elitism: best so far never worsens
+    doc = json.loads((tmp_path / "r" / "best.json").read_text())
+    assert doc["provenance"]["kind"] == "evolved" and len(doc["params"]) == 13
+    assert len((tmp_path / "r" / "history.csv").read_text().splitlines()) == 5
+
+
+def test_penalty_is_deterministic_and_per_environment():
+    sc = scenario.load("field", **SMALL)
+    from agents import params
+
+    g = params.load("lj", "lj-handset")
+    both = evaluate(sc, np.stack([g, g]), [11, 12])
+    alone = evaluate(sc, g, [12])
+    assert both.shape == (2, 2) and np.array_equal(both[0], both[1])
+    assert both[0, 1] == alone[0, 0]
+
+
+def _cli(args, **kw):
+    return subprocess.Popen([sys.executable, "-m", "daedalus", "evolve", *args],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
+
+
+def test_kill_and_resume_equals_unbroken(tmp_path):
+    # Long enough generations (~0.1 s) that the poll below catches the run mid-way.
+    base = ["--population", "6", "--envs", "2", "--seed", "9", "--workers", "1", "--no-plots",
+            "--robots", "8", "--obstacles", "8", "--steps", "1500"]
+    whole = _cli([*base, "--generations", "6", "--out", str(tmp_path / "whole")])
+    assert whole.wait(timeout=240) == 0, whole.stderr.read()
+    broken = _cli([*base, "--generations", "6", "--out", str(tmp_path / "broken")])
+    ckpt = tmp_path / "broken" / "checkpoint.json"
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline and broken.poll() is None:
+        if ckpt.exists() and json.loads(ckpt.read_text())["generation"] >= 2:
+            break
+        time.sleep(0.01)
+    killed = broken.poll() is None
+    if killed:
+        os.kill(broken.pid, signal.SIGKILL)
+    broken.wait(timeout=30)
+    assert killed, "the run finished before it could be killed; make it longer"
+    assert json.loads(ckpt.read_text())["generation"] < 6
+    resumed = _cli(["--resume", str(tmp_path / "broken"), "--no-plots"])
+    assert resumed.wait(timeout=240) == 0, resumed.stderr.read()
+    a = json.loads((tmp_path / "whole" / "checkpoint.json").read_text())
+    b = json.loads(ckpt.read_text())
+    assert a["generation"] == b["generation"] == 6
+    assert a["population"] == b["population"] and a["penalty"] == b["penalty"]
+    assert [h["best"] for h in a["history"]] == [h["best"] for h in b["history"]]
+
+
+def test_dask_local_cluster_matches_serial(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    from observer.evaluators import DaskEvaluator
+
+    cfg = EAConfig(population=4, generations=2, envs=2)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        ev = Evolution(tmp_path / "d", "lj", cfg, 3, overrides=SMALL)
+        d = ev.run(DaskEvaluator(client))
+    s = Evolution(tmp_path / "s", "lj", cfg, 3, overrides=SMALL).run(SerialEvaluator())
+    assert np.array_equal(d.population, s.population) and np.array_equal(d.penalty, s.penalty)
+
+
+def test_bounds_file(tmp_path):
+    good = tmp_path / "b.json"
+    good.write_text(json.dumps({"fr": [0.2, 0.6]}))
+    low, high = read_bounds("lj", good)
+    assert low[-1] == 0.2 and high[-1] == 0.6 and low[0] == 1.0
+    for text in ('{"nope": [1, 2]}', '{"fr": [0.5, 2.0]}', '{"fr": [0.6, 0.2]}', "[1]", "{"):
+        good.write_text(text)
+        with pytest.raises(EvolutionError):
+            read_bounds("lj", good)
+
+
+def test_cli_user_errors_are_one_line(tmp_path):
+    bad = tmp_path / "bounds.json"
+    bad.write_text('{"eps_r": [0, 50]}')
+    for args in (["--bounds", str(bad)], ["--resume", str(tmp_path / "missing")],
+                 ["--pm", "2"]):
+        p = _cli([*args, "--out", str(tmp_path / "o")])
+        out, err = p.communicate(timeout=60)
+        assert p.returncode == 2, err
+        assert "Traceback" not in err
+        assert err.strip().splitlines()[-1].startswith("daedalus evolve: error:"), err
