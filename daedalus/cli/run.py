@@ -21,7 +21,7 @@ from daedalus.cli.worldopts import (
 
 def add_parser(sub) -> None:
     p = sub.add_parser("run", help="the main job: world + N agent processes on this machine")
-    add_world_options(p, default_scenario="corridor")
+    add_world_options(p, default_scenario="corridor", learner_default="receive")
     p.add_argument("--agents", type=positive_int, default=None,
                    help="agent processes = robots (default: the scenario's, 60 in the corridor)")
     p.add_argument("--no-dashboard", action="store_true", help="plain log lines instead")

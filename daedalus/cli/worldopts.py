@@ -6,12 +6,68 @@ import argparse
 import time
 from pathlib import Path
 
-import numpy as np
-
 from daedalus.cli.common import non_negative_int, positive_int
 
 
-def add_world_options(p: argparse.ArgumentParser, *, default_scenario: str) -> None:
+LEARNERS = ("none", "obstacle", "mutate", "receive")
+
+
+def add_learner_options(p: argparse.ArgumentParser, default: str = "none") -> None:
+    """DAEDALUS options (agents/learner.py): which learner, which mutation rates."""
+    g = p.add_argument_group("DAEDALUS online learning")
+    g.add_argument("--learner", choices=LEARNERS, default=default,
+                   help="none: fixed rules; obstacle: copy better neighbours' obstacle-robot "
+                        "rules (Ch. 6.4); mutate: stuck robots mutate (Ch. 6.5); receive: stuck "
+                        f"robots receive a moving neighbour's robot-robot rules (Ch. 7); "
+                        f"default {default}")
+    g.add_argument("--mutation", default="0.05",
+                   help="mutation rate of every robot (e.g. 0.05) or 'heterogeneous' "
+                        "(five groups 1/3/5/7/9%%)")
+    g.add_argument("--extended", action="store_true",
+                   help="extended heterogeneous: the mutation rate travels with the rules")
+    g.add_argument("--init-rate", type=float, default=0.01,
+                   help="each robot starts from the rules mutated at this rate")
+    g.add_argument("--warn", action="store_true", help="beyond the thesis: warn of harmful rates")
+    g.add_argument("--credit", action="store_true",
+                   help="beyond the thesis: credit trickles back to teachers")
+    g.add_argument("--gas", action="store_true",
+                   help="beyond the thesis: a gas-like law to escape traps")
+
+
+def learner_setup(args, sc):
+    """``(OnlineSetup, LearnerConfig | None)`` from the DAEDALUS options."""
+    from agents import params
+    from agents.learner import LearnerConfig
+    from daedalus.cli.main import UserError
+    from world.online import OnlineSetup
+
+    scheme = args.mutation
+    if scheme != "heterogeneous":
+        try:
+            scheme = float(scheme)
+        except ValueError:
+            raise UserError(f"--mutation {args.mutation!r}: a rate like 0.05, or heterogeneous"
+                            ) from None
+        if not 0.0 <= scheme <= 1.0:
+            raise UserError(f"--mutation {scheme}: a rate must be in [0, 1]")
+    if not 0.0 <= args.init_rate <= 1.0:
+        raise UserError(f"--init-rate {args.init_rate}: must be in [0, 1]")
+    kind = args.learner
+    lc = None
+    if kind != "none":
+        lc = LearnerConfig(copy_obstacle=kind == "obstacle",
+                           survival={"obstacle": "none", "mutate": "mutate",
+                                     "receive": "receive"}[kind],
+                           panic_rate=None if kind == "receive" else 0.05,
+                           extended=args.extended, warn=args.warn, credit=args.credit,
+                           gas=args.gas)
+    base = params.load(sc.controller_law, sc.controller_rules)
+    init = args.init_rate if kind != "none" else 0.0
+    return OnlineSetup(base, lc, scheme, init), lc
+
+
+def add_world_options(p: argparse.ArgumentParser, *, default_scenario: str,
+                      learner_default: str = "none") -> None:
     p.add_argument("--scenario", default=default_scenario,
                    help=f"built-in scenario or .toml file (default: {default_scenario})")
     p.add_argument("--seed", type=int, default=1,
@@ -29,6 +85,7 @@ def add_world_options(p: argparse.ArgumentParser, *, default_scenario: str) -> N
     p.add_argument("--max-ticks", type=positive_int, default=None, help="stop after this many ticks")
     p.add_argument("--join-timeout", type=float, default=90.0,
                    help="seconds to wait for the agents before tick 0")
+    add_learner_options(p, default=learner_default)
 
 
 def scenario_of(args, robots: int | None):
@@ -56,18 +113,20 @@ def make_run_dir(args, sc) -> Path:
 
 def world_options(args, sc, *, listen=None, connect=None, expected: int, run_dir: Path | None,
                   bare: bool = False, zenoh_kwargs=None):
-    from agents import params
     from observer.batch import env_seeds
+    from world.online import start_rules
     from world.process import WorldOptions
 
-    rules = params.load(sc.controller_law, sc.controller_rules)
+    setup, learner = learner_setup(args, sc)
+    seed = env_seeds(args.seed, 1)[0]
+    rules, rates = start_rules(sc, setup, seed)
     if args.deadline <= 0 or (args.rate is not None and args.rate <= 0):
         from daedalus.cli.main import UserError
 
         raise UserError("--deadline and --rate must be positive")
     return WorldOptions(
-        scenario=sc, run=args.run or f"s{args.seed}", seed=env_seeds(args.seed, 1)[0],
-        rules=np.broadcast_to(rules, (sc.robots_count, rules.size)).copy(), listen=listen,
+        scenario=sc, run=args.run or f"s{args.seed}", seed=seed,
+        rules=rules, mutation_rates=rates, learner=learner, listen=listen,
         connect=connect, expected=expected, join_timeout=args.join_timeout,
         deadline=args.deadline, rate=args.rate, max_ticks=args.max_ticks, run_dir=run_dir,
         bare=bare, zenoh_kwargs=zenoh_kwargs or {},

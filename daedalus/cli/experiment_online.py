@@ -1,0 +1,98 @@
+"""``daedalus experiment online``: Figs 6.3-7.5 and Table 7.1 (and the beyond-thesis switches).
+
+On the batch engine by default; ``--distributed`` runs the same curves through a real
+world process and one agent process per robot (one run at a time: slow, for checking).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from daedalus.cli.common import positive_int, print_json
+
+CHOICES = ["6.3", "6.4", "7.2", "7.3", "7.4", "7.5", "table-7.1", "beyond", "all"]
+
+
+def add_parser(kinds) -> None:
+    on = kinds.add_parser("online", help="Chapters 6-7: DAEDALUS in the corridor",
+                          formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    on.add_argument("--figure", choices=CHOICES, default="all", help="which figure or table")
+    on.add_argument("--runs", type=positive_int, default=100, help="runs per curve")
+    on.add_argument("--quick", action="store_true",
+                    help="small version for tests: 2 runs, 20 robots, 150 steps per stage")
+    on.add_argument("--steps", type=positive_int, help="steps allowed per stage (default 2000)")
+    on.add_argument("--robots", type=positive_int, help="robots (default 60)")
+    on.add_argument("--seed", type=int, default=1, help="seed of the environments")
+    on.add_argument("--workers", type=positive_int, help="local processes (default: all cores)")
+    on.add_argument("--dask", metavar="ADDRESS", help="run on a Dask cluster")
+    on.add_argument("--distributed", action="store_true",
+                    help="run through real agent processes over Zenoh (one run at a time)")
+    on.add_argument("--out", type=Path, help="output directory (default runs/experiment-online-TIME)")
+    on.add_argument("--json", action="store_true", help="print the results as JSON")
+    on.set_defaults(func=main)
+
+
+def main(args) -> int:
+    from daedalus.cli.main import UserError
+    from observer.evaluators import SerialEvaluator, make_evaluator
+    from observer.experiments import online_report as rep
+    from observer.experiments.online import FIGURES, run_figure
+
+    figures = list(FIGURES) if args.figure == "all" else [args.figure]
+    runs = 2 if args.quick else args.runs
+    steps = args.steps or (150 if args.quick else None)
+    robots = args.robots or (20 if args.quick else None)
+    from agents import params
+
+    for fig in figures:  # fail now, in one line, not inside a worker
+        for c in FIGURES[fig]:
+            params.load("lj", c.rules)
+    out = args.out or Path("runs") / f"experiment-online-{time.strftime('%Y%m%d-%H%M%S')}"
+    out.mkdir(parents=True, exist_ok=True)
+    if args.distributed:
+        from observer.experiments.online_distributed import DistributedEvaluator
+
+        evaluator = DistributedEvaluator()
+    else:
+        try:
+            evaluator = make_evaluator(args.workers, args.dask) if runs > 1 else SerialEvaluator()
+        except RuntimeError as exc:
+            raise UserError(str(exc)) from None
+    results: dict[str, list[dict]] = {}
+    t0 = time.monotonic()
+    md = ["# Chapters 6-7: DAEDALUS online learning", ""]
+    files = []
+    try:
+        for fig in figures:
+            t1 = time.monotonic()
+            print(f"figure {fig}: {len(FIGURES[fig])} curve(s) x {runs} runs ...", file=sys.stderr,
+                  flush=True)
+            if fig == "table-7.1" and "7.5" in results:
+                rows = results["7.5"]  # the same curve on the same seeds
+            else:
+                rows = run_figure(fig, runs, args.seed, evaluator, steps, robots)
+            results[fig] = rows
+            md.append(rep.figure_markdown(fig, rows))
+            md.append(f"({time.monotonic() - t1:.0f} s)\n")
+            files.append(rep.plot_figure(fig, rows, out))
+            print(f"figure {fig}: done in {time.monotonic() - t1:.0f} s", file=sys.stderr,
+                  flush=True)
+    finally:
+        evaluator.close()
+    wall = time.monotonic() - t0
+    md.append(f"Wall time: {wall:.0f} s with {evaluator.workers} worker(s), "
+              f"{'distributed' if args.distributed else 'batch engine'}, seed {args.seed}.\n")
+    (out / "online.md").write_text("\n".join(md), encoding="utf-8")
+    files = [rep.write_csv(results, out / "online.csv"), out / "online.md", *files]
+    (out / "online.json").write_text(json.dumps(results, indent=1), encoding="utf-8")
+    result = {"out": str(out), "figures": list(results), "seconds": round(wall, 1),
+              "files": [str(f) for f in files]}
+    if args.json:
+        print_json(result)
+    else:
+        print(f"{len(results)} figure(s) in {wall:.0f} s; tables in {out / 'online.md'}")
+    return 0

@@ -1,0 +1,161 @@
+"""The Chapter 6-7 studies: DAEDALUS in the corridor, on the batch engine (or distributed).
+
+A *curve* is one configuration (scenario overrides, parameter set, learner, mutation
+rates) run on ``runs`` environments; a *figure* is a list of curves on the same seeds.
+Every curve reports, per goal, the mean number of robots that reached it, the share
+of those that had collided on the way, and (for Table 7.1) the survivors by mutation
+rate, both the rate they carry on arrival and the group they started in.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from agents.learner import HETEROGENEOUS_RATES, LearnerConfig
+
+
+@dataclass(frozen=True)
+class Curve:
+    label: str
+    learner: str = "none"  # none | obstacle | mutate | receive
+    scheme: float | str = 0.05
+    extended: bool = False
+    switches: tuple[str, ...] = ()  # warn, credit, gas
+    rules: str = "default"
+    overrides: dict = field(default_factory=dict)
+
+    def learner_config(self) -> LearnerConfig | None:
+        if self.learner == "none":
+            return None
+        return LearnerConfig(
+            copy_obstacle=self.learner == "obstacle",
+            survival={"obstacle": "none", "mutate": "mutate", "receive": "receive"}[self.learner],
+            panic_rate=None if self.learner == "receive" else 0.05, extended=self.extended,
+            warn="warn" in self.switches, credit="credit" in self.switches,
+            gas="gas" in self.switches)
+
+
+NO_OCCLUSION = {"obstacles_occlusion": False}  # Ch. 6 has no obstructed perception
+SMALL = {"obstacles_radius": 10.0}
+
+FIGURES: dict[str, list[Curve]] = {
+    "6.3": [Curve("DAEDALUS (collisions)", "obstacle", 0.01, overrides=NO_OCCLUSION)],
+    "6.4": [Curve("offline rules", overrides=NO_OCCLUSION),
+            Curve("DAEDALUS (collisions)", "obstacle", 0.01, overrides=NO_OCCLUSION),
+            Curve("DAEDALUS (survival)", "mutate", 0.01, overrides=NO_OCCLUSION)],
+    "7.2": [Curve("small/small", overrides=SMALL),
+            Curve("large/large", rules="lj-large"),
+            Curve("NO DAEDALUS small/large"),
+            Curve("DAEDALUS small/large 5%", "receive", 0.05)],
+    "7.3": [Curve(f"homogeneous {r}%", "receive", r / 100) for r in (1, 3, 5, 7, 9)],
+    "7.4": [Curve("heterogeneous", "receive", "heterogeneous")],
+    "7.5": [Curve("extended heterogeneous", "receive", "heterogeneous", extended=True)],
+    "table-7.1": [Curve("extended heterogeneous", "receive", "heterogeneous", extended=True)],
+    "beyond": [Curve("extended heterogeneous", "receive", "heterogeneous", extended=True),
+               Curve("+ warn", "receive", "heterogeneous", True, ("warn",)),
+               Curve("+ credit", "receive", "heterogeneous", True, ("credit",)),
+               Curve("+ gas", "receive", "heterogeneous", True, ("gas",)),
+               Curve("+ warn + credit + gas", "receive", "heterogeneous", True,
+                     ("warn", "credit", "gas"))],
+}
+
+
+def run_curve(task: tuple) -> dict:
+    """``task = (curve, seeds, steps, robots)``: the curve on those environments (picklable)."""
+    import numba
+
+    from agents import params
+    from observer.metrics import Accumulator
+    from world import scenario
+    from world.online import OnlineEngine, OnlineSetup
+
+    curve, seeds, steps, robots = task
+    numba.set_num_threads(1)
+    t0 = time.monotonic()
+    over = dict(curve.overrides)
+    if steps:
+        over["world_steps"] = steps
+    if robots:
+        over["robots_count"] = robots
+    sc = scenario.load("corridor", **over)
+    base = params.load(sc.controller_law, curve.rules)
+    init = 0.01 if curve.learner != "none" else 0.0
+    oe = OnlineEngine(sc, seeds, OnlineSetup(base, curve.learner_config(), curve.scheme, init))
+    acc = Accumulator(oe.B, oe.N)
+    stages = sc.world_stages
+    rates = list(HETEROGENEOUS_RATES)
+    by_rate = np.zeros((oe.B, stages + 1, len(rates)), np.int64)  # rate carried on arrival
+    by_group = np.zeros_like(by_rate)  # the group a robot started in
+    start = oe.initial_rates()
+    for j, r in enumerate(rates):
+        by_rate[:, 0, j] = by_group[:, 0, j] = np.isclose(start, r).sum(axis=1)
+    while not oe.done.all():
+        live = ~oe.done
+        res = oe.step()
+        acc.update(res.tick, res.lcc, res.at_goal, res.inside, live, res.closed)
+        for env, stage, _surv, _dmg in res.closed:
+            arrived = oe.eng.active[env]
+            mu = oe.mutation_rates()[env]
+            for j, r in enumerate(rates):
+                by_rate[env, stage + 1, j] = int((arrived & np.isclose(mu, r)).sum())
+                by_group[env, stage + 1, j] = int((arrived & np.isclose(start[env], r)).sum())
+    runs = acc.results()
+    surv = np.zeros((len(runs), stages))
+    dmg = np.zeros((len(runs), stages))
+    for k, r in enumerate(runs):
+        surv[k, :len(r.survivors)] = r.survivors[:stages]
+        dmg[k, :len(r.damaged_survivors)] = r.damaged_survivors[:stages]
+    return {"label": curve.label, "survivors": surv, "damaged": dmg, "by_rate": by_rate,
+            "by_group": by_group, "exchanges": oe.exchanges, "robots": oe.N,
+            "seconds": time.monotonic() - t0, "ticks": oe.eng.tick}
+
+
+def merge(parts: list[dict]) -> dict:
+    """Join the chunks of one curve (runs are independent)."""
+    out = dict(parts[0])
+    for k in ("survivors", "damaged", "by_rate", "by_group"):
+        out[k] = np.concatenate([p[k] for p in parts])
+    out["exchanges"] = sum(p["exchanges"] for p in parts)
+    out["seconds"] = sum(p["seconds"] for p in parts)
+    return out
+
+
+def summarise(res: dict) -> dict:
+    """Means per goal: survivors, % surviving, % of survivors that had collided."""
+    s, d = res["survivors"], res["damaged"]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = np.where(s > 0, 100.0 * d / np.where(s > 0, s, 1), np.nan)
+    return {
+        "label": res["label"], "runs": int(s.shape[0]), "robots": res["robots"],
+        "survivors": s.mean(axis=0).tolist(), "survivors_std": s.std(axis=0).tolist(),
+        "surviving_pct": (100.0 * s.mean(axis=0) / res["robots"]).tolist(),
+        "colliding_pct": [float(np.nanmean(ratio[:, g])) if np.isfinite(ratio[:, g]).any()
+                          else None for g in range(s.shape[1])],
+        "by_rate": res["by_rate"].mean(axis=0).tolist(),
+        "by_group": res["by_group"].mean(axis=0).tolist(),
+        "exchanges_per_run": res["exchanges"] / max(1, s.shape[0]),
+        "seconds": round(res["seconds"], 1),
+    }
+
+
+def run_figure(figure: str, runs: int, seed: int, evaluator, steps: int | None = None,
+               robots: int | None = None, progress=None) -> list[dict]:
+    """Every curve of one figure on the same ``runs`` environment seeds."""
+    from observer.batch import env_seeds
+
+    seeds = env_seeds(seed, runs)
+    chunk = max(1, int(np.ceil(runs / max(1, evaluator.workers))))
+    chunks = [seeds[i:i + chunk] for i in range(0, runs, chunk)]
+    curves = FIGURES[figure]
+    tasks = [(c, ch, steps, robots) for c in curves for ch in chunks]
+    results = evaluator.map(run_curve, tasks)
+    out = []
+    for i, c in enumerate(curves):
+        merged = merge(results[i * len(chunks):(i + 1) * len(chunks)])
+        out.append(summarise(merged))
+        if progress:
+            progress(c.label)
+    return out

@@ -1,0 +1,138 @@
+"""Markdown tables and PNG plots of the Chapter 6-7 studies, ours beside the thesis'."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+from observer.thesis_online import TABLE_7_1, THESIS_ONLINE, UPPER_BOUND
+
+TITLES = {
+    "6.3": "Fig 6.3: % of survivors that collided on the way to each goal",
+    "6.4": "Fig 6.4: robots surviving to each goal (no obstructed perception)",
+    "7.2": "Fig 7.2: robots surviving, obstructed perception",
+    "7.3": "Fig 7.3: homogeneous DAEDALUS, five mutation rates",
+    "7.4": "Fig 7.4: heterogeneous DAEDALUS (rates not exchanged)",
+    "7.5": "Fig 7.5: extended heterogeneous DAEDALUS (rates travel with the rules)",
+    "table-7.1": "Table 7.1: survivors per mutation rate at each goal",
+    "beyond": "Beyond the thesis (§9.3): warnings, credit assignment, gas escape",
+}
+
+
+def _thesis(figure: str, label: str, goal: int) -> str:
+    entry = THESIS_ONLINE.get(figure, {}).get(label)
+    if entry is None or goal not in entry[1]:
+        return ""
+    unit, values, _text = entry
+    v = values[goal]
+    bound = "<= " if (figure, label) in UPPER_BOUND else ""
+    if unit.startswith("%"):
+        return f"{bound}{v:g}%"
+    return f"{bound}{v:g}"
+
+
+def _metric(figure: str) -> str:
+    return "colliding_pct" if figure == "6.3" else "survivors"
+
+
+def figure_markdown(figure: str, rows: list[dict]) -> str:
+    out = [f"## {TITLES[figure]}", ""]
+    if figure == "table-7.1":
+        return "\n".join(out + table_7_1_markdown(rows[0]))
+    runs = rows[0]["runs"]
+    robots = rows[0]["robots"]
+    metric = _metric(figure)
+    head = "% colliding (thesis)" if metric == "colliding_pct" else "survivors (thesis)"
+    out += [f"Mean of {runs} runs, {robots} robots; each cell: ours (thesis where its text "
+            f"gives a number). {head} at goals 1-5.", "",
+            "| curve | " + " | ".join(f"goal {g}" for g in range(1, 6)) + " | exchanges/run |",
+            "|---|" + "---|" * 6]
+    for r in rows:
+        cells = []
+        for g in range(5):
+            v = r[metric][g] if g < len(r[metric]) else None
+            mine = "-" if v is None else (f"{v:.1f}%" if metric == "colliding_pct"
+                                          else f"{v:.1f} ({100 * v / robots:.0f}%)")
+            th = _thesis(figure, r["label"], g + 1)
+            cells.append(f"{mine} ({th})" if th else mine)
+        out.append(f"| {r['label']} | " + " | ".join(cells) + f" | {r['exchanges_per_run']:.0f} |")
+    out.append("")
+    return "\n".join(out)
+
+
+def table_7_1_markdown(row: dict) -> list[str]:
+    rates = ["1%", "3%", "5%", "7%", "9%"]
+    out = [f"Extended heterogeneous DAEDALUS, mean of {row['runs']} runs. Each cell: ours by the "
+           "rate carried on arrival / ours by starting group (thesis).", "",
+           "| reached | " + " | ".join(rates) + " | total |", "|---|" + "---|" * 6]
+    for g in range(6):
+        now, grp = row["by_rate"][g], row["by_group"][g]
+        th = TABLE_7_1[g]
+        name = "start" if g == 0 else f"goal {g}"
+        cells = [f"{a:.1f} / {b:.1f} ({t})" for a, b, t in zip(now, grp, th)]
+        out.append(f"| {name} | " + " | ".join(cells) + f" | {sum(now):.1f} ({sum(th)}) |")
+    out.append("")
+    return out
+
+
+def write_csv(results: dict[str, list[dict]], path: Path) -> Path:
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(["figure", "curve", "goal", "runs", "robots", "survivors", "survivors_std",
+                    "surviving_pct", "colliding_pct", "thesis"])
+        for fig, rows in results.items():
+            for r in rows:
+                for g in range(len(r["survivors"])):
+                    w.writerow([fig, r["label"], g + 1, r["runs"], r["robots"],
+                                round(r["survivors"][g], 3), round(r["survivors_std"][g], 3),
+                                round(r["surviving_pct"][g], 2),
+                                None if r["colliding_pct"][g] is None
+                                else round(r["colliding_pct"][g], 2),
+                                _thesis(fig, r["label"], g + 1)])
+    return Path(path)
+
+
+def plot_figure(figure: str, rows: list[dict], out_dir: Path) -> Path | None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    metric = _metric(figure)
+    fig, ax = plt.subplots(figsize=(7, 4.2), dpi=120)
+    goals = list(range(0, 6))
+    if figure == "table-7.1":
+        row = rows[0]
+        for j, rate in enumerate(["1%", "3%", "5%", "7%", "9%"]):
+            line, = ax.plot(goals, [row["by_rate"][g][j] for g in goals], marker="o",
+                            label=f"{rate} (ours)")
+            ax.plot(goals, [TABLE_7_1[g][j] for g in goals], ls=":", color=line.get_color(),
+                    label=f"{rate} (thesis)")
+        ax.set_ylabel("robots carrying the rate")
+    else:
+        for r in rows:
+            if metric == "colliding_pct":
+                ys = [v if v is not None else float("nan") for v in r[metric]]
+                line, = ax.plot(range(1, 6), ys, marker="o", label=f"{r['label']} (ours)")
+            else:
+                line, = ax.plot(goals, [r["robots"]] + r[metric], marker="o",
+                                label=f"{r['label']} (ours)")
+            entry = THESIS_ONLINE.get(figure, {}).get(r["label"])
+            if entry:
+                unit, values, _ = entry
+                for g, v in values.items():
+                    y = v * r["robots"] / 100.0 if unit == "% surviving" else v
+                    ax.plot([g], [y], marker="*", ms=12, color=line.get_color(), ls="none")
+        ax.set_ylabel("% of survivors that collided" if metric == "colliding_pct"
+                      else "robots reaching the goal")
+        ax.plot([], [], marker="*", ms=10, color="0.3", ls="none", label="thesis (text)")
+    ax.set_xlabel("goal")
+    ax.set_xticks(goals if metric != "colliding_pct" else range(1, 6))
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    ax.set_title(TITLES[figure], fontsize=10)
+    fig.tight_layout()
+    path = Path(out_dir) / f"fig-{figure}.png"
+    fig.savefig(path)
+    plt.close(fig)
+    return path
