@@ -137,7 +137,7 @@ def init_learner(state, cfg):
         "pend_from": np.full(n, -1, np.int64), "pend_what": np.zeros(n, np.int64),
         "pend_tick": np.zeros(n, np.int64), "teacher": np.full(n, -1, np.int64),
         "teacher_rv": np.full(n, -1, np.int64), "gas_left": np.zeros(n, np.int64),
-        "saved_rr": np.zeros((n, block)), "adopted_tick": np.full(n, -1, np.int64),
+        "saved_rr": np.zeros((n, block)), "gas_used": np.zeros(n, bool), "adopted_tick": np.full(n, -1, np.int64),
         "prev_mu": state.mutation_rate.copy(), "bad_mu": np.full(n, -1.0),
         "bad_until": np.full(n, -1, np.int64), "initial_mu": state.mutation_rate.copy(),
     }
@@ -203,6 +203,7 @@ def learn(state, p, inbox, tick: int, cfg):
     # Stage start (or first tick): reset the motion estimate.
     fresh = p.stage != L["prev_stage"]
     L["ema"] = np.where(fresh, 0.0, L["ema"])
+    L["gas_used"] = L["gas_used"] & ~fresh  # one gas escape per stage
     L["age"] = np.where(fresh, 0, L["age"] + 1)
     L["ema"] = (1.0 - lc.smoothing) * L["ema"] + lc.smoothing * _goal_speed(p.velocity, p.goal)
 
@@ -253,7 +254,8 @@ def learn(state, p, inbox, tick: int, cfg):
         req_what = np.where(ask, 2, req_what)
         alone = free & stuck & (best_mv < 0)
         if lc.gas:
-            start_gas = alone & (L["gas_left"] == 0)
+            start_gas = alone & (L["gas_left"] == 0) & ~L["gas_used"]
+            L["gas_used"] = L["gas_used"] | start_gas
             if start_gas.any():
                 L["saved_rr"][start_gas] = rules[np.ix_(start_gas, rr_cols)]
                 rules[start_gas] = gas_rules(rules[start_gas], cfg.law)

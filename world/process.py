@@ -133,6 +133,9 @@ class World:
         self.events: list[dict] = []
         self.inbox: dict[int, list[dict]] = {}
         self.exchanges: list = []
+        self.exchanges_total = 0
+        self.telemetry_map: dict | None = None  # the last telemetry published (dashboards)
+        self.survivors: list[int] = []
         self._actions: dict[int, ActionMsg] = {}
         self._pending: set[int] = set()
         self._answered = asyncio.Event()
@@ -196,6 +199,7 @@ class World:
                                                     liveliness_bridge(loop, self._on_alive),
                                                     history=True),
             session.declare_queryable(keys.join(run), self._query_callback(loop)),
+            session.declare_queryable(keys.info(run), self._info_callback(loop)),
         ]
         try:
             self._open_record()
@@ -226,6 +230,23 @@ class World:
                 pass
 
         return callback
+
+    def _info_callback(self, loop):
+        """Observers ask for the static world (scenario, obstacles, goals) at any time."""
+        def callback(query) -> None:
+            try:
+                loop.call_soon_threadsafe(self._on_info, query)
+            except RuntimeError:
+                pass
+
+        return callback
+
+    def _on_info(self, query) -> None:
+        try:
+            head = {k: v for k, v in self.header().items() if k != "t"}
+            query.reply(query.key_expr, encode_map("info", head))
+        finally:
+            query.drop()
 
     def _on_join(self, query, payload: bytes) -> None:
         try:
@@ -454,6 +475,8 @@ class World:
         self.inbox = medium.route(outboxes, radio) if outboxes else {}
         self.exchanges = [[m["from"], r, m["k"]] for r, msgs in self.inbox.items()
                           for m in msgs if m["k"] == "rules"]
+        self.exchanges_total += len(self.exchanges)
+        self.survivors += [int(v) for _, _s, v, _d in res.closed]
         self.stats.ticks = eng.tick
         self._record_tick(res)
         self._telemetry(res)
@@ -504,17 +527,20 @@ class World:
     def _open_record(self) -> None:
         if self.o.run_dir is None:
             return
-        eng, sc = self.engine, self.o.scenario
         self.record = RecordWriter(Path(self.o.run_dir) / "record.dmr")
+        self.record.write(self.header())
+
+    def header(self) -> dict:
+        eng, sc = self.engine, self.o.scenario
         lay = eng.layouts[0]
-        self.record.write({
+        return {
             "t": "header", "v": 1, "daedalus": __version__, "run": self.run,
             "scenario": sc.to_dict(), "seed": int(eng.seeds[0]), "n": self.N, "dim": self.D,
             "obstacles": f8(lay.obstacles), "radii": f8(lay.radii), "goals": f8(lay.goals),
             "start": f8(lay.start), "rules": f8(self.rules), "created": time.time(),
             "pid": os.getpid(), "mode": "bare" if self.o.bare else "lockstep" if not self.o.rate
             else f"realtime {self.o.rate:g} Hz",
-        })
+        }
 
     def _record_tick(self, res) -> None:
         if self.record is None:
@@ -545,7 +571,7 @@ class World:
 
     def _telemetry(self, res) -> None:
         eng = self.engine
-        self.tele_pub.put(encode_map("telemetry", {
+        self.telemetry_map = {
             "run": self.run, "tick": eng.tick, "state": self.stats.state,
             "rate": self.stats.tick_rate, "pos": f8(eng.pos[0]), "n": self.N, "dim": self.D,
             "joined": self.joined.astype(np.uint8).tobytes(),
@@ -556,7 +582,9 @@ class World:
             "mu": f8(self.mutation_rates), "rv": i4(self.rules_version),
             "stuck": self.stuck.astype(np.uint8).tobytes(), "invalid": dict(self.stats.invalid),
             "deaths": self.stats.deaths, "rejoins": self.stats.rejoins,
-        }))
+            "survivors": self.survivors, "exchanges_total": self.exchanges_total,
+        }
+        self.tele_pub.put(encode_map("telemetry", self.telemetry_map))
 
 
 def _with_visible(eng: BatchEngine, vis: np.ndarray):

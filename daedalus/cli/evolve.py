@@ -54,9 +54,10 @@ def add_parser(sub) -> None:
     p.add_argument("--elite", type=non_negative_int, default=1, help="best kept unchanged")
     p.add_argument("--bounds", help="JSON file {allele: [low, high]} narrowing the thesis bounds")
     p.add_argument("--scenario", default="field", help="training world")
-    p.add_argument("--robots", type=positive_int, default=40, help="robots in the training world")
-    p.add_argument("--obstacles", type=non_negative_int, default=90, help="obstacles")
-    p.add_argument("--steps", type=positive_int, default=2000, help="permitted time, steps")
+    p.add_argument("--robots", type=positive_int, help="robots (default: the scenario's, 40)")
+    p.add_argument("--obstacles", type=non_negative_int,
+                   help="obstacles (default: the scenario's, 90 in the field)")
+    p.add_argument("--steps", type=positive_int, help="permitted time (default: 2000 steps)")
     p.add_argument("--workers", type=positive_int, default=None,
                    help="local worker processes (default: all cores; 1 = in this process)")
     p.add_argument("--dask", metavar="ADDRESS", help="evaluate on a Dask cluster "
@@ -85,8 +86,9 @@ def _build(args):
         out = args.out or Path("runs") / f"evolve-{args.law}-s{args.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
         if (Path(out) / "checkpoint.json").exists():
             raise UserError(f"{out} already holds a run; use --resume {out} or another --out")
-        over = {"robots_count": args.robots, "obstacles_count": args.obstacles,
-                "world_steps": args.steps}
+        over = {k: v for k, v in (("robots_count", args.robots),
+                                  ("obstacles_count", args.obstacles),
+                                  ("world_steps", args.steps)) if v is not None}
         command = "daedalus evolve " + " ".join(shlex.quote(a) for a in sys.argv[2:])
         return Evolution(out, args.law, cfg, args.seed, args.scenario, over, command=command,
                          bounds=bounds)

@@ -21,6 +21,10 @@ COMMANDS = {
     "launch": "daedalus.cli.launch",
     "evolve": "daedalus.cli.evolve",
     "experiment": "daedalus.cli.experiment",
+    "observe": "daedalus.cli.observe",
+    "replay": "daedalus.cli.replay",
+    "report": "daedalus.cli.report",
+    "command": "daedalus.cli.command",
     "bench": "daedalus.cli.bench",
     "scenarios": "daedalus.cli.scenarios",
 }

@@ -120,6 +120,18 @@ class _Progress:
                 f"invalid {s.invalid_total}")
 
     def _render(self):
+        """The observer's dashboard, fed from this process's world (same view as observe)."""
+        m = self.world.telemetry_map
+        if m is not None:
+            from observer.dashboard import render
+            from observer.view import frame_from_telemetry, info_from_header
+
+            if not hasattr(self, "_info"):
+                self._info = info_from_header(self.world.header())
+            return render(self._info, frame_from_telemetry(m), source="live")
+        return self._panel()
+
+    def _panel(self):
         from rich.panel import Panel
         from rich.table import Table
 

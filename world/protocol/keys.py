@@ -9,6 +9,7 @@ daedalus/<run>/telemetry/<topic>       world and agents -> observers (read-only 
 daedalus/<run>/command/<verb>          operator -> world and agents
 daedalus/<run>/world/join              queryable: an agent asks to join, gets its config
 daedalus/<run>/world/status            world -> everyone: running, paused, ended
+daedalus/<run>/world/info              queryable: static world for observers
 ```
 Run names and ids are validated so a key can never contain ``/``, ``*`` or ``$``.
 """
@@ -81,6 +82,10 @@ def all_commands(run: str) -> str:
 
 def join(run: str) -> str:
     return f"{ROOT}/{check_run(run)}/world/join"
+
+
+def info(run: str) -> str:
+    return f"{ROOT}/{check_run(run)}/world/info"
 
 
 def status(run: str) -> str:

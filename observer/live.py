@@ -1,0 +1,120 @@
+"""A read-only view of a running world over Zenoh: its info, its telemetry, its status.
+
+The observer is a Zenoh client of the world's router. It asks the ``world/info``
+queryable for the static world, subscribes to ``telemetry/world`` (published with
+congestion control DROP, so a slow or stopped observer can never hold the run back)
+and to ``world/status``, and publishes nothing: attaching, detaching or being killed
+cannot disturb the run.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+
+from observer.view import Frame, WorldInfo, frame_from_telemetry, info_from_header
+from world.protocol import keys
+from world.protocol.messages import ProtocolError, StatusMsg, decode_map
+
+
+class ObserverError(RuntimeError):
+    """No world to observe (unreachable router, unknown run); one-line message."""
+
+
+def discover_runs(session, timeout: float = 3.0) -> list[str]:
+    """Run names that have a live world, from the worlds' liveliness tokens."""
+    runs = set()
+    for reply in session.liveliness().get(f"{keys.ROOT}/*/alive/world/*", timeout=timeout):
+        if reply.ok is not None:
+            parts = str(reply.ok.key_expr).split("/")
+            if len(parts) >= 2:
+                runs.add(parts[1])
+    return sorted(runs)
+
+
+class LiveFeed:
+    """The latest frame of one run, updated from Zenoh callbacks (thread-safe)."""
+
+    def __init__(self, session, run: str | None, timeout: float = 5.0):
+        self.session = session
+        if run is None:
+            runs = discover_runs(session, timeout)
+            if not runs:
+                raise ObserverError("no running world found on this router (is it up?)")
+            if len(runs) > 1:
+                raise ObserverError(f"several runs are live ({', '.join(runs)}): pick one with --run")
+            run = runs[0]
+        self.run = keys.check_run(run)
+        self.info = self._query_info(timeout)
+        self._lock = threading.Lock()
+        self.frame: Frame | None = None
+        self.state = "waiting"
+        self.invalid = 0  # telemetry or status messages we could not decode
+        self.received = 0
+        self.gone = False
+        self._subs = [
+            session.declare_subscriber(keys.telemetry(self.run, "world"), self._on_telemetry),
+            session.declare_subscriber(keys.status(self.run), self._on_status),
+            # The world's liveliness token: if the world dies, say so instead of waiting.
+            session.liveliness().declare_subscriber(keys.alive(self.run, "world", 0),
+                                                    self._on_world_alive),
+        ]
+
+    def _query_info(self, timeout: float) -> WorldInfo:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            for reply in self.session.get(keys.info(self.run), timeout=min(2.0, timeout)):
+                if reply.ok is None:
+                    continue
+                try:
+                    return info_from_header(decode_map(reply.ok.payload.to_bytes(), "info"))
+                except (ProtocolError, KeyError, TypeError, ValueError) as exc:
+                    raise ObserverError(f"the world of run {self.run!r} sent bad info ({exc})"
+                                        ) from None
+            time.sleep(0.1)  # the world may still be starting: poll within the deadline
+        raise ObserverError(f"no world answers for run {self.run!r} within {timeout:.0f} s")
+
+    # Zenoh callbacks: copy the bytes, decode, swap the frame; never call Zenoh here.
+    def _on_telemetry(self, sample) -> None:
+        data = sample.payload.to_bytes()
+        try:
+            frame = frame_from_telemetry(decode_map(data, "telemetry"))
+        except (ProtocolError, KeyError, TypeError, ValueError):
+            self.invalid += 1
+            return
+        with self._lock:
+            self.frame = frame
+            if not self.ended:  # a late telemetry sample never revives an ended run
+                self.state = frame.state
+            self.received += 1
+
+    def _on_status(self, sample) -> None:
+        try:
+            s = StatusMsg.decode(sample.payload.to_bytes())
+        except ProtocolError:
+            self.invalid += 1
+            return
+        with self._lock:
+            self.state = s.state
+
+    def _on_world_alive(self, sample) -> None:
+        import zenoh
+
+        if sample.kind == zenoh.SampleKind.DELETE:
+            with self._lock:
+                if not self.ended:
+                    self.state = "world gone"
+                self.gone = True
+
+    def latest(self) -> tuple[Frame | None, str]:
+        with self._lock:
+            return self.frame, self.state
+
+    @property
+    def ended(self) -> bool:
+        return self.state in ("ended", "aborted", "world gone")
+
+    def close(self) -> None:
+        for s in self._subs:
+            s.undeclare()
+        self._subs = []

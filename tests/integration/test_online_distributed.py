@@ -1,0 +1,46 @@
+"""DAEDALUS over real Zenoh and real agent processes equals the batch engine's online run."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agents import params
+from agents.learner import LearnerConfig
+from observer.batch import env_seeds
+from tests.integration.test_distributed import cluster_factory  # noqa: F401 (fixture)
+from world import scenario
+from world.online import OnlineEngine, OnlineSetup
+
+pytestmark = pytest.mark.integration
+
+
+def test_online_run_with_learning_equals_the_batch_engine(cluster_factory):  # noqa: F811
+    """20 learning agents (extended heterogeneous), 300 ticks: poses, rules exchanged and
+    every robot's worthiness and mutation rate as in the batch engine, exactly."""
+    ticks, robots, seed = 300, 20, 5
+    c = cluster_factory(robots=robots, seed=seed, max_ticks=ticks,
+                        extra_world=["--learner", "receive", "--mutation", "heterogeneous",
+                                     "--extended"])
+    c.start_agents(range(robots))
+    summary = c.wait_world(timeout=300)
+    assert summary["world_ticks"] == ticks and summary["coasted"] == 0
+    assert summary["invalid_messages"] == 0
+    rec = c.record()
+    got = rec.positions()
+    sc = scenario.load("corridor", robots_count=robots)
+    lc = LearnerConfig(survival="receive", panic_rate=None, extended=True)
+    oe = OnlineEngine(sc, env_seeds(seed, 1), OnlineSetup(params.load("lj"), lc,
+                                                          "heterogeneous", 0.01))
+    exchanged = 0
+    for t in range(ticks):
+        oe.step()
+        assert np.array_equal(oe.eng.pos[0], got[t]), f"pose differs at tick {t + 1}"
+        exchanged += len(rec.ticks[t]["exchanges"])
+    last = rec.ticks[-1]
+    # The record's worthiness and rates are those the agents reported with their last
+    # action, i.e. the batch state after the learner step of the last tick.
+    assert np.array_equal(np.frombuffer(last["w"]), oe.state.worthiness)
+    assert np.array_equal(np.frombuffer(last["mu"]), oe.state.mutation_rate)
+    assert exchanged == oe.exchanges, "rule messages delivered differ"
+    assert oe.state.rules_version.sum() > 0, "nothing was learned: the test proves nothing"
