@@ -66,6 +66,7 @@ class LearnerConfig:
     panic_rate: float | None = 0.05  # None: the robot's own mutation rate (Ch. 7)
     reply_timeout: int = 3
     gas_ticks: int = 60
+    gas_friction: float = 0.02
     credit_amount: float = 50.0
     credit_decay: float = 0.5
     warn_window: int = 200
@@ -137,7 +138,7 @@ def init_learner(state, cfg):
         "pend_from": np.full(n, -1, np.int64), "pend_what": np.zeros(n, np.int64),
         "pend_tick": np.zeros(n, np.int64), "teacher": np.full(n, -1, np.int64),
         "teacher_rv": np.full(n, -1, np.int64), "gas_left": np.zeros(n, np.int64),
-        "saved_rr": np.zeros((n, block)), "gas_used": np.zeros(n, bool), "adopted_tick": np.full(n, -1, np.int64),
+        "saved_rr": np.zeros((n, block)), "saved_fr": np.zeros(n), "gas_used": np.zeros(n, bool), "adopted_tick": np.full(n, -1, np.int64),
         "prev_mu": state.mutation_rate.copy(), "bad_mu": np.full(n, -1.0),
         "bad_until": np.full(n, -1, np.int64), "initial_mu": state.mutation_rate.copy(),
     }
@@ -171,14 +172,15 @@ def _goal_speed(velocity: np.ndarray, goal: np.ndarray) -> np.ndarray:
     return np.where(dist > 0, dot / np.where(dist > 0, dist, 1.0), 0.0)
 
 
-def _true_rules(state, block_rr: np.ndarray) -> np.ndarray:
-    """Rules as shared with others: the saved robot-robot block while in gas mode."""
+def _true_rules(state, block_rr: np.ndarray, fr: int) -> np.ndarray:
+    """Rules as shared with others: the saved robot-robot block and friction in gas mode."""
     L = state.learner
     gas = L["gas_left"] > 0
     if not gas.any():
         return state.rules
     out = state.rules.copy()
     out[np.ix_(gas, block_rr)] = L["saved_rr"][gas]
+    out[gas, fr] = L["saved_fr"][gas]
     return out
 
 
@@ -258,7 +260,8 @@ def learn(state, p, inbox, tick: int, cfg):
             L["gas_used"] = L["gas_used"] | start_gas
             if start_gas.any():
                 L["saved_rr"][start_gas] = rules[np.ix_(start_gas, rr_cols)]
-                rules[start_gas] = gas_rules(rules[start_gas], cfg.law)
+                L["saved_fr"][start_gas] = rules[start_gas, spec.friction_index]
+                rules[start_gas] = gas_rules(rules[start_gas], cfg.law, lc.gas_friction)
                 L["gas_left"][start_gas] = lc.gas_ticks
                 L["age"][start_gas] = 0
             alone = alone & ~start_gas & (L["gas_left"] == 0)
@@ -302,6 +305,7 @@ def learn(state, p, inbox, tick: int, cfg):
     ending = gas & (L["gas_left"] == 0)
     if ending.any():
         rules[np.ix_(ending, rr_cols)] = L["saved_rr"][ending]
+        rules[ending, spec.friction_index] = L["saved_fr"][ending]
 
     # Beyond the thesis: credit trickles back to teachers; warnings about mutation rates.
     C = inbox["credit"]
@@ -336,7 +340,7 @@ def learn(state, p, inbox, tick: int, cfg):
     state.rules, state.worthiness, state.mutation_rate, state.rules_version = rules, w, mu, rv
 
     # Outbox: beacons, requests, replies to the requests we received, warnings, credit.
-    shared = _true_rules(state, rr_cols)
+    shared = _true_rules(state, rr_cols, spec.friction_index)
     moving = active & (~stuck | p.at_goal)
     out = {}
     a = np.nonzero(active)[0]
@@ -357,15 +361,19 @@ def learn(state, p, inbox, tick: int, cfg):
     return state, out
 
 
-def gas_rules(rules: np.ndarray, law: int) -> np.ndarray:
-    """A gas-like robot-robot law (beyond the thesis, §9.3): no cohesion within range.
+def gas_rules(rules: np.ndarray, law: int, friction: float = 0.02) -> np.ndarray:
+    """A gas-like law (beyond the thesis, §9.3): no cohesion, little damping.
 
-    LJ: c at its lower and d at its upper bound put the equilibrium at
-    R (2d/c)^(1/6) = 1.65 R, beyond the 1.5 R sensing range, so every sensed neighbour
-    repels. Newtonian: G at its lower bound (weakest bonds).
+    In physicomimetics the phase is set by the law: a solid binds, a liquid flows, a
+    gas neither binds nor settles. LJ: c at its lower and d at its upper bound put the
+    equilibrium at R (2d/c)^(1/6) = 1.65 R, beyond the 1.5 R sensing range, so every
+    sensed neighbour repels; Newtonian: G at its lower bound. Friction drops to
+    ``friction``, so the robot keeps the energy the goal force gives it and bounces
+    off obstacles instead of settling in the trap's equilibrium.
     """
     spec = spec_for(law)
     out = rules.copy()
+    out[:, spec.friction_index] = max(spec.low[spec.friction_index], friction)
     cols = spec.indices("rr")
     if spec.block == 4:
         out[:, cols[1]] = spec.low[cols[1]]

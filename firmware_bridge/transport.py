@@ -60,7 +60,11 @@ class SerialTransport(Transport):
 
     def __init__(self, path: str, baud: int = 115200, write_timeout: float = 0.5, url: str = ""):
         super().__init__()
-        import serial  # pyserial: a dev dependency and part of the ``hw`` extra
+        try:
+            import serial
+        except ImportError:
+            raise TransportError("serial:/pty: transports need pyserial: pip install "
+                                 "'daedalus-swarm[hw]' (the `hw` extra)") from None
 
         self.url = url or f"serial:{path}?baud={baud}"
         try:
@@ -72,8 +76,9 @@ class SerialTransport(Transport):
 
     def write(self, data: bytes, board: str = "motor") -> None:
         try:
+            # no flush(): tcdrain ignores write_timeout and could wait forever on a
+            # stalled line; write() already returns once the kernel has the bytes
             self._ser.write(data)
-            self._ser.flush()
         except (self._error, OSError) as exc:  # includes SerialTimeoutException
             raise TransportError(f"write to {self.url} failed: {exc}") from exc
 
@@ -136,7 +141,7 @@ class I2CTransport(Transport):
                 self._bus.i2c_rdwr(msg)
             except OSError as exc:
                 raise TransportError(f"I2C read from {board} failed: {exc}") from exc
-            data = bytes(msg)
+            data = bytes(list(msg))  # an i2c_msg iterates over its bytes
             if data and data[0] == START and len(data) >= HEADER:
                 n = HEADER + min(data[4], MAX_PAYLOAD) + 2
                 return data[:min(n, max_bytes)]

@@ -227,6 +227,53 @@ def test_transport_urls(monkeypatch):
         open_transport("serial:/dev/does-not-exist-42")
 
 
+class _Msg(list):
+    """``[kind, addr, data-or-length, read buffer]``; iterating gives the bytes read."""
+
+    def __iter__(self):
+        return iter(self[3])
+
+
+class _FakeSMBus2:
+    """smbus2 stand-in (module, i2c_msg and SMBus in one): each address one board."""
+
+    def __init__(self, emu):
+        self.emu, self.pending, self.decoders = emu, {}, {}
+        self.i2c_msg = self
+        self.SMBus = lambda path: self
+
+    @staticmethod
+    def write(addr, data):
+        return _Msg(["w", addr, bytes(data), []])
+
+    @staticmethod
+    def read(addr, n):
+        return _Msg(["r", addr, n, []])
+
+    def i2c_rdwr(self, msg):
+        if msg[0] == "w":  # a board decodes its request and prepares the reply
+            for m in self.decoders.setdefault(msg[1], Decoder()).feed(msg[2]):
+                self.pending[msg[1]] = encode(self.emu.handle(m))
+            return
+        frame = self.pending.pop(msg[1], b"")[:msg[2]]
+        msg[3][:] = frame + bytes(msg[2] - len(frame))  # padded with 0x00
+
+    def close(self):
+        pass
+
+
+def test_i2c_transport_with_fake_bus(monkeypatch):
+    emu = Emulator([(50.0, 0.0, 30.0)])
+    fake = _FakeSMBus2(emu)
+    monkeypatch.setitem(sys.modules, "smbus2", fake)
+    t = open_transport("i2c:/dev/i2c-1?motor=0x10&oam=0x20")
+    motor, oam = MotorBoard(t, timeout=0.05), ObstacleModule(t, timeout=0.05)
+    assert motor.set_power(20, 30).right == 30 and emu.powers == (20, 30)
+    assert oam.read_ir()[1] > 300
+    assert set(fake.decoders) == {0x10, 0x20}  # each board got its own requests
+    t.close()
+
+
 def test_silent_board_times_out():
     master, slave = os.openpty()  # nobody answers
     try:

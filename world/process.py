@@ -129,6 +129,7 @@ class World:
         self.external = np.zeros(self.N, bool)  # hardware bodies: pose from reports
         self.ext_pos = np.zeros((self.N, self.D))
         self.ext_vel = np.zeros((self.N, self.D))
+        self.ext_anchor = np.zeros((self.N, self.D))
         self.stats = WorldStats()
         self.events: list[dict] = []
         self.inbox: dict[int, list[dict]] = {}
@@ -290,6 +291,12 @@ class World:
         self.ever_joined[k] = True
         self.pid[k] = req.pid
         self.external[k] = req.body == "maxelbot"
+        if self.external[k]:
+            # Hardware reports odometry from where it started: anchor it at the body's
+            # position now, so the swap-in continues from where the simulated robot was.
+            self.ext_anchor[k] = self.engine.pos[0, k]
+            self.ext_pos[k] = self.engine.pos[0, k]
+            self.ext_vel[k] = 0.0
         if self.joined.sum() >= self.o.expected:
             self._joined_event.set()
         return JoinReply(
@@ -448,7 +455,7 @@ class World:
         if k != m.id or not self.external[k]:
             self._count("pose from a body that is not external")
             return
-        self.ext_pos[k], self.ext_vel[k] = m.pos, m.vel
+        self.ext_pos[k], self.ext_vel[k] = self.ext_anchor[k] + m.pos, m.vel
 
     def _integrate(self, t: int, radio: np.ndarray | None) -> None:
         eng = self.engine

@@ -116,3 +116,34 @@ def test_sigkill_three_of_twenty_detected_within_a_second_and_one_rejoins(cluste
     flags = np.frombuffer(rec.ticks[-1]["flags"], np.uint8)
     alive = (flags & 32).astype(bool)
     assert alive[11] and not alive[3] and not alive[17]
+
+
+def test_a_maxelbot_on_the_emulator_takes_the_place_of_a_simulated_agent(cluster_factory):
+    """Kill simulated agent 3 mid-run; a Maxelbot body on the board emulator (real pty,
+    real pyserial) joins as robot 3; the world takes its pose from the body's reports
+    and the run completes."""
+    from firmware_bridge.emulator import Emulator
+
+    c = cluster_factory(robots=6, max_ticks=700)
+    c.start_agents(range(6))
+    wait_until(lambda: c.ticks() >= 40, 120, "40 ticks")
+    c.procs[3].send_signal(signal.SIGKILL)
+    c.procs[3].wait(timeout=10)
+    wait_until(lambda: any(e["kind"] == "death" for e in (c.record().events if c.record() else [])),
+               30, "the death of agent 3")
+    with Emulator(pose=(0.0, 0.0, 0.0), realtime=True) as emu:
+        path = emu.start()
+        hw = c.start_agent(3, "--body", "maxelbot", "--port", f"pty:{path}")
+        summary = c.wait_world(timeout=240)
+        assert hw.wait(timeout=30) == 0
+        final = np.array(emu.pose[:2])
+    assert summary["world_ticks"] == 700 and summary["invalid_messages"] == 0
+    rec = c.record()
+    rejoin = [e for e in rec.events if e["kind"] == "rejoin" and e["id"] == 3]
+    assert rejoin and rejoin[0]["body"] == "maxelbot"
+    pos = rec.positions()
+    t0 = rejoin[0]["tick"]
+    anchor = pos[t0 - 1, 3]
+    moved = pos[-1, 3] - anchor
+    assert np.linalg.norm(final) > 1.0, "the emulated robot never moved"
+    assert np.linalg.norm(moved - final) < 10.0, (moved, final)
