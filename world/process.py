@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import asyncio
 import logging
-import os
 import signal
 import time
 from collections.abc import Callable
@@ -26,7 +25,6 @@ from pathlib import Path
 import numpy as np
 
 from agents.process import mind_config_map
-from daedalus import __version__
 from world import kernels, medium
 from world.engine import BatchEngine
 from world.protocol import keys
@@ -44,10 +42,9 @@ from world.protocol.messages import (
     ProtocolError,
     StatusMsg,
     encode_map,
-    f8,
-    i4,
 )
 from world.protocol.transport import Coalescer, bridge, liveliness_bridge, zenoh_config
+from world.output import WorldOutput
 from world.record import RecordWriter
 from world.scenario import Scenario
 
@@ -78,6 +75,8 @@ class WorldOptions:
     learner: object | None = None
     bare: bool = False
     silence_timeout: float = 3.0
+    resume: bool = False  # continue the run in run_dir from its checkpoint
+    checkpoint_every: float = 1.0  # seconds between world checkpoints (0: none)
     zenoh_kwargs: dict = field(default_factory=dict)
 
 
@@ -107,7 +106,7 @@ class WorldStats:
         return sum(self.invalid.values())
 
 
-class World:
+class World(WorldOutput):
     def __init__(self, opts: WorldOptions):
         self.o = opts
         sc = opts.scenario
@@ -486,6 +485,7 @@ class World:
         self.survivors += [int(v) for _, _s, v, _d in res.closed]
         self.stats.ticks = eng.tick
         self._record_tick(res)
+        self._checkpoint()
         self._telemetry(res)
 
     # ------------------------------------------------------------------ operator
@@ -530,69 +530,6 @@ class World:
         self._last_status = time.monotonic()
         if hasattr(self, "status_pub"):
             self.status_pub.put(StatusMsg(self.run, self._status_state, self.engine.tick).encode())
-
-    def _open_record(self) -> None:
-        if self.o.run_dir is None:
-            return
-        self.record = RecordWriter(Path(self.o.run_dir) / "record.dmr")
-        self.record.write(self.header())
-
-    def header(self) -> dict:
-        eng, sc = self.engine, self.o.scenario
-        lay = eng.layouts[0]
-        return {
-            "t": "header", "v": 1, "daedalus": __version__, "run": self.run,
-            "scenario": sc.to_dict(), "seed": int(eng.seeds[0]), "n": self.N, "dim": self.D,
-            "obstacles": f8(lay.obstacles), "radii": f8(lay.radii), "goals": f8(lay.goals),
-            "start": f8(lay.start), "rules": f8(self.rules), "created": time.time(),
-            "pid": os.getpid(), "mode": "bare" if self.o.bare else "lockstep" if not self.o.rate
-            else f"realtime {self.o.rate:g} Hz",
-        }
-
-    def _record_tick(self, res) -> None:
-        if self.record is None:
-            return
-        eng = self.engine
-        flags = (res.inside[0] * 1 | res.hit[0] * 2 | res.at_goal[0] * 4 | res.active[0] * 8
-                 | eng.damaged[0] * 16 | self.joined * 32).astype(np.uint8)
-        self.record.write({
-            "t": "tick", "tick": eng.tick, "pos": f8(eng.pos[0]), "vel": f8(eng.vel[0]),
-            "flags": flags.tobytes(), "stage": i4(eng.stage[0]), "lcc": int(res.lcc[0]),
-            "closed": [[int(s), int(v), int(d)] for _, s, v, d in res.closed],
-            "commands": len(self._actions), "exchanges": self.exchanges,
-            "w": f8(self.worthiness), "mu": f8(self.mutation_rates),
-            "rv": i4(self.rules_version), "stuck": self.stuck.astype(np.uint8).tobytes(),
-        })
-
-    def _close_record(self) -> None:
-        if self.record is None:
-            return
-        rec, self.record = self.record, None
-        s = self.stats
-        rec.write({
-            "t": "end", "tick": self.engine.tick, "state": s.state, "reason": self.abort_reason,
-            "joins": s.joins, "rejoins": s.rejoins, "deaths": s.deaths, "coasted": s.coasted,
-            "late": s.late, "invalid": dict(s.invalid), "agents_alive": int(self.joined.sum()),
-        })
-        rec.close()
-
-    def _telemetry(self, res) -> None:
-        eng = self.engine
-        self.telemetry_map = {
-            "run": self.run, "tick": eng.tick, "state": self.stats.state,
-            "rate": self.stats.tick_rate, "pos": f8(eng.pos[0]), "n": self.N, "dim": self.D,
-            "joined": self.joined.astype(np.uint8).tobytes(),
-            "ever": self.ever_joined.astype(np.uint8).tobytes(),
-            "flags": ((res.inside[0] * 1 | res.at_goal[0] * 4 | res.active[0] * 8
-                       | eng.damaged[0] * 16).astype(np.uint8)).tobytes(),
-            "stage": i4(eng.stage[0]), "lcc": int(res.lcc[0]), "w": f8(self.worthiness),
-            "mu": f8(self.mutation_rates), "rv": i4(self.rules_version),
-            "stuck": self.stuck.astype(np.uint8).tobytes(), "invalid": dict(self.stats.invalid),
-            "deaths": self.stats.deaths, "rejoins": self.stats.rejoins,
-            "survivors": self.survivors, "exchanges_total": self.exchanges_total,
-        }
-        self.tele_pub.put(encode_map("telemetry", self.telemetry_map))
-
 
 def _with_visible(eng: BatchEngine, vis: np.ndarray):
     """The reference perception of env 0 with a precomputed visibility matrix."""

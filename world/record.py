@@ -64,6 +64,10 @@ class RecordWriter:
         self._f.flush()
         self._last_flush = time.monotonic()
 
+    def size(self) -> int:
+        """Bytes written so far (call after :meth:`flush` for bytes the OS holds)."""
+        return self._f.tell()
+
     def close(self) -> None:
         if self._f.closed:
             return

@@ -24,6 +24,9 @@ def add_parser(sub) -> None:
     p.add_argument("--robots", type=int, default=None, help="robots in the world")
     p.add_argument("--bare", action="store_true", help="benchmark floor: no physics, no mind")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--resume", default=None, metavar="RUN_DIR",
+                   help="continue a killed world from the checkpoint in RUN_DIR (its own "
+                        "scenario, seed and options; only the endpoints come from here)")
     p.add_argument("--log-level", default="INFO")
     add_zenoh_arguments(p, router=True)
     p.set_defaults(func=main)
@@ -45,10 +48,19 @@ def main(args) -> int:
         raise UserError(str(exc)) from None
     if listen and not port_free(listen):
         raise UserError(f"{listen} is in use (another world or router?); pass --listen")
-    run_dir = make_run_dir(args, sc)
-    expected = sc.robots_count if args.agents is None else args.agents
-    opts = world_options(args, sc, listen=listen, connect=args.connect, expected=expected,
-                         run_dir=run_dir, bare=args.bare, zenoh_kwargs=_zenoh_kwargs(args))
+    if args.resume:
+        from world.checkpoint import CheckpointError, options
+
+        try:
+            opts = options(args.resume, listen, args.connect, _zenoh_kwargs(args))
+        except (CheckpointError, ValueError) as exc:
+            raise UserError(str(exc)) from None
+        run_dir = opts.run_dir
+    else:
+        run_dir = make_run_dir(args, sc)
+        expected = sc.robots_count if args.agents is None else args.agents
+        opts = world_options(args, sc, listen=listen, connect=args.connect, expected=expected,
+                             run_dir=run_dir, bare=args.bare, zenoh_kwargs=_zenoh_kwargs(args))
     world = World(opts)
     stats = asyncio.run(world.run_async())
     summary = summary_of(run_dir, stats)

@@ -1,0 +1,249 @@
+#!/usr/bin/env python3
+"""Write the Zenoh router's ``access_control`` for one daedalus run.
+
+Default deny; every permission below is an explicit ``allow`` rule on exact key
+expressions built like ``world/protocol/keys.py`` builds them (a rule on
+``daedalus/<run>/command/*`` matches ``command/pause``; a wildcard *superset* such as
+``daedalus/<run>/**`` asked by an agent matches no rule, so it is denied).
+
+Who may do what (``<r>`` = ``daedalus/<run>``):
+
+- agent K (username ``agent-K``): put ``<r>/agent/K/action`` and ``<r>/agent/K/pose``;
+  subscribe to and receive ``<r>/agent/K/perception``, ``<r>/world/status`` and
+  ``<r>/command/*``; query ``<r>/world/join`` and receive its reply; declare the
+  liveliness token ``<r>/alive/agent/K``; watch the world's token ``<r>/alive/world/*``.
+- a group (``--group NAME=30-59``): one username with the union of the rights of agents
+  30-59. Use it for ``daedalus launch`` (which passes one ``--user`` to all its agents)
+  and for a host router linked to this one (the world's router then sees one session
+  for the whole host: the host router must enforce the per-agent rules itself).
+- world (username ``world``): everything under ``<r>/**``, both directions (needed
+  when the world is a client of a standalone router; an embedded router's own session
+  is not filtered).
+- observer (``observer``): subscribe to ``<r>/telemetry/**`` and ``<r>/world/status``,
+  query ``<r>/world/info``, watch and query the world's liveliness token.
+- operator (``operator``): put ``<r>/command/*``, plus what ``daedalus command`` needs
+  to see the effect (status, the world's liveliness).
+
+Usage::
+
+    python3 deploy/make_acl.py --run demo --agents 4 > acl.json5            # the block
+    python3 deploy/make_acl.py --run demo --agents 0-29 --group host-b=30-59 \\
+        --template deploy/zenoh/router.json5 --out /etc/daedalus/router.json5
+
+With ``--template`` the text between the ``BEGIN access_control`` and ``END
+access_control`` marker comments of the template is replaced (comments elsewhere are
+kept) and, if eclipse-zenoh is importable, the result is checked with
+``zenoh.Config.from_file`` (unknown keys or message types are errors there).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+from pathlib import Path
+
+ROOT = "daedalus"
+_RUN = re.compile(r"^[A-Za-z0-9_.-]{1,64}$")
+BEGIN = "// BEGIN access_control"
+END = "// END access_control"
+ALL_MESSAGES = ["put", "delete", "declare_subscriber", "query", "declare_queryable", "reply",
+                "liveliness_token", "declare_liveliness_subscriber", "liveliness_query"]
+
+
+def parse_ids(text: str) -> list[int]:
+    """``"4"`` -> 0..3; ``"0-29,40"`` -> those ids (a range needs a dash)."""
+    text = str(text).strip()
+    if text.isdigit():
+        return list(range(int(text)))
+    ids: set[int] = set()
+    for part in text.split(","):
+        lo, sep, hi = part.strip().partition("-")
+        if not lo.isdigit() or (sep and not hi.isdigit()):
+            raise ValueError(f"agent ids {text!r}: expected N or e.g. 0-29,40")
+        a, b = int(lo), int(hi) if sep else int(lo)
+        if b < a:
+            raise ValueError(f"agent ids {text!r}: bad range {part!r}")
+        ids.update(range(a, b + 1))
+    return sorted(ids)
+
+
+def _rule(rid: str, messages: list[str], flow: str, key_exprs: list[str]) -> dict:
+    return {"id": rid, "messages": messages, "flows": [flow], "permission": "allow",
+            "key_exprs": key_exprs}
+
+
+def _agent_rules(rid: str, r: str, ids: list[int]) -> list[dict]:
+    """The id-specific rights of agents ``ids`` (one rule per message kind and flow)."""
+    return [
+        _rule(f"{rid}-put", ["put"], "ingress",
+              [f"{r}/agent/{k}/{what}" for k in ids for what in ("action", "pose")]),
+        _rule(f"{rid}-sub", ["declare_subscriber"], "ingress",
+              [f"{r}/agent/{k}/perception" for k in ids]),
+        _rule(f"{rid}-recv", ["put"], "egress", [f"{r}/agent/{k}/perception" for k in ids]),
+        _rule(f"{rid}-token", ["liveliness_token"], "ingress",
+              [f"{r}/alive/agent/{k}" for k in ids]),
+    ]
+
+
+def access_control(run: str, agents, *, groups: dict[str, list[int]] | None = None,
+                   world: str = "world", observers=("observer",), operators=("operator",),
+                   by: str = "username") -> dict:
+    """The ``access_control`` map for ``run``: per-agent subjects for ``agents``
+    (usernames ``agent-K``), group subjects for ``groups`` (name -> ids), and the world,
+    observer and operator subjects. ``by``: match subjects on ``username``, on the TLS
+    certificate's common name (``cert``: the CN must equal the username) or ``both``."""
+    if not isinstance(run, str) or not _RUN.match(run):
+        raise ValueError(f"run name {run!r}: use 1-64 letters, digits, '_', '.', '-'")
+    if by not in ("username", "cert", "both"):
+        raise ValueError(f"by={by!r}: username, cert or both")
+    r = f"{ROOT}/{run}"
+    agents = sorted(set(int(k) for k in agents))
+    groups = dict(groups or {})
+    world_alive = f"{r}/alive/world/*"
+    status, commands = f"{r}/world/status", f"{r}/command/*"
+    rules = [
+        _rule("world-all-in", ALL_MESSAGES, "ingress", [f"{r}/**"]),
+        _rule("world-all-out", ALL_MESSAGES, "egress", [f"{r}/**"]),
+        # every agent: run-wide state, commands, joining, the world's liveliness
+        _rule("agents-sub", ["declare_subscriber"], "ingress", [status, commands]),
+        _rule("agents-recv", ["put"], "egress", [status, commands]),
+        _rule("agents-join", ["query"], "ingress", [f"{r}/world/join"]),
+        _rule("agents-join-reply", ["reply"], "egress", [f"{r}/world/join"]),
+        _rule("watch-world-sub", ["declare_liveliness_subscriber"], "ingress", [world_alive]),
+        _rule("watch-world-token", ["liveliness_token"], "egress", [world_alive]),
+        _rule("find-world", ["liveliness_query"], "ingress", [world_alive]),
+        # observers: the read-only view
+        _rule("observer-sub", ["declare_subscriber"], "ingress", [f"{r}/telemetry/**", status]),
+        _rule("observer-recv", ["put"], "egress", [f"{r}/telemetry/**", status]),
+        _rule("observer-info", ["query"], "ingress", [f"{r}/world/info"]),
+        _rule("observer-info-reply", ["reply"], "egress", [f"{r}/world/info"]),
+        # operators: commands, and the status that confirms them
+        _rule("operator-command", ["put"], "ingress", [commands]),
+        _rule("operator-sub", ["declare_subscriber"], "ingress", [status]),
+        _rule("operator-recv", ["put"], "egress", [status]),
+    ]
+    common = ["agents-sub", "agents-recv", "agents-join", "agents-join-reply",
+              "watch-world-sub", "watch-world-token", "find-world"]
+    watch = ["watch-world-sub", "watch-world-token", "find-world"]
+
+    def subject(sid: str, names) -> dict:
+        s = {"id": sid}
+        if by in ("username", "both"):
+            s["usernames"] = list(names)
+        if by in ("cert", "both"):
+            s["cert_common_names"] = list(names)
+        return s
+
+    subjects = [subject("world", [world])]
+    policies = [{"id": "world", "rules": ["world-all-in", "world-all-out"], "subjects": ["world"]}]
+    if observers:
+        subjects.append(subject("observers", observers))
+        policies.append({"id": "observers", "subjects": ["observers"],
+                         "rules": ["observer-sub", "observer-recv", "observer-info",
+                                   "observer-info-reply", *watch]})
+    if operators:
+        subjects.append(subject("operators", operators))
+        policies.append({"id": "operators", "subjects": ["operators"],
+                         "rules": ["operator-command", "operator-sub", "operator-recv", *watch]})
+    for k in agents:
+        rules += _agent_rules(f"agent-{k}", r, [k])
+        subjects.append(subject(f"agent-{k}", [f"agent-{k}"]))
+        policies.append({"id": f"agent-{k}", "subjects": [f"agent-{k}"],
+                         "rules": [*common, *(x["id"] for x in _agent_rules(f"agent-{k}", r, [k]))]})
+    for name, ids in sorted(groups.items()):
+        if not ids:
+            raise ValueError(f"group {name!r} has no agent ids")
+        gid = f"group-{name}"
+        rules += _agent_rules(gid, r, sorted(set(ids)))
+        subjects.append(subject(gid, [name]))
+        policies.append({"id": gid, "subjects": [gid],
+                         "rules": [*common, *(x["id"] for x in _agent_rules(gid, r, ids))]})
+    return {"enabled": True, "default_permission": "deny", "rules": rules,
+            "subjects": subjects, "policies": policies}
+
+
+def block(acl: dict, indent: str = "  ") -> str:
+    """``access_control: {...},`` as JSON5 text between the marker comments."""
+    body = json.dumps(acl, indent=2).replace("\n", "\n" + indent)
+    return (f"{indent}{BEGIN} (generated by deploy/make_acl.py; do not edit by hand)\n"
+            f"{indent}access_control: {body},\n{indent}{END}")
+
+
+def fill_template(template: str, acl: dict) -> str:
+    """The template's text with its marked block replaced by ``acl``."""
+    start = template.find(BEGIN)
+    stop = template.find(END)
+    if start < 0 or stop < start:
+        raise ValueError(f"template has no '{BEGIN}' ... '{END}' block")
+    line_start = template.rfind("\n", 0, start) + 1
+    indent = template[line_start:start]
+    stop_end = template.find("\n", stop)
+    stop_end = len(template) if stop_end < 0 else stop_end
+    return template[:line_start] + block(acl, indent) + template[stop_end:]
+
+
+def check_config(path: Path) -> None:
+    """Raise if Zenoh refuses the file (unknown keys, message types, bad JSON5)."""
+    try:
+        import zenoh
+    except ImportError:
+        print("eclipse-zenoh not importable: the output was not checked", file=sys.stderr)
+        return
+    zenoh.Config.from_file(str(path))
+
+
+def _group(text: str) -> tuple[str, list[int]]:
+    name, sep, ids = text.partition("=")
+    if not sep or not re.match(r"^[A-Za-z0-9_.-]{1,64}$", name):
+        raise argparse.ArgumentTypeError(f"--group {text!r}: expected NAME=30-59")
+    try:
+        return name, parse_ids(ids) if "-" in ids or "," in ids else [int(ids)]
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--run", required=True, help="run name (daedalus world --run)")
+    p.add_argument("--agents", default="0",
+                   help="per-agent users: N (ids 0..N-1) or ids like 0-29,40 (default: none)")
+    p.add_argument("--group", action="append", type=_group, default=[],
+                   help="NAME=30-59: one username for these agents (launch, host routers)")
+    p.add_argument("--world", default="world", help="the world's username")
+    p.add_argument("--observer", action="append", default=None, help="observer username(s)")
+    p.add_argument("--operator", action="append", default=None, help="operator username(s)")
+    p.add_argument("--by", choices=["username", "cert", "both"], default="username",
+                   help="match subjects on usrpwd user names, TLS cert common names, or both")
+    p.add_argument("--template", default=None, help="router config with the marker block")
+    p.add_argument("--out", default=None, help="write here (default: stdout)")
+    a = p.parse_args(argv)
+    try:
+        acl = access_control(a.run, parse_ids(a.agents), groups=dict(a.group), world=a.world,
+                             observers=a.observer or ["observer"],
+                             operators=a.operator or ["operator"], by=a.by)
+        if a.template:
+            text = fill_template(Path(a.template).read_text(), acl)
+        else:
+            text = "{\n" + block(acl) + "\n}\n"
+    except (OSError, ValueError) as exc:
+        print(f"make_acl: {exc}", file=sys.stderr)
+        return 2
+    if a.out:
+        out = Path(a.out)
+        out.write_text(text)
+        try:
+            check_config(out)
+        except Exception as exc:  # zenoh's ZError
+            print(f"make_acl: Zenoh refuses {out}: {exc}", file=sys.stderr)
+            return 1
+        print(f"wrote {out}: {len(acl['rules'])} rules, {len(acl['subjects'])} subjects",
+              file=sys.stderr)
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

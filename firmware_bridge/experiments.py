@@ -1,0 +1,323 @@
+"""Chapter 8's experiments (§8.4.3-8.4.5) in emulation: formations and the obstacle reflex.
+
+Every robot is an in-process :class:`firmware_bridge.emulator.Emulator` (no pty): its
+public ``handle(SetPower(...))`` and ``advance(dt)`` are the same differential-drive
+kinematics (10 ms exact-arc substeps, 50 cm/s wheels at 100 %, 20 cm wheel base) that
+the bridge drives on a pty, and ``read_raw()`` the same ray-cast GP2D12 readings.
+Deterministic per seed. Units: cm, s, rad (positive = left), % motor power.
+
+Formations (Figs 8.8-8.11). The leader drives a fixed path (straight, a gentle left
+turn, straight). Each follower gets a trilateration fix of the leader every
+``trilat_every`` control periods (relative x, y with Gaussian noise ``noise_cm``; the
+leader's heading as broadcast over the RF link, noise ``heading_noise_deg``) and keeps
+it between fixes with its own (exact) odometry. Its AP-lite-style force is a Hooke
+spring ``k_spring * d`` toward its slot (``d``: vector to the slot, cm) plus a constant
+goal force ``goal_force`` along the leader's heading (the follower's analogue of
+AP-lite's goal force, which lets the spring stay soft without a large lag). The force
+goes through Fig 8.5's velocity update (``v = FR*v + F``) and turn function, then
+:func:`firmware_bridge.aplite.velocity_to_powers` (forward only, capped at ``maxspeed``).
+Decisions: the slot geometry (Figs 8.8/8.10 give the distances only as pictures) and
+the heading broadcast (without it the nonholonomic follower has no damping on its
+cross-track error); set ``heading_noise_deg`` large to see it degrade.
+
+Obstacle reflex (Figs 8.12-8.17): one robot, :class:`firmware_bridge.aplite.APLite`
+on the emulator's GP2D12 readings, an obstacle on the right, on the left, dead ahead,
+and a wall (a 20 m circle: flat to within 0.1 cm over the sensors' view).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from firmware_bridge import gp2d12
+from firmware_bridge.aplite import APLite, APLiteParams, turn_function, velocity_to_powers
+from firmware_bridge.emulator import Emulator
+from firmware_bridge.protocol import SetPower
+
+SLOTS_CM = {  # slot of (follower 1, follower 2) in the leader's frame: x forward, y left, cm
+    "triangular": ((-60.0, 60.0), (-60.0, -60.0)),  # behind-left, behind-right
+    "linear": ((-60.0, 0.0), (-120.0, 0.0)),  # in line behind the leader
+}
+FOLLOWER_NAMES = {"triangular": ("F1 (left)", "F2 (right)"),
+                  "linear": ("F1 (60 cm behind)", "F2 (120 cm behind)")}
+FIGURES = {"triangular": "8.9", "linear": "8.11"}
+
+
+@dataclass(frozen=True)
+class FormationConfig:
+    """Parameters of the formation runs (units in the comments)."""
+
+    dt_s: float = 0.1  # control period of every robot, s (10 Hz)
+    trilat_every: int = 2  # a trilateration fix every N control periods (5 Hz)
+    noise_cm: float = 2.0  # sigma of each fix's relative x and y, cm
+    heading_noise_deg: float = 2.0  # sigma of the leader's broadcast heading, degrees
+    leader_power: int = 50  # leader's power on the straight, % (thesis: at most 70)
+    turn_delta: int = 4  # leader's right minus left power in the turn, % (R = 2.5 m)
+    straight_s: float = 15.0  # the leader drives straight this long, s, then turns ...
+    turn_s: float = 20.0  # ... left for this long, s, then straight again
+    k_spring: float = 2.5  # Hooke's constant of the slot spring, % power per cm
+    goal_force: float = 20.0  # constant pull along the leader's heading, % power
+    fr: float = 0.5  # AP-lite's friction FR (Fig 8.5)
+    alpha: float = 0.5  # AP-lite's turn factor (Fig 8.5 uses 1.0 on the leader)
+    maxspeed: int = 90  # followers' power cap, % (thesis: followers run above 70)
+    start_error_cm: tuple = (20.0, 35.0)  # initial distance from the slot, uniform, cm
+    start_heading_deg: float = 15.0  # initial heading error, uniform +-, degrees
+    settle_cm: float = 10.0  # settled once the 1 s mean error stays below this, cm
+
+
+def _rot(th: float) -> np.ndarray:
+    c, s = math.cos(th), math.sin(th)
+    return np.array([[c, -s], [s, c]])
+
+
+def leader_powers(t: float, cfg: FormationConfig) -> tuple[int, int]:
+    """The leader's ``(left, right)`` % power at time ``t`` s: straight, left turn, straight."""
+    p = cfg.leader_power
+    if cfg.straight_s <= t < cfg.straight_s + cfg.turn_s:
+        return p - cfg.turn_delta // 2, p + cfg.turn_delta - cfg.turn_delta // 2
+    return p, p
+
+
+def slot_world(leader_pose, offset) -> np.ndarray:
+    """World position (cm) of a slot ``offset`` (leader frame, cm) for a leader pose."""
+    x, y, th = leader_pose
+    return np.array([x, y]) + _rot(th) @ np.asarray(offset, dtype=float)
+
+
+class Follower:
+    """One follower: trilateration fixes of the leader -> spring force -> motor powers."""
+
+    def __init__(self, emu: Emulator, offset, cfg: FormationConfig, rng: np.random.Generator):
+        self.emu, self.offset, self.cfg, self.rng = emu, np.asarray(offset, float), cfg, rng
+        self.v = 0.0  # AP-lite's current_velocity, % power (starts at rest)
+        self.leader_est: tuple | None = None  # (x, y, heading) in the odometry frame
+
+    def fix(self, leader_pose) -> None:
+        """A trilateration fix: the leader's relative position and broadcast heading, noisy."""
+        x, y, th = self.emu.pose
+        rel = _rot(-th) @ (np.array(leader_pose[:2]) - (x, y))
+        rel = rel + self.rng.normal(0.0, self.cfg.noise_cm, 2)  # what the board measures
+        dth = leader_pose[2] - th + self.rng.normal(0.0, math.radians(self.cfg.heading_noise_deg))
+        p = np.array([x, y]) + _rot(th) @ rel  # kept in the odometry frame between fixes
+        self.leader_est = (p[0], p[1], th + dth)
+
+    def command(self) -> tuple[int, int]:
+        """Fig 8.5 with the slot spring as the force: ``(left, right)`` % power."""
+        if self.leader_est is None:
+            return 0, 0
+        c = self.cfg
+        x, y, th = self.emu.pose
+        d = _rot(-th) @ (slot_world(self.leader_est, self.offset) - (x, y))  # cm, own frame
+        rel_h = self.leader_est[2] - th
+        fx = c.k_spring * d[0] + c.goal_force * math.cos(rel_h)
+        fy = c.k_spring * d[1] + c.goal_force * math.sin(rel_h)
+        vx, vy = c.fr * self.v + fx, fy  # vx = FR * v + delta_vx (STEP = mass = 1)
+        if abs(math.atan2(vy, vx)) > math.pi / 2.0:  # backward: a Maxelbot stops
+            self.v = 0.0
+            return 0, 0
+        self.v = math.hypot(vx, vy)
+        return velocity_to_powers(self.v, turn_function(math.atan2(fy, fx)), c.alpha, c.maxspeed)
+
+
+def _formation_run(name: str, cfg: FormationConfig, steps: int, rng: np.random.Generator):
+    leader = Emulator(pose=(0.0, 0.0, 0.0))
+    followers = []
+    for off in SLOTS_CM[name]:
+        a = rng.uniform(-math.pi, math.pi)
+        start = slot_world((0.0, 0.0, 0.0), off) + rng.uniform(*cfg.start_error_cm) * np.array(
+            [math.cos(a), math.sin(a)])
+        th = math.radians(rng.uniform(-cfg.start_heading_deg, cfg.start_heading_deg))
+        followers.append(Follower(Emulator(pose=(start[0], start[1], th)), off, cfg, rng))
+    err = np.empty((2, steps, 2))  # along-track x, cross-track y of follower - slot, cm
+    traj = np.empty((3, steps, 3))  # x, y cm, heading rad
+    for n in range(steps):
+        lp = leader.pose
+        traj[0, n] = lp
+        for i, f in enumerate(followers):
+            traj[i + 1, n] = f.emu.pose
+            err[i, n] = _rot(-lp[2]) @ (np.array(f.emu.pose[:2]) - slot_world(lp, f.offset))
+            if n % cfg.trilat_every == 0:
+                f.fix(lp)
+        leader.handle(SetPower(*leader_powers(n * cfg.dt_s, cfg)))
+        for f in followers:
+            f.emu.handle(SetPower(*f.command()))
+        for emu in (leader, *(f.emu for f in followers)):
+            emu.advance(cfg.dt_s)
+    return err, traj
+
+
+def _mean(a: np.ndarray) -> float:
+    return float(a.mean()) if a.size else math.nan
+
+
+def _summary(err: np.ndarray, cfg: FormationConfig) -> list[dict]:
+    """Per follower: settle time (s) and the error (cm) after settling, over all runs."""
+    mag = np.hypot(err[..., 0], err[..., 1])  # (runs, 2, steps)
+    win = max(1, round(1.0 / cfg.dt_s))
+    kernel = np.ones(win) / win
+    rows = []
+    for i in range(mag.shape[1]):
+        settle, after, ex, ey, turning = [], [], [], [], []
+        t = np.arange(mag.shape[2]) * cfg.dt_s
+        in_turn = (t >= cfg.straight_s) & (t < cfg.straight_s + cfg.turn_s)
+        for r in range(mag.shape[0]):
+            smooth = np.convolve(mag[r, i], kernel, mode="valid")  # [j] = mean of j..j+win-1
+            above = np.flatnonzero(smooth >= cfg.settle_cm)
+            k = 0 if above.size == 0 else above[-1] + win  # end of the first good window
+            if k >= mag.shape[2]:  # never settled: report on the last half, time = NaN
+                settle.append(math.nan)
+                k = mag.shape[2] // 2
+            else:
+                settle.append(k * cfg.dt_s)
+            after.append(mag[r, i, k:])
+            ex.append(err[r, i, k:, 0])
+            ey.append(err[r, i, k:, 1])
+            turning.append(in_turn[k:])
+        after, ex, ey, turning = (np.concatenate(a) for a in (after, ex, ey, turning))
+        st = np.asarray(settle)
+        rows.append({
+            "follower": i + 1,
+            "initial_cm": float(mag[:, i, 0].mean()),
+            "settle_s_mean": float(np.nanmean(st)) if np.isfinite(st).any() else math.nan,
+            "settle_s_max": float(np.max(st)),  # NaN if any run never settled
+            "settled_runs": int(np.isfinite(st).sum()),
+            "mean_cm": float(after.mean()),
+            "p95_cm": float(np.percentile(after, 95)),
+            "max_cm": float(after.max()),
+            "final_cm": float(mag[:, i, -win:].mean()),
+            "straight_mean_cm": _mean(after[~turning]),
+            "turn_mean_cm": _mean(after[turning]),  # NaN if the run ends before the turn
+            "x_mean_cm": float(ex.mean()),  # signed along-track error: < 0 lags behind
+            "y_sd_cm": float(ey.std()),  # cross-track spread (the thesis' Y oscillation)
+        })
+    return rows
+
+
+def run_formations(runs: int = 10, seed: int = 1, steps: int = 500,
+                   formations=("triangular", "linear"),
+                   cfg: FormationConfig = FormationConfig()) -> dict:
+    """Figs 8.8-8.11: ``runs`` runs of each formation, ``steps`` control periods each.
+
+    Returns ``{name: {"t": (steps,) s, "error": (runs, 2, steps) cm, "xy": (runs, 2,
+    steps, 2) cm follower minus slot in the leader's frame, "trajectory": (3, steps, 3)
+    of run 0 (leader, F1, F2: x cm, y cm, heading rad), "summary": [per follower]}}``
+    plus ``"config"``. Summary keys: initial_cm, settle_s_mean/max (s), settled_runs,
+    mean_cm, p95_cm, max_cm (after settling, pooled over runs), final_cm (last 1 s),
+    straight_mean_cm, turn_mean_cm (after settling, by the leader's phase), x_mean_cm
+    (along-track, signed), y_sd_cm (cross-track spread).
+    """
+    out: dict = {"config": asdict(cfg), "runs": runs, "seed": seed, "steps": steps}
+    for fi, name in enumerate(formations):
+        xy, trajs = [], []
+        for r in range(runs):
+            e, tr = _formation_run(name, cfg, steps, np.random.default_rng([seed, fi, r]))
+            xy.append(e)
+            trajs.append(tr)
+        xy = np.stack(xy)
+        out[name] = {"t": np.arange(steps) * cfg.dt_s, "xy": xy,
+                     "error": np.hypot(xy[..., 0], xy[..., 1]), "trajectory": trajs[0],
+                     "summary": _summary(xy, cfg)}
+    return out
+
+
+# --- obstacle reflex (Figs 8.12-8.17) -------------------------------------------------
+REFLEX_CASES = {  # name: (obstacles (x, y, r) cm, the thesis' figures); robot at (0, 0, 0)
+    "right": (((80.0, -40.0, 15.0),), "8.12, 8.15"),
+    "left": (((80.0, 40.0, 15.0),), "8.13, 8.16"),
+    "ahead": (((100.0, 0.0, 20.0),), "8.14, 8.17"),
+    "wall": (((2100.0, 0.0, 2000.0),), "8.14"),  # a flat wall 100 cm ahead
+}
+BODY_RADIUS_CM = 10.0  # the emulator's front arc; contact when an obstacle is closer
+
+
+def _reflex_case(obstacles, seed: int, duration_s: float, dt_s: float, noise: float,
+                 params: APLiteParams) -> dict:
+    emu = Emulator(obstacles, noise=noise, seed=seed)
+    ap = APLite(params)
+    obs = np.asarray(obstacles, dtype=float)
+    n = round(duration_s / dt_s)
+    raw, powers, pose = np.empty((n, 4), int), np.empty((n, 2), int), np.empty((n, 3))
+    for k in range(n):
+        raw[k] = emu.read_raw()
+        powers[k] = ap.step(raw[k])
+        pose[k] = emu.pose
+        emu.handle(SetPower(*(int(p) for p in powers[k])))
+        emu.advance(dt_s)
+    rel = pose[:, None, :2] - obs[None, :, :2]
+    clear = (np.hypot(rel[..., 0], rel[..., 1]) - obs[None, :, 2]).min(axis=1)
+    return {"t": np.arange(n) * dt_s, "raw": raw, "powers": powers, "pose": pose,
+            "clearance_cm": clear, "obstacles": obs}
+
+
+def _reflex_checks(name: str, c: dict, dt_s: float) -> dict:
+    """The thesis' qualitative behaviour (§8.4.1, §8.4.4) as booleans, plus the numbers."""
+    raw, left, right, head = c["raw"], c["powers"][:, 0], c["powers"][:, 1], c["pose"][:, 2]
+    seen = raw > gp2d12.IGNORE_AT_OR_BELOW
+    out = {"cruise_70": bool(left[0] == right[0] == 70) or name in ("right", "left", "ahead")
+           and bool((c["powers"][:5] == 70).all(axis=1).any()),
+           "no_contact": bool(c["clearance_cm"].min() > BODY_RADIUS_CM),
+           "min_left": int(left.min()), "min_right": int(right.min()),
+           "final_heading_deg": float(np.degrees(head[-1]))}
+    if name in ("right", "left"):
+        s, slow, fast = (seen[:, 0], left, right) if name == "right" else (seen[:, 3], right, left)
+        out["motor_drops"] = bool(s.any() and (slow[s] < fast[s]).mean() > 0.5
+                                  and slow[s].min() < 70)
+        sign = 1.0 if name == "right" else -1.0  # right obstacle: turn left (heading > 0)
+        out["turns_away"] = bool(sign * out["final_heading_deg"] > 10.0)
+    else:
+        moving = np.flatnonzero(c["powers"].sum(axis=1) > 0)
+        halted = moving.size and moving[-1] + 1 < len(left)
+        out["halts"] = bool(halted and len(left) - moving[-1] - 1 >= round(1.0 / dt_s))
+        want = [1, 2] if name == "ahead" else [0, 1, 2, 3]
+        out["high_at_halt"] = bool(out["halts"] and seen[-1, want].all())
+        out["halt_time_s"] = float(c["t"][moving[-1] + 1]) if halted else math.nan
+        out["halt_distance_in"] = (float((c["clearance_cm"][-1] - BODY_RADIUS_CM) / 2.54)
+                                   if halted else math.nan)  # robot front to the obstacle
+    out["min_clearance_cm"] = float(c["clearance_cm"].min())
+    out["ok"] = all(v for v in out.values() if isinstance(v, bool))
+    return out
+
+
+def run_reflex(seed: int = 1, duration_s: float = 6.0, dt_s: float = 0.05, noise: float = 2.0,
+               params: APLiteParams = APLiteParams(), cases=tuple(REFLEX_CASES)) -> dict:
+    """Figs 8.12-8.17: AP-lite on the emulator's GP2D12s, one run per case.
+
+    Control at ``1 / dt_s`` Hz (20), raw-reading noise ``noise`` A/D counts, AP-lite as
+    Fig 8.5 (``params``). Returns ``{case: {"t": (n,) s, "raw": (n, 4) S0..S3 counts,
+    "powers": (n, 2) left, right %, "pose": (n, 3) cm, cm, rad, "clearance_cm": (n,)
+    robot centre to the obstacle's surface, "figures", "checks"}}``. Checks: cruise_70,
+    no_contact; right/left: motor_drops (the opposite motor slows while S0 / S3 sees),
+    turns_away (> 10 degrees); ahead/wall: halts (0 % for >= 1 s at the end),
+    high_at_halt (S1 and S2 see it; on the wall all four); ``ok``: all of them.
+    """
+    out = {}
+    for i, name in enumerate(cases):
+        obstacles, figs = REFLEX_CASES[name]
+        c = _reflex_case(obstacles, seed * 101 + i, duration_s, dt_s, noise, params)
+        c["figures"], c["checks"] = figs, _reflex_checks(name, c, dt_s)
+        out[name] = c
+    return out
+
+
+def halt_rates(seeds: int = 10, seed: int = 1, noises=(0.0, 1.0, 2.0)) -> list[dict]:
+    """How often the robot halts in front of the post / the wall: per noise (A/D counts)
+    and stopping rule (Fig 8.5 as written; §8.4.4's "stops when the net force is
+    negative", ``stop_when_fx_negative``), over ``seeds`` runs. Halting is an unstable
+    balance: any left/right asymmetry turns the robot before the net force turns negative.
+    """
+    rows = []
+    for rule, p in (("Fig 8.5", APLiteParams()),
+                    ("net force < 0", APLiteParams(stop_when_fx_negative=True))):
+        for noise in noises:
+            for name in ("ahead", "wall"):
+                ch = [run_reflex(seed + s, noise=noise, params=p, cases=(name,))[name]["checks"]
+                      for s in range(seeds)]
+                rows.append({"case": name, "rule": rule, "noise": noise, "runs": seeds,
+                             "halted": sum(c["halts"] for c in ch),
+                             "contact": sum(not c["no_contact"] for c in ch)})
+    return rows

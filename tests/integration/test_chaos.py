@@ -1,0 +1,103 @@
+"""Chaos over real processes and real Zenoh: kill -9 agents and the world mid-run.
+
+Each test prints what was killed, when it was detected and what was recovered
+(run with ``pytest -m chaos -s`` to read it).
+"""
+
+from __future__ import annotations
+
+import json
+import random
+import signal
+import subprocess
+import sys
+
+import msgpack
+import numpy as np
+import pytest
+
+from tests.integration.harness import wait_until
+from tests.integration.test_distributed import cluster_factory  # noqa: F401 (fixture)
+
+pytestmark = [pytest.mark.integration, pytest.mark.chaos]
+LEARN = ["--learner", "receive", "--mutation", "heterogeneous", "--extended"]
+
+
+def _events(c, kind):
+    rec = c.record()
+    return [e for e in (rec.events if rec else []) if e["kind"] == kind]
+
+
+def test_kill_20_percent_of_agents_restart_half_from_their_checkpoints(cluster_factory,  # noqa: F811
+                                                                       tmp_path):
+    n, ticks = 20, 700
+    c = cluster_factory(robots=n, max_ticks=ticks, extra_world=LEARN)
+    ckpt = {k: tmp_path / f"agent-{k}.ckpt" for k in range(n)}
+    for k in range(n):
+        c.start_agent(k, "--checkpoint", str(ckpt[k]))
+    rng = random.Random(7)
+    victims = sorted(rng.sample(range(n), n // 5))
+    kill_at = sorted(rng.sample(range(120, 400), len(victims)))
+    killed = {}
+    for k, at in zip(victims, kill_at):
+        wait_until(lambda at=at: c.ticks() >= at, 120, f"tick {at}")
+        c.procs[k].send_signal(signal.SIGKILL)
+        c.procs[k].wait(timeout=10)
+        killed[k] = c.ticks()
+    wait_until(lambda: len(_events(c, "death")) >= len(victims), 30, "all deaths seen")
+    saved = {}
+    for k in victims[: len(victims) // 2]:
+        raw = msgpack.unpackb(ckpt[k].read_bytes(), raw=False)
+        saved[k] = raw
+        c.start_agent(k, "--checkpoint", str(ckpt[k]))
+    summary = c.wait_world(timeout=300)
+    rec = c.record()
+    deaths = {e["id"]: e for e in _events(c, "death")}
+    rejoins = {e["id"]: e for e in _events(c, "rejoin")}
+    print(f"\nkilled {sorted(killed)} at ticks {[killed[k] for k in sorted(killed)]}; "
+          f"deaths recorded at ticks {[deaths[k]['tick'] for k in sorted(deaths)]}; "
+          f"restarted {sorted(saved)}: rejoined at ticks "
+          f"{[rejoins[k]['tick'] for k in sorted(rejoins)]}, resumed={[rejoins[k]['resumed'] for k in sorted(rejoins)]}")
+    assert set(deaths) == set(victims)
+    assert set(rejoins) == set(saved) and all(e["resumed"] for e in rejoins.values())
+    assert summary["world_ticks"] == ticks and rec.end is not None and not rec.torn
+    # Nothing lost: each restarted agent goes on from its checkpoint, not from scratch.
+    for k, raw in saved.items():
+        t = rejoins[k]["tick"]
+        frame = next(f for f in rec.ticks if f["tick"] == t + 1)
+        rv = np.frombuffer(frame["rv"], "<i4")[k]
+        mu = np.frombuffer(frame["mu"], "<f8")[k]
+        assert rv >= raw["rules_version"], f"agent {k} lost its rules version"
+        assert mu in (raw["mutation_rate"],) or rv > raw["rules_version"]
+    flags = np.frombuffer(rec.ticks[-1]["flags"], np.uint8)
+    alive = (flags & 32).astype(bool)
+    assert alive.sum() == n - len(victims) + len(saved)
+
+
+def test_kill_the_world_and_resume_it_from_its_checkpoint(cluster_factory):  # noqa: F811
+    n, ticks = 10, 900
+    c = cluster_factory(robots=n, max_ticks=ticks, extra_world=LEARN)
+    c.start_agents(range(n))
+    wait_until(lambda: c.ticks() >= 250, 120, "250 ticks")
+    wait_until(lambda: (c.run_dir / "world.ckpt").exists(), 30, "a world checkpoint")
+    c.world.send_signal(signal.SIGKILL)
+    c.world.wait(timeout=10)
+    died_at = c.ticks()
+    world = subprocess.Popen(
+        [sys.executable, "-m", "daedalus", "world", "--resume", str(c.run_dir), "--listen",
+         c.endpoint, "--json", "--log-level", "WARNING"], stdout=subprocess.PIPE,
+        stderr=open(c.logs / "world-resumed.log", "wb"), env=c.env)
+    c.world = world  # the cluster's cleanup now stops the resumed world
+    out, _ = world.communicate(timeout=300)
+    assert world.returncode == 0, (c.logs / "world-resumed.log").read_text()[-3000:]
+    summary = json.loads(out)
+    rec = c.record()
+    resumed = [e for e in rec.events if e["kind"] == "resume"]
+    print(f"\nworld killed with {died_at} ticks on record; resumed from tick "
+          f"{resumed[0]['from_tick']}; {summary['rejoins']} agents rejoined; run ended at "
+          f"tick {summary['world_ticks']}")
+    assert len(resumed) == 1 and 0 < resumed[0]["from_tick"] <= died_at
+    assert [t["tick"] for t in rec.ticks] == list(range(1, ticks + 1)), "ticks lost or repeated"
+    assert rec.end is not None and not rec.torn and summary["world_ticks"] == ticks
+    for p in c.procs.values():
+        assert p.wait(timeout=30) == 0
