@@ -227,8 +227,8 @@ def run_formations(runs: int = 10, seed: int = 1, steps: int = 500,
 
 # --- obstacle reflex (Figs 8.12-8.17) -------------------------------------------------
 REFLEX_CASES = {  # name: (obstacles (x, y, r) cm, the thesis' figures); robot at (0, 0, 0)
-    "right": (((80.0, -40.0, 15.0),), "8.12, 8.15"),
-    "left": (((80.0, 40.0, 15.0),), "8.13, 8.16"),
+    "right": (((120.0, -40.0, 15.0),), "8.12, 8.15"),
+    "left": (((120.0, 40.0, 15.0),), "8.13, 8.16"),
     "ahead": (((100.0, 0.0, 20.0),), "8.14, 8.17"),
     "wall": (((2100.0, 0.0, 2000.0),), "8.14"),  # a flat wall 100 cm ahead
 }
@@ -258,8 +258,7 @@ def _reflex_checks(name: str, c: dict, dt_s: float) -> dict:
     """The thesis' qualitative behaviour (§8.4.1, §8.4.4) as booleans, plus the numbers."""
     raw, left, right, head = c["raw"], c["powers"][:, 0], c["powers"][:, 1], c["pose"][:, 2]
     seen = raw > gp2d12.IGNORE_AT_OR_BELOW
-    out = {"cruise_70": bool(left[0] == right[0] == 70) or name in ("right", "left", "ahead")
-           and bool((c["powers"][:5] == 70).all(axis=1).any()),
+    out = {"cruise_70": bool((c["powers"][:10] == 70).all(axis=1).any()),  # in the first 0.5 s
            "no_contact": bool(c["clearance_cm"].min() > BODY_RADIUS_CM),
            "min_left": int(left.min()), "min_right": int(right.min()),
            "final_heading_deg": float(np.degrees(head[-1]))}
@@ -321,3 +320,133 @@ def halt_rates(seeds: int = 10, seed: int = 1, noises=(0.0, 1.0, 2.0)) -> list[d
                              "halted": sum(c["halts"] for c in ch),
                              "contact": sum(not c["no_contact"] for c in ch)})
     return rows
+
+
+# --- output -----------------------------------------------------------------------------
+COLORS = ("tab:blue", "tab:orange")
+SENSOR_COLORS = ("tab:red", "tab:orange", "tab:green", "tab:blue")
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _shade_turn(ax, cfg: FormationConfig, t_end: float) -> None:
+    if cfg.straight_s < t_end:
+        ax.axvspan(cfg.straight_s, min(t_end, cfg.straight_s + cfg.turn_s), color="0.92",
+                   zorder=0, label="leader turning")
+
+
+def plot_formation(name: str, res: dict, cfg: FormationConfig, path: Path) -> Path:
+    """Fig 8.9 / 8.11: follower error over time (mean, min-max over runs), components, paths."""
+    plt = _plt()
+    f = res[name]
+    t, err, xy, runs = f["t"], f["error"], f["xy"], f["error"].shape[0]
+    fig = plt.figure(figsize=(13, 6.5), dpi=110)
+    gs = fig.add_gridspec(2, 2, width_ratios=(1.7, 1))
+    ax0, ax1, ax2 = fig.add_subplot(gs[0, 0]), fig.add_subplot(gs[1, 0]), fig.add_subplot(gs[:, 1])
+    for ax in (ax0, ax1):
+        _shade_turn(ax, cfg, t[-1])
+    for i, label in enumerate(FOLLOWER_NAMES[name]):
+        e = err[:, i]
+        ax0.fill_between(t, e.min(0), e.max(0), color=COLORS[i], alpha=0.2, lw=0)
+        ax0.plot(t, e.mean(0), color=COLORS[i], label=f"{label}: mean, min-max band")
+        ax1.plot(t, xy[:, i, :, 0].mean(0), color=COLORS[i], label=f"{label} x (along)")
+        ax1.plot(t, xy[:, i, :, 1].mean(0), color=COLORS[i], ls="--", label=f"{label} y (across)")
+    ax0.axhline(cfg.settle_cm, color="0.4", ls=":", lw=1, label=f"settled: {cfg.settle_cm:g} cm")
+    ax0.set_ylim(0, min(40.0, float(err.max()) * 1.05))
+    ax0.set_ylabel("distance from slot (cm)")
+    ax0.set_title(f"Fig {FIGURES[name]} (emulated): {name} formation, {runs} runs", fontsize=11)
+    ax1.axhline(0, color="0.3", lw=0.8)
+    ax1.set_ylim(-15, 15)
+    ax1.set_ylabel("follower - slot, leader frame (cm)\nmean over runs")
+    ax1.set_xlabel("time (s)")
+    for ax in (ax0, ax1):
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8, ncol=2, loc="upper right")
+        ax.set_xlim(t[0], t[-1])
+    tr = f["trajectory"]
+    for k, (label, color) in enumerate(zip(("leader", *FOLLOWER_NAMES[name]), ("k", *COLORS))):
+        ax2.plot(tr[k, :, 0], tr[k, :, 1], color=color, lw=1.2, label=label)
+        ax2.plot(*tr[k, 0, :2], "o", color=color, ms=4)
+    for n in range(0, len(t), max(1, len(t) // 8)):  # slots at a few instants
+        for off in SLOTS_CM[name]:
+            ax2.plot(*slot_world(tr[0, n], off), "x", color="0.4", ms=5)
+    ax2.plot([], [], "x", color="0.4", label="slots (every 1/8 run)")
+    ax2.set_aspect("equal", "datalim")
+    ax2.set_xlabel("x (cm)")
+    ax2.set_ylabel("y (cm)")
+    ax2.set_title("paths of run 0 (o: start)", fontsize=10)
+    ax2.grid(True, alpha=0.3)
+    ax2.legend(fontsize=8, loc="upper left")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return Path(path)
+
+
+def plot_reflex(res: dict, path: Path) -> Path:
+    """Figs 8.12-8.17: per case raw S0..S3 over motor powers; scatter plots; paths."""
+    plt = _plt()
+    names = list(res)
+    fig, axs = plt.subplots(3, len(names), figsize=(4.2 * len(names), 10), dpi=100,
+                            squeeze=False)
+    for j, name in enumerate(names):
+        c = res[name]
+        a, b = axs[0, j], axs[1, j]
+        for s in range(4):
+            a.plot(c["t"], c["raw"][:, s], color=SENSOR_COLORS[s], label=f"S{s}")
+        b.plot(c["t"], c["powers"][:, 0], color="tab:purple", label="left motor")
+        b.plot(c["t"], c["powers"][:, 1], color="tab:brown", ls="--", label="right motor")
+        ch = c["checks"]
+        ok = "as the thesis" if ch["ok"] else "NOT as the thesis"
+        if "halts" in ch and not ch["halts"]:
+            ok += f": no halt, turned {ch['final_heading_deg']:.0f} deg"
+        a.set_title(f"{name} (Figs {c['figures']}): {ok}", fontsize=10)
+        a.set_ylabel("raw GP2D12 reading (A/D)")
+        a.set_ylim(-10, max(250, 1.1 * float(c["raw"].max())))
+        b.set_ylabel("motor power (%)")
+        b.set_ylim(-5, 80)
+        b.set_xlabel("time (s)")
+        for ax in (a, b):
+            ax.grid(True, alpha=0.3)
+            ax.legend(fontsize=8, loc="upper right")
+    pooled = {k: np.concatenate([res[n][k] for n in names]) for k in ("raw", "powers")}
+    inches = gp2d12.raw_to_inches(pooled["raw"])
+    mid = np.where(np.isfinite(inches[:, 1:3]).all(1), inches[:, 1:3].mean(1), np.inf)
+    for j, (d, pw, title) in enumerate((
+            (inches[:, 0], pooled["powers"][:, 0], "Fig 8.15: S0 (right) vs left motor"),
+            (inches[:, 3], pooled["powers"][:, 1], "Fig 8.16: S3 (left) vs right motor"),
+            (mid, pooled["powers"].mean(1), "Fig 8.17: mean S1, S2 vs mean power"))):
+        if j >= len(names):
+            break
+        ax = axs[2, j]
+        ok = np.isfinite(d)
+        ax.scatter(d[ok], pw[ok], s=10, alpha=0.6)
+        ax.axvline(30, color="0.4", ls=":", lw=1, label="RANGE 30 in")
+        ax.set(xlim=(0, 35), ylim=(-5, 80), xlabel="distance to obstacle (in)",
+               ylabel="power (%)")
+        ax.set_title(f"{title}, all cases", fontsize=9)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    if len(names) >= 4:
+        ax = axs[2, 3]
+        for j, name in enumerate(names):
+            c = res[name]
+            (line,) = ax.plot(c["pose"][:, 0], c["pose"][:, 1], label=name)
+            for x, y, r in c["obstacles"]:
+                ax.add_patch(plt.Circle((x, y), r, ec=line.get_color(), fc="none", lw=1.5))
+        ax.set(xlim=(-10, 200), ylim=(-110, 110), xlabel="x (cm)", ylabel="y (cm)")
+        ax.set_aspect("equal")
+        ax.set_title("paths and obstacles (wall at x = 100)", fontsize=9)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return Path(path)

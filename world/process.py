@@ -15,6 +15,7 @@ id may rejoin and take it back.
 from __future__ import annotations
 
 import asyncio
+from collections import deque
 import logging
 import signal
 import time
@@ -134,6 +135,9 @@ class World(WorldOutput):
         self.inbox: dict[int, list[dict]] = {}
         self.exchanges: list = []
         self.exchanges_total = 0
+        # Perception published -> action received, seconds (the last 100k; benchmarks).
+        self.latencies: deque[float] = deque(maxlen=100_000)
+        self._t_publish = 0.0
         self.telemetry_map: dict | None = None  # the last telemetry published (dashboards)
         self.survivors: list[int] = []
         self._actions: dict[int, ActionMsg] = {}
@@ -391,6 +395,7 @@ class World(WorldOutput):
         self._answered.clear()
         live = np.nonzero(self.joined)[0]
         self._pending = set(live.tolist())
+        self._t_publish = time.monotonic()
         if not self._pending:
             self._answered.set()
         if self.o.bare:
@@ -440,6 +445,7 @@ class World(WorldOutput):
             self.stats.late += 1
             return
         self._actions[k] = a
+        self.latencies.append(time.monotonic() - self._t_publish)
         self._pending.discard(k)
         if not self._pending:
             self._answered.set()

@@ -27,7 +27,7 @@ def _rss_mb(pid: int) -> float | None:
     return None
 
 
-async def _one(n: int, bare: bool, ticks: int, seed: int) -> tuple[float, list[float]]:
+async def _one(n: int, bare: bool, ticks: int, seed: int, with_latency: bool = False):
     from agents import params
     from daedalus.launcher import Launcher
     from observer.batch import env_seeds
@@ -59,6 +59,8 @@ async def _one(n: int, bare: bool, ticks: int, seed: int) -> tuple[float, list[f
     stats = await task
     if not await la.wait(30):
         await la.stop()
+    if with_latency:
+        return stats.mean_tick_rate, rss, np.array(world.latencies)
     return stats.mean_tick_rate, rss
 
 
@@ -85,4 +87,26 @@ def bench_distributed(counts=(20, 60, 100), ticks: int = 300, repeats: int = 2, 
         report(f"{n} agents: median full {row['ticks_per_s']:.1f} ticks/s, bare "
                f"{row['bare_ticks_per_s']:.1f} ticks/s, ratio {row['ratio']:.2f}; agent RSS "
                f"median {row['agent_rss_mb_median'] or 0:.1f} MB, max {row['agent_rss_mb_max'] or 0:.1f} MB")
+    return {"runs": rows}
+
+
+def bench_scale(counts=(50, 100, 200), ticks: int = 200, seed: int = 1, report=print) -> dict:
+    """As many agent processes as the machine holds: ticks/s, the round trip from a
+    perception's publication to its action's arrival (percentiles), agent RSS."""
+    rows = []
+    for n in counts:
+        t0 = time.monotonic()
+        rate, rss, lat = asyncio.run(_one(n, False, ticks, seed, with_latency=True))
+        ms = lat * 1000.0
+        row = {"agents": n, "ticks": ticks, "ticks_per_s": rate,
+               "latency_ms": {p: float(np.percentile(ms, p)) if ms.size else None
+                              for p in (50, 90, 99)},
+               "latency_ms_max": float(ms.max()) if ms.size else None,
+               "agent_rss_mb_median": statistics.median(rss) if rss else None,
+               "wall_s": round(time.monotonic() - t0, 1)}
+        rows.append(row)
+        lm = row["latency_ms"]
+        report(f"{n} agents: {rate:.1f} ticks/s; perception->action p50 {lm[50]:.1f} ms, "
+               f"p90 {lm[90]:.1f} ms, p99 {lm[99]:.1f} ms; agent RSS median "
+               f"{row['agent_rss_mb_median'] or 0:.1f} MB ({row['wall_s']} s)")
     return {"runs": rows}

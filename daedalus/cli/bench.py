@@ -9,7 +9,7 @@ from daedalus.cli.common import positive_int, print_json
 
 def add_parser(sub) -> None:
     p = sub.add_parser("bench", help="benchmarks (engine: batch kernel vs reference mind step)")
-    p.add_argument("what", choices=["engine", "distributed"], help="what to measure")
+    p.add_argument("what", choices=["engine", "distributed", "scale"], help="what to measure")
     p.add_argument("--counts", default="20,60,100", help="distributed: agent counts")
     p.add_argument("--ticks", type=positive_int, default=300, help="distributed: ticks per run")
     p.add_argument("--envs", type=positive_int, default=20, help="environments in the batch")
@@ -28,6 +28,19 @@ def main(args) -> int:
     from daedalus.bench.engine import bench_engine
 
     report = (lambda s: print(s, file=sys.stderr, flush=True)) if args.json else print
+    if args.what == "scale":
+        from daedalus.bench.distributed import bench_scale
+        from daedalus.cli.main import UserError
+
+        try:
+            counts = [int(c) for c in (args.counts if args.counts != "20,60,100"
+                                       else "50,100,200").split(",") if c.strip()]
+        except ValueError:
+            raise UserError(f"--counts {args.counts!r}: expected e.g. 50,100,200") from None
+        out = bench_scale(counts, ticks=args.ticks, report=report)
+        if args.json:
+            print_json(out)
+        return 0
     if args.what == "distributed":
         from daedalus.bench.distributed import bench_distributed
         from daedalus.cli.main import UserError

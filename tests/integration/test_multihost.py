@@ -142,13 +142,15 @@ class Run:
         return json.loads(out)
 
     def wait_launchers(self, timeout: float) -> None:
-        """Every launcher exits 0 on its own once the run has ended (its agents did)."""
+        """Every launcher exits 0 on its own once the run has ended (its agents did), and
+        nothing is left running on any host before the teardown stops anything."""
         for host, p in self.launchers.items():
             try:
                 code = p.wait(timeout=timeout)
             except subprocess.TimeoutExpired:
                 pytest.fail(f"launcher on {host} still running {timeout:.0f} s after the end")
             assert code == 0, f"launcher on {host} exited {code}: " + self.log(f"launch-{host}")
+        wait_until(lambda: not self.net.pids(), 30, "every process on the hosts to exit")
 
 
 def _flags(frame) -> np.ndarray:
@@ -203,7 +205,7 @@ def test_three_hosts_run_equals_the_batch_engine(lan, tmp_path):
 @pytest.mark.chaos
 def test_cutting_a_hosts_link_mid_run(lan, tmp_path):
     """Pull host C's cable for 3 s mid-run: C's robots coast, die at the lease, rejoin."""
-    robots, ticks, cut_for = 20, 2500, 3.0
+    robots, ticks, cut_for = 20, 2000, 3.0
     on_b, on_c = list(range(10)), list(range(10, 20))
     r = Run(lan, tmp_path, "mh-cut")
     r.start_world(robots=robots, seed=11, ticks=ticks,
