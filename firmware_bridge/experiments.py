@@ -1,28 +1,23 @@
 """Chapter 8's experiments (§8.4.3-8.4.5) in emulation: formations and the obstacle reflex.
 
 Every robot is an in-process :class:`firmware_bridge.emulator.Emulator` (no pty): its
-public ``handle(SetPower(...))`` and ``advance(dt)`` are the same differential-drive
-kinematics (10 ms exact-arc substeps, 50 cm/s wheels at 100 %, 20 cm wheel base) that
-the bridge drives on a pty, and ``read_raw()`` the same ray-cast GP2D12 readings.
+``handle(SetPower(...))``, ``advance(dt)`` and ``read_raw()`` are the bridge's own
+kinematics (exact arcs, 50 cm/s at 100 %, 20 cm wheel base) and ray-cast GP2D12s.
 Deterministic per seed. Units: cm, s, rad (positive = left), % motor power.
 
-Formations (Figs 8.8-8.11). The leader drives a fixed path (straight, a gentle left
-turn, straight). Each follower gets a trilateration fix of the leader every
-``trilat_every`` control periods (relative x, y with Gaussian noise ``noise_cm``; the
-leader's heading as broadcast over the RF link, noise ``heading_noise_deg``) and keeps
-it between fixes with its own (exact) odometry. Its AP-lite-style force is a Hooke
-spring ``k_spring * d`` toward its slot (``d``: vector to the slot, cm) plus a constant
-goal force ``goal_force`` along the leader's heading (the follower's analogue of
-AP-lite's goal force, which lets the spring stay soft without a large lag). The force
-goes through Fig 8.5's velocity update (``v = FR*v + F``) and turn function, then
-:func:`firmware_bridge.aplite.velocity_to_powers` (forward only, capped at ``maxspeed``).
-Decisions: the slot geometry (Figs 8.8/8.10 give the distances only as pictures) and
-the heading broadcast (without it the nonholonomic follower has no damping on its
-cross-track error); set ``heading_noise_deg`` large to see it degrade.
+Formations (Figs 8.8-8.11): the leader drives straight, turns gently left, drives
+straight. Each follower gets a trilateration fix every ``trilat_every`` control periods
+(the leader's relative x, y, Gaussian ``noise_cm``; its heading as broadcast over the
+RF link, ``heading_noise_deg``), kept between fixes with its own odometry. The force is
+a Hooke spring ``k_spring * d`` toward the slot (``d`` in cm) plus a constant goal force
+along the leader's heading (AP-lite's goal force, so a soft spring needs no big lag),
+through Fig 8.5's ``v = FR*v + F`` and turn function into
+:func:`firmware_bridge.aplite.velocity_to_powers`. Decisions: the slots (Figs 8.8 / 8.10
+are pictures) and the heading broadcast (the goal force needs the leader's heading).
 
-Obstacle reflex (Figs 8.12-8.17): one robot, :class:`firmware_bridge.aplite.APLite`
-on the emulator's GP2D12 readings, an obstacle on the right, on the left, dead ahead,
-and a wall (a 20 m circle: flat to within 0.1 cm over the sensors' view).
+Obstacle reflex (Figs 8.12-8.17): :class:`firmware_bridge.aplite.APLite` on one
+emulated robot; an obstacle on the right, on the left, dead ahead, and a wall (a 20 m
+circle: flat to 0.1 cm over the sensors' view).
 """
 
 from __future__ import annotations
@@ -156,42 +151,36 @@ def _mean(a: np.ndarray) -> float:
 
 
 def _summary(err: np.ndarray, cfg: FormationConfig) -> list[dict]:
-    """Per follower: settle time (s) and the error (cm) after settling, over all runs."""
+    """Per follower, pooled over runs: settle time (s), then the error (cm) from there on.
+
+    Settled: the end of the first 1 s window whose mean error is below ``settle_cm``.
+    """
     mag = np.hypot(err[..., 0], err[..., 1])  # (runs, 2, steps)
     win = max(1, round(1.0 / cfg.dt_s))
-    kernel = np.ones(win) / win
+    t = np.arange(mag.shape[2]) * cfg.dt_s
+    turn = (t >= cfg.straight_s) & (t < cfg.straight_s + cfg.turn_s)
     rows = []
     for i in range(mag.shape[1]):
-        settle, after, ex, ey, turning = [], [], [], [], []
-        t = np.arange(mag.shape[2]) * cfg.dt_s
-        in_turn = (t >= cfg.straight_s) & (t < cfg.straight_s + cfg.turn_s)
+        settle, keep = [], np.zeros(mag[:, i].shape, bool)
         for r in range(mag.shape[0]):
-            smooth = np.convolve(mag[r, i], kernel, mode="valid")  # [j] = mean of j..j+win-1
-            above = np.flatnonzero(smooth >= cfg.settle_cm)
-            k = 0 if above.size == 0 else above[-1] + win  # end of the first good window
-            if k >= mag.shape[2]:  # never settled: report on the last half, time = NaN
-                settle.append(math.nan)
-                k = mag.shape[2] // 2
-            else:
-                settle.append(k * cfg.dt_s)
-            after.append(mag[r, i, k:])
-            ex.append(err[r, i, k:, 0])
-            ey.append(err[r, i, k:, 1])
-            turning.append(in_turn[k:])
-        after, ex, ey, turning = (np.concatenate(a) for a in (after, ex, ey, turning))
+            smooth = np.convolve(mag[r, i], np.ones(win) / win, mode="valid")
+            below = np.flatnonzero(smooth < cfg.settle_cm)
+            k = below[0] + win - 1 if below.size else mag.shape[2] // 2  # else: last half
+            settle.append(t[k] if below.size else math.nan)
+            keep[r, k:] = True
+        a, ex, ey, tn = mag[:, i][keep], err[:, i, :, 0][keep], err[:, i, :, 1][keep], \
+            np.broadcast_to(turn, keep.shape)[keep]
         st = np.asarray(settle)
         rows.append({
-            "follower": i + 1,
-            "initial_cm": float(mag[:, i, 0].mean()),
+            "follower": i + 1, "initial_cm": float(mag[:, i, 0].mean()),
             "settle_s_mean": float(np.nanmean(st)) if np.isfinite(st).any() else math.nan,
             "settle_s_max": float(np.max(st)),  # NaN if any run never settled
             "settled_runs": int(np.isfinite(st).sum()),
-            "mean_cm": float(after.mean()),
-            "p95_cm": float(np.percentile(after, 95)),
-            "max_cm": float(after.max()),
+            "mean_cm": float(a.mean()), "p95_cm": float(np.percentile(a, 95)),
+            "max_cm": float(a.max()), "above_pct": float(100.0 * (a > cfg.settle_cm).mean()),
             "final_cm": float(mag[:, i, -win:].mean()),
-            "straight_mean_cm": _mean(after[~turning]),
-            "turn_mean_cm": _mean(after[turning]),  # NaN if the run ends before the turn
+            "straight_mean_cm": _mean(a[~tn]),
+            "turn_mean_cm": _mean(a[tn]),  # NaN if the runs end before the turn
             "x_mean_cm": float(ex.mean()),  # signed along-track error: < 0 lags behind
             "y_sd_cm": float(ey.std()),  # cross-track spread (the thesis' Y oscillation)
         })
@@ -206,10 +195,10 @@ def run_formations(runs: int = 10, seed: int = 1, steps: int = 500,
     Returns ``{name: {"t": (steps,) s, "error": (runs, 2, steps) cm, "xy": (runs, 2,
     steps, 2) cm follower minus slot in the leader's frame, "trajectory": (3, steps, 3)
     of run 0 (leader, F1, F2: x cm, y cm, heading rad), "summary": [per follower]}}``
-    plus ``"config"``. Summary keys: initial_cm, settle_s_mean/max (s), settled_runs,
-    mean_cm, p95_cm, max_cm (after settling, pooled over runs), final_cm (last 1 s),
-    straight_mean_cm, turn_mean_cm (after settling, by the leader's phase), x_mean_cm
-    (along-track, signed), y_sd_cm (cross-track spread).
+    plus ``"config"``. Summary keys: initial_cm, settle_s_mean/max (s), settled_runs;
+    after settling, pooled over runs: mean_cm, p95_cm, max_cm, above_pct (% of samples
+    above settle_cm), straight_mean_cm, turn_mean_cm (by the leader's phase), x_mean_cm
+    (along-track, signed), y_sd_cm (cross-track spread); final_cm (last 1 s).
     """
     out: dict = {"config": asdict(cfg), "runs": runs, "seed": seed, "steps": steps}
     for fi, name in enumerate(formations):
@@ -274,7 +263,6 @@ def _reflex_checks(name: str, c: dict, dt_s: float) -> dict:
         out["halts"] = bool(halted and len(left) - moving[-1] - 1 >= round(1.0 / dt_s))
         want = [1, 2] if name == "ahead" else [0, 1, 2, 3]
         out["high_at_halt"] = bool(out["halts"] and seen[-1, want].all())
-        out["halt_time_s"] = float(c["t"][moving[-1] + 1]) if halted else math.nan
         out["halt_distance_in"] = (float((c["clearance_cm"][-1] - BODY_RADIUS_CM) / 2.54)
                                    if halted else math.nan)  # robot front to the obstacle
     out["min_clearance_cm"] = float(c["clearance_cm"].min())
@@ -450,3 +438,100 @@ def plot_reflex(res: dict, path: Path) -> Path:
     fig.savefig(path)
     plt.close(fig)
     return Path(path)
+
+
+THESIS_SAYS = {  # §8.4.3: the follower errors are plots only (no numbers in the text)
+    ("triangular", 1): "no number (Fig 8.9 plot); 'oscillates slightly more on its Y-axis'",
+    ("triangular", 2): "no number (Fig 8.9 plot); 'maintain their position consistently'",
+    ("linear", 1): "no number (Fig 8.11 plot); mean X error smaller than F2's",
+    ("linear", 2): "no number; larger mean X error (hardware / weak signal); Y 'extremely well'",
+    "right": "S0 high -> less power to the left motor, down to 0 %; turns left",
+    "left": "S3 high -> less power to the right motor, down to 0 %; turns right",
+    "ahead": "S1 and S2 high -> net force negative -> halt",
+    "wall": "all four see it -> halt (Fig 8.7's 'stopping behavior')",
+}
+
+
+def _f(v, fmt=".1f") -> str:
+    return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, fmt)
+
+
+def _clean(v):
+    return None if isinstance(v, float) and math.isnan(v) else v
+
+
+def write_results(out_dir, runs: int = 10, seed: int = 1, steps: int = 500,
+                  quick: bool = False) -> dict:
+    """Run both experiments and write the PNGs, ``maxelbot.csv`` and ``maxelbot.md``.
+
+    ``quick``: 2 runs of 250 steps (25 s), 3 seeds per halting cell. Returns
+    ``{"out", "files", "formations": {name: summary}, "reflex": {case: checks},
+    "halt_rates": [...]}`` (JSON-ready: NaN -> None).
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    runs, steps = (2, min(steps, 250)) if quick else (runs, steps)
+    cfg = FormationConfig()
+    form = run_formations(runs, seed, steps, cfg=cfg)
+    reflex, halts = run_reflex(seed), halt_rates(3 if quick else 10, seed)
+    files = [plot_formation(n, form, cfg, out / f"fig-{FIGURES[n]}-{n}.png") for n in SLOTS_CM]
+    files.append(plot_reflex(reflex, out / "fig-8.12-8.17-reflex.png"))
+    md = ["# Chapter 8 in emulation: formations and the obstacle reflex", "",
+          f"Formations: {runs} runs each (seed {seed}), {steps} control steps of {cfg.dt_s} s; "
+          f"leader {cfg.leader_power} % straight for {cfg.straight_s:g} s, then a left turn "
+          f"(+{cfg.turn_delta} % on the right motor, radius about 2.5 m) for {cfg.turn_s:g} s; "
+          f"trilateration fixes at {1 / (cfg.dt_s * cfg.trilat_every):g} Hz, sigma "
+          f"{cfg.noise_cm:g} cm; followers capped at {cfg.maxspeed} %; start "
+          f"{cfg.start_error_cm[0]:g}-{cfg.start_error_cm[1]:g} cm off the slot. Errors (cm) are "
+          f"after settling (1 s mean below {cfg.settle_cm:g} cm for the rest of the run).", "",
+          "The thesis states no follower error numbers: Figs 8.9 and 8.11 are plots of real "
+          "vs ideal X and Y, and Figs 8.8 / 8.10 give the starting distances only as pictures "
+          "(our slots: 60 cm behind and 60 cm to each side; 60 and 120 cm behind). Numbers it "
+          "does state: 10 runs per formation; leader at most 70 % power, followers above 70 %; "
+          "outdoors on grass (ours: ideal kinematics, identical robots).", "",
+          "| formation | follower | start | settle s (mean / max) | mean | p95 | max | straight"
+          " / turn mean | x mean (along) | y sd (across) | thesis |", "|---" * 11 + "|"]
+    rows = [("section", "name", "item", "key", "value")]
+    for name in SLOTS_CM:
+        for r in form[name]["summary"]:
+            label = FOLLOWER_NAMES[name][r["follower"] - 1]
+            md.append(f"| {name} | {label} | {_f(r['initial_cm'])} | {_f(r['settle_s_mean'])} / "
+                      f"{_f(r['settle_s_max'])} | {_f(r['mean_cm'])} | {_f(r['p95_cm'])} | "
+                      f"{_f(r['max_cm'])} | {_f(r['straight_mean_cm'])} / "
+                      f"{_f(r['turn_mean_cm'])} | {_f(r['x_mean_cm'])} | {_f(r['y_sd_cm'])} | "
+                      f"{THESIS_SAYS[(name, r['follower'])]} |")
+            rows += [("formation", name, label, k, v) for k, v in r.items()]
+    md += ["", "## Obstacle reflex (Figs 8.12-8.17)", "",
+           "AP-lite as Fig 8.5 on the emulator's GP2D12s, 2 A/D counts of noise, 20 Hz, 6 s "
+           "per case. The thesis' numbers: 70 % on both motors with nothing seen, a motor at "
+           "0 % in hard turns, RANGE 30 in, raw readings 0..~550 (its plots add 200; ours "
+           "show them as read), 15 minutes of outdoor data (ours: 6 s per case).", "",
+           "| case | figs | cruise 70/70 | min left % | min right % | final heading deg | "
+           "halts | halt distance in | min clearance cm | as the thesis | thesis says |",
+           "|---" * 11 + "|"]
+    for name, c in reflex.items():
+        ch = c["checks"]
+        md.append(f"| {name} | {c['figures']} | {ch['cruise_70']} | {ch['min_left']} | "
+                  f"{ch['min_right']} | {_f(ch['final_heading_deg'])} | {ch.get('halts', '-')} "
+                  f"| {_f(ch.get('halt_distance_in'))} | {_f(ch['min_clearance_cm'])} | "
+                  f"{'yes' if ch['ok'] else 'no'} | {THESIS_SAYS[name]} |")
+        rows += [("reflex", name, "", k, v) for k, v in ch.items()]
+    md += ["", "Halting is an unstable balance in emulation: with any left/right asymmetry the "
+           "robot turns before the net force goes negative (a wall turns it away along the "
+           "wall). Halted runs per stopping rule and noise (A/D counts):", "",
+           "| case | stopping rule | noise | halted / runs | contact |", "|---" * 5 + "|"]
+    for h in halts:
+        md.append(f"| {h['case']} | {h['rule']} | {h['noise']:g} | {h['halted']} / {h['runs']} "
+                  f"| {h['contact']} |")
+        rows.append(("halting", h["case"], h["rule"], f"halted_of_{h['runs']}@noise{h['noise']:g}",
+                     h["halted"]))
+    (out / "maxelbot.md").write_text("\n".join(md) + "\n", encoding="utf-8")
+    with open(out / "maxelbot.csv", "w", newline="", encoding="utf-8") as fh:
+        csv.writer(fh).writerows(rows)
+    files += [out / "maxelbot.csv", out / "maxelbot.md"]
+    return {"out": str(out), "files": [str(f) for f in files],
+            "formations": {n: [{k: _clean(v) for k, v in r.items()} for r in form[n]["summary"]]
+                           for n in SLOTS_CM},
+            "reflex": {n: {k: _clean(v) for k, v in c["checks"].items()}
+                       for n, c in reflex.items()},
+            "halt_rates": halts}

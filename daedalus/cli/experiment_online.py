@@ -23,7 +23,7 @@ def add_parser(kinds) -> None:
     on.add_argument("--figure", choices=CHOICES, default="all", help="which figure or table")
     on.add_argument("--runs", type=positive_int, default=100, help="runs per curve")
     on.add_argument("--quick", action="store_true",
-                    help="small version for tests: 2 runs, 20 robots, 150 steps per stage")
+                    help="small version for tests: 2 runs, 20 robots, 300 steps per stage")
     on.add_argument("--steps", type=positive_int, help="steps allowed per stage (default 2000)")
     on.add_argument("--robots", type=positive_int, help="robots (default 60)")
     on.add_argument("--seed", type=int, default=1, help="seed of the environments")
@@ -44,7 +44,7 @@ def main(args) -> int:
 
     figures = list(FIGURES) if args.figure == "all" else [args.figure]
     runs = 2 if args.quick else args.runs
-    steps = args.steps or (150 if args.quick else None)
+    steps = args.steps or (300 if args.quick else None)
     robots = args.robots or (20 if args.quick else None)
     from agents import params
 
