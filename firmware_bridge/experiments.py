@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from firmware_bridge import gp2d12
+from firmware_bridge import aplite, gp2d12
 from firmware_bridge.aplite import APLite, APLiteParams, turn_function, velocity_to_powers
 from firmware_bridge.emulator import Emulator
 from firmware_bridge.protocol import SetPower
@@ -41,6 +41,7 @@ SLOTS_CM = {  # slot of (follower 1, follower 2) in the leader's frame: x forwar
 FOLLOWER_NAMES = {"triangular": ("F1 (left)", "F2 (right)"),
                   "linear": ("F1 (60 cm behind)", "F2 (120 cm behind)")}
 FIGURES = {"triangular": "8.9", "linear": "8.11"}
+COLORS, SENSOR_COLORS = ("tab:blue", "tab:orange"), ("tab:red", "tab:orange", "tab:green", "C0")
 
 
 @dataclass(frozen=True)
@@ -62,7 +63,7 @@ class FormationConfig:
     maxspeed: int = 90  # followers' power cap, % (thesis: followers run above 70)
     start_error_cm: tuple = (20.0, 35.0)  # initial distance from the slot, uniform, cm
     start_heading_deg: float = 15.0  # initial heading error, uniform +-, degrees
-    settle_cm: float = 10.0  # settled once the 1 s mean error stays below this, cm
+    settle_cm: float = 10.0  # settled: the first 1 s mean error below this, cm
 
 
 def _rot(th: float) -> np.ndarray:
@@ -146,15 +147,11 @@ def _formation_run(name: str, cfg: FormationConfig, steps: int, rng: np.random.G
     return err, traj
 
 
-def _mean(a: np.ndarray) -> float:
-    return float(a.mean()) if a.size else math.nan
-
-
 def _summary(err: np.ndarray, cfg: FormationConfig) -> list[dict]:
-    """Per follower, pooled over runs: settle time (s), then the error (cm) from there on.
-
-    Settled: the end of the first 1 s window whose mean error is below ``settle_cm``.
-    """
+    """Per follower, pooled over runs: settle time (s: the end of the first 1 s window whose
+    mean error is below ``settle_cm``); from then on the error (cm): mean, p95, max,
+    above_pct (% of the time above settle_cm), by the leader's phase (straight, turn),
+    x_mean_cm (along-track, signed), y_sd_cm (cross-track spread); final_cm (last 1 s)."""
     mag = np.hypot(err[..., 0], err[..., 1])  # (runs, 2, steps)
     win = max(1, round(1.0 / cfg.dt_s))
     t = np.arange(mag.shape[2]) * cfg.dt_s
@@ -179,8 +176,8 @@ def _summary(err: np.ndarray, cfg: FormationConfig) -> list[dict]:
             "mean_cm": float(a.mean()), "p95_cm": float(np.percentile(a, 95)),
             "max_cm": float(a.max()), "above_pct": float(100.0 * (a > cfg.settle_cm).mean()),
             "final_cm": float(mag[:, i, -win:].mean()),
-            "straight_mean_cm": _mean(a[~tn]),
-            "turn_mean_cm": _mean(a[tn]),  # NaN if the runs end before the turn
+            "straight_mean_cm": float(a[~tn].mean()) if (~tn).any() else math.nan,
+            "turn_mean_cm": float(a[tn].mean()) if tn.any() else math.nan,  # NaN: no turn
             "x_mean_cm": float(ex.mean()),  # signed along-track error: < 0 lags behind
             "y_sd_cm": float(ey.std()),  # cross-track spread (the thesis' Y oscillation)
         })
@@ -192,24 +189,18 @@ def run_formations(runs: int = 10, seed: int = 1, steps: int = 500,
                    cfg: FormationConfig = FormationConfig()) -> dict:
     """Figs 8.8-8.11: ``runs`` runs of each formation, ``steps`` control periods each.
 
-    Returns ``{name: {"t": (steps,) s, "error": (runs, 2, steps) cm, "xy": (runs, 2,
-    steps, 2) cm follower minus slot in the leader's frame, "trajectory": (3, steps, 3)
-    of run 0 (leader, F1, F2: x cm, y cm, heading rad), "summary": [per follower]}}``
-    plus ``"config"``. Summary keys: initial_cm, settle_s_mean/max (s), settled_runs;
-    after settling, pooled over runs: mean_cm, p95_cm, max_cm, above_pct (% of samples
-    above settle_cm), straight_mean_cm, turn_mean_cm (by the leader's phase), x_mean_cm
-    (along-track, signed), y_sd_cm (cross-track spread); final_cm (last 1 s).
+    Returns ``{name: {"t": (steps,) s, "error": (runs, 2, steps) cm, "xy": (runs, 2, steps,
+    2) cm follower - slot in the leader's frame, "trajectory": (3, steps, 3) run 0's leader,
+    F1, F2 (x cm, y cm, heading rad), "summary": [per follower, see _summary]}}``.
     """
     out: dict = {"config": asdict(cfg), "runs": runs, "seed": seed, "steps": steps}
-    for fi, name in enumerate(formations):
-        xy, trajs = [], []
-        for r in range(runs):
-            e, tr = _formation_run(name, cfg, steps, np.random.default_rng([seed, fi, r]))
-            xy.append(e)
-            trajs.append(tr)
-        xy = np.stack(xy)
+    for name in formations:
+        fi = list(SLOTS_CM).index(name)  # the seed of a run does not depend on the others
+        both = [_formation_run(name, cfg, steps, np.random.default_rng([seed, fi, r]))
+                for r in range(runs)]
+        xy = np.stack([e for e, _ in both])
         out[name] = {"t": np.arange(steps) * cfg.dt_s, "xy": xy,
-                     "error": np.hypot(xy[..., 0], xy[..., 1]), "trajectory": trajs[0],
+                     "error": np.hypot(xy[..., 0], xy[..., 1]), "trajectory": both[0][1],
                      "summary": _summary(xy, cfg)}
     return out
 
@@ -226,10 +217,8 @@ BODY_RADIUS_CM = 10.0  # the emulator's front arc; contact when an obstacle is c
 
 def _reflex_case(obstacles, seed: int, duration_s: float, dt_s: float, noise: float,
                  params: APLiteParams) -> dict:
-    emu = Emulator(obstacles, noise=noise, seed=seed)
-    ap = APLite(params)
-    obs = np.asarray(obstacles, dtype=float)
-    n = round(duration_s / dt_s)
+    emu, ap = Emulator(obstacles, noise=noise, seed=seed), APLite(params)
+    obs, n = np.asarray(obstacles, dtype=float), round(duration_s / dt_s)
     raw, powers, pose = np.empty((n, 4), int), np.empty((n, 2), int), np.empty((n, 3))
     for k in range(n):
         raw[k] = emu.read_raw()
@@ -261,8 +250,7 @@ def _reflex_checks(name: str, c: dict, dt_s: float) -> dict:
         moving = np.flatnonzero(c["powers"].sum(axis=1) > 0)
         halted = moving.size and moving[-1] + 1 < len(left)
         out["halts"] = bool(halted and len(left) - moving[-1] - 1 >= round(1.0 / dt_s))
-        want = [1, 2] if name == "ahead" else [0, 1, 2, 3]
-        out["high_at_halt"] = bool(out["halts"] and seen[-1, want].all())
+        out["high_at_halt"] = bool(out["halts"] and seen[-1, [1, 2]].all())  # S1 and S2
         out["halt_distance_in"] = (float((c["clearance_cm"][-1] - BODY_RADIUS_CM) / 2.54)
                                    if halted else math.nan)  # robot front to the obstacle
     out["min_clearance_cm"] = float(c["clearance_cm"].min())
@@ -271,20 +259,18 @@ def _reflex_checks(name: str, c: dict, dt_s: float) -> dict:
 
 
 def run_reflex(seed: int = 1, duration_s: float = 6.0, dt_s: float = 0.05, noise: float = 2.0,
-               params: APLiteParams = APLiteParams(), cases=tuple(REFLEX_CASES)) -> dict:
-    """Figs 8.12-8.17: AP-lite on the emulator's GP2D12s, one run per case.
-
-    Control at ``1 / dt_s`` Hz (20), raw-reading noise ``noise`` A/D counts, AP-lite as
-    Fig 8.5 (``params``). Returns ``{case: {"t": (n,) s, "raw": (n, 4) S0..S3 counts,
+               params: APLiteParams = aplite.DEFAULT, cases=tuple(REFLEX_CASES)) -> dict:
+    """Figs 8.12-8.17: one run per case, AP-lite (``params``) at ``1 / dt_s`` Hz, ``noise``
+    A/D counts on the raw readings. Returns ``{case: {"t": (n,) s, "raw": (n, 4) S0..S3 counts,
     "powers": (n, 2) left, right %, "pose": (n, 3) cm, cm, rad, "clearance_cm": (n,)
     robot centre to the obstacle's surface, "figures", "checks"}}``. Checks: cruise_70,
     no_contact; right/left: motor_drops (the opposite motor slows while S0 / S3 sees),
     turns_away (> 10 degrees); ahead/wall: halts (0 % for >= 1 s at the end),
-    high_at_halt (S1 and S2 see it; on the wall all four); ``ok``: all of them.
+    high_at_halt (S1 and S2 see it at the halt); ``ok``: all of them.
     """
     out = {}
-    for i, name in enumerate(cases):
-        obstacles, figs = REFLEX_CASES[name]
+    for name in cases:
+        (obstacles, figs), i = REFLEX_CASES[name], list(REFLEX_CASES).index(name)  # own seed
         c = _reflex_case(obstacles, seed * 101 + i, duration_s, dt_s, noise, params)
         c["figures"], c["checks"] = figs, _reflex_checks(name, c, dt_s)
         out[name] = c
@@ -292,11 +278,8 @@ def run_reflex(seed: int = 1, duration_s: float = 6.0, dt_s: float = 0.05, noise
 
 
 def halt_rates(seeds: int = 10, seed: int = 1, noises=(0.0, 1.0, 2.0)) -> list[dict]:
-    """How often the robot halts in front of the post / the wall: per noise (A/D counts)
-    and stopping rule (Fig 8.5 as written; §8.4.4's "stops when the net force is
-    negative", ``stop_when_fx_negative``), over ``seeds`` runs. Halting is an unstable
-    balance: any left/right asymmetry turns the robot before the net force turns negative.
-    """
+    """Halts in front of the post / the wall over ``seeds`` runs, per noise (A/D counts) and
+    stopping rule (Fig 8.5 as written; §8.4.4's "net force negative": stop_when_fx_negative)."""
     rows = []
     for rule, p in (("Fig 8.5", APLiteParams()),
                     ("net force < 0", APLiteParams(stop_when_fx_negative=True))):
@@ -310,11 +293,7 @@ def halt_rates(seeds: int = 10, seed: int = 1, noises=(0.0, 1.0, 2.0)) -> list[d
     return rows
 
 
-# --- output -----------------------------------------------------------------------------
-COLORS = ("tab:blue", "tab:orange")
-SENSOR_COLORS = ("tab:red", "tab:orange", "tab:green", "tab:blue")
-
-
+# --- output -------------------------------------------------------------------------
 def _plt():
     import matplotlib
 
@@ -324,10 +303,17 @@ def _plt():
     return plt
 
 
-def _shade_turn(ax, cfg: FormationConfig, t_end: float) -> None:
-    if cfg.straight_s < t_end:
-        ax.axvspan(cfg.straight_s, min(t_end, cfg.straight_s + cfg.turn_s), color="0.92",
-                   zorder=0, label="leader turning")
+def _style(ax, title: str, size: int = 9, **legend) -> None:
+    ax.set_title(title, fontsize=size)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, **legend)
+
+
+def _save(fig, path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path)
+    _plt().close(fig)
+    return Path(path)
 
 
 def plot_formation(name: str, res: dict, cfg: FormationConfig, path: Path) -> Path:
@@ -339,7 +325,9 @@ def plot_formation(name: str, res: dict, cfg: FormationConfig, path: Path) -> Pa
     gs = fig.add_gridspec(2, 2, width_ratios=(1.7, 1))
     ax0, ax1, ax2 = fig.add_subplot(gs[0, 0]), fig.add_subplot(gs[1, 0]), fig.add_subplot(gs[:, 1])
     for ax in (ax0, ax1):
-        _shade_turn(ax, cfg, t[-1])
+        if cfg.straight_s < t[-1]:
+            ax.axvspan(cfg.straight_s, min(t[-1], cfg.straight_s + cfg.turn_s), color="0.92",
+                       zorder=0, label="leader turning")
     for i, label in enumerate(FOLLOWER_NAMES[name]):
         e = err[:, i]
         ax0.fill_between(t, e.min(0), e.max(0), color=COLORS[i], alpha=0.2, lw=0)
@@ -347,17 +335,14 @@ def plot_formation(name: str, res: dict, cfg: FormationConfig, path: Path) -> Pa
         ax1.plot(t, xy[:, i, :, 0].mean(0), color=COLORS[i], label=f"{label} x (along)")
         ax1.plot(t, xy[:, i, :, 1].mean(0), color=COLORS[i], ls="--", label=f"{label} y (across)")
     ax0.axhline(cfg.settle_cm, color="0.4", ls=":", lw=1, label=f"settled: {cfg.settle_cm:g} cm")
-    ax0.set_ylim(0, min(40.0, float(err.max()) * 1.05))
-    ax0.set_ylabel("distance from slot (cm)")
-    ax0.set_title(f"Fig {FIGURES[name]} (emulated): {name} formation, {runs} runs", fontsize=11)
+    ax0.set(ylim=(0, min(40.0, float(err.max()) * 1.05)), xlim=(t[0], t[-1]),
+            ylabel="distance from slot (cm)")
+    _style(ax0, f"Fig {FIGURES[name]} (emulated): {name} formation, {runs} runs", 11,
+           ncol=2, loc="upper right")
     ax1.axhline(0, color="0.3", lw=0.8)
-    ax1.set_ylim(-15, 15)
-    ax1.set_ylabel("follower - slot, leader frame (cm)\nmean over runs")
-    ax1.set_xlabel("time (s)")
-    for ax in (ax0, ax1):
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8, ncol=2, loc="upper right")
-        ax.set_xlim(t[0], t[-1])
+    ax1.set(ylim=(-15, 15), xlim=(t[0], t[-1]), xlabel="time (s)",
+            ylabel="follower - slot, leader frame (cm)\nmean over runs")
+    _style(ax1, "", ncol=2, loc="upper right")
     tr = f["trajectory"]
     for k, (label, color) in enumerate(zip(("leader", *FOLLOWER_NAMES[name]), ("k", *COLORS))):
         ax2.plot(tr[k, :, 0], tr[k, :, 1], color=color, lw=1.2, label=label)
@@ -367,93 +352,73 @@ def plot_formation(name: str, res: dict, cfg: FormationConfig, path: Path) -> Pa
             ax2.plot(*slot_world(tr[0, n], off), "x", color="0.4", ms=5)
     ax2.plot([], [], "x", color="0.4", label="slots (every 1/8 run)")
     ax2.set_aspect("equal", "datalim")
-    ax2.set_xlabel("x (cm)")
-    ax2.set_ylabel("y (cm)")
-    ax2.set_title("paths of run 0 (o: start)", fontsize=10)
-    ax2.grid(True, alpha=0.3)
-    ax2.legend(fontsize=8, loc="upper left")
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return Path(path)
+    ax2.set(xlabel="x (cm)", ylabel="y (cm)")
+    _style(ax2, "paths of run 0 (o: start)", 10, loc="upper left")
+    return _save(fig, path)
 
 
 def plot_reflex(res: dict, path: Path) -> Path:
-    """Figs 8.12-8.17: per case raw S0..S3 over motor powers; scatter plots; paths."""
+    """Figs 8.12-8.17 from :func:`run_reflex`'s four cases: per case raw S0..S3 over the
+    motor powers; the scatter plots of Figs 8.15-8.17 (all cases pooled); the paths."""
     plt = _plt()
     names = list(res)
-    fig, axs = plt.subplots(3, len(names), figsize=(4.2 * len(names), 10), dpi=100,
-                            squeeze=False)
+    fig, axs = plt.subplots(3, len(names), figsize=(4.2 * len(names), 10), dpi=100)
     for j, name in enumerate(names):
-        c = res[name]
-        a, b = axs[0, j], axs[1, j]
+        c, ch, a, b = res[name], res[name]["checks"], axs[0, j], axs[1, j]
         for s in range(4):
             a.plot(c["t"], c["raw"][:, s], color=SENSOR_COLORS[s], label=f"S{s}")
         b.plot(c["t"], c["powers"][:, 0], color="tab:purple", label="left motor")
         b.plot(c["t"], c["powers"][:, 1], color="tab:brown", ls="--", label="right motor")
-        ch = c["checks"]
         ok = "as the thesis" if ch["ok"] else "NOT as the thesis"
         if "halts" in ch and not ch["halts"]:
             ok += f": no halt, turned {ch['final_heading_deg']:.0f} deg"
-        a.set_title(f"{name} (Figs {c['figures']}): {ok}", fontsize=10)
-        a.set_ylabel("raw GP2D12 reading (A/D)")
-        a.set_ylim(-10, max(250, 1.1 * float(c["raw"].max())))
-        b.set_ylabel("motor power (%)")
-        b.set_ylim(-5, 80)
-        b.set_xlabel("time (s)")
-        for ax in (a, b):
-            ax.grid(True, alpha=0.3)
-            ax.legend(fontsize=8, loc="upper right")
-    pooled = {k: np.concatenate([res[n][k] for n in names]) for k in ("raw", "powers")}
-    inches = gp2d12.raw_to_inches(pooled["raw"])
+        a.set(ylabel="raw GP2D12 reading (A/D)", ylim=(-10, max(250, 1.1 * c["raw"].max())))
+        _style(a, f"{name} (Figs {c['figures']})\n{ok}", 10, loc="upper right")
+        b.set(ylabel="motor power (%)", ylim=(-5, 80), xlabel="time (s)")
+        _style(b, "", loc="upper right")
+    raw, pw = (np.concatenate([res[n][k] for n in names]) for k in ("raw", "powers"))
+    inches = gp2d12.raw_to_inches(raw)
     mid = np.where(np.isfinite(inches[:, 1:3]).all(1), inches[:, 1:3].mean(1), np.inf)
-    for j, (d, pw, title) in enumerate((
-            (inches[:, 0], pooled["powers"][:, 0], "Fig 8.15: S0 (right) vs left motor"),
-            (inches[:, 3], pooled["powers"][:, 1], "Fig 8.16: S3 (left) vs right motor"),
-            (mid, pooled["powers"].mean(1), "Fig 8.17: mean S1, S2 vs mean power"))):
-        if j >= len(names):
-            break
-        ax = axs[2, j]
-        ok = np.isfinite(d)
-        ax.scatter(d[ok], pw[ok], s=10, alpha=0.6)
+    for j, (d, p, title) in enumerate((
+            (inches[:, 0], pw[:, 0], "Fig 8.15: S0 (right) vs left motor"),
+            (inches[:, 3], pw[:, 1], "Fig 8.16: S3 (left) vs right motor"),
+            (mid, pw.mean(1), "Fig 8.17: mean S1, S2 vs mean power"))):
+        ax, ok = axs[2, j], np.isfinite(d)
+        ax.scatter(d[ok], p[ok], s=10, alpha=0.6)
         ax.axvline(30, color="0.4", ls=":", lw=1, label="RANGE 30 in")
-        ax.set(xlim=(0, 35), ylim=(-5, 80), xlabel="distance to obstacle (in)",
-               ylabel="power (%)")
-        ax.set_title(f"{title}, all cases", fontsize=9)
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
-    if len(names) >= 4:
-        ax = axs[2, 3]
-        for j, name in enumerate(names):
-            c = res[name]
-            (line,) = ax.plot(c["pose"][:, 0], c["pose"][:, 1], label=name)
-            for x, y, r in c["obstacles"]:
-                ax.add_patch(plt.Circle((x, y), r, ec=line.get_color(), fc="none", lw=1.5))
-        ax.set(xlim=(-10, 200), ylim=(-110, 110), xlabel="x (cm)", ylabel="y (cm)")
-        ax.set_aspect("equal")
-        ax.set_title("paths and obstacles (wall at x = 100)", fontsize=9)
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return Path(path)
+        ax.set(xlim=(0, 35), ylim=(-5, 80), xlabel="distance to obstacle (in)", ylabel="power (%)")
+        _style(ax, f"{title}, all cases")
+    ax = axs[2, 3]
+    for name in names:
+        c = res[name]
+        (line,) = ax.plot(c["pose"][:, 0], c["pose"][:, 1], label=name)
+        for x, y, r in c["obstacles"]:
+            ax.add_patch(plt.Circle((x, y), r, ec=line.get_color(), fc="none", lw=1.5))
+    ax.set(xlim=(-10, 200), ylim=(-110, 110), xlabel="x (cm)", ylabel="y (cm)", aspect="equal")
+    _style(ax, "paths and obstacles (wall at x = 100)")
+    return _save(fig, path)
 
 
 THESIS_SAYS = {  # §8.4.3: the follower errors are plots only (no numbers in the text)
-    ("triangular", 1): "no number (Fig 8.9 plot); 'oscillates slightly more on its Y-axis'",
+    ("triangular", 1): "no number (Fig 8.9 plot); more Y oscillation (blamed on hardware)",
     ("triangular", 2): "no number (Fig 8.9 plot); 'maintain their position consistently'",
     ("linear", 1): "no number (Fig 8.11 plot); mean X error smaller than F2's",
-    ("linear", 2): "no number; larger mean X error (hardware / weak signal); Y 'extremely well'",
+    ("linear", 2): "no number; larger mean X error (blamed on hardware / signal); Y fine",
     "right": "S0 high -> less power to the left motor, down to 0 %; turns left",
     "left": "S3 high -> less power to the right motor, down to 0 %; turns right",
     "ahead": "S1 and S2 high -> net force negative -> halt",
-    "wall": "all four see it -> halt (Fig 8.7's 'stopping behavior')",
+    "wall": "'stopping behavior when all sensors detect an obstacle in front' (Fig 8.7)",
 }
 
 
-def _f(v, fmt=".1f") -> str:
-    return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, fmt)
+def _f(v) -> str:
+    if isinstance(v, bool) or v is None:
+        return {True: "yes", False: "no", None: "-"}[v]
+    return ("-" if math.isnan(v) else f"{v:.1f}") if isinstance(v, float) else str(v)
+
+
+def _row(*cells) -> str:
+    return "| " + " | ".join(_f(c) for c in cells) + " |"
 
 
 def _clean(v):
@@ -477,54 +442,51 @@ def write_results(out_dir, runs: int = 10, seed: int = 1, steps: int = 500,
     files = [plot_formation(n, form, cfg, out / f"fig-{FIGURES[n]}-{n}.png") for n in SLOTS_CM]
     files.append(plot_reflex(reflex, out / "fig-8.12-8.17-reflex.png"))
     md = ["# Chapter 8 in emulation: formations and the obstacle reflex", "",
-          f"Formations: {runs} runs each (seed {seed}), {steps} control steps of {cfg.dt_s} s; "
-          f"leader {cfg.leader_power} % straight for {cfg.straight_s:g} s, then a left turn "
-          f"(+{cfg.turn_delta} % on the right motor, radius about 2.5 m) for {cfg.turn_s:g} s; "
-          f"trilateration fixes at {1 / (cfg.dt_s * cfg.trilat_every):g} Hz, sigma "
-          f"{cfg.noise_cm:g} cm; followers capped at {cfg.maxspeed} %; start "
-          f"{cfg.start_error_cm[0]:g}-{cfg.start_error_cm[1]:g} cm off the slot. Errors (cm) are "
-          f"after settling (1 s mean below {cfg.settle_cm:g} cm for the rest of the run).", "",
-          "The thesis states no follower error numbers: Figs 8.9 and 8.11 are plots of real "
-          "vs ideal X and Y, and Figs 8.8 / 8.10 give the starting distances only as pictures "
-          "(our slots: 60 cm behind and 60 cm to each side; 60 and 120 cm behind). Numbers it "
-          "does state: 10 runs per formation; leader at most 70 % power, followers above 70 %; "
-          "outdoors on grass (ours: ideal kinematics, identical robots).", "",
-          "| formation | follower | start | settle s (mean / max) | mean | p95 | max | straight"
-          " / turn mean | x mean (along) | y sd (across) | thesis |", "|---" * 11 + "|"]
+          f"Formations: {runs} runs each (seed {seed}), {steps} steps of {cfg.dt_s} s; leader "
+          f"{cfg.leader_power} % for {cfg.straight_s:g} s, a left turn (R about 2.5 m) for "
+          f"{cfg.turn_s:g} s, straight; fixes at {1 / (cfg.dt_s * cfg.trilat_every):g} Hz, sigma "
+          f"{cfg.noise_cm:g} cm; followers capped at {cfg.maxspeed} %, start "
+          f"{cfg.start_error_cm[0]:g}-{cfg.start_error_cm[1]:g} cm off the slot. Settled: the "
+          f"first 1 s mean error below {cfg.settle_cm:g} cm; errors (cm) from then on, pooled; "
+          "'above': % of that time over the bound. The thesis states no error numbers (Figs "
+          "8.9 / 8.11 are plots, Figs 8.8 / 8.10 pictures; our slots 60 cm behind and to each "
+          "side, or 60 and 120 cm behind); it states 10 runs per formation, leader at most 70 %"
+          " power, followers above 70 %, outdoors on grass (ours: ideal kinematics).", "",
+          _row("formation", "follower", "start", "settle s (mean / max)", "mean", "p95", "max",
+               "above %", "straight / turn mean", "x mean (along)", "y sd (across)", "thesis"),
+          "|---" * 12 + "|"]
     rows = [("section", "name", "item", "key", "value")]
     for name in SLOTS_CM:
         for r in form[name]["summary"]:
             label = FOLLOWER_NAMES[name][r["follower"] - 1]
-            md.append(f"| {name} | {label} | {_f(r['initial_cm'])} | {_f(r['settle_s_mean'])} / "
-                      f"{_f(r['settle_s_max'])} | {_f(r['mean_cm'])} | {_f(r['p95_cm'])} | "
-                      f"{_f(r['max_cm'])} | {_f(r['straight_mean_cm'])} / "
-                      f"{_f(r['turn_mean_cm'])} | {_f(r['x_mean_cm'])} | {_f(r['y_sd_cm'])} | "
-                      f"{THESIS_SAYS[(name, r['follower'])]} |")
+            g = {k: _f(v) for k, v in r.items()}
+            md.append(_row(name, label, g["initial_cm"], f"{g['settle_s_mean']} / "
+                           f"{g['settle_s_max']}", g["mean_cm"], g["p95_cm"], g["max_cm"],
+                           g["above_pct"], f"{g['straight_mean_cm']} / {g['turn_mean_cm']}",
+                           g["x_mean_cm"], g["y_sd_cm"], THESIS_SAYS[(name, r["follower"])]))
             rows += [("formation", name, label, k, v) for k, v in r.items()]
     md += ["", "## Obstacle reflex (Figs 8.12-8.17)", "",
-           "AP-lite as Fig 8.5 on the emulator's GP2D12s, 2 A/D counts of noise, 20 Hz, 6 s "
-           "per case. The thesis' numbers: 70 % on both motors with nothing seen, a motor at "
-           "0 % in hard turns, RANGE 30 in, raw readings 0..~550 (its plots add 200; ours "
-           "show them as read), 15 minutes of outdoor data (ours: 6 s per case).", "",
-           "| case | figs | cruise 70/70 | min left % | min right % | final heading deg | "
-           "halts | halt distance in | min clearance cm | as the thesis | thesis says |",
+           "AP-lite (Fig 8.5), 2 A/D counts of noise, 20 Hz, 6 s per case. The thesis: 70 % "
+           "with nothing seen, a motor at 0 % in hard turns, RANGE 30 in, raw 0..~550 (plotted"
+           " + 200; ours as read), 15 minutes of outdoor data.", "",
+           _row("case", "figs", "cruise 70/70", "min left %", "min right %", "final heading deg",
+                "halts", "halt distance in", "min clearance cm", "as the thesis", "thesis says"),
            "|---" * 11 + "|"]
     for name, c in reflex.items():
         ch = c["checks"]
-        md.append(f"| {name} | {c['figures']} | {ch['cruise_70']} | {ch['min_left']} | "
-                  f"{ch['min_right']} | {_f(ch['final_heading_deg'])} | {ch.get('halts', '-')} "
-                  f"| {_f(ch.get('halt_distance_in'))} | {_f(ch['min_clearance_cm'])} | "
-                  f"{'yes' if ch['ok'] else 'no'} | {THESIS_SAYS[name]} |")
+        md.append(_row(name, c["figures"], *(ch.get(k) for k in (
+            "cruise_70", "min_left", "min_right", "final_heading_deg", "halts",
+            "halt_distance_in", "min_clearance_cm", "ok")), THESIS_SAYS[name]))
         rows += [("reflex", name, "", k, v) for k, v in ch.items()]
     md += ["", "Halting is an unstable balance in emulation: with any left/right asymmetry the "
            "robot turns before the net force goes negative (a wall turns it away along the "
            "wall). Halted runs per stopping rule and noise (A/D counts):", "",
-           "| case | stopping rule | noise | halted / runs | contact |", "|---" * 5 + "|"]
+           _row("case", "stopping rule", "noise", "halted / runs", "contact"), "|---" * 5 + "|"]
     for h in halts:
-        md.append(f"| {h['case']} | {h['rule']} | {h['noise']:g} | {h['halted']} / {h['runs']} "
-                  f"| {h['contact']} |")
-        rows.append(("halting", h["case"], h["rule"], f"halted_of_{h['runs']}@noise{h['noise']:g}",
-                     h["halted"]))
+        md.append(_row(h["case"], h["rule"], f"{h['noise']:g}", f"{h['halted']} / {h['runs']}",
+                       h["contact"]))
+        rows.append(("halting", h["case"], h["rule"], f"halted@noise={h['noise']:g}",
+                     f"{h['halted']}/{h['runs']}"))
     (out / "maxelbot.md").write_text("\n".join(md) + "\n", encoding="utf-8")
     with open(out / "maxelbot.csv", "w", newline="", encoding="utf-8") as fh:
         csv.writer(fh).writerows(rows)

@@ -50,6 +50,7 @@ from world.record import RecordWriter
 from world.scenario import Scenario
 
 log = logging.getLogger("daedalus.world")
+MAX_MISSED = 3  # deadlines an agent may miss in a row before ticks stop waiting for it
 
 
 @dataclass
@@ -135,6 +136,7 @@ class World(WorldOutput):
         self.inbox: dict[int, list[dict]] = {}
         self.exchanges: list = []
         self.exchanges_total = 0
+        self.missed = np.zeros(self.N, np.int64)  # consecutive ticks without an action
         # Perception published -> action received, seconds (the last 100k; benchmarks).
         self.latencies: deque[float] = deque(maxlen=100_000)
         self._t_publish = 0.0
@@ -394,7 +396,10 @@ class World(WorldOutput):
         self._actions = {}
         self._answered.clear()
         live = np.nonzero(self.joined)[0]
-        self._pending = set(live.tolist())
+        # An agent that missed MAX_MISSED deadlines in a row (a partition its lease has
+        # not yet revealed) is no longer waited for; it still gets its perceptions, and
+        # its next answer makes it a full member again.
+        self._pending = set(live[self.missed[live] < MAX_MISSED].tolist())
         self._t_publish = time.monotonic()
         if not self._pending:
             self._answered.set()
@@ -441,11 +446,14 @@ class World(WorldOutput):
         if not self.joined[k]:
             self._count("action from an agent that has not joined")
             return
-        if a.tick != self.engine.tick or k not in self._pending:
+        back = self.missed[k] >= MAX_MISSED and k not in self._actions  # not waited for
+        if a.tick != self.engine.tick or not (k in self._pending or back):
             self.stats.late += 1
             return
         self._actions[k] = a
         self.latencies.append(time.monotonic() - self._t_publish)
+        if back:
+            return  # counts this tick; waited for again from the next one
         self._pending.discard(k)
         if not self._pending:
             self._answered.set()
@@ -477,6 +485,9 @@ class World(WorldOutput):
             if a.outbox:
                 outboxes[k] = a.outbox
         self.stats.coasted += int(self.joined.sum()) - len(self._actions)
+        answered = np.zeros(self.N, bool)
+        answered[list(self._actions)] = True
+        self.missed = np.where(answered | ~self.joined, 0, self.missed + 1)
         if self.o.bare:
             eng.tick += 1
             self.stats.ticks = eng.tick

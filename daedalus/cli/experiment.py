@@ -49,11 +49,10 @@ def add_parser(sub) -> None:
                      "(default runs/experiment-offline-TIME)")
     off.add_argument("--json", action="store_true", help="print the file list as JSON")
     off.set_defaults(func=main_offline)
-    try:
-        from daedalus.cli import experiment_online
-    except ImportError:  # the online study arrives with the learner
-        return
+    from daedalus.cli import experiment_maxelbot, experiment_online
+
     experiment_online.add_parser(kinds)
+    experiment_maxelbot.add_parser(kinds)
 
 
 def main_offline(args) -> int:
