@@ -91,3 +91,22 @@ def test_open_body_reads_settings_and_rejects_bad_ones(emulator):
     body.close()
     with pytest.raises(ValueError):
         open_body(f"pty:{path}?scale=big")
+
+
+def test_daedalus_emulate_serves_a_scenario_on_a_pty_and_stops_on_sigterm():
+    import signal
+    import subprocess
+    import sys
+
+    p = subprocess.Popen([sys.executable, "-m", "daedalus", "emulate", "maxelbot", "--robot", "2",
+                          "--noise", "0"], stdout=subprocess.PIPE, text=True)
+    try:
+        path = p.stdout.readline().strip()
+        assert path.startswith("/dev/"), path
+        body = MaxelbotBody(f"pty:{path}")
+        body.act(np.array([2.0, 0.0]))
+        assert body.pose() is not None and body.faults == 0
+        body.close()
+    finally:
+        p.send_signal(signal.SIGTERM)
+        assert p.wait(timeout=10) == 0

@@ -25,6 +25,7 @@ COMMANDS = {
     "replay": "daedalus.cli.replay",
     "report": "daedalus.cli.report",
     "command": "daedalus.cli.command",
+    "emulate": "daedalus.cli.emulate",
     "bench": "daedalus.cli.bench",
     "scenarios": "daedalus.cli.scenarios",
 }

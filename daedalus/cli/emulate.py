@@ -1,0 +1,70 @@
+"""``daedalus emulate maxelbot``: a Maxelbot's boards on a pty, in a scenario's world.
+
+Serves the board protocol (docs/maxelbot.md) on a pseudo-terminal, so an agent uses
+the real pyserial path: ``daedalus agent --id 7 --body maxelbot --port pty:/dev/pts/N``.
+The emulated IR sensors see the scenario's obstacles (this seed's layout), placed
+relative to where the robot starts (``--at``, default: robot ``--robot``'s start
+position), because the body's odometry starts there, heading along +x, as the world
+assumes when it anchors a hardware body.
+"""
+
+from __future__ import annotations
+
+import signal
+import threading
+
+import numpy as np
+
+from daedalus.cli.common import non_negative_int
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("emulate", help="emulate a robot's boards on a pty (maxelbot)")
+    p.add_argument("robot_kind", choices=["maxelbot"], help="which robot")
+    p.add_argument("--scenario", default="corridor", help="scenario whose obstacles it sees")
+    p.add_argument("--seed", type=int, default=1, help="run seed (as daedalus run/world)")
+    p.add_argument("--robot", type=non_negative_int, default=0, help="robot id to stand in for")
+    p.add_argument("--at", default=None, help="start position x,y in world units")
+    p.add_argument("--scale", type=float, default=1.0, help="world units per cm")
+    p.add_argument("--noise", type=float, default=2.0, help="IR noise, A/D counts")
+    p.add_argument("--watchdog-ms", type=int, default=500, help="motors off after this")
+    p.set_defaults(func=main)
+
+
+def main(args) -> int:
+    from daedalus.cli.main import UserError
+    from firmware_bridge.emulator import Emulator
+    from observer.batch import env_seeds
+    from world import scenario
+    from world.generator import generate
+
+    sc = scenario.load(args.scenario)
+    if args.robot >= sc.robots_count:
+        raise UserError(f"--robot {args.robot}: the scenario has robots 0..{sc.robots_count - 1}")
+    if args.scale <= 0:
+        raise UserError("--scale must be > 0")
+    lay = generate(sc, env_seeds(args.seed, 1)[0])
+    if args.at:
+        try:
+            at = np.array([float(v) for v in args.at.split(",")][:2])
+        except ValueError:
+            raise UserError(f"--at {args.at!r}: expected x,y") from None
+    else:
+        at = lay.start[args.robot, :2]
+    obs = [((o[0] - at[0]) / args.scale, (o[1] - at[1]) / args.scale, r / args.scale)
+           for o, r in zip(lay.obstacles, lay.radii)]
+    emu = Emulator(obs, (0.0, 0.0, 0.0), args.noise, args.watchdog_ms, realtime=True,
+                   seed=args.seed)
+    path = emu.start()
+    print(f"{path}\nmaxelbot boards on {path} ({len(obs)} obstacles of {sc.world_name} seed "
+          f"{args.seed}, robot {args.robot} at {at.round(1).tolist()}); connect with: "
+          f"daedalus agent --id {args.robot} --body maxelbot --port pty:{path}", flush=True)
+    done = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: done.set())
+    try:
+        while not done.wait(1.0):
+            pass
+    finally:
+        emu.stop()
+    return 0
