@@ -29,9 +29,11 @@ def plot_fitness(history: list[dict], path: Path, title: str = "") -> Path:
     gen = [h["generation"] for h in history]
     fig, ax = plt.subplots(figsize=(7, 4), dpi=120)
     ax.plot(gen, [h["mean"] for h in history], color="0.6", label="population mean")
-    ax.plot(gen, [h["best"] for h in history], color="tab:blue", label="generation best")
     ax.plot(gen, [h["best_so_far"] for h in history], color="tab:red", ls="--",
             label="best so far")
+    # Drawn last as dots: with elitism it coincides with the best so far.
+    ax.plot(gen, [h["best"] for h in history], color="tab:blue", marker=".", ls="none",
+            label="generation best")
     ax.set_xlabel("generation")
     ax.set_ylabel("penalty (lower is better)")
     ax.set_yscale("log")
