@@ -87,22 +87,8 @@ def _agent_rules(rid: str, r: str, ids: list[int]) -> list[dict]:
     ]
 
 
-def access_control(run: str, agents, *, groups: dict[str, list[int]] | None = None,
-                   world: str = "world", observers=("observer",), operators=("operator",),
-                   by: str = "username") -> dict:
-    """The ``access_control`` map for ``run``: per-agent subjects for ``agents``
-    (usernames ``agent-K``), group subjects for ``groups`` (name -> ids), and the world,
-    observer and operator subjects. ``by``: match subjects on ``username``, on the TLS
-    certificate's common name (``cert``: the CN must equal the username) or ``both``."""
-    if not isinstance(run, str) or not _RUN.match(run):
-        raise ValueError(f"run name {run!r}: use 1-64 letters, digits, '_', '.', '-'")
-    if by not in ("username", "cert", "both"):
-        raise ValueError(f"by={by!r}: username, cert or both")
-    r = f"{ROOT}/{run}"
-    agents = sorted(set(int(k) for k in agents))
-    groups = dict(groups or {})
-    world_alive = f"{r}/alive/world/*"
-    status, commands = f"{r}/world/status", f"{r}/command/*"
+def _shared_rules(r: str) -> dict[str, dict]:
+    status, commands, world_alive = f"{r}/world/status", f"{r}/command/*", f"{r}/alive/world/*"
     rules = [
         _rule("world-all-in", ALL_MESSAGES, "ingress", [f"{r}/**"]),
         _rule("world-all-out", ALL_MESSAGES, "egress", [f"{r}/**"]),
@@ -114,6 +100,10 @@ def access_control(run: str, agents, *, groups: dict[str, list[int]] | None = No
         _rule("watch-world-sub", ["declare_liveliness_subscriber"], "ingress", [world_alive]),
         _rule("watch-world-token", ["liveliness_token"], "egress", [world_alive]),
         _rule("find-world", ["liveliness_query"], "ingress", [world_alive]),
+        # a downstream router only forwards what it knows someone here subscribes to or
+        # answers: let it see the declarations (key expressions, never payloads)
+        _rule("link-declarations", ["declare_subscriber", "declare_queryable",
+                                    "declare_liveliness_subscriber"], "egress", [f"{r}/**"]),
         # observers: the read-only view
         _rule("observer-sub", ["declare_subscriber"], "ingress", [f"{r}/telemetry/**", status]),
         _rule("observer-recv", ["put"], "egress", [f"{r}/telemetry/**", status]),
@@ -124,51 +114,101 @@ def access_control(run: str, agents, *, groups: dict[str, list[int]] | None = No
         _rule("operator-sub", ["declare_subscriber"], "ingress", [status]),
         _rule("operator-recv", ["put"], "egress", [status]),
     ]
-    common = ["agents-sub", "agents-recv", "agents-join", "agents-join-reply",
-              "watch-world-sub", "watch-world-token", "find-world"]
-    watch = ["watch-world-sub", "watch-world-token", "find-world"]
+    return {x["id"]: x for x in rules}
 
-    def subject(sid: str, names) -> dict:
+
+AGENT_COMMON = ["agents-sub", "agents-recv", "agents-join", "agents-join-reply",
+                "watch-world-sub", "watch-world-token", "find-world"]
+WATCH = ["watch-world-sub", "watch-world-token", "find-world"]
+
+
+def access_control(run: str, agents=(), *, groups: dict[str, list[int]] | None = None,
+                   routers: dict[str, list[int]] | None = None, world: str | None = "world",
+                   observers=("observer",), operators=("operator",), upstream: str | None = None,
+                   by: str = "username") -> dict:
+    """The ``access_control`` map for ``run``.
+
+    agents: ids with their own subject (username ``agent-K``); groups: name -> ids, one
+    subject with the union of those agents' rights (clients sharing a user name);
+    routers: name -> ids, a downstream (host) router serving those agents: a group that
+    also sees the declarations it must forward; world / observers / operators: their
+    user names (None or empty: no such subject); upstream: the certificate common name
+    of the router this one connects to (a host router's link to the world's router:
+    usrpwd identifies only the side that opens a link, so the upstream router is
+    recognised by its TLS certificate). by: match the subjects above on ``username``,
+    on the TLS certificate's common name (``cert``; the CN equals the name) or
+    ``both`` (both must match)."""
+    if not isinstance(run, str) or not _RUN.match(run):
+        raise ValueError(f"run name {run!r}: use 1-64 letters, digits, '_', '.', '-'")
+    if by not in ("username", "cert", "both"):
+        raise ValueError(f"by={by!r}: username, cert or both")
+    r = f"{ROOT}/{run}"
+    shared = _shared_rules(r)
+    rules: dict[str, dict] = {}
+    subjects: list[dict] = []
+    policies: list[dict] = []
+
+    def subject(sid: str, names) -> None:
         s = {"id": sid}
         if by in ("username", "both"):
             s["usernames"] = list(names)
         if by in ("cert", "both"):
             s["cert_common_names"] = list(names)
-        return s
+        subjects.append(s)
 
-    subjects = [subject("world", [world])]
-    policies = [{"id": "world", "rules": ["world-all-in", "world-all-out"], "subjects": ["world"]}]
+    def policy(pid: str, rule_ids: list[str], extra: list[dict] = ()) -> None:
+        for rid in rule_ids:
+            rules.setdefault(rid, shared[rid])
+        for x in extra:
+            rules[x["id"]] = x
+        policies.append({"id": pid, "rules": [*rule_ids, *(x["id"] for x in extra)],
+                         "subjects": [pid]})
+
+    if upstream:
+        subjects.append({"id": "upstream", "cert_common_names": [upstream]})
+        policy("upstream", ["world-all-in", "world-all-out"])
+    if world:
+        subject("world", [world])
+        policy("world", ["world-all-in", "world-all-out"])
     if observers:
-        subjects.append(subject("observers", observers))
-        policies.append({"id": "observers", "subjects": ["observers"],
-                         "rules": ["observer-sub", "observer-recv", "observer-info",
-                                   "observer-info-reply", *watch]})
+        subject("observers", observers)
+        policy("observers", ["observer-sub", "observer-recv", "observer-info",
+                             "observer-info-reply", *WATCH])
     if operators:
-        subjects.append(subject("operators", operators))
-        policies.append({"id": "operators", "subjects": ["operators"],
-                         "rules": ["operator-command", "operator-sub", "operator-recv", *watch]})
-    for k in agents:
-        rules += _agent_rules(f"agent-{k}", r, [k])
-        subjects.append(subject(f"agent-{k}", [f"agent-{k}"]))
-        policies.append({"id": f"agent-{k}", "subjects": [f"agent-{k}"],
-                         "rules": [*common, *(x["id"] for x in _agent_rules(f"agent-{k}", r, [k]))]})
-    for name, ids in sorted(groups.items()):
-        if not ids:
-            raise ValueError(f"group {name!r} has no agent ids")
-        gid = f"group-{name}"
-        rules += _agent_rules(gid, r, sorted(set(ids)))
-        subjects.append(subject(gid, [name]))
-        policies.append({"id": gid, "subjects": [gid],
-                         "rules": [*common, *(x["id"] for x in _agent_rules(gid, r, ids))]})
-    return {"enabled": True, "default_permission": "deny", "rules": rules,
+        subject("operators", operators)
+        policy("operators", ["operator-command", "operator-sub", "operator-recv", *WATCH])
+    for k in sorted(set(int(k) for k in agents)):
+        subject(f"agent-{k}", [f"agent-{k}"])
+        policy(f"agent-{k}", AGENT_COMMON, _agent_rules(f"agent-{k}", r, [k]))
+    for kind, table in (("group", groups or {}), ("router", routers or {})):
+        for name, ids in sorted(table.items()):
+            ids = sorted(set(int(k) for k in ids))
+            if not ids:
+                raise ValueError(f"{kind} {name!r} has no agent ids")
+            sid = f"{kind}-{name}"
+            subject(sid, [name])
+            extra = ["link-declarations"] if kind == "router" else []
+            policy(sid, [*AGENT_COMMON, *extra], _agent_rules(sid, r, ids))
+    if len({s["id"] for s in subjects}) != len(subjects):
+        raise ValueError("two subjects share a name (an agent, group or router id twice?)")
+    return {"enabled": True, "default_permission": "deny", "rules": list(rules.values()),
             "subjects": subjects, "policies": policies}
 
 
 def block(acl: dict, indent: str = "  ") -> str:
-    """``access_control: {...},`` as JSON5 text between the marker comments."""
-    body = json.dumps(acl, indent=2).replace("\n", "\n" + indent)
-    return (f"{indent}{BEGIN} (generated by deploy/make_acl.py; do not edit by hand)\n"
-            f"{indent}access_control: {body},\n{indent}{END}")
+    """``access_control: {...},`` as JSON5 text (one rule, subject, policy a line)."""
+    pad = indent + "  "
+    lines = [f"{indent}{BEGIN} (generated by deploy/make_acl.py; do not edit by hand)",
+             f"{indent}access_control: {{"]
+    for key, value in acl.items():
+        if isinstance(value, list):
+            lines.append(f"{pad}{json.dumps(key)}: [")
+            lines += [f"{pad}  {json.dumps(item)}," for item in value]
+            lines.append(f"{pad}],")
+        else:
+            lines.append(f"{pad}{json.dumps(key)}: {json.dumps(value)},")
+    lines += [f"{indent}}},", f"{indent}{END}"]
+    return "\n".join(lines)
 
 
 def fill_template(template: str, acl: dict) -> str:
@@ -197,7 +237,7 @@ def check_config(path: Path) -> None:
 def _group(text: str) -> tuple[str, list[int]]:
     name, sep, ids = text.partition("=")
     if not sep or not re.match(r"^[A-Za-z0-9_.-]{1,64}$", name):
-        raise argparse.ArgumentTypeError(f"--group {text!r}: expected NAME=30-59")
+        raise argparse.ArgumentTypeError(f"{text!r}: expected NAME=30-59")
     try:
         return name, parse_ids(ids) if "-" in ids or "," in ids else [int(ids)]
     except ValueError as exc:
@@ -208,21 +248,29 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--run", required=True, help="run name (daedalus world --run)")
     p.add_argument("--agents", default="0",
-                   help="per-agent users: N (ids 0..N-1) or ids like 0-29,40 (default: none)")
+                   help="per-agent users agent-K: N (ids 0..N-1) or ids like 0-29,40")
     p.add_argument("--group", action="append", type=_group, default=[],
-                   help="NAME=30-59: one username for these agents (launch, host routers)")
-    p.add_argument("--world", default="world", help="the world's username")
-    p.add_argument("--observer", action="append", default=None, help="observer username(s)")
-    p.add_argument("--operator", action="append", default=None, help="operator username(s)")
+                   help="NAME=30-59: one user name for these agents (daedalus launch --user)")
+    p.add_argument("--router", action="append", type=_group, default=[],
+                   help="NAME=30-59: a host router linked to this one, serving these agents")
+    p.add_argument("--upstream", default=None,
+                   help="host-router mode: certificate CN of the world's router; no world, "
+                        "observer or operator subjects are written")
+    p.add_argument("--world", default="world", help="the world's user name")
+    p.add_argument("--observer", action="append", default=None, help="observer user name(s)")
+    p.add_argument("--operator", action="append", default=None, help="operator user name(s)")
     p.add_argument("--by", choices=["username", "cert", "both"], default="username",
                    help="match subjects on usrpwd user names, TLS cert common names, or both")
-    p.add_argument("--template", default=None, help="router config with the marker block")
+    p.add_argument("--template", default=None, help="a config file with the marker block")
     p.add_argument("--out", default=None, help="write here (default: stdout)")
     a = p.parse_args(argv)
+    host = a.upstream is not None
     try:
-        acl = access_control(a.run, parse_ids(a.agents), groups=dict(a.group), world=a.world,
-                             observers=a.observer or ["observer"],
-                             operators=a.operator or ["operator"], by=a.by)
+        acl = access_control(
+            a.run, parse_ids(a.agents), groups=dict(a.group), routers=dict(a.router),
+            world=None if host else a.world, upstream=a.upstream, by=a.by,
+            observers=() if host else a.observer or ["observer"],
+            operators=() if host else a.operator or ["operator"])
         if a.template:
             text = fill_template(Path(a.template).read_text(), acl)
         else:

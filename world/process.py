@@ -15,10 +15,10 @@ id may rejoin and take it back.
 from __future__ import annotations
 
 import asyncio
-from collections import deque
 import logging
 import signal
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -28,6 +28,7 @@ import numpy as np
 from agents.process import mind_config_map
 from world import kernels, medium
 from world.engine import BatchEngine
+from world.output import WorldOutput
 from world.protocol import keys
 from world.protocol.messages import (
     FLAG_ACTIVE,
@@ -45,7 +46,6 @@ from world.protocol.messages import (
     encode_map,
 )
 from world.protocol.transport import Coalescer, bridge, liveliness_bridge, zenoh_config
-from world.output import WorldOutput
 from world.record import RecordWriter
 from world.scenario import Scenario
 

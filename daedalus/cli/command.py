@@ -11,7 +11,7 @@ from __future__ import annotations
 import getpass
 import threading
 
-from daedalus.cli.common import print_json
+from daedalus.cli.common import open_client_session, print_json
 from world.protocol.transport import add_zenoh_arguments
 
 EXPECT = {"pause": ("paused",), "resume": ("running",), "stop": ("ended", "aborted"),
@@ -32,23 +32,12 @@ def add_parser(sub) -> None:
 def main(args) -> int:
     import zenoh
 
-    from daedalus.cli.agent import _zenoh_kwargs
     from daedalus.cli.main import UserError
     from observer.live import discover_runs
     from world.protocol import keys
     from world.protocol.messages import CommandMsg, ProtocolError, StatusMsg
-    from world.protocol.transport import check_endpoint, zenoh_config
 
-    connect = args.connect or "tcp/127.0.0.1:7447"
-    try:
-        check_endpoint(connect)
-        cfg = zenoh_config("client", connect=[connect], **_zenoh_kwargs(args))
-    except ValueError as exc:
-        raise UserError(str(exc)) from None
-    try:
-        session = zenoh.open(cfg)
-    except Exception as exc:  # zenoh's own error type
-        raise UserError(f"cannot reach the router at {connect}: {exc}") from None
+    session = open_client_session(args)
     with session:
         run = args.run
         if run is None:

@@ -88,3 +88,24 @@ def progress_bar(console=None, enabled: bool = True):
 def print_json(obj) -> None:
     json.dump(obj, sys.stdout, indent=2)
     sys.stdout.write("\n")
+
+
+def open_client_session(args):
+    """A Zenoh client session to ``args.connect`` (default loopback) with the shared
+    Zenoh options (config file, user, password); user mistakes become ``UserError``."""
+    import zenoh
+
+    from daedalus.cli.agent import _zenoh_kwargs
+    from daedalus.cli.main import UserError
+    from world.protocol.transport import check_endpoint, zenoh_config
+
+    connect = args.connect or "tcp/127.0.0.1:7447"
+    try:
+        check_endpoint(connect)
+        cfg = zenoh_config("client", connect=[connect], **_zenoh_kwargs(args))
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    try:
+        return zenoh.open(cfg)
+    except Exception as exc:  # zenoh raises its own error type for unreachable routers
+        raise UserError(f"cannot reach the router at {connect}: {exc}") from None

@@ -10,7 +10,7 @@ from __future__ import annotations
 import sys
 import time
 
-from daedalus.cli.common import print_json
+from daedalus.cli.common import open_client_session, print_json
 from world.protocol.transport import add_zenoh_arguments
 
 
@@ -40,23 +40,11 @@ def _line(feed, frame) -> str:
 
 
 def main(args) -> int:
-    import zenoh
 
-    from daedalus.cli.agent import _zenoh_kwargs
     from daedalus.cli.main import UserError
     from observer.live import LiveFeed, ObserverError
-    from world.protocol.transport import check_endpoint, zenoh_config
 
-    connect = args.connect or "tcp/127.0.0.1:7447"
-    try:
-        check_endpoint(connect)
-        cfg = zenoh_config("client", connect=[connect], **_zenoh_kwargs(args))
-    except ValueError as exc:
-        raise UserError(str(exc)) from None
-    try:
-        session = zenoh.open(cfg)
-    except Exception as exc:  # zenoh raises its own error type for unreachable routers
-        raise UserError(f"cannot reach the router at {connect}: {exc}") from None
+    session = open_client_session(args)
     with session:
         try:
             feed = LiveFeed(session, args.run, timeout=args.timeout)
@@ -88,7 +76,7 @@ def _watch(feed, args):
     from rich.console import Console
     from rich.live import Live
 
-    from observer.dashboard import render, next_sort
+    from observer.dashboard import next_sort, render
     from observer.keys_input import Keys
 
     sort, desc = args.sort, False

@@ -8,7 +8,6 @@ from pathlib import Path
 
 from daedalus.cli.common import non_negative_int, positive_int
 
-
 LEARNERS = ("none", "obstacle", "mutate", "receive")
 
 

@@ -63,18 +63,13 @@ FIGURES: dict[str, list[Curve]] = {
 }
 
 
-def run_curve(task: tuple) -> dict:
-    """``task = (curve, seeds, steps, robots)``: the curve on those environments (picklable)."""
-    import numba
-
+def curve_setup(curve: Curve, steps: int | None, robots: int | None):
+    """``(scenario, OnlineSetup)`` of a curve: the corridor with its overrides, the base
+    rules, the learner, the mutation rates; the initial 1% mutation only when learning."""
     from agents import params
-    from observer.metrics import Accumulator
     from world import scenario
-    from world.online import OnlineEngine, OnlineSetup
+    from world.online import OnlineSetup
 
-    curve, seeds, steps, robots = task
-    numba.set_num_threads(1)
-    t0 = time.monotonic()
     over = dict(curve.overrides)
     if steps:
         over["world_steps"] = steps
@@ -83,7 +78,21 @@ def run_curve(task: tuple) -> dict:
     sc = scenario.load("corridor", **over)
     base = params.load(sc.controller_law, curve.rules)
     init = 0.01 if curve.learner != "none" else 0.0
-    oe = OnlineEngine(sc, seeds, OnlineSetup(base, curve.learner_config(), curve.scheme, init))
+    return sc, OnlineSetup(base, curve.learner_config(), curve.scheme, init)
+
+
+def run_curve(task: tuple) -> dict:
+    """``task = (curve, seeds, steps, robots)``: the curve on those environments (picklable)."""
+    import numba
+
+    from observer.metrics import Accumulator
+    from world.online import OnlineEngine
+
+    curve, seeds, steps, robots = task
+    numba.set_num_threads(1)
+    t0 = time.monotonic()
+    sc, setup = curve_setup(curve, steps, robots)
+    oe = OnlineEngine(sc, seeds, setup)
     acc = Accumulator(oe.B, oe.N)
     stages = sc.world_stages
     rates = list(HETEROGENEOUS_RATES)

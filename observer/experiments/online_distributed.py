@@ -46,22 +46,13 @@ async def _one_run(sc, setup, seed: int, run_dir: Path) -> None:
 
 def run_curve_distributed(task: tuple) -> dict:
     """``task = (curve, seeds, steps, robots)`` as in ``run_curve``, through processes."""
-    from agents import params
+    from observer.experiments.online import curve_setup
     from observer.metrics import from_record
-    from world import scenario
-    from world.online import OnlineSetup, start_rules
+    from world.online import start_rules
     from world.record import read
 
     curve, seeds, steps, robots = task
-    over = dict(curve.overrides)
-    if steps:
-        over["world_steps"] = steps
-    if robots:
-        over["robots_count"] = robots
-    sc = scenario.load("corridor", **over)
-    base = params.load(sc.controller_law, curve.rules)
-    init = 0.01 if curve.learner != "none" else 0.0
-    setup = OnlineSetup(base, curve.learner_config(), curve.scheme, init)
+    sc, setup = curve_setup(curve, steps, robots)
     stages, rates = sc.world_stages, list(HETEROGENEOUS_RATES)
     surv = np.zeros((len(seeds), stages))
     dmg = np.zeros_like(surv)

@@ -15,12 +15,17 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
+import os
 import socket
 from collections.abc import Callable
 from pathlib import Path
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 LEASE_MS = 2000
+# The Zenoh password when ``--user`` is given without ``--password`` (or with an empty
+# one): a process's environment is readable only by its owner and root, its command
+# line by every local user (ps). systemd units set it with EnvironmentFile= (deploy/).
+PASSWORD_ENV = "DAEDALUS_ZENOH_PASSWORD"
 
 
 def zenoh_config(mode: str, *, listen=(), connect=(), lease_ms: int = LEASE_MS,
@@ -47,8 +52,9 @@ def zenoh_config(mode: str, *, listen=(), connect=(), lease_ms: int = LEASE_MS,
         cfg.insert_json5("connect/endpoints", json.dumps(list(connect)))
     cfg.insert_json5("transport/link/tx/lease", str(int(lease_ms)))
     if user is not None:
+        password = password or os.environ.get(PASSWORD_ENV, "")
         cfg.insert_json5("transport/auth/usrpwd/user", json.dumps(user))
-        cfg.insert_json5("transport/auth/usrpwd/password", json.dumps(password or ""))
+        cfg.insert_json5("transport/auth/usrpwd/password", json.dumps(password))
     return cfg
 
 
@@ -61,7 +67,9 @@ def add_zenoh_arguments(p: argparse.ArgumentParser, *, router: bool = False) -> 
                    help="router endpoint to connect to, e.g. tcp/127.0.0.1:7447")
     p.add_argument("--zenoh-config", default=None, help="a Zenoh JSON5 config file (deploy/)")
     p.add_argument("--user", default=None, help="Zenoh user name (access control)")
-    p.add_argument("--password", default=None, help="Zenoh password")
+    p.add_argument("--password", default=None,
+                   help=f"Zenoh password (default: ${PASSWORD_ENV}; a command line is "
+                        "visible to every local user)")
 
 
 def check_endpoint(text: str) -> str:
