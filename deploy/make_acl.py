@@ -1,39 +1,50 @@
 #!/usr/bin/env python3
 """Write the Zenoh router's ``access_control`` for one daedalus run.
 
-Default deny; every permission below is an explicit ``allow`` rule on exact key
-expressions built like ``world/protocol/keys.py`` builds them (a rule on
-``daedalus/<run>/command/*`` matches ``command/pause``; a wildcard *superset* such as
-``daedalus/<run>/**`` asked by an agent matches no rule, so it is denied).
+Default deny; every permission is an explicit ``allow`` rule for one message kind and
+one direction, on key expressions built as ``world/protocol/keys.py`` builds them. A
+rule's key expression must *include* the message's: a rule on ``daedalus/<run>/command/*``
+matches ``command/pause``, while a wildcard wider than the rules (an agent subscribing
+to ``daedalus/<run>/**``) matches nothing and is denied.
 
-Who may do what (``<r>`` = ``daedalus/<run>``):
+Who may do what (``<r>`` = ``daedalus/<run>``; docs/security.md has the threat model):
 
-- agent K (username ``agent-K``): put ``<r>/agent/K/action`` and ``<r>/agent/K/pose``;
+- agent K (user ``agent-K``): put ``<r>/agent/K/action`` and ``<r>/agent/K/pose``;
   subscribe to and receive ``<r>/agent/K/perception``, ``<r>/world/status`` and
   ``<r>/command/*``; query ``<r>/world/join`` and receive its reply; declare the
-  liveliness token ``<r>/alive/agent/K``; watch the world's token ``<r>/alive/world/*``.
-- a group (``--group NAME=30-59``): one username with the union of the rights of agents
-  30-59. Use it for ``daedalus launch`` (which passes one ``--user`` to all its agents)
-  and for a host router linked to this one (the world's router then sees one session
-  for the whole host: the host router must enforce the per-agent rules itself).
-- world (username ``world``): everything under ``<r>/**``, both directions (needed
-  when the world is a client of a standalone router; an embedded router's own session
-  is not filtered).
+  liveliness token ``<r>/alive/agent/K``; watch and query ``<r>/alive/world/*``. It also
+  sees the declarations of the world's subscribers ``<r>/agent/*/action`` and
+  ``<r>/agent/*/pose``: a Zenoh 1.x client drops its own puts unless it knows of a
+  matching subscriber, and declarations pass the ACL too (key expressions only).
+- a group (``--group NAME=30-59``): one user name with the union of those agents'
+  rights, for ``daedalus launch`` (one ``--user`` for all the agents it starts).
+- a router (``--router NAME=30-59``): a host router linked to this one; the union of its
+  agents' rights, plus the declarations under ``<r>/**`` it must see to forward
+  anything. This router sees one session for the whole host: the host router enforces
+  the per-agent rules itself (``--upstream``).
+- world (user ``world``): everything under ``<r>/**`` both ways (when the world is a
+  client of a standalone router; an embedded router's own session is not a subject).
 - observer (``observer``): subscribe to ``<r>/telemetry/**`` and ``<r>/world/status``,
   query ``<r>/world/info``, watch and query the world's liveliness token.
-- operator (``operator``): put ``<r>/command/*``, plus what ``daedalus command`` needs
-  to see the effect (status, the world's liveliness).
+- operator (``operator``): put ``<r>/command/*``, plus what ``daedalus command`` needs to
+  confirm the effect (status, the world's liveliness).
+- ``--upstream CN`` (host-router mode): the router this one connects to, recognised by
+  its TLS certificate's common name (usrpwd identifies only the side that opens a link),
+  may do everything under ``<r>/**``; no world, observer or operator subjects.
 
 Usage::
 
-    python3 deploy/make_acl.py --run demo --agents 4 > acl.json5            # the block
-    python3 deploy/make_acl.py --run demo --agents 0-29 --group host-b=30-59 \\
-        --template deploy/zenoh/router.json5 --out /etc/daedalus/router.json5
+    python3 deploy/make_acl.py --run demo --agents 4 > acl.json5     # the block alone
+    python3 deploy/make_acl.py --run demo --agents 0-29 --router host-b=30-59 \\
+        --router-by both --template deploy/zenoh/router.json5 --out /etc/daedalus/router.json5
+    python3 deploy/make_acl.py --run demo --agents 30-59 --upstream world-router \\
+        --template deploy/zenoh/host-router.json5 --out /etc/daedalus/router.json5
 
-With ``--template`` the text between the ``BEGIN access_control`` and ``END
-access_control`` marker comments of the template is replaced (comments elsewhere are
-kept) and, if eclipse-zenoh is importable, the result is checked with
-``zenoh.Config.from_file`` (unknown keys or message types are errors there).
+``--agents N`` means ids 0..N-1; ``--agents 30-59`` or ``0-9,12`` lists ids. With
+``--template`` the text between the ``BEGIN access_control`` and ``END access_control``
+marker comments is replaced (Zenoh configs cannot include other files) and, if
+eclipse-zenoh is importable, the result is loaded with ``zenoh.Config.from_file``
+(unknown keys or message kinds are errors there).
 """
 
 from __future__ import annotations
@@ -100,6 +111,13 @@ def _shared_rules(r: str) -> dict[str, dict]:
         _rule("watch-world-sub", ["declare_liveliness_subscriber"], "ingress", [world_alive]),
         _rule("watch-world-token", ["liveliness_token"], "egress", [world_alive]),
         _rule("find-world", ["liveliness_query"], "ingress", [world_alive]),
+        # A Zenoh 1.x client drops its own puts unless the router has declared a matching
+        # subscriber to it (write-side filtering), and those declarations pass the ACL
+        # too: show agents the world's subscriptions exactly as the world declares them
+        # (a superset key expression matches no narrower rule). Declarations carry key
+        # expressions only, never payloads.
+        _rule("agents-see-world", ["declare_subscriber"], "egress",
+              [f"{r}/agent/*/action", f"{r}/agent/*/pose"]),
         # a downstream router only forwards what it knows someone here subscribes to or
         # answers: let it see the declarations (key expressions, never payloads)
         _rule("link-declarations", ["declare_subscriber", "declare_queryable",
@@ -113,19 +131,20 @@ def _shared_rules(r: str) -> dict[str, dict]:
         _rule("operator-command", ["put"], "ingress", [commands]),
         _rule("operator-sub", ["declare_subscriber"], "ingress", [status]),
         _rule("operator-recv", ["put"], "egress", [status]),
+        _rule("operator-see-world", ["declare_subscriber"], "egress", [commands]),
     ]
     return {x["id"]: x for x in rules}
 
 
 AGENT_COMMON = ["agents-sub", "agents-recv", "agents-join", "agents-join-reply",
-                "watch-world-sub", "watch-world-token", "find-world"]
+                "agents-see-world", "watch-world-sub", "watch-world-token", "find-world"]
 WATCH = ["watch-world-sub", "watch-world-token", "find-world"]
 
 
 def access_control(run: str, agents=(), *, groups: dict[str, list[int]] | None = None,
                    routers: dict[str, list[int]] | None = None, world: str | None = "world",
                    observers=("observer",), operators=("operator",), upstream: str | None = None,
-                   by: str = "username") -> dict:
+                   by: str = "username", router_by: str | None = None) -> dict:
     """The ``access_control`` map for ``run``.
 
     agents: ids with their own subject (username ``agent-K``); groups: name -> ids, one
@@ -137,22 +156,25 @@ def access_control(run: str, agents=(), *, groups: dict[str, list[int]] | None =
     usrpwd identifies only the side that opens a link, so the upstream router is
     recognised by its TLS certificate). by: match the subjects above on ``username``,
     on the TLS certificate's common name (``cert``; the CN equals the name) or
-    ``both`` (both must match)."""
+    ``both`` (both must match); router_by: the same for the routers (default: by;
+    ``both`` binds a host router's password to its certificate)."""
     if not isinstance(run, str) or not _RUN.match(run):
         raise ValueError(f"run name {run!r}: use 1-64 letters, digits, '_', '.', '-'")
-    if by not in ("username", "cert", "both"):
-        raise ValueError(f"by={by!r}: username, cert or both")
+    router_by = router_by or by
+    for how in (by, router_by):
+        if how not in ("username", "cert", "both"):
+            raise ValueError(f"{how!r}: username, cert or both")
     r = f"{ROOT}/{run}"
     shared = _shared_rules(r)
     rules: dict[str, dict] = {}
     subjects: list[dict] = []
     policies: list[dict] = []
 
-    def subject(sid: str, names) -> None:
+    def subject(sid: str, names, how: str = by) -> None:
         s = {"id": sid}
-        if by in ("username", "both"):
+        if how in ("username", "both"):
             s["usernames"] = list(names)
-        if by in ("cert", "both"):
+        if how in ("cert", "both"):
             s["cert_common_names"] = list(names)
         subjects.append(s)
 
@@ -176,7 +198,8 @@ def access_control(run: str, agents=(), *, groups: dict[str, list[int]] | None =
                              "observer-info-reply", *WATCH])
     if operators:
         subject("operators", operators)
-        policy("operators", ["operator-command", "operator-sub", "operator-recv", *WATCH])
+        policy("operators", ["operator-command", "operator-sub", "operator-recv",
+                                 "operator-see-world", *WATCH])
     for k in sorted(set(int(k) for k in agents)):
         subject(f"agent-{k}", [f"agent-{k}"])
         policy(f"agent-{k}", AGENT_COMMON, _agent_rules(f"agent-{k}", r, [k]))
@@ -186,7 +209,7 @@ def access_control(run: str, agents=(), *, groups: dict[str, list[int]] | None =
             if not ids:
                 raise ValueError(f"{kind} {name!r} has no agent ids")
             sid = f"{kind}-{name}"
-            subject(sid, [name])
+            subject(sid, [name], router_by if kind == "router" else by)
             extra = ["link-declarations"] if kind == "router" else []
             policy(sid, [*AGENT_COMMON, *extra], _agent_rules(sid, r, ids))
     if len({s["id"] for s in subjects}) != len(subjects):
@@ -261,6 +284,8 @@ def main(argv=None) -> int:
     p.add_argument("--operator", action="append", default=None, help="operator user name(s)")
     p.add_argument("--by", choices=["username", "cert", "both"], default="username",
                    help="match subjects on usrpwd user names, TLS cert common names, or both")
+    p.add_argument("--router-by", choices=["username", "cert", "both"], default=None,
+                   help="the same for --router subjects (default: --by; 'both' recommended)")
     p.add_argument("--template", default=None, help="a config file with the marker block")
     p.add_argument("--out", default=None, help="write here (default: stdout)")
     a = p.parse_args(argv)
@@ -269,6 +294,7 @@ def main(argv=None) -> int:
         acl = access_control(
             a.run, parse_ids(a.agents), groups=dict(a.group), routers=dict(a.router),
             world=None if host else a.world, upstream=a.upstream, by=a.by,
+            router_by=a.router_by,
             observers=() if host else a.observer or ["observer"],
             operators=() if host else a.operator or ["operator"])
         if a.template:
