@@ -266,7 +266,7 @@ class Agent:
 
         # No consolidation: a consolidating get holds replies until the query's final
         # message, and drops them if that is late; the first answer is all we need.
-        replies = session.get(keys.join(self.run), payload=payload, timeout=2.0,
+        replies = session.get(keys.join(self.run, self.id), payload=payload, timeout=2.0,
                               consolidation=zenoh.ConsolidationMode.NONE)
         for reply in replies:
             if reply.ok is not None:

@@ -11,7 +11,7 @@ Who may do what (``<r>`` = ``daedalus/<run>``; docs/security.md has the threat m
 
 - agent K (user ``agent-K``): put ``<r>/agent/K/action`` and ``<r>/agent/K/pose``;
   subscribe to and receive ``<r>/agent/K/perception``, ``<r>/world/status`` and
-  ``<r>/command/*``; query ``<r>/world/join`` and receive its reply; declare the
+  ``<r>/command/*``; query ``<r>/world/join/K`` and receive its reply; declare the
   liveliness token ``<r>/alive/agent/K``; watch and query ``<r>/alive/world/*``. It also
   sees the declarations of the world's subscribers ``<r>/agent/*/action`` and
   ``<r>/agent/*/pose``: a Zenoh 1.x client drops its own puts unless it knows of a
@@ -95,6 +95,8 @@ def _agent_rules(rid: str, r: str, ids: list[int]) -> list[dict]:
         _rule(f"{rid}-recv", ["put"], "egress", [f"{r}/agent/{k}/perception" for k in ids]),
         _rule(f"{rid}-token", ["liveliness_token"], "ingress",
               [f"{r}/alive/agent/{k}" for k in ids]),
+        _rule(f"{rid}-join", ["query"], "ingress", [f"{r}/world/join/{k}" for k in ids]),
+        _rule(f"{rid}-join-reply", ["reply"], "egress", [f"{r}/world/join/{k}" for k in ids]),
     ]
 
 
@@ -106,8 +108,7 @@ def _shared_rules(r: str) -> dict[str, dict]:
         # every agent: run-wide state, commands, joining, the world's liveliness
         _rule("agents-sub", ["declare_subscriber"], "ingress", [status, commands]),
         _rule("agents-recv", ["put"], "egress", [status, commands]),
-        _rule("agents-join", ["query"], "ingress", [f"{r}/world/join"]),
-        _rule("agents-join-reply", ["reply"], "egress", [f"{r}/world/join"]),
+        # joining is per id (world/join/<K>): see the per-agent rules
         _rule("watch-world-sub", ["declare_liveliness_subscriber"], "ingress", [world_alive]),
         _rule("watch-world-token", ["liveliness_token"], "egress", [world_alive]),
         _rule("find-world", ["liveliness_query"], "ingress", [world_alive]),
@@ -136,8 +137,7 @@ def _shared_rules(r: str) -> dict[str, dict]:
     return {x["id"]: x for x in rules}
 
 
-AGENT_COMMON = ["agents-sub", "agents-recv", "agents-join", "agents-join-reply",
-                "agents-see-world", "watch-world-sub", "watch-world-token", "find-world"]
+AGENT_COMMON = ["agents-sub", "agents-recv", "agents-see-world", "watch-world-sub", "watch-world-token", "find-world"]
 WATCH = ["watch-world-sub", "watch-world-token", "find-world"]
 
 

@@ -376,8 +376,6 @@ def test_the_corpus_is_reproducible():
     assert [(n, c, repr(x)) for n, c, x in a] == [(n, c, repr(x)) for n, c, x in b]
 
 
-@pytest.mark.xfail(strict=True, reason="messages._unpack compares v with !=, so True and 1.0 "
-                   "pass as schema version 1 (fix: require type(v) is int)")
 def test_schema_version_must_be_the_integer_1():
     m = msgpack.unpackb(_originals()["status"], raw=False)
     for v in (True, 1.0):

@@ -204,7 +204,7 @@ class World(WorldOutput):
             session.liveliness().declare_subscriber(keys.alive_role(run, "agent"),
                                                     liveliness_bridge(loop, self._on_alive),
                                                     history=True),
-            session.declare_queryable(keys.join(run), self._query_callback(loop)),
+            session.declare_queryable(keys.all_joins(run), self._query_callback(loop)),
             session.declare_queryable(keys.info(run), self._info_callback(loop)),
         ]
         try:
@@ -262,7 +262,12 @@ class World(WorldOutput):
             query.drop()
             return
         k = req.id
-        reply = self._admit(req)
+        asked = str(query.key_expr).rsplit("/", 1)[-1]
+        if asked != str(k):  # the key (which the ACL ties to a user) must name the id
+            self._count("join: id does not match key")
+            reply = JoinReply(False, self.run, k, reason=f"asked on the key of id {asked}")
+        else:
+            reply = self._admit(req)
         try:
             query.reply(query.key_expr, reply.encode())
         finally:

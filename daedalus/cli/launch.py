@@ -33,12 +33,22 @@ def main(args) -> int:
     extra = ["--noop"] if args.noop else []
     if args.zenoh_config:
         extra += ["--zenoh-config", args.zenoh_config]
-    if args.user:
+    per_user = bool(args.user) and "{id}" in args.user
+    if args.user and not per_user:
         extra += ["--user", args.user, "--password", args.password or ""]
-    per_agent = None
-    if args.checkpoint_dir:
-        root = Path(args.checkpoint_dir)
-        per_agent = lambda k: ["--checkpoint", str(root / f"agent-{k}.ckpt")]  # noqa: E731
+    root = Path(args.checkpoint_dir) if args.checkpoint_dir else None
+
+    def per_agent(k: int) -> list[str]:
+        """Per-agent options: its own user (``--user agent-{id}``: each agent its own
+        identity, so the router's ACL holds it to its own keys; the password comes from
+        DAEDALUS_ZENOH_PASSWORD_AGENT_<ID> or DAEDALUS_ZENOH_PASSWORD) and checkpoint file."""
+        out = []
+        if per_user:
+            out += ["--user", args.user.replace("{id}", str(k))]
+        if root is not None:
+            out += ["--checkpoint", str(root / f"agent-{k}.ckpt")]
+        return out
+
     return asyncio.run(_launch(ids, connect, args.run, extra, per_agent,
                                Path(args.log_dir) if args.log_dir else None))
 

@@ -242,24 +242,26 @@ def test_an_agent_sees_only_its_own_perception_and_cannot_fake_liveliness(acl_ro
     assert not alive.wait_key(keys.alive(RUN, "agent", 2), GRACE), "a forged token was seen"
 
 
-def test_access_control_cannot_see_ids_inside_payloads(acl_router, stack):
-    """Known limit (docs/security.md): the join key is shared by every agent, so agent-1
-    can ask to join *as id 2*; the ACL passes it, only the world's checks can refuse."""
+def test_an_agent_can_ask_to_join_only_as_itself(acl_router, stack):
+    """Joining is per id (world/join/<K>): the ACL lets agent-1 ask only on join/1, so it
+    cannot join as robot 2; the world also refuses a request whose id is not its key's."""
     ep, router = acl_router
     asked = []
 
     def on_join(query):
-        asked.append(query.payload.to_bytes())
+        asked.append(str(query.key_expr))
         query.reply(query.key_expr, b"welcome")
 
-    stack.callback(router.declare_queryable(keys.join(RUN), on_join).undeclare)
+    stack.callback(router.declare_queryable(keys.all_joins(RUN), on_join).undeclare)
     a1 = _session(stack, ep, "agent-1")
-    replies = [r.ok.payload.to_bytes() for r in a1.get(keys.join(RUN), payload=b"I am agent 2",
-                                                        timeout=5.0) if r.ok is not None]
-    assert replies == [b"welcome"] and asked == [b"I am agent 2"]
-    # ... but the observer may not even ask to join
+    own = [r.ok.payload.to_bytes() for r in a1.get(keys.join(RUN, 1), timeout=5.0)
+           if r.ok is not None]
+    assert own == [b"welcome"]
+    other = [r for r in a1.get(keys.join(RUN, 2), timeout=2.0) if r.ok is not None]
+    assert other == [] and asked == [keys.join(RUN, 1)], "agent-1 asked on robot 2's key"
+    # ... and the observer may not even ask to join
     ob = _session(stack, ep, "observer")
-    assert [r for r in ob.get(keys.join(RUN), timeout=2.0) if r.ok is not None] == []
+    assert [r for r in ob.get(keys.join(RUN, 0), timeout=2.0) if r.ok is not None] == []
 
 
 # ------------------------------------------------------------------ (c) commands
@@ -454,7 +456,7 @@ def test_host_router_linked_to_the_world_router_over_mutual_tls(pki, tmp_path, s
     assert port_open(pb)
     _w, actions, _ = _world_view(stack, None, world_session=world)
     stack.callback(world.declare_queryable(
-        keys.join(RUN), lambda q: q.reply(q.key_expr, b"welcome")).undeclare)
+        keys.all_joins(RUN), lambda q: q.reply(q.key_expr, b"welcome")).undeclare)
     b_ep = f"tcp/127.0.0.1:{pb}"
     a1 = _session(stack, b_ep, "agent-1")
     perception = Inbox()
@@ -469,7 +471,7 @@ def test_host_router_linked_to_the_world_router_over_mutual_tls(pki, tmp_path, s
     _wait_matching(p1, 20.0)
     p1.put(b"perception via host")
     assert perception.wait_for(b"perception via host", 10.0)
-    assert [r.ok.payload.to_bytes() for r in a1.get(keys.join(RUN), timeout=5.0)
+    assert [r.ok.payload.to_bytes() for r in a1.get(keys.join(RUN, 1), timeout=5.0)
             if r.ok is not None] == [b"welcome"]
     # valid credentials but no client certificate: the world's TLS port stays closed
     with pytest.raises(zenoh.ZError):

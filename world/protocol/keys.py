@@ -7,7 +7,7 @@ daedalus/<run>/agent/<id>/pose         hardware body -> world (external pose)
 daedalus/<run>/alive/<role>/<id>       liveliness tokens (world, agent, observer)
 daedalus/<run>/telemetry/<topic>       world and agents -> observers (read-only view)
 daedalus/<run>/command/<verb>          operator -> world and agents
-daedalus/<run>/world/join              queryable: an agent asks to join, gets its config
+daedalus/<run>/world/join/<id>         queryable: agent <id> asks to join, gets its config
 daedalus/<run>/world/status            world -> everyone: running, paused, ended
 daedalus/<run>/world/info              queryable: static world for observers
 ```
@@ -80,8 +80,14 @@ def all_commands(run: str) -> str:
     return f"{ROOT}/{check_run(run)}/command/*"
 
 
-def join(run: str) -> str:
-    return f"{ROOT}/{check_run(run)}/world/join"
+def join(run: str, agent_id: int) -> str:
+    """Agent ``agent_id`` asks to join here: one key per id, so the router's access
+    control can let agent K ask only for robot K."""
+    return f"{ROOT}/{check_run(run)}/world/join/{_id(agent_id)}"
+
+
+def all_joins(run: str) -> str:
+    return f"{ROOT}/{check_run(run)}/world/join/*"
 
 
 def info(run: str) -> str:

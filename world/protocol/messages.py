@@ -52,7 +52,8 @@ def _unpack(data: bytes, kind: str) -> dict:
         raise ProtocolError("malformed msgpack") from None
     if not isinstance(obj, dict):
         raise ProtocolError("not a map")
-    if obj.get("v") != SCHEMA_VERSION:
+    v = obj.get("v")
+    if type(v) is not int or v != SCHEMA_VERSION:  # True and 1.0 are not version 1
         raise ProtocolError("schema version")
     if obj.get("t") != kind:
         raise ProtocolError(f"not a {kind}")

@@ -52,7 +52,10 @@ def zenoh_config(mode: str, *, listen=(), connect=(), lease_ms: int = LEASE_MS,
         cfg.insert_json5("connect/endpoints", json.dumps(list(connect)))
     cfg.insert_json5("transport/link/tx/lease", str(int(lease_ms)))
     if user is not None:
-        password = password or os.environ.get(PASSWORD_ENV, "")
+        # A per-user variable first (DAEDALUS_ZENOH_PASSWORD_AGENT_7 for agent-7), so one
+        # launcher can start agents with identities of their own.
+        per_user = f"{PASSWORD_ENV}_{user.upper().replace('-', '_')}"
+        password = password or os.environ.get(per_user) or os.environ.get(PASSWORD_ENV, "")
         cfg.insert_json5("transport/auth/usrpwd/user", json.dumps(user))
         cfg.insert_json5("transport/auth/usrpwd/password", json.dumps(password))
     return cfg
