@@ -147,18 +147,28 @@ def init_learner(state, cfg):
 
 # ------------------------------------------------------------------ helpers
 def _best_per_receiver(recv: np.ndarray, sender: np.ndarray, w: np.ndarray, n: int,
-                       mask: np.ndarray | None = None) -> np.ndarray:
-    """Row index of the best message per receiver (highest w, then lowest sender), -1 if none."""
+                       mask: np.ndarray | None = None, order: np.ndarray | None = None
+                       ) -> np.ndarray:
+    """Row index of the best message per receiver (highest w, then lowest sender), -1 if none.
+
+    ``order``: the rows already ranked by :func:`_rank` (shared by several queries)."""
     best = np.full(n, -1, np.int64)
-    sel = np.arange(recv.size) if mask is None else np.nonzero(mask)[0]
-    if sel.size == 0:
+    if order is None:
+        order = _rank(recv, sender, w)
+    if mask is not None:
+        order = order[mask[order]]
+    if order.size == 0:
         return best
-    order = sel[np.lexsort((sender[sel], -w[sel], recv[sel]))]
     r = recv[order]
     first = np.ones(order.size, bool)
     first[1:] = r[1:] != r[:-1]
     best[r[first]] = order[first]
     return best
+
+
+def _rank(recv: np.ndarray, sender: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Rows by receiver, then worthiness (highest first), then sender id (lowest first)."""
+    return np.lexsort((sender, -w, recv))
 
 
 def _goal_speed(velocity: np.ndarray, goal: np.ndarray) -> np.ndarray:
@@ -243,8 +253,9 @@ def learn(state, p, inbox, tick: int, cfg):
     # What the neighbours said (beacons sent last tick).
     B = inbox["beacon"]
     nbrs = np.bincount(B["recv"], minlength=n)[:n] if B["recv"].size else np.zeros(n, np.int64)
-    best_any = _best_per_receiver(B["recv"], B["from"], B["w"], n)
-    best_mv = _best_per_receiver(B["recv"], B["from"], B["w"], n, B["mv"])
+    ranked = _rank(B["recv"], B["from"], B["w"])
+    best_any = _best_per_receiver(B["recv"], B["from"], B["w"], n, order=ranked)
+    best_mv = _best_per_receiver(B["recv"], B["from"], B["w"], n, B["mv"], order=ranked)
     free = learning & (L["pend_from"] < 0)
     req_to = np.full(n, -1, np.int64)
     req_what = np.zeros(n, np.int64)

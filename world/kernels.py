@@ -558,3 +558,19 @@ def visibility(pos, obs, rad, ocells, oitems, ometa, rng, occlusion):
             vis[i, j] = True
             vis[j, i] = True
     return vis
+
+
+@nb.njit(cache=True, error_model="numpy")
+def visibility_batch(pos, obs, rad, ocells, oitems, ometa, rng, occlusion, live):
+    """:func:`visibility` for B environments in one call: ``(B, N, N)`` bool.
+
+    pos ``(B, N, D)``; obs ``(B, M, D)``; rad ``(B, M)``; the stacked grids of
+    :func:`obstacle_grids`; live ``(B,)``: environments to compute (others all False).
+    """
+    b, n, _ = pos.shape
+    out = np.zeros((b, n, n), np.bool_)
+    for e in range(b):
+        if live[e]:
+            out[e] = visibility(pos[e], obs[e], rad[e], ocells[e], oitems[e], ometa[e], rng,
+                                occlusion)
+    return out

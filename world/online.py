@@ -88,10 +88,8 @@ class OnlineEngine:
         """``(B, N, N)`` radio visibility at the current positions (as the world does)."""
         e, sc = self.eng, self.sc
         cells, items, meta = e.ogrid
-        return np.stack([
-            kernels.visibility(e.pos[k], e.obstacles[k], e.radii[k], cells[k], items[k],
-                               meta[k], sc.radio_range, sc.obstacles_occlusion)
-            for k in range(e.B)])
+        return kernels.visibility_batch(e.pos, e.obstacles, e.radii, cells, items, meta,
+                                        sc.radio_range, sc.obstacles_occlusion, ~e.done)
 
     @property
     def done(self) -> np.ndarray:
