@@ -138,7 +138,8 @@ def init_learner(state, cfg):
         "pend_from": np.full(n, -1, np.int64), "pend_what": np.zeros(n, np.int64),
         "pend_tick": np.zeros(n, np.int64), "teacher": np.full(n, -1, np.int64),
         "teacher_rv": np.full(n, -1, np.int64), "gas_left": np.zeros(n, np.int64),
-        "saved_rr": np.zeros((n, block)), "saved_fr": np.zeros(n), "gas_used": np.zeros(n, bool), "adopted_tick": np.full(n, -1, np.int64),
+        "saved_rr": np.zeros((n, block)), "saved_fr": np.zeros(n), "gas_used": np.zeros(n, bool),
+        "adopted_tick": np.full(n, -1, np.int64),
         "prev_mu": state.mutation_rate.copy(), "bad_mu": np.full(n, -1.0),
         "bad_until": np.full(n, -1, np.int64), "initial_mu": state.mutation_rate.copy(),
     }
@@ -328,7 +329,8 @@ def learn(state, p, inbox, tick: int, cfg):
         w = w + got
         arrived = p.at_goal & ~L["prev_at_goal"] & active & (L["teacher"] >= 0)
         fwd = (got * lc.credit_decay >= 1.0) & (L["teacher"] >= 0)
-        credit_amt = np.where(arrived, lc.credit_amount, 0.0) + np.where(fwd, got * lc.credit_decay, 0)
+        credit_amt = (np.where(arrived, lc.credit_amount, 0.0)
+                      + np.where(fwd, got * lc.credit_decay, 0))
         credit_to = np.where(credit_amt > 0, L["teacher"], -1)
     warn_out = np.zeros(n, bool)
     warn_mu = mu.copy()

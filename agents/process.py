@@ -192,7 +192,8 @@ class Agent:
         ]
         stopper = asyncio.ensure_future(stop.wait())
         try:
-            code = await self._join(session, loop, stopper, deadline=time.monotonic() + self.join_timeout)
+            code = await self._join(session, loop, stopper,
+                                    deadline=time.monotonic() + self.join_timeout)
             if code is not None:
                 return code
             self._last_seen = time.monotonic()
@@ -277,7 +278,8 @@ class Agent:
         self.cfg = mind_config_of(reply.mind)
         self.dim = reply.dim
         self.silence = reply.silence_timeout
-        kept = self.state if self.state is not None and self.state.rules.size == reply.rules.size else None
+        kept = (self.state if self.state is not None
+                and self.state.rules.size == reply.rules.size else None)
         if kept is not None and self.cfg.learner is not None:
             return  # a rejoin after silence: the mind keeps what it learned
         self.state = initial_state(np.array([self.id]), reply.seed, reply.rules[None, :],
@@ -366,7 +368,8 @@ class Agent:
                     "mutation_rate": float(raw["mutation_rate"]),
                     "rules_version": int(raw["rules_version"]), "tick": int(raw["tick"])}
         except (OSError, ValueError, KeyError, TypeError, msgpack.UnpackException) as exc:
-            log.warning("agent %d: ignoring unreadable checkpoint %s (%s)", self.id, self.checkpoint, exc)
+            log.warning("agent %d: ignoring unreadable checkpoint %s (%s)",
+                        self.id, self.checkpoint, exc)
             return None
 
     def _write_checkpoint(self, tick: int = 0) -> None:

@@ -137,7 +137,8 @@ def _shared_rules(r: str) -> dict[str, dict]:
     return {x["id"]: x for x in rules}
 
 
-AGENT_COMMON = ["agents-sub", "agents-recv", "agents-see-world", "watch-world-sub", "watch-world-token", "find-world"]
+AGENT_COMMON = ["agents-sub", "agents-recv", "agents-see-world", "watch-world-sub",
+                "watch-world-token", "find-world"]
 WATCH = ["watch-world-sub", "watch-world-token", "find-world"]
 
 

@@ -66,8 +66,8 @@ class DaskEvaluator:
         try:
             from distributed import Client
         except ImportError:  # pragma: no cover - depends on the extra being installed
-            raise RuntimeError("--dask needs the cluster extra: pip install 'daedalus-swarm[cluster]'"
-                               ) from None
+            raise RuntimeError("--dask needs the cluster extra: "
+                               "pip install 'daedalus-swarm[cluster]'") from None
         if isinstance(address_or_client, str):
             try:
                 self._client = Client(address_or_client, timeout=timeout)

@@ -92,7 +92,7 @@ class Evolution:
 
     def __init__(self, out: Path, law: str, cfg: EAConfig, seed: int,
                  scenario: str = "field", overrides: dict | None = None,
-                 weights: Weights = Weights(), command: str = "",
+                 weights: Weights | None = None, command: str = "",
                  bounds: tuple[np.ndarray, np.ndarray] | None = None):
         cfg.validate()
         self.out = Path(out)
@@ -101,7 +101,7 @@ class Evolution:
         self.overrides = dict(overrides or {})
         self.overrides["controller_law"] = law
         self.scenario = scenario_mod.load(scenario, **self.overrides)
-        self.weights = weights
+        self.weights = Weights() if weights is None else weights
         self.command = command
         self.spec = spec_for(law)
         self.low, self.high = (self.spec.low, self.spec.high) if bounds is None else bounds
@@ -165,7 +165,8 @@ class Evolution:
         except (OSError, json.JSONDecodeError) as exc:
             raise EvolutionError(f"{path}: unreadable checkpoint ({exc})") from None
         if doc.get("format") != FORMAT:
-            raise EvolutionError(f"{path}: checkpoint format {doc.get('format')}, expected {FORMAT}")
+            raise EvolutionError(f"{path}: checkpoint format {doc.get('format')}, "
+                                 f"expected {FORMAT}")
         cfg = EAConfig(**doc["config"])
         if generations is not None:
             cfg = EAConfig(**{**doc["config"], "generations": generations})

@@ -42,7 +42,8 @@ class LiveFeed:
             if not runs:
                 raise ObserverError("no running world found on this router (is it up?)")
             if len(runs) > 1:
-                raise ObserverError(f"several runs are live ({', '.join(runs)}): pick one with --run")
+                raise ObserverError(f"several runs are live ({', '.join(runs)}): "
+                                    "pick one with --run")
             run = runs[0]
         self.run = keys.check_run(run)
         self.info = self._query_info(timeout)

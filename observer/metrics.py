@@ -74,7 +74,8 @@ class Accumulator:
         self.collided |= inside & live[:, None]
         self.min_lcc = np.where(live, np.minimum(self.min_lcc, lcc), self.min_lcc)
         count = at_goal.sum(axis=1)
-        reached = live & (self.t80 < 0) & (count >= math.ceil(TIME_TO_GOAL_FRACTION * self.N - 1e-9))
+        reached = (live & (self.t80 < 0)
+                   & (count >= math.ceil(TIME_TO_GOAL_FRACTION * self.N - 1e-9)))
         self.t80[reached] = tick
         self.ticks[live] = tick
         self.final_at_goal = np.where(live, count, self.final_at_goal)

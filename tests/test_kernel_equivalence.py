@@ -20,7 +20,8 @@ CASES = [
 ]
 
 
-@pytest.mark.parametrize("name,over", CASES, ids=[f"{n}-{'-'.join(o) or 'default'}" for n, o in CASES])
+@pytest.mark.parametrize("name,over", CASES,
+                         ids=[f"{n}-{'-'.join(o) or 'default'}" for n, o in CASES])
 def test_kernel_equals_reference(name, over):
     sc = scenario.load(name, **over)
     rules = params.load(sc.controller_law)

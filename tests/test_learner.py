@@ -54,7 +54,8 @@ def test_no_neighbour_in_range_no_rules():
     assert got == 0
     # Stuck and alone, robot 0 panics (mutates its own robot-goal rules) instead.
     assert state.rules_version[0] > 0 and state.rules_version[1] == 0
-    assert np.array_equal(state.rules[0, LJ_SPEC.indices("rr")], state.rules[1, LJ_SPEC.indices("rr")])
+    assert np.array_equal(state.rules[0, LJ_SPEC.indices("rr")],
+                          state.rules[1, LJ_SPEC.indices("rr")])
 
 
 def test_line_of_sight_blocked_stops_the_exchange():

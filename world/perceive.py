@@ -73,14 +73,17 @@ def perceive(
     rel = np.where(valid[..., None], rel, 0.0)
 
     if len(radii):
-        seen = medium.obstacle_visibility(pos[None], obstacles[None], radii[None], obstacle_margin)[0]
+        seen = medium.obstacle_visibility(pos[None], obstacles[None], radii[None],
+                                          obstacle_margin)[0]
     else:
         seen = np.zeros((n, 0), bool)
     oids, _ = _pad_lists(seen)
     ovalid = oids >= 0
     osafe = np.where(ovalid, oids, 0)
-    orel = (obstacles[osafe] if len(radii) else np.zeros(osafe.shape + (pos.shape[1],))) - pos[:, None, :]
-    orel = orel * np.asarray(_noise(noise, seed, observer, tick, P_SENSOR_OBSTACLE, osafe))[..., None]
+    orel = ((obstacles[osafe] if len(radii) else np.zeros(osafe.shape + (pos.shape[1],)))
+            - pos[:, None, :])
+    orel = orel * np.asarray(_noise(noise, seed, observer, tick, P_SENSOR_OBSTACLE,
+                                    osafe))[..., None]
     orel = np.where(ovalid[..., None], orel, 0.0)
     orad = np.where(ovalid, radii[osafe] if len(radii) else 0.0, 0.0)
 

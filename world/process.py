@@ -177,7 +177,8 @@ class World(WorldOutput):
         if o.connect:
             cfg = zenoh_config("client", connect=[o.connect], **o.zenoh_kwargs)
         else:
-            cfg = zenoh_config("router", listen=[o.listen or "tcp/127.0.0.1:7447"], **o.zenoh_kwargs)
+            cfg = zenoh_config("router", listen=[o.listen or "tcp/127.0.0.1:7447"],
+                               **o.zenoh_kwargs)
         session = await loop.run_in_executor(None, zenoh.open, cfg)
         try:
             return await self._serve(session, loop, progress)
@@ -198,7 +199,8 @@ class World(WorldOutput):
                                                   congestion_control=zenoh.CongestionControl.DROP)
         token = session.liveliness().declare_token(keys.alive(run, "world", 0))
         decls = [
-            session.declare_subscriber(keys.all_actions(run), Coalescer(loop, self._on_action).callback),
+            session.declare_subscriber(keys.all_actions(run),
+                                       Coalescer(loop, self._on_action).callback),
             session.declare_subscriber(keys.all_poses(run), bridge(loop, self._on_pose)),
             session.declare_subscriber(keys.all_commands(run), bridge(loop, self._on_command)),
             session.liveliness().declare_subscriber(keys.alive_role(run, "agent"),

@@ -220,7 +220,8 @@ def from_dict(data: dict[str, Any], source: str = "<scenario>") -> Scenario:
     names = {f.name for f in fields(Scenario)}
     scenario = Scenario(source=source, **{k: v for k, v in values.items() if k in names})
     if scenario.world_kind == "field" and scenario.world_stages != 1:
-        raise ScenarioError(f"{source}: [world] stages must be 1 for a field (got {scenario.world_stages})")
+        raise ScenarioError(f"{source}: [world] stages must be 1 for a field "
+                            f"(got {scenario.world_stages})")
     return scenario
 
 

@@ -34,7 +34,8 @@ def apply(engine) -> list[tuple[int, int, int, int]]:
         timeout = engine.stage_tick[e] >= sc.world_steps
         if sc.world_kind == "field":
             if timeout:
-                closed.append((int(e), 0, int(arrived.sum()), int((arrived & engine.damaged[e]).sum())))
+                closed.append((int(e), 0, int(arrived.sum()),
+                               int((arrived & engine.damaged[e]).sum())))
                 engine.done[e] = True
             continue
         if not (timeout or (act.any() and arrived[act].all())):

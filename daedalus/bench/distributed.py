@@ -86,7 +86,8 @@ def bench_distributed(counts=(20, 60, 100), ticks: int = 300, repeats: int = 2, 
         rows.append(row)
         report(f"{n} agents: median full {row['ticks_per_s']:.1f} ticks/s, bare "
                f"{row['bare_ticks_per_s']:.1f} ticks/s, ratio {row['ratio']:.2f}; agent RSS "
-               f"median {row['agent_rss_mb_median'] or 0:.1f} MB, max {row['agent_rss_mb_max'] or 0:.1f} MB")
+               f"median {row['agent_rss_mb_median'] or 0:.1f} MB, "
+               f"max {row['agent_rss_mb_max'] or 0:.1f} MB")
     return {"runs": rows}
 
 

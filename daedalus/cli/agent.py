@@ -17,7 +17,8 @@ def add_parser(sub) -> None:
     p.add_argument("--body", choices=["sim", "maxelbot"], default="sim",
                    help="sim: the world integrates; maxelbot: boards over --port")
     p.add_argument("--port", default=None,
-                   help="Maxelbot boards: serial:/dev/ttyUSB0 or i2c:/dev/i2c-1?motor=0x10&oam=0x20")
+                   help="Maxelbot boards: serial:/dev/ttyUSB0 or "
+                        "i2c:/dev/i2c-1?motor=0x10&oam=0x20")
     p.add_argument("--noop", action="store_true", help="answer zero commands (benchmark floor)")
     p.add_argument("--checkpoint", default=None, help="file for this agent's own state")
     p.add_argument("--join-timeout", type=float, default=60.0, help="seconds to find a world")

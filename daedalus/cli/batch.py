@@ -55,7 +55,8 @@ def main(args) -> int:
             "time_to_goal": None if ttg is None else ttg["mean"],
             "runs": agg["runs"],
             "time_to_goal_runs": agg["time_to_goal_runs"],
-            "spread": {k: agg[k] for k in ("collisions", "connectivity", "reachability", "time_to_goal")},
+            "spread": {k: agg[k] for k in ("collisions", "connectivity", "reachability",
+                                           "time_to_goal")},
             "scenario": sc.world_name, "law": sc.controller_law, "robots": sc.robots_count,
             "obstacles": sc.obstacles_count, "seed": args.seed,
         })

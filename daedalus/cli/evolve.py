@@ -83,7 +83,8 @@ def _build(args):
                        crossover=args.crossover, elite=args.elite)
         cfg.validate()
         bounds = read_bounds(args.law, args.bounds) if args.bounds else None
-        out = args.out or Path("runs") / f"evolve-{args.law}-s{args.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
+        out = args.out or Path("runs") / (f"evolve-{args.law}-s{args.seed}-"
+                                          f"{time.strftime('%Y%m%d-%H%M%S')}")
         if (Path(out) / "checkpoint.json").exists():
             raise UserError(f"{out} already holds a run; use --resume {out} or another --out")
         over = {k: v for k, v in (("robots_count", args.robots),

@@ -100,7 +100,8 @@ def main_offline(args) -> int:
         evaluator.close()
     wall = time.monotonic() - t0
     files = [write_csv(rows, out / "offline.csv")]
-    title = f"Chapter 5 performance study ({'quick' if args.quick else 'full'} grid, seed {args.seed})"
+    title = (f"Chapter 5 performance study ({'quick' if args.quick else 'full'} grid, "
+             f"seed {args.seed})")
     md = out / "tables.md"
     md.write_text(tables_markdown(rows, title) + f"\nWall time: {wall:.0f} s with "
                   f"{evaluator.workers} workers.\n", encoding="utf-8")

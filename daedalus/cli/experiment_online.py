@@ -31,7 +31,8 @@ def add_parser(kinds) -> None:
     on.add_argument("--dask", metavar="ADDRESS", help="run on a Dask cluster")
     on.add_argument("--distributed", action="store_true",
                     help="run through real agent processes over Zenoh (one run at a time)")
-    on.add_argument("--out", type=Path, help="output directory (default runs/experiment-online-TIME)")
+    on.add_argument("--out", type=Path,
+                    help="output directory (default runs/experiment-online-TIME)")
     on.add_argument("--json", action="store_true", help="print the results as JSON")
     on.set_defaults(func=main)
 

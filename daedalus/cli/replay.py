@@ -20,7 +20,8 @@ def add_parser(sub) -> None:
     p.add_argument("--start", type=int, default=0, help="first tick to show")
     p.add_argument("--sort", default="id", help="agent table column")
     p.add_argument("--no-dashboard", action="store_true", help="plain lines instead")
-    p.add_argument("--every", type=positive_int, default=100, help="plain mode: a line every N ticks")
+    p.add_argument("--every", type=positive_int, default=100,
+                   help="plain mode: a line every N ticks")
     p.set_defaults(func=main)
 
 

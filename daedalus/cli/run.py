@@ -139,13 +139,17 @@ class _Progress:
         t = Table.grid(padding=(0, 2))
         t.add_row("tick", f"{s.ticks}", "tick rate", f"{s.tick_rate:.1f}/s")
         t.add_row("agents", f"{live}/{n} live", "deaths/rejoins", f"{s.deaths}/{s.rejoins}")
-        t.add_row("stage", f"{stage} of {self.world.engine.sc.world_stages}", "active robots", f"{active}")
+        t.add_row("stage", f"{stage} of {self.world.engine.sc.world_stages}",
+                  "active robots", f"{active}")
         t.add_row("at goal", f"{at_goal:.1f}%", "invalid messages", f"{s.invalid_total}")
         return Panel(t, title=f"daedalus run {self.world.run} [{s.state}]")
 
 
 def _print_summary(s: dict) -> None:
-    print(f"run ended ({s['state']}) after {s['ticks']} ticks; record and summary in {s['run_dir']}")
+    why = {"signal": "stopped by Ctrl-C/SIGTERM", "stop": "stopped by the operator",
+           "abort": "aborted by the operator"}.get(s.get("stopped_by") or "", "")
+    print(f"run {s['state']}{' (' + why + ')' if why else ''} after {s['ticks']} ticks; "
+          f"record and summary in {s['run_dir']}")
     print(f"  survivors per goal: {s['survivors']}  (damaged on arrival: {s['damaged_survivors']})")
     print(f"  collisions {s['collisions']}, connectivity {s['connectivity']}, "
           f"reachability {s['reachability']:.1f}%, time to goal {s['time_to_goal']}")

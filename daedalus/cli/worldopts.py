@@ -81,7 +81,8 @@ def add_world_options(p: argparse.ArgumentParser, *, default_scenario: str,
                    help="lockstep: seconds a tick waits for stragglers before they coast")
     p.add_argument("--rate", type=float, default=None,
                    help="real-time mode: ticks per second regardless of stragglers")
-    p.add_argument("--max-ticks", type=positive_int, default=None, help="stop after this many ticks")
+    p.add_argument("--max-ticks", type=positive_int, default=None,
+                   help="stop after this many ticks")
     p.add_argument("--join-timeout", type=float, default=90.0,
                    help="seconds to wait for the agents before tick 0")
     add_learner_options(p, default=learner_default)
@@ -147,6 +148,7 @@ def summary_of(run_dir: Path, stats, extra: dict | None = None) -> dict:
         "survivors": m.survivors, "damaged_survivors": m.damaged_survivors,
         "joins": stats.joins, "rejoins": stats.rejoins, "deaths": stats.deaths,
         "coasted": stats.coasted, "late_actions": stats.late, "state": stats.state,
+        "stopped_by": (rec.end or {}).get("reason") or None,
         "record_torn": rec.torn, "run_dir": str(run_dir),
         "world_ticks": stats.ticks, "mean_ticks_per_s": round(stats.mean_tick_rate, 1),
     }

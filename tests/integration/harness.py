@@ -50,8 +50,8 @@ class Cluster:
                "--robots", str(robots), "--seed", str(seed), "--run", self.run,
                "--listen", self.endpoint, "--run-dir", str(self.run_dir), "--max-ticks",
                str(max_ticks), "--json", "--log-level", "WARNING", *(extra_world or [])]
-        self.world = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=open(self.logs / "world.log", "wb"),
-                                      env=self.env)
+        self.world = subprocess.Popen(cmd, stdout=subprocess.PIPE,
+                                      stderr=open(self.logs / "world.log", "wb"), env=self.env)
         wait_until(lambda: port_open(self.port) or self.world.poll() is not None, 60, "the router")
         assert self.world.poll() is None, (self.logs / "world.log").read_text()
 

@@ -57,7 +57,8 @@ def test_kill_20_percent_of_agents_restart_half_from_their_checkpoints(cluster_f
     print(f"\nkilled {sorted(killed)} at ticks {[killed[k] for k in sorted(killed)]}; "
           f"deaths recorded at ticks {[deaths[k]['tick'] for k in sorted(deaths)]}; "
           f"restarted {sorted(saved)}: rejoined at ticks "
-          f"{[rejoins[k]['tick'] for k in sorted(rejoins)]}, resumed={[rejoins[k]['resumed'] for k in sorted(rejoins)]}")
+          f"{[rejoins[k]['tick'] for k in sorted(rejoins)]}, "
+          f"resumed={[rejoins[k]['resumed'] for k in sorted(rejoins)]}")
     assert set(deaths) == set(victims)
     assert set(rejoins) == set(saved) and all(e["resumed"] for e in rejoins.values())
     assert summary["world_ticks"] == ticks and rec.end is not None and not rec.torn

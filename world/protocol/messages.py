@@ -129,7 +129,8 @@ def _arr(obj: dict, key: str, dtype: str, count: int | None = None, finite: bool
 # ------------------------------------------------------------------ radio messages
 # kind -> {field: (type, lo, hi)}; "g" (genome values) is a bin of float64.
 RADIO_KINDS = {
-    "beacon": {"w": (float, -1e9, 1e9), "mu": (float, 0.0, 1.0), "mv": (bool,), "rv": (int, 0, 2**40)},
+    "beacon": {"w": (float, -1e9, 1e9), "mu": (float, 0.0, 1.0), "mv": (bool,),
+               "rv": (int, 0, 2**40)},
     "req": {"what": (str, ("or", "rr", "gr", "all"))},
     "rules": {"what": (str, ("or", "rr", "gr", "all")), "g": (bytes, MAX_GENES),
               "mu": (float, 0.0, 1.0), "w": (float, -1e9, 1e9), "rv": (int, 0, 2**40)},
@@ -414,7 +415,8 @@ class JoinReply:
             raise ProtocolError("bad rules")
         return cls(
             accepted=True, run=_str(m, "run"), id=_int(m, "id", 0, MAX_ID),
-            seed=_int(m, "seed", 0, 2**63 - 1), tick=_int(m, "tick"), n_robots=_int(m, "n", 1, MAX_ID),
+            seed=_int(m, "seed", 0, 2**63 - 1), tick=_int(m, "tick"),
+            n_robots=_int(m, "n", 1, MAX_ID),
             dim=_int(m, "dim", 2, 3), mind=mind, rules=rules, spin=_int(m, "spin", 0, 1),
             worthiness=_num(m, "w", -1e9, 1e9), mutation_rate=_num(m, "mu", 0.0, 1.0),
             rules_version=_int(m, "rv", 0, 2**40), silence_timeout=_num(m, "silence", 0.05, 3600.0),
