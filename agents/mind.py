@@ -186,6 +186,10 @@ def net_force(cfg: MindConfig, rules: np.ndarray, spin: np.ndarray, p: Perceptio
 
 def control(cfg: MindConfig, rules: np.ndarray, spin: np.ndarray, p: Perception) -> np.ndarray:
     """Velocity command ``(N, D)`` in units/tick (Fig 3.4). Inactive robots stop."""
+    if p.velocity.shape[0] == 1:  # an agent process: the same arithmetic, Python floats
+        from agents.mind_one import control_one
+
+        return control_one(cfg, rules, spin, p)
     force = net_force(cfg, rules, spin, p)
     fr = rules[:, spec_for(cfg.law).friction_index]
     v = (1.0 - fr)[:, None] * p.velocity

@@ -1,0 +1,101 @@
+"""The controller for one robot with Python floats: the agent process's fast path.
+
+``control_one`` is ``agents.mind.control`` for N = 1 written with Python floats, the same
+IEEE operations in the same order (``math.sqrt`` and ``math.pow`` are the C library's,
+as in the kernel), so it is bit-identical to the vectorized controller and to the batch
+kernel while skipping numpy's per-call cost on tiny arrays (about 4x faster here).
+The distributed equivalence test (tests/integration) holds every pose of 20 agent
+processes equal to the batch kernel's.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from agents.genome import LENNARD_JONES
+
+SQRT2 = math.sqrt(2.0)
+
+
+def _pair(law: int, g: list, base: int, r: float, desired: float) -> float:
+    if law == LENNARD_JONES:
+        eps, c, d, fmax = g[base], g[base + 1], g[base + 2], g[base + 3]
+        inv = 1.0 / r
+        q = desired * inv
+        q2 = q * q
+        q6 = q2 * q2 * q2
+        q12 = q6 * q6
+        f = 24.0 * eps * (2.0 * d * q12 - c * q6) * inv
+    else:
+        big_g, p, fmax = g[base], g[base + 1], g[base + 2]
+        mag = big_g / math.pow(r, p)
+        f = mag if r < desired else -mag
+    return min(max(f, -fmax), fmax)
+
+
+def _norm(v) -> float:
+    r2 = v[0] * v[0]
+    for k in range(1, len(v)):
+        r2 = r2 + v[k] * v[k]
+    return math.sqrt(r2)
+
+
+def control_one(cfg, rules: np.ndarray, spin: np.ndarray, p) -> np.ndarray:
+    """Velocity command ``(1, D)`` of one robot; the same contract as ``mind.control``."""
+    law = cfg.law
+    g = rules[0].tolist()
+    block = 4 if law == LENNARD_JONES else 3
+    vel = p.velocity[0].tolist()
+    dim = len(vel)
+    force = [0.0] * dim
+    # robots, ascending id (empty slots add +0.0, exactly as the vectorized sum does)
+    for rel, rid, rspin in zip(p.robot_rel[0].tolist(), p.robot_id[0].tolist(),
+                               p.robot_spin[0].tolist()):
+        r = _norm(rel)
+        ok = rid >= 0 and r > 0.0
+        rs = r if ok else 1.0
+        desired = cfg.desired
+        if cfg.formation == 1 and rspin == int(spin[0]):  # SQUARE: like spins at sqrt 2 R
+            desired = SQRT2 * cfg.desired
+        f = 0.0
+        if ok:
+            f = _pair(law, g, 0, rs, desired)
+            if law != LENNARD_JONES and not (rs <= 1.5 * desired):
+                f = 0.0
+        s = f * (1.0 / rs)
+        for c in range(dim):
+            force[c] = force[c] - s * rel[c]
+    # obstacles, ascending index
+    for rel, radius in zip(p.obstacle_rel[0].tolist(), p.obstacle_radius[0].tolist()):
+        r = _norm(rel)
+        ok = radius > 0.0 and r > 0.0
+        rs = r if ok else 1.0
+        f = 0.0
+        if ok:
+            f = max(_pair(law, g, block, rs, radius + cfg.obstacle_margin), 0.0)
+            inner = radius + 10.0 if cfg.safety_zone else 0.0
+            if rs < inner:
+                f = g[2 * block - 1]
+        s = f * (1.0 / rs)
+        for c in range(dim):
+            force[c] = force[c] - s * rel[c]
+    # the goal, seen at most 1.5 R away
+    goal = p.goal[0].tolist()
+    r = _norm(goal)
+    ok = r > 0.0
+    rs = r if ok else 1.0
+    f = _pair(law, g, 2 * block, min(rs, 1.5 * cfg.desired), cfg.desired) if ok else 0.0
+    s = f * (1.0 / rs)
+    force = [force[c] - s * goal[c] for c in range(dim)]
+    # Fig 3.4: friction, dv = dt F / m, clamp to Vmax
+    fr = g[3 * block]
+    v = [(1.0 - fr) * vel[c] for c in range(dim)]
+    v = [v[c] + cfg.dt * force[c] / cfg.mass for c in range(dim)]
+    speed = _norm(v)
+    if speed > cfg.vmax:
+        v = [v[c] * cfg.vmax / speed for c in range(dim)]
+    if not bool(p.active[0]):
+        v = [0.0] * dim
+    return np.array([v])
