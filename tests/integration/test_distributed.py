@@ -95,8 +95,8 @@ def test_sigkill_three_of_twenty_detected_within_a_second_and_one_rejoins(cluste
     victims = [3, 11, 17]
     killed = {}
     for k in victims:
+        killed[k] = time.time()  # before the signal: the world may see it at once
         c.procs[k].send_signal(signal.SIGKILL)
-        killed[k] = time.time()
         c.procs[k].wait(timeout=10)
     wait_until(lambda: len([e for e in (c.record().events if c.record() else [])
                             if e["kind"] == "death"]) >= 3, 30, "three deaths")
