@@ -67,6 +67,9 @@ class Launcher:
     on_exit: Callable[[int, int], None] | None = None
     per_agent_extra: Callable[[int], list[str]] | None = None
     nice: int = 0
+    # Wraps agent k's command, e.g. ``ip netns exec HOST ...`` to start it in another
+    # network namespace (a "host"; the benchmark's --netns mode).
+    wrap: Callable[[int, list[str]], list[str]] | None = None
     procs: dict[int, AgentProc] = field(default_factory=dict)
 
     def command(self, k: int) -> list[str]:
@@ -75,7 +78,7 @@ class Launcher:
                "--nice", str(self.nice), *self.extra]
         if self.per_agent_extra is not None:
             cmd += self.per_agent_extra(k)
-        return cmd
+        return cmd if self.wrap is None else self.wrap(k, cmd)
 
     async def start(self) -> None:
         for k in self.ids:

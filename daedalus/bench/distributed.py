@@ -27,7 +27,8 @@ def _rss_mb(pid: int) -> float | None:
     return None
 
 
-async def _one(n: int, bare: bool, ticks: int, seed: int, with_latency: bool = False):
+async def _one(n: int, bare: bool, ticks: int, seed: int, with_latency: bool = False,
+               host: str = "127.0.0.1", wrap=None):
     from agents import params
     from daedalus.launcher import Launcher
     from observer.batch import env_seeds
@@ -37,7 +38,7 @@ async def _one(n: int, bare: bool, ticks: int, seed: int, with_latency: bool = F
 
     sc = scenario.load("corridor", robots_count=n)
     rules = params.load("lj")
-    listen = f"tcp/127.0.0.1:{free_port()}"
+    listen = f"tcp/{host}:{free_port(host)}"
     run = f"bench{n}{'b' if bare else 'f'}"
     world = World(WorldOptions(
         scenario=sc, run=run, seed=env_seeds(seed, 1)[0],
@@ -46,7 +47,7 @@ async def _one(n: int, bare: bool, ticks: int, seed: int, with_latency: bool = F
     task = asyncio.ensure_future(world.run_async())
     await asyncio.wait({task, asyncio.ensure_future(world.ready.wait())},
                        return_when=asyncio.FIRST_COMPLETED)
-    la = Launcher(list(range(n)), listen, run, extra=["--noop"] if bare else [])
+    la = Launcher(list(range(n)), listen, run, extra=["--noop"] if bare else [], wrap=wrap)
     await la.start()
     rss: list[float] = []
     deadline = time.monotonic() + 600
@@ -91,13 +92,23 @@ def bench_distributed(counts=(20, 60, 100), ticks: int = 300, repeats: int = 2, 
     return {"runs": rows}
 
 
-def bench_scale(counts=(50, 100, 200), ticks: int = 200, seed: int = 1, report=print) -> dict:
+def bench_scale(counts=(50, 100, 200), ticks: int = 200, seed: int = 1, report=print,
+                host: str = "127.0.0.1", agent_netns: list[str] | None = None) -> dict:
     """As many agent processes as the machine holds: ticks/s, the round trip from a
-    perception's publication to its action's arrival (percentiles), agent RSS."""
+    perception's publication to its action's arrival (percentiles), agent RSS.
+
+    ``agent_netns``: network namespaces the agents are spread over (round robin), the
+    world listening on ``host`` (its address in its own namespace): every message then
+    crosses veths and a bridge, as between machines."""
+    wrap = None
+    if agent_netns:
+        def wrap(k, cmd):
+            return ["ip", "netns", "exec", agent_netns[k % len(agent_netns)], *cmd]
     rows = []
     for n in counts:
         t0 = time.monotonic()
-        rate, rss, lat = asyncio.run(_one(n, False, ticks, seed, with_latency=True))
+        rate, rss, lat = asyncio.run(_one(n, False, ticks, seed, with_latency=True,
+                                          host=host, wrap=wrap))
         ms = lat * 1000.0
         row = {"agents": n, "ticks": ticks, "ticks_per_s": rate,
                "latency_ms": {p: float(np.percentile(ms, p)) if ms.size else None

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import sys
 
 from daedalus.cli.common import positive_int, print_json
@@ -21,6 +22,11 @@ def add_parser(sub) -> None:
     p.add_argument("--repeats", type=positive_int, default=None,
                    help="repetitions (engine: best of 3; distributed: median of 2 pairs)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--netns", action="store_true",
+                   help="scale: three hosts made of network namespaces (needs root): the "
+                        "world on one, the agents spread over the other two")
+    p.add_argument("--inner-host", default=None, help=argparse.SUPPRESS)
+    p.add_argument("--agent-netns", default=None, help=argparse.SUPPRESS)
     p.set_defaults(func=main)
 
 
@@ -37,7 +43,11 @@ def main(args) -> int:
                                        else "50,100,200").split(",") if c.strip()]
         except ValueError:
             raise UserError(f"--counts {args.counts!r}: expected e.g. 50,100,200") from None
-        out = bench_scale(counts, ticks=args.ticks, report=report)
+        if args.netns:
+            return _scale_in_namespaces(args, counts)
+        out = bench_scale(counts, ticks=args.ticks, report=report,
+                          host=args.inner_host or "127.0.0.1",
+                          agent_netns=args.agent_netns.split(",") if args.agent_netns else None)
         if args.json:
             print_json(out)
         return 0
@@ -60,3 +70,24 @@ def main(args) -> int:
     if args.json:
         print_json(out)
     return 0
+
+
+def _scale_in_namespaces(args, counts) -> int:
+    """Build three namespace hosts, run the scale benchmark inside host A with the agents
+    on B and C, tear everything down (also on failure or Ctrl-C)."""
+    from daedalus.cli.main import UserError
+    from daedalus.netns import Network, unavailable_reason
+
+    reason = unavailable_reason()
+    if reason:
+        raise UserError(f"--netns: {reason}")
+    with Network(3) as net:
+        a = net["a"]
+        cmd = [sys.executable, "-m", "daedalus", "bench", "scale", "--counts",
+               ",".join(map(str, counts)), "--ticks", str(args.ticks), "--inner-host", a.ip,
+               "--agent-netns", f"{net['b'].netns},{net['c'].netns}"]
+        if args.json:
+            cmd.append("--json")
+        print(f"hosts: world on {a.netns} ({a.ip}), agents on {net['b'].netns} and "
+              f"{net['c'].netns}", file=sys.stderr, flush=True)
+        return a.popen(cmd).wait()

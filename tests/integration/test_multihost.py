@@ -260,3 +260,17 @@ def test_cutting_a_hosts_link_mid_run(lan, tmp_path):
     assert {e["id"] for e in deaths} <= set(on_c), "only agents of C may die"
     for e in deaths:  # every death was followed by that agent's rejoin
         assert any(j["id"] == e["id"] and j["tick"] >= e["tick"] for j in rejoins), e
+
+
+def test_bench_scale_across_namespace_hosts():
+    """``daedalus bench scale --netns``: the world on host A, agents on B and C."""
+    netns.skip_unless_available()
+    out = subprocess.run([sys.executable, "-m", "daedalus", "bench", "scale", "--netns",
+                          "--counts", "6", "--ticks", "30", "--json"], capture_output=True,
+                         text=True, timeout=180)
+    assert out.returncode == 0, out.stderr[-2000:]
+    row = json.loads(out.stdout)["runs"][0]
+    assert row["agents"] == 6 and row["ticks_per_s"] > 0 and row["latency_ms"]["50"] > 0
+    assert "agents on dmh-b and dmh-c" in out.stderr
+    left = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True).stdout
+    assert netns.PREFIX not in left, "namespaces left behind"
