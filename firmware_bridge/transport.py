@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import threading
 import time
+from abc import ABC, abstractmethod
 from urllib.parse import parse_qs, urlsplit
 
 from firmware_bridge.protocol import HEADER, MAX_FRAME, MAX_PAYLOAD, START
@@ -26,7 +27,7 @@ class TransportError(OSError):
     """The link failed (device missing, write timed out, bus error)."""
 
 
-class Transport:
+class Transport(ABC):
     """A byte link to the boards. ``board`` selects the device where that matters (I²C).
 
     ``lock`` serialises request/response exchanges of clients sharing the link.
@@ -37,14 +38,15 @@ class Transport:
     def __init__(self) -> None:
         self.lock = threading.RLock()
 
+    @abstractmethod
     def write(self, data: bytes, board: str = "motor") -> None:
         """Send ``data`` to ``board``; raises TransportError if it cannot within the timeout."""
-        raise NotImplementedError
 
+    @abstractmethod
     def read(self, max_bytes: int, timeout: float, board: str = "motor") -> bytes:
         """Up to ``max_bytes`` bytes, returning as soon as some arrive; b"" after ``timeout`` s."""
-        raise NotImplementedError
 
+    @abstractmethod
     def close(self) -> None:
         """Release the device. Safe to call more than once."""
 

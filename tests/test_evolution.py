@@ -7,7 +7,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -16,6 +15,7 @@ from observer.ea import EAConfig
 from observer.evaluators import SerialEvaluator
 from observer.evolution import Evolution, EvolutionError, read_bounds
 from observer.fitness import evaluate
+from tests.integration.harness import wait_until
 from world import scenario
 
 SMALL = {"robots_count": 8, "obstacles_count": 8, "world_steps": 60}
@@ -70,11 +70,9 @@ def test_kill_and_resume_equals_unbroken(tmp_path):
     assert whole.wait(timeout=240) == 0, whole.stderr.read()
     broken = _cli([*base, "--generations", "6", "--out", str(tmp_path / "broken")])
     ckpt = tmp_path / "broken" / "checkpoint.json"
-    deadline = time.monotonic() + 240
-    while time.monotonic() < deadline and broken.poll() is None:
-        if ckpt.exists() and json.loads(ckpt.read_text())["generation"] >= 2:
-            break
-        time.sleep(0.01)
+    wait_until(lambda: broken.poll() is not None or (
+        ckpt.exists() and json.loads(ckpt.read_text())["generation"] >= 2),
+        240, "generation 2 on disk", poll=0.01)
     killed = broken.poll() is None
     if killed:
         os.kill(broken.pid, signal.SIGKILL)

@@ -32,6 +32,7 @@ from firmware_bridge.protocol import (
     encode,
 )
 from firmware_bridge.transport import TransportError, open_transport, parse_url
+from tests.integration.harness import wait_until
 
 # raw 300 -> (6787/297 - 4)/2.54 = (22.852 - 4)/2.54 = 7.422 in; r = 30 - 7.422 = 22.578 in
 RAW_NEAR, R_NEAR = 300, 30.0 - (6787.0 / 297.0 - 4.0) / 2.54
@@ -348,10 +349,8 @@ def test_emulator_watchdog_realtime():
         transport, motor, _ = connect("pty:" + emu.pty_path, timeout=0.5)
         try:
             motor.set_power(30, 30)
-            deadline = time.monotonic() + 2.0
-            while emu.powers != (0, 0) and time.monotonic() < deadline:
-                time.sleep(0.01)
-            assert emu.powers == (0, 0) and emu.pose[0] > 0
+            wait_until(lambda: emu.powers == (0, 0), 2.0, "the watchdog", poll=0.01)
+            assert emu.pose[0] > 0
             assert motor.odometry().watchdog_tripped
         finally:
             transport.close()

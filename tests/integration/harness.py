@@ -26,6 +26,19 @@ def wait_until(predicate, timeout: float, what: str, poll: float = 0.05):
     raise TimeoutError(f"timed out after {timeout:.0f} s waiting for {what}")
 
 
+def read_record(run_dir: Path):
+    """The run's record so far, or None while the world has not written one."""
+    try:
+        return read(run_dir)
+    except (RecordError, OSError):
+        return None
+
+
+def recorded_ticks(run_dir: Path) -> int:
+    rec = read_record(run_dir)
+    return len(rec.ticks) if rec is not None else 0
+
+
 def port_open(port: int) -> bool:
     with socket.socket() as s:
         s.settimeout(0.2)
@@ -68,14 +81,10 @@ class Cluster:
             self.start_agent(k)
 
     def record(self):
-        try:
-            return read(self.run_dir)
-        except (RecordError, OSError):
-            return None
+        return read_record(self.run_dir)
 
     def ticks(self) -> int:
-        rec = self.record()
-        return len(rec.ticks) if rec is not None else 0
+        return recorded_ticks(self.run_dir)
 
     def wait_world(self, timeout: float) -> dict:
         import json

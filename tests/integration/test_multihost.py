@@ -39,9 +39,8 @@ import numpy as np
 import pytest
 
 from tests.integration import netns
-from tests.integration.harness import wait_until
+from tests.integration.harness import read_record, recorded_ticks, wait_until
 from world.protocol.transport import AGENT_ENV
-from world.record import RecordError, read
 
 pytestmark = [pytest.mark.multihost, pytest.mark.integration]
 
@@ -114,14 +113,10 @@ class Run:
         return path.read_text(errors="replace")[-4000:] if path.exists() else ""
 
     def record(self):
-        try:
-            return read(self.run_dir)
-        except (RecordError, OSError):
-            return None
+        return read_record(self.run_dir)
 
     def ticks(self) -> int:
-        rec = self.record()
-        return len(rec.ticks) if rec is not None else 0
+        return recorded_ticks(self.run_dir)
 
     def events(self, kind: str) -> list[dict]:
         rec = self.record()

@@ -7,7 +7,7 @@ and prints the growth per process. ``DAEDALUS_SOAK_MINUTES`` shortens it.
 from __future__ import annotations
 
 import os
-import time
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -34,10 +34,11 @@ def test_memory_growth_per_process_over_a_long_run(cluster_factory):  # noqa: F8
     wait_until(lambda: c.ticks() >= 200, 120, "warm-up")
     pids = {"world": c.world.pid, **{f"agent {k}": p.pid for k, p in c.procs.items()}}
     start = {name: _rss_mb(pid) for name, pid in pids.items()}
-    end_at = time.monotonic() + minutes * 60
-    while time.monotonic() < end_at:
-        assert c.world.poll() is None, "the world died during the soak"
-        time.sleep(5)  # a sampling interval, not synchronization
+    try:  # the soak's length is a timeout on the world's exit: it must not exit
+        c.world.wait(timeout=minutes * 60)
+        pytest.fail("the world died during the soak")
+    except subprocess.TimeoutExpired:
+        pass
     end = {name: _rss_mb(pid) for name, pid in pids.items()}
     growth = {name: end[name] - start[name] for name in pids}
     print(f"\nafter {minutes:g} min and {c.ticks()} ticks, RSS growth (MB): " +
