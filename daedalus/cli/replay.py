@@ -58,7 +58,7 @@ def main(args) -> int:
     try:
         rec = read(args.run)
     except (RecordError, OSError) as exc:
-        raise UserError(f"{args.run}: {exc}") from None
+        raise UserError(str(exc)) from None
     if rec.header is None:
         raise UserError(f"{args.run}: the record has no header")
     info = info_from_header(rec.header)

@@ -12,6 +12,7 @@ import time
 from daedalus.cli.common import positive_int, print_json
 from daedalus.cli.worldopts import (
     add_world_options,
+    learner_setup,
     make_run_dir,
     scenario_of,
     summary_of,
@@ -33,6 +34,7 @@ def main(args) -> int:
     from world.protocol.transport import free_port
 
     sc = scenario_of(args, args.agents)
+    learner_setup(args, sc)  # bad options fail before a run directory exists
     run_dir = make_run_dir(args, sc)
     listen = f"tcp/127.0.0.1:{free_port()}"
     opts = world_options(args, sc, listen=listen, expected=sc.robots_count, run_dir=run_dir)

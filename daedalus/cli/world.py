@@ -8,6 +8,7 @@ import logging
 from daedalus.cli.common import print_json
 from daedalus.cli.worldopts import (
     add_world_options,
+    learner_setup,
     make_run_dir,
     scenario_of,
     summary_of,
@@ -57,6 +58,7 @@ def main(args) -> int:
             raise UserError(str(exc)) from None
         run_dir = opts.run_dir
     else:
+        learner_setup(args, sc)  # bad options fail before a run directory exists
         run_dir = make_run_dir(args, sc)
         expected = sc.robots_count if args.agents is None else args.agents
         opts = world_options(args, sc, listen=listen, connect=args.connect, expected=expected,
