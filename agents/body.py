@@ -45,11 +45,11 @@ class SimBody(Body):
     kind = "sim"
 
     def __init__(self) -> None:
-        self.last_command: np.ndarray | None = None
+        self.last_command: tuple[float, ...] | None = None
         self.stopped = True
 
-    def act(self, command: np.ndarray) -> None:
-        self.last_command = np.array(command, dtype=np.float64)
+    def act(self, command) -> None:
+        self.last_command = tuple(float(c) for c in command)
         self.stopped = False
 
     def stop(self) -> None:

@@ -44,31 +44,51 @@ def _norm(v) -> float:
 
 def control_one(cfg, rules: np.ndarray, spin: np.ndarray, p) -> np.ndarray:
     """Velocity command ``(1, D)`` of one robot; the same contract as ``mind.control``."""
+    v = control_lists(cfg, rules[0].tolist(), int(spin[0]), p.velocity[0].tolist(),
+                      p.goal[0].tolist(), p.robot_rel[0].ravel().tolist(),
+                      p.robot_id[0].tolist(), p.robot_spin[0].tolist(),
+                      p.obstacle_rel[0].ravel().tolist(), p.obstacle_radius[0].tolist(),
+                      bool(p.active[0]))
+    return np.array([v])
+
+
+def control_lists(cfg, g: list, spin: int, vel: list, goal: list, robot_rel: list,
+                  robot_id: list, robot_spin: list, obstacle_rel: list,
+                  obstacle_radius: list, active: bool) -> list:
+    """The command (``D`` floats) from plain Python values: ``g`` the rules, ``robot_rel``
+    and ``obstacle_rel`` flat (``K * D``, ``L * D``), ids -1 and radii 0 for empty slots.
+
+    An agent process calls this straight from the validated message
+    (``world.protocol.tick.PerceptionView``): no numpy on the tick path."""
     law = cfg.law
-    g = rules[0].tolist()
-    block = 4 if law == LENNARD_JONES else 3
-    vel = p.velocity[0].tolist()
+    lj = law == LENNARD_JONES
+    block = 4 if lj else 3
     dim = len(vel)
     force = [0.0] * dim
     # robots, ascending id (empty slots add +0.0, exactly as the vectorized sum does)
-    for rel, rid, rspin in zip(p.robot_rel[0].tolist(), p.robot_id[0].tolist(),
-                               p.robot_spin[0].tolist()):
-        r = _norm(rel)
-        ok = rid >= 0 and r > 0.0
-        rs = r if ok else 1.0
-        desired = cfg.desired
-        if cfg.formation == 1 and rspin == int(spin[0]):  # SQUARE: like spins at sqrt 2 R
-            desired = SQRT2 * cfg.desired
-        f = 0.0
-        if ok:
-            f = _pair(law, g, 0, rs, desired)
-            if law != LENNARD_JONES and not (rs <= 1.5 * desired):
-                f = 0.0
-        s = f * (1.0 / rs)
-        for c in range(dim):
-            force[c] = force[c] - s * rel[c]
+    square = cfg.formation == 1
+    if dim == 2:
+        force = _robots_2d(lj, g, cfg.desired, square, spin, robot_rel, robot_id, robot_spin)
+    else:
+        for j, rid in enumerate(robot_id):
+            rel = robot_rel[j * dim:(j + 1) * dim]
+            r = _norm(rel)
+            ok = rid >= 0 and r > 0.0
+            rs = r if ok else 1.0
+            desired = cfg.desired
+            if square and robot_spin[j] == spin:  # SQUARE: like spins at sqrt 2 R
+                desired = SQRT2 * cfg.desired
+            f = 0.0
+            if ok:
+                f = _pair(law, g, 0, rs, desired)
+                if not lj and not (rs <= 1.5 * desired):
+                    f = 0.0
+            s = f * (1.0 / rs)
+            for c in range(dim):
+                force[c] = force[c] - s * rel[c]
     # obstacles, ascending index
-    for rel, radius in zip(p.obstacle_rel[0].tolist(), p.obstacle_radius[0].tolist()):
+    for j, radius in enumerate(obstacle_radius):
+        rel = obstacle_rel[j * dim:(j + 1) * dim]
         r = _norm(rel)
         ok = radius > 0.0 and r > 0.0
         rs = r if ok else 1.0
@@ -82,7 +102,6 @@ def control_one(cfg, rules: np.ndarray, spin: np.ndarray, p) -> np.ndarray:
         for c in range(dim):
             force[c] = force[c] - s * rel[c]
     # the goal, seen at most 1.5 R away
-    goal = p.goal[0].tolist()
     r = _norm(goal)
     ok = r > 0.0
     rs = r if ok else 1.0
@@ -96,6 +115,43 @@ def control_one(cfg, rules: np.ndarray, spin: np.ndarray, p) -> np.ndarray:
     speed = _norm(v)
     if speed > cfg.vmax:
         v = [v[c] * cfg.vmax / speed for c in range(dim)]
-    if not bool(p.active[0]):
+    if not active:
         v = [0.0] * dim
-    return np.array([v])
+    return v
+
+
+def _robots_2d(lj: bool, g: list, desired0: float, square: bool, spin: int, rel: list,
+               ids: list, spins: list) -> list:
+    """The robot-robot sum of ``control_lists`` in 2-D with the pair law inlined: the
+    agent's hottest loop. The same operations in the same order as ``_pair``/``_norm``."""
+    fx = fy = 0.0
+    if lj:
+        eps, cc, dd, fmax = g[0], g[1], g[2], g[3]
+    else:
+        big_g, pw, fmax = g[0], g[1], g[2]
+    sq_desired = SQRT2 * desired0
+    for j, rid in enumerate(ids):
+        x, y = rel[2 * j], rel[2 * j + 1]
+        r = math.sqrt(x * x + y * y)
+        ok = rid >= 0 and r > 0.0
+        rs = r if ok else 1.0
+        desired = sq_desired if square and spins[j] == spin else desired0
+        f = 0.0
+        if ok:
+            if lj:
+                inv = 1.0 / rs
+                q = desired * inv
+                q2 = q * q
+                q6 = q2 * q2 * q2
+                q12 = q6 * q6
+                f = 24.0 * eps * (2.0 * dd * q12 - cc * q6) * inv
+            else:
+                mag = big_g / math.pow(rs, pw)
+                f = mag if rs < desired else -mag
+            f = min(max(f, -fmax), fmax)
+            if not lj and not (rs <= 1.5 * desired):
+                f = 0.0
+        s = f * (1.0 / rs)
+        fx = fx - s * x
+        fy = fy - s * y
+    return [fx, fy]

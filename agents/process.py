@@ -29,6 +29,7 @@ import numpy as np
 
 from agents.body import Body, SimBody
 from agents.mind import MindConfig, MindState, initial_state, mind_step
+from agents.mind_one import control_lists
 from agents.perception import Perception
 from world.protocol import keys
 from world.protocol.messages import (
@@ -45,6 +46,7 @@ from world.protocol.messages import (
     ProtocolError,
     StatusMsg,
 )
+from world.protocol.tick import PerceptionView, read_perception
 from world.protocol.transport import bridge, liveliness_bridge, zenoh_config
 
 log = logging.getLogger("daedalus.agent")
@@ -281,6 +283,7 @@ class Agent:
         kept = (self.state if self.state is not None
                 and self.state.rules.size == reply.rules.size else None)
         if kept is not None and self.cfg.learner is not None:
+            self._cache_plain()
             return  # a rejoin after silence: the mind keeps what it learned
         self.state = initial_state(np.array([self.id]), reply.seed, reply.rules[None, :],
                                    np.array([reply.spin], np.int8), reply.mutation_rate,
@@ -290,40 +293,69 @@ class Agent:
             from agents.learner import init_learner
 
             self.state = init_learner(self.state, self.cfg)
+        self._cache_plain()
+
+    def _cache_plain(self) -> None:
+        """What the plain tick path needs, fixed while no learner changes the rules."""
+        st = self.state
+        self._plain = (self.cfg.learner is None and not self.body.external_pose
+                       and type(self.body).sense is Body.sense)
+        self._genes = st.rules[0].tolist()
+        self._spin = int(st.spin[0])
+        self._report = (float(st.worthiness[0]), float(st.mutation_rate[0]),
+                        int(st.rules_version[0]))
 
     # ------------------------------------------------------------------ tick
     def _on_perception(self, data: bytes) -> None:
         if self.state is None or self._stop.is_set():
             return
         try:
-            m = PerceptionMsg.decode(data, self.run, self.id)
+            v = read_perception(data, self.run, self.id)
         except ProtocolError as exc:
             self._count(str(exc))
             return
         self._last_seen = time.monotonic()
-        pub, pose_pub = self._pub, self._pose_pub
         if self.noop:
-            pub.put(ActionMsg(self.run, m.tick, self.id, np.zeros(m.vel.size)).encode())
+            self._pub.put(ActionMsg(self.run, v.tick, self.id, [0.0] * v.dim).encode())
             return
-        if m.paused:
+        if v.paused:
             self.body.stop()
             return
-        p = self.body.sense(perception_of(m))
-        self.state, command, outbox = mind_step(self.state, p, _inbox_of(m), m.tick, self.cfg)
+        if self._plain:
+            self._plain_tick(v)
+        else:
+            self._full_tick(v)
+        self.ticks += 1
+        if self.ticks % CHECKPOINT_EVERY == 0:
+            self._write_checkpoint(v.tick)
+
+    def _plain_tick(self, v: PerceptionView) -> None:
+        """No learner and a body that adds no sensing: the controller straight from the
+        validated message, in Python floats (``mind.control`` for N = 1 does the same
+        arithmetic: ``agents.mind_one``)."""
+        command = control_lists(self.cfg, self._genes, self._spin, v.vel, v.goal, v.robot_rel,
+                                v.robot_id, v.robot_spin, v.obstacle_rel, v.obstacle_radius,
+                                bool(v.flags & FLAG_ACTIVE))
+        self.body.act(command)
+        self._pub.put(ActionMsg(
+            self.run, v.tick, self.id, command, worthiness=self._report[0],
+            mutation_rate=self._report[1], rules_version=self._report[2]).encode())
+
+    def _full_tick(self, v: PerceptionView) -> None:
+        p = self.body.sense(perception_of(PerceptionMsg.of_view(v)))
+        self.state, command, outbox = mind_step(self.state, p, v.inbox or None, v.tick, self.cfg)
         self.body.act(command[0])
         st = self.state
-        pub.put(ActionMsg(
-            self.run, m.tick, self.id, command[0], outbox=_outbox_list(outbox),
+        self._pub.put(ActionMsg(
+            self.run, v.tick, self.id, command[0], outbox=_outbox_list(outbox),
             worthiness=float(st.worthiness[0]), mutation_rate=float(st.mutation_rate[0]),
             rules_version=int(st.rules_version[0]),
             stuck=bool(st.learner["stuck"][0]) if "stuck" in st.learner else False,
         ).encode())
         measured = self.body.pose()
         if measured is not None:
-            pose_pub.put(PoseMsg(self.run, m.tick, self.id, measured[0], measured[1]).encode())
-        self.ticks += 1
-        if self.ticks % CHECKPOINT_EVERY == 0:
-            self._write_checkpoint(m.tick)
+            self._pose_pub.put(PoseMsg(self.run, v.tick, self.id, measured[0],
+                                       measured[1]).encode())
 
     def _on_status(self, data: bytes) -> None:
         try:
@@ -388,10 +420,6 @@ class Agent:
             os.replace(tmp, self.checkpoint)
         except OSError as exc:
             log.warning("agent %d: cannot write checkpoint %s (%s)", self.id, self.checkpoint, exc)
-
-
-def _inbox_of(m: PerceptionMsg):
-    return m.inbox or None
 
 
 def _outbox_list(outbox) -> list:

@@ -45,6 +45,7 @@ from world.protocol.messages import (
     StatusMsg,
     encode_map,
 )
+from world.protocol.tick import encode_perceptions
 from world.protocol.transport import Coalescer, bridge, liveliness_bridge, zenoh_config
 from world.record import RecordWriter
 from world.scenario import Scenario
@@ -411,12 +412,13 @@ class World(WorldOutput):
         if not self._pending:
             self._answered.set()
         if self.o.bare:
-            empty = np.zeros(0)
-            for k in live:
-                self.pubs[k].put(PerceptionMsg(
-                    self.run, t, int(k), self.N, np.zeros(self.D), np.zeros(self.D),
-                    np.zeros(0, np.int64), np.zeros((0, self.D)), np.zeros(0, np.int8),
-                    np.zeros((0, self.D)), empty, FLAG_ACTIVE, 0).encode())
+            empty = PerceptionMsg(
+                self.run, t, 0, self.N, np.zeros(self.D), np.zeros(self.D),
+                np.zeros(0, np.int64), np.zeros((0, self.D)), np.zeros(0, np.int8),
+                np.zeros((0, self.D)), np.zeros(0), FLAG_ACTIVE, 0)
+            for k in live.tolist():
+                empty.id = k
+                self.pubs[k].put(empty.encode())
             return None
         eng, sc = self.engine, self.o.scenario
         cells, items, meta = eng.ogrid
@@ -427,17 +429,12 @@ class World(WorldOutput):
             pos, eng.obstacles[0], eng.radii[0], cells[0], items[0], meta[0], sc.radio_range,
             sc.obstacles_occlusion)
         p = _with_visible(eng, vis)
-        counts = (p.robot_id >= 0).sum(axis=1)
-        ocounts = (p.obstacle_radius > 0).sum(axis=1)
         flags = (p.hit * FLAG_HIT | p.damaged * FLAG_DAMAGED | p.at_goal * FLAG_AT_GOAL
                  | p.active * FLAG_ACTIVE).astype(int)
-        for k in live.tolist():
-            c, oc = counts[k], ocounts[k]
-            self.pubs[k].put(PerceptionMsg(
-                self.run, t, k, self.N, p.velocity[k], p.goal[k], p.robot_id[k, :c],
-                p.robot_rel[k, :c], p.robot_spin[k, :c], p.obstacle_rel[k, :oc],
-                p.obstacle_radius[k, :oc], int(flags[k]), int(p.stage[k]),
-                inbox=self.inbox.get(k, []), paused=False).encode())
+        ids = live.tolist()
+        for k, data in zip(ids, encode_perceptions(self.run, t, self.N, p, flags, ids,
+                                                   self.inbox)):
+            self.pubs[k].put(data)
         return radio
 
     def _on_action(self, key: str, data: bytes) -> None:
