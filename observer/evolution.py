@@ -107,6 +107,14 @@ class Evolution:
         self.low, self.high = (self.spec.low, self.spec.high) if bounds is None else bounds
         self.env_seeds = _env_seeds(self.seed, cfg.envs)
         self.state: EvolutionState | None = None
+        # genome bytes -> penalty. A penalty is a pure function of the genome (fixed
+        # environments, deterministic engine, every run independent of its batch), so an
+        # unchanged copy (no crossover, no mutation: about one child in three once the
+        # population converges) is looked up, not run again. Not saved: a resumed run
+        # refills it from the checkpoint's last generation and gets the same numbers.
+        self.memo: dict[bytes, float] = {}
+        self.evaluated = 0  # genomes actually run in this process
+        self._recorded = 0
 
     # ---------------------------------------------------------------- persistence
     def _doc(self) -> dict:
@@ -136,10 +144,11 @@ class Evolution:
         tmp = self.out / "history.csv.tmp"
         with open(tmp, "w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
-            w.writerow(["generation", "best", "mean", "worst", "best_so_far", "seconds"])
+            w.writerow(["generation", "best", "mean", "worst", "best_so_far", "seconds",
+                        "evaluated"])
             for h in self.state.history:
                 w.writerow([h["generation"], h["best"], h["mean"], h["worst"], h["best_so_far"],
-                            h["seconds"]])
+                            h["seconds"], h.get("evaluated", "")])
         tmp.replace(self.out / "history.csv")
 
     def provenance(self) -> dict:
@@ -178,14 +187,30 @@ class Evolution:
             penalty=np.array(doc["penalty"]), history=list(doc["history"]),
             best=None if doc["best"] is None else np.array(doc["best"]),
             best_penalty=float(doc["best_penalty"]))
+        ev._remember(ev.state.population, ev.state.penalty)
         return ev
 
     # ---------------------------------------------------------------- running
     def _evaluate(self, evaluator, genomes: np.ndarray) -> np.ndarray:
-        parts = _chunks(len(genomes), evaluator.workers, len(self.env_seeds))
-        tasks = [(self.scenario, genomes[s], self.env_seeds, self.weights) for s in parts]
-        results = evaluator.map(evaluate_task, tasks)
-        return np.concatenate(results, axis=0).mean(axis=1)
+        """Mean penalty ``(P,)`` of genomes ``(P, G)``; each distinct unseen genome runs once."""
+        keys = [np.ascontiguousarray(g, np.float64).tobytes() for g in genomes]
+        todo: dict[bytes, int] = {}
+        for i, k in enumerate(keys):
+            if k not in self.memo and k not in todo:
+                todo[k] = i
+        if todo:
+            fresh = genomes[list(todo.values())]
+            parts = _chunks(len(fresh), evaluator.workers, len(self.env_seeds))
+            tasks = [(self.scenario, fresh[s], self.env_seeds, self.weights) for s in parts]
+            results = evaluator.map(evaluate_task, tasks)
+            penalty = np.concatenate(results, axis=0).mean(axis=1)
+            self.memo.update(zip(todo, penalty.tolist()))
+            self.evaluated += len(todo)
+        return np.array([self.memo[k] for k in keys])
+
+    def _remember(self, population: np.ndarray, penalty: np.ndarray) -> None:
+        for g, v in zip(population, penalty.tolist()):
+            self.memo[np.ascontiguousarray(g, np.float64).tobytes()] = v
 
     def _record(self, started: float) -> None:
         s = self.state
@@ -196,7 +221,9 @@ class Evolution:
             "generation": s.generation, "best": float(s.penalty.min()),
             "mean": float(s.penalty.mean()), "worst": float(s.penalty.max()),
             "best_so_far": s.best_penalty, "seconds": round(time.monotonic() - started, 3),
+            "evaluated": self.evaluated - self._recorded,
         })
+        self._recorded = self.evaluated
 
     @property
     def finished(self) -> bool:

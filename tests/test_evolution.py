@@ -57,6 +57,46 @@ def test_penalty_is_deterministic_and_per_environment():
     assert both[0, 1] == alone[0, 0]
 
 
+class _Forgetful(dict):
+    """A memo that never remembers: every genome is run again."""
+
+    def update(self, *a, **kw):
+        pass
+
+    def __contains__(self, key):
+        return False
+
+
+def test_unchanged_copies_are_looked_up_not_rerun(tmp_path, monkeypatch):
+    """The fitness memo changes nothing but the work: same history, fewer runs."""
+    ev = Evolution(tmp_path / "m", "lj", EAConfig(population=8, generations=6, envs=2), 5,
+                   overrides=SMALL)
+    st = ev.run(SerialEvaluator())
+    runs = []
+    orig = Evolution._evaluate
+
+    def counting(self, evaluator, genomes):
+        runs.append(len(genomes))
+        if isinstance(self.memo, _Forgetful):
+            from observer.evolution import _chunks, evaluate_task
+
+            parts = _chunks(len(genomes), evaluator.workers, len(self.env_seeds))
+            tasks = [(self.scenario, genomes[s], self.env_seeds, self.weights) for s in parts]
+            return np.concatenate(evaluator.map(evaluate_task, tasks), axis=0).mean(axis=1)
+        return orig(self, evaluator, genomes)
+
+    monkeypatch.setattr(Evolution, "_evaluate", counting)
+    plain = Evolution(tmp_path / "p", "lj", EAConfig(population=8, generations=6, envs=2), 5,
+                      overrides=SMALL)
+    plain.memo = _Forgetful()
+    st2 = plain.run(SerialEvaluator())
+    assert np.array_equal(st.population, st2.population)
+    assert [h["best"] for h in st.history] == [h["best"] for h in st2.history]
+    assert [h["mean"] for h in st.history] == [h["mean"] for h in st2.history]
+    assert ev.evaluated < sum(runs)  # some children were unchanged copies
+    assert sum(h["evaluated"] for h in st.history) == ev.evaluated
+
+
 def _cli(args, **kw):
     return subprocess.Popen([sys.executable, "-m", "daedalus", "evolve", *args],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)

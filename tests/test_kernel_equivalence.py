@@ -47,3 +47,19 @@ def test_kernel_visible_sets_equal_the_medium(occlusion):
         for i in range(eng.N):
             got[i, eng.vis_ids[0, i, : eng.vis_count[0, i]]] = True
         assert np.array_equal(got, want)
+
+
+@pytest.mark.parametrize("law", ["lj", "newtonian"])
+def test_kernel_equals_reference_with_one_genome_per_robot(law):
+    """Heterogeneous swarms (and one homogeneous env beside them) take the uncached pair
+    path; the homogeneous one takes the pair cache. Both equal the reference."""
+    sc = scenario.load("field", controller_law=law, obstacles_occlusion=True)
+    base = params.load(law)
+    rules = np.broadcast_to(base, (2, sc.robots_count, base.size)).copy()
+    rules[1, :, 0] *= 1.0 + 1e-3 * np.arange(sc.robots_count)  # env 1: one law per robot
+    fast = BatchEngine(sc, [3, 11], rules)
+    ref = BatchEngine(sc, [3, 11], rules, mode="reference")
+    for _ in range(45):
+        a, b = fast.step(), ref.step()
+        assert np.array_equal(fast.pos, ref.pos) and np.array_equal(fast.vel, ref.vel)
+        assert np.array_equal(a.lcc, b.lcc) and np.array_equal(a.dist_nbrs, b.dist_nbrs)

@@ -21,8 +21,16 @@ import math
 import numba as nb
 import numpy as np
 
+from world.kernel_grids import (  # noqa: F401  (obstacle_grids: part of this API)
+    _find,
+    _homogeneous,
+    _insertion_sort,
+    build_grid,
+    grid_shape,
+    obstacle_grids,
+)
+
 BRUTE_FORCE_MAX = 64
-MAX_CELLS_PER_AXIS = 2048
 
 _M1 = np.uint64(0xBF58476D1CE4E5B9)
 _M2 = np.uint64(0x94D049BB133111EB)
@@ -102,69 +110,6 @@ def goal_robot(law, g, r, desired):
     block = 4 if law == 1 else 3
     r_eff = min(r, 1.5 * desired)
     return pair_magnitude(law, g, 2 * block, r_eff, desired)
-
-
-# ----------------------------------------------------------------------------- grids
-@nb.njit(cache=True, error_model="numpy")
-def build_grid(pts, n, cell, x0, y0, nx, ny, start, items):
-    """Counting sort of ``pts[:n]`` (x, y) into cells; ``start`` has nx*ny + 1 slots.
-
-    Items within a cell keep ascending index order. Returns nothing; fills start/items.
-    """
-    ncell = nx * ny
-    for c in range(ncell + 1):
-        start[c] = 0
-    for i in range(n):
-        cx = min(max(int((pts[i, 0] - x0) / cell), 0), nx - 1)
-        cy = min(max(int((pts[i, 1] - y0) / cell), 0), ny - 1)
-        start[cy * nx + cx + 1] += 1
-    for c in range(ncell):
-        start[c + 1] += start[c]
-    fill = start[:ncell].copy()
-    for i in range(n):
-        cx = min(max(int((pts[i, 0] - x0) / cell), 0), nx - 1)
-        cy = min(max(int((pts[i, 1] - y0) / cell), 0), ny - 1)
-        c = cy * nx + cx
-        items[fill[c]] = i
-        fill[c] += 1
-
-
-@nb.njit(cache=True, error_model="numpy")
-def grid_shape(pts, n, cell):
-    """(x0, y0, cell, nx, ny) covering ``pts[:n]``; cells grow if the box is huge."""
-    x0 = pts[0, 0]
-    x1 = x0
-    y0 = pts[0, 1]
-    y1 = y0
-    for i in range(1, n):
-        x0 = min(x0, pts[i, 0])
-        x1 = max(x1, pts[i, 0])
-        y0 = min(y0, pts[i, 1])
-        y1 = max(y1, pts[i, 1])
-    span = max(x1 - x0, y1 - y0)
-    cell = max(cell, span / (MAX_CELLS_PER_AXIS - 1))
-    nx = int((x1 - x0) / cell) + 1
-    ny = int((y1 - y0) / cell) + 1
-    return x0, y0, cell, nx, ny
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _insertion_sort(buf, n):
-    for a in range(1, n):
-        v = buf[a]
-        b = a - 1
-        while b >= 0 and buf[b] > v:
-            buf[b + 1] = buf[b]
-            b -= 1
-        buf[b + 1] = v
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _find(parent, i):
-    while parent[i] != i:
-        parent[i] = parent[parent[i]]
-        i = parent[i]
-    return i
 
 
 # ----------------------------------------------------------------------------- step
@@ -273,6 +218,19 @@ def fused_step(
         oscan = int(ometa[b, 5])
         occ = ocells[b]
         oit = oitems[b]
+        # Pair cache: with one genome for the whole swarm and no sensor noise, the pair
+        # (j, i) has the same distance, line of sight and force magnitude as (i, j)
+        # (a - b == -(b - a) exactly), so the second visit reuses the first one's sqrt,
+        # occlusion test and pow. Every robot still sums in ascending id order.
+        cached = n <= BRUTE_FORCE_MAX and not noisy and _homogeneous(genomes[b], n)
+        if cached:
+            cstate = np.zeros((n, n), np.int8)
+            cdist = np.empty((n, n))
+            cforce = np.empty((n, n))
+        else:
+            cstate = np.zeros((1, 1), np.int8)
+            cdist = np.empty((1, 1))
+            cforce = np.empty((1, 1))
         for i in range(n):
             g = genomes[b, i]
             cnt = 0
@@ -303,13 +261,36 @@ def fused_step(
                 e0 = p[j, 0] - p[i, 0]
                 e1 = p[j, 1] - p[i, 1]
                 e2 = 0.0
-                r2 = e0 * e0 + e1 * e1
                 if dim == 3:
                     e2 = p[j, 2] - p[i, 2]
+                if cached and j < i:
+                    # state of the pair seen from j: 0 out of reach, 1 not visible,
+                    # 2 visible without force (coincident), 3 visible with cforce
+                    st = cstate[j, i]
+                    if st == 0:
+                        continue
+                    if active[b, i] and active[b, j] and cdist[j, i] <= conn_range:
+                        ndist += 1
+                    if st == 1:
+                        continue
+                    if nvis < kout:
+                        out_vis_ids[b, i, nvis] = j
+                    nvis += 1
+                    if st == 3:
+                        s = cforce[j, i]
+                        f0 = f0 - s * e0
+                        f1 = f1 - s * e1
+                        f2 = f2 - s * e2
+                    continue
+                r2 = e0 * e0 + e1 * e1
+                if dim == 3:
                     r2 = r2 + e2 * e2
                 if r2 > pre2:
-                    continue
+                    continue  # cstate stays 0
                 r = math.sqrt(r2)
+                if cached:
+                    cdist[i, j] = r
+                    cstate[i, j] = 1
                 if active[b, i] and active[b, j] and r <= conn_range:
                     ndist += 1
                     if i < j:
@@ -325,6 +306,8 @@ def fused_step(
                 if nvis < kout:
                     out_vis_ids[b, i, nvis] = j
                 nvis += 1
+                if cached:
+                    cstate[i, j] = 2
                 rn = r
                 if noisy:
                     fac = _noise_factor(seed, i, tick, P_SENSOR_ROBOT, j, noise_sensor)
@@ -340,6 +323,9 @@ def fused_step(
                     if square and spin[b, j] == spin[b, i]:
                         want = SQRT2 * desired
                     s = robot_robot(law, g, rn, want) * (1.0 / rn)
+                    if cached:
+                        cforce[i, j] = s
+                        cstate[i, j] = 3
                     f0 = f0 - s * e0
                     f1 = f1 - s * e1
                     f2 = f2 - s * e2
@@ -496,35 +482,6 @@ def fused_step(
                 if sizes[root] > best:
                     best = sizes[root]
         out_lcc[b] = best
-
-
-def obstacle_grids(obs: np.ndarray, rad: np.ndarray, cell: float, occlusion_reach: float):
-    """Static obstacle grids for B environments.
-
-    obs: ``(B, M, D)``; rad: ``(B, M)``; cell: >= the reach of sensing and collisions
-    (``max radius + margin``), so they scan 3 x 3 cells; occlusion_reach: sensor range +
-    max radius, scanned as ``ceil(reach / cell)`` cells around a robot.
-    Returns ``(cells (B, C+1) int64, items (B, M) int64, meta (B, 6) float64)`` with meta
-    ``[x0, y0, cell, nx, ny, occlusion_scan]``; C is the largest cell count.
-    """
-    b, m = rad.shape
-    metas, starts, items = [], [], np.zeros((b, max(m, 1)), np.int64)
-    for e in range(b):
-        if m == 0:
-            metas.append((0.0, 0.0, cell, 1, 1, 1))
-            starts.append(np.zeros(2, np.int64))
-            continue
-        x0, y0, c, nx, ny = grid_shape(obs[e], m, cell)
-        start = np.empty(nx * ny + 1, np.int64)
-        build_grid(obs[e], m, c, x0, y0, nx, ny, start, items[e])
-        metas.append((x0, y0, c, nx, ny, max(1, int(np.ceil(occlusion_reach / c)))))
-        starts.append(start)
-    width = max(len(s) for s in starts)
-    cells = np.zeros((b, width), np.int64)
-    for e, s in enumerate(starts):
-        cells[e, : len(s)] = s
-        cells[e, len(s):] = s[-1]
-    return cells, items, np.array(metas, dtype=np.float64)
 
 
 @nb.njit(cache=True, error_model="numpy")

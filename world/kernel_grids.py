@@ -1,0 +1,114 @@
+"""Uniform grids for the batch kernel: counting-sort bins, the obstacle grids, and the
+small helpers the kernel shares (sorting a few ids, union-find, one-genome test).
+
+Items within a cell keep ascending index order, so scanning cells and sorting the few
+candidates gives the kernel the ascending order it sums in.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+MAX_CELLS_PER_AXIS = 2048
+
+
+@nb.njit(cache=True, error_model="numpy")
+def build_grid(pts, n, cell, x0, y0, nx, ny, start, items):
+    """Counting sort of ``pts[:n]`` (x, y) into cells; ``start`` has nx*ny + 1 slots.
+
+    Items within a cell keep ascending index order. Returns nothing; fills start/items.
+    """
+    ncell = nx * ny
+    for c in range(ncell + 1):
+        start[c] = 0
+    for i in range(n):
+        cx = min(max(int((pts[i, 0] - x0) / cell), 0), nx - 1)
+        cy = min(max(int((pts[i, 1] - y0) / cell), 0), ny - 1)
+        start[cy * nx + cx + 1] += 1
+    for c in range(ncell):
+        start[c + 1] += start[c]
+    fill = start[:ncell].copy()
+    for i in range(n):
+        cx = min(max(int((pts[i, 0] - x0) / cell), 0), nx - 1)
+        cy = min(max(int((pts[i, 1] - y0) / cell), 0), ny - 1)
+        c = cy * nx + cx
+        items[fill[c]] = i
+        fill[c] += 1
+
+
+@nb.njit(cache=True, error_model="numpy")
+def grid_shape(pts, n, cell):
+    """(x0, y0, cell, nx, ny) covering ``pts[:n]``; cells grow if the box is huge."""
+    x0 = pts[0, 0]
+    x1 = x0
+    y0 = pts[0, 1]
+    y1 = y0
+    for i in range(1, n):
+        x0 = min(x0, pts[i, 0])
+        x1 = max(x1, pts[i, 0])
+        y0 = min(y0, pts[i, 1])
+        y1 = max(y1, pts[i, 1])
+    span = max(x1 - x0, y1 - y0)
+    cell = max(cell, span / (MAX_CELLS_PER_AXIS - 1))
+    nx = int((x1 - x0) / cell) + 1
+    ny = int((y1 - y0) / cell) + 1
+    return x0, y0, cell, nx, ny
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _insertion_sort(buf, n):
+    for a in range(1, n):
+        v = buf[a]
+        b = a - 1
+        while b >= 0 and buf[b] > v:
+            buf[b + 1] = buf[b]
+            b -= 1
+        buf[b + 1] = v
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _find(parent, i):
+    while parent[i] != i:
+        parent[i] = parent[parent[i]]
+        i = parent[i]
+    return i
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _homogeneous(genomes, n):
+    """True if the ``n`` genome rows ``(N, G)`` are all equal (one force law for all)."""
+    for i in range(1, n):
+        for k in range(genomes.shape[1]):
+            if genomes[i, k] != genomes[0, k]:
+                return False
+    return True
+
+
+def obstacle_grids(obs: np.ndarray, rad: np.ndarray, cell: float, occlusion_reach: float):
+    """Static obstacle grids for B environments.
+
+    obs: ``(B, M, D)``; rad: ``(B, M)``; cell: >= the reach of sensing and collisions
+    (``max radius + margin``), so they scan 3 x 3 cells; occlusion_reach: sensor range +
+    max radius, scanned as ``ceil(reach / cell)`` cells around a robot.
+    Returns ``(cells (B, C+1) int64, items (B, M) int64, meta (B, 6) float64)`` with meta
+    ``[x0, y0, cell, nx, ny, occlusion_scan]``; C is the largest cell count.
+    """
+    b, m = rad.shape
+    metas, starts, items = [], [], np.zeros((b, max(m, 1)), np.int64)
+    for e in range(b):
+        if m == 0:
+            metas.append((0.0, 0.0, cell, 1, 1, 1))
+            starts.append(np.zeros(2, np.int64))
+            continue
+        x0, y0, c, nx, ny = grid_shape(obs[e], m, cell)
+        start = np.empty(nx * ny + 1, np.int64)
+        build_grid(obs[e], m, c, x0, y0, nx, ny, start, items[e])
+        metas.append((x0, y0, c, nx, ny, max(1, int(np.ceil(occlusion_reach / c)))))
+        starts.append(start)
+    width = max(len(s) for s in starts)
+    cells = np.zeros((b, width), np.int64)
+    for e, s in enumerate(starts):
+        cells[e, : len(s)] = s
+        cells[e, len(s):] = s[-1]
+    return cells, items, np.array(metas, dtype=np.float64)
