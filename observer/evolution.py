@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import os
 import time
 from collections.abc import Callable
@@ -55,11 +56,16 @@ def _env_seeds(seed: int, n: int) -> list[int]:
 
 
 def _chunks(p: int, workers: int, envs: int) -> list[slice]:
-    """Split P individuals into tasks: ~4 per worker, each of at least one individual."""
-    per = max(1, int(np.ceil(p / max(1, 4 * workers))))
-    # A batch of about 50 environments keeps the kernel's arrays in cache.
-    per = min(per, max(1, 50 // max(1, envs)))
-    return [slice(i, min(i + per, p)) for i in range(0, p, per)]
+    """Split P individuals into tasks of about 50 environments (that keeps the kernel's
+    arrays in cache), at least 4 per worker, and a multiple of the worker count so the
+    last round keeps every worker busy (9 tasks on 2 workers left one idle ~10% of a
+    generation)."""
+    workers = max(1, workers)
+    tasks = max(4 * workers, math.ceil(p * max(1, envs) / 50))
+    tasks = min(p, math.ceil(tasks / workers) * workers)
+    base, extra = divmod(p, tasks)  # sizes differ by at most one
+    bounds = np.cumsum([0] + [base + (t < extra) for t in range(tasks)])
+    return [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
 
 
 def read_bounds(law: str, path: Path) -> tuple[np.ndarray, np.ndarray]:

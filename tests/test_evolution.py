@@ -57,6 +57,18 @@ def test_penalty_is_deterministic_and_per_environment():
     assert both[0, 1] == alone[0, 0]
 
 
+@pytest.mark.parametrize("p,workers,envs", [(100, 2, 5), (88, 2, 5), (85, 2, 5), (7, 2, 5),
+                                            (1, 4, 5), (300, 3, 1), (50, 8, 10)])
+def test_tasks_cover_every_individual_and_keep_workers_busy(p, workers, envs):
+    from observer.evolution import _chunks
+
+    parts = _chunks(p, workers, envs)
+    assert [i for s in parts for i in range(s.start, s.stop)] == list(range(p))
+    sizes = [s.stop - s.start for s in parts]
+    assert min(sizes) >= 1 and max(sizes) - min(sizes) <= 1
+    assert len(parts) == p or len(parts) % workers == 0  # no lone task in the last round
+
+
 class _Forgetful(dict):
     """A memo that never remembers: every genome is run again."""
 
