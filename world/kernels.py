@@ -202,6 +202,17 @@ def fused_step(
         buf = np.empty(max(n, 1), np.int64)
         obuf = np.empty(max(oitems.shape[1], 1), np.int64)
         parent = np.arange(n)
+        # Brute force: coordinates in contiguous columns, so the distance pass over all
+        # robots is a straight loop LLVM vectorizes (the same operations per element).
+        px = np.empty(n)
+        py = np.empty(n)
+        pz = np.zeros(n)
+        d2 = np.empty(n)
+        for j in range(n):
+            px[j] = p[j, 0]
+            py[j] = p[j, 1]
+            if dim == 3:
+                pz[j] = p[j, 2]
         x0, y0, cell, nx, ny = grid_shape(p, n, reach_cell)
         if n > BRUTE_FORCE_MAX:
             cstart = np.empty(nx * ny + 1, np.int64)
@@ -234,11 +245,20 @@ def fused_step(
         for i in range(n):
             g = genomes[b, i]
             cnt = 0
-            if n <= BRUTE_FORCE_MAX:
+            brute = n <= BRUTE_FORCE_MAX
+            if brute:
+                cnt = n - 1  # every other robot, ascending: j = t, skipping i
+                xi = px[i]
+                yi = py[i]
                 for j in range(n):
-                    if j != i:
-                        buf[cnt] = j
-                        cnt += 1
+                    dx = px[j] - xi
+                    dy = py[j] - yi
+                    d2[j] = dx * dx + dy * dy
+                if dim == 3:
+                    zi = pz[i]
+                    for j in range(n):
+                        dz = pz[j] - zi
+                        d2[j] = d2[j] + dz * dz
             else:
                 cx = _cell_of(p[i, 0], x0, cell, nx)
                 cy = _cell_of(p[i, 1], y0, cell, ny)
@@ -257,7 +277,9 @@ def fused_step(
             nvis = 0
             ndist = 0
             for t in range(cnt):
-                j = buf[t]
+                j = (t + (t >= i)) if brute else buf[t]
+                if brute and d2[j] > pre2:
+                    continue  # out of reach (seen from j too: the squares are equal)
                 e0 = p[j, 0] - p[i, 0]
                 e1 = p[j, 1] - p[i, 1]
                 e2 = 0.0
@@ -282,9 +304,12 @@ def fused_step(
                         f1 = f1 - s * e1
                         f2 = f2 - s * e2
                     continue
-                r2 = e0 * e0 + e1 * e1
-                if dim == 3:
-                    r2 = r2 + e2 * e2
+                if brute:
+                    r2 = d2[j]
+                else:
+                    r2 = e0 * e0 + e1 * e1
+                    if dim == 3:
+                        r2 = r2 + e2 * e2
                 if r2 > pre2:
                     continue  # cstate stays 0
                 r = math.sqrt(r2)
@@ -461,7 +486,10 @@ def fused_step(
                 if dim == 3:
                     e2 = q2 - obs[b, m, 2]
                     r2 = r2 + e2 * e2
-                if math.sqrt(r2) < rad[b, m] + robot_radius:
+                reach_m = rad[b, m] + robot_radius
+                if r2 > reach_m * reach_m * _PREFILTER:
+                    continue  # sqrt(r2) > reach_m for sure
+                if math.sqrt(r2) < reach_m:
                     inside = True
             out_inside[b, i] = inside
             out_hit[b, i] = inside and not was_inside[b, i]
