@@ -9,7 +9,10 @@ expressions, so the results are bit-identical (tests/test_kernel_equivalence.py)
 Cost grows with neighbours, not N^2: robots are binned into a uniform grid (cell >=
 the largest interaction range) each step, obstacles into a static grid per
 environment; each robot scans the 3 x 3 cells around it (x, y; z is checked by
-distance). Swarms of at most ``BRUTE_FORCE_MAX`` robots skip the robot grid.
+distance). Swarms of at most ``BRUTE_FORCE_MAX`` robots skip the robot grid and take
+every squared distance in one contiguous pass, which LLVM vectorizes. With one genome
+for the whole swarm and no sensor noise (offline evolution), a pair's distance, line of
+sight and force magnitude are computed once and reused from the other side.
 
 No fastmath: contraction into FMA would change the last bit.
 """
