@@ -67,25 +67,22 @@ def control_lists(cfg, g: list, spin: int, vel: list, goal: list, robot_rel: lis
     force = [0.0] * dim
     # robots, ascending id (empty slots add +0.0, exactly as the vectorized sum does)
     square = cfg.formation == 1
-    if dim == 2:
-        force = _robots_2d(lj, g, cfg.desired, square, spin, robot_rel, robot_id, robot_spin)
-    else:
-        for j, rid in enumerate(robot_id):
-            rel = robot_rel[j * dim:(j + 1) * dim]
-            r = _norm(rel)
-            ok = rid >= 0 and r > 0.0
-            rs = r if ok else 1.0
-            desired = cfg.desired
-            if square and robot_spin[j] == spin:  # SQUARE: like spins at sqrt 2 R
-                desired = SQRT2 * cfg.desired
-            f = 0.0
-            if ok:
-                f = _pair(law, g, 0, rs, desired)
-                if not lj and not (rs <= 1.5 * desired):
-                    f = 0.0
-            s = f * (1.0 / rs)
-            for c in range(dim):
-                force[c] = force[c] - s * rel[c]
+    for j, rid in enumerate(robot_id):
+        rel = robot_rel[j * dim:(j + 1) * dim]
+        r = _norm(rel)
+        ok = rid >= 0 and r > 0.0
+        rs = r if ok else 1.0
+        desired = cfg.desired
+        if square and robot_spin[j] == spin:  # SQUARE: like spins at sqrt 2 R
+            desired = SQRT2 * cfg.desired
+        f = 0.0
+        if ok:
+            f = _pair(law, g, 0, rs, desired)
+            if not lj and not (rs <= 1.5 * desired):
+                f = 0.0
+        s = f * (1.0 / rs)
+        for c in range(dim):
+            force[c] = force[c] - s * rel[c]
     # obstacles, ascending index
     for j, radius in enumerate(obstacle_radius):
         rel = obstacle_rel[j * dim:(j + 1) * dim]
@@ -119,39 +116,3 @@ def control_lists(cfg, g: list, spin: int, vel: list, goal: list, robot_rel: lis
         v = [0.0] * dim
     return v
 
-
-def _robots_2d(lj: bool, g: list, desired0: float, square: bool, spin: int, rel: list,
-               ids: list, spins: list) -> list:
-    """The robot-robot sum of ``control_lists`` in 2-D with the pair law inlined: the
-    agent's hottest loop. The same operations in the same order as ``_pair``/``_norm``."""
-    fx = fy = 0.0
-    if lj:
-        eps, cc, dd, fmax = g[0], g[1], g[2], g[3]
-    else:
-        big_g, pw, fmax = g[0], g[1], g[2]
-    sq_desired = SQRT2 * desired0
-    for j, rid in enumerate(ids):
-        x, y = rel[2 * j], rel[2 * j + 1]
-        r = math.sqrt(x * x + y * y)
-        ok = rid >= 0 and r > 0.0
-        rs = r if ok else 1.0
-        desired = sq_desired if square and spins[j] == spin else desired0
-        f = 0.0
-        if ok:
-            if lj:
-                inv = 1.0 / rs
-                q = desired * inv
-                q2 = q * q
-                q6 = q2 * q2 * q2
-                q12 = q6 * q6
-                f = 24.0 * eps * (2.0 * dd * q12 - cc * q6) * inv
-            else:
-                mag = big_g / math.pow(rs, pw)
-                f = mag if rs < desired else -mag
-            f = min(max(f, -fmax), fmax)
-            if not lj and not (rs <= 1.5 * desired):
-                f = 0.0
-        s = f * (1.0 / rs)
-        fx = fx - s * x
-        fy = fy - s * y
-    return [fx, fy]
