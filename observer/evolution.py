@@ -68,6 +68,11 @@ def _chunks(p: int, workers: int, envs: int) -> list[slice]:
     return [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
 
 
+def _key(genome: np.ndarray) -> bytes:
+    """The memo key of a genome ``(G,)``: its exact float64 bytes."""
+    return np.ascontiguousarray(genome, np.float64).tobytes()
+
+
 def read_bounds(law: str, path: Path) -> tuple[np.ndarray, np.ndarray]:
     """Bounds from a JSON file ``{allele: [low, high]}``; alleles not named keep the
     thesis bounds; every bound must lie inside the thesis bounds."""
@@ -115,8 +120,8 @@ class Evolution:
         self.state: EvolutionState | None = None
         # genome bytes -> penalty. A penalty is a pure function of the genome (fixed
         # environments, deterministic engine, every run independent of its batch), so an
-        # unchanged copy (no crossover, no mutation: about one child in three once the
-        # population converges) is looked up, not run again. Not saved: a resumed run
+        # unchanged copy (no crossover, no mutation: about one child in eight at thesis
+        # scale, measured) is looked up, not run again. Not saved: a resumed run
         # refills it from the checkpoint's last generation and gets the same numbers.
         self.memo: dict[bytes, float] = {}
         self.evaluated = 0  # genomes actually run in this process
@@ -199,7 +204,7 @@ class Evolution:
     # ---------------------------------------------------------------- running
     def _evaluate(self, evaluator, genomes: np.ndarray) -> np.ndarray:
         """Mean penalty ``(P,)`` of genomes ``(P, G)``; each distinct unseen genome runs once."""
-        keys = [np.ascontiguousarray(g, np.float64).tobytes() for g in genomes]
+        keys = [_key(g) for g in genomes]
         todo: dict[bytes, int] = {}
         for i, k in enumerate(keys):
             if k not in self.memo and k not in todo:
@@ -216,7 +221,7 @@ class Evolution:
 
     def _remember(self, population: np.ndarray, penalty: np.ndarray) -> None:
         for g, v in zip(population, penalty.tolist()):
-            self.memo[np.ascontiguousarray(g, np.float64).tobytes()] = v
+            self.memo[_key(g)] = v
 
     def _record(self, started: float) -> None:
         s = self.state

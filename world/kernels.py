@@ -207,15 +207,17 @@ def fused_step(
         parent = np.arange(n)
         # Brute force: coordinates in contiguous columns, so the distance pass over all
         # robots is a straight loop LLVM vectorizes (the same operations per element).
-        px = np.empty(n)
-        py = np.empty(n)
-        pz = np.zeros(n)
-        d2 = np.empty(n)
-        for j in range(n):
-            px[j] = p[j, 0]
-            py[j] = p[j, 1]
-            if dim == 3:
-                pz[j] = p[j, 2]
+        nb_col = n if n <= BRUTE_FORCE_MAX else 1
+        px = np.empty(nb_col)
+        py = np.empty(nb_col)
+        pz = np.zeros(nb_col)
+        d2 = np.empty(nb_col)
+        if n <= BRUTE_FORCE_MAX:
+            for j in range(n):
+                px[j] = p[j, 0]
+                py[j] = p[j, 1]
+                if dim == 3:
+                    pz[j] = p[j, 2]
         x0, y0, cell, nx, ny = grid_shape(p, n, reach_cell)
         if n > BRUTE_FORCE_MAX:
             cstart = np.empty(nx * ny + 1, np.int64)
