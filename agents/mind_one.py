@@ -59,7 +59,7 @@ def control_lists(cfg, g: list, spin: int, vel: list, goal: list, robot_rel: lis
     and ``obstacle_rel`` flat (``K * D``, ``L * D``), ids -1 and radii 0 for empty slots.
 
     An agent process calls this straight from the validated message
-    (``world.protocol.tick.PerceptionView``): no numpy on the tick path."""
+    (``agents.protocol.tick.PerceptionView``): no numpy on the tick path."""
     law = cfg.law
     lj = law == LENNARD_JONES
     block = 4 if lj else 3

@@ -31,8 +31,8 @@ from agents.body import Body, SimBody
 from agents.mind import MindConfig, MindState, initial_state, mind_step
 from agents.mind_one import control_lists
 from agents.perception import Perception
-from world.protocol import keys
-from world.protocol.messages import (
+from agents.protocol import keys
+from agents.protocol.messages import (
     FLAG_ACTIVE,
     FLAG_AT_GOAL,
     FLAG_DAMAGED,
@@ -46,8 +46,8 @@ from world.protocol.messages import (
     ProtocolError,
     StatusMsg,
 )
-from world.protocol.tick import PerceptionView, read_perception
-from world.protocol.transport import bridge, liveliness_bridge, zenoh_config
+from agents.protocol.tick import PerceptionView, read_perception
+from agents.protocol.transport import bridge, liveliness_bridge, zenoh_config
 
 log = logging.getLogger("daedalus.agent")
 CHECKPOINT_EVERY = 50

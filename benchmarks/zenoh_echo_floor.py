@@ -27,7 +27,7 @@ import time
 import zenoh
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-from world.protocol.transport import AGENT_ENV, free_port  # noqa: E402
+from agents.protocol.transport import AGENT_ENV, free_port  # noqa: E402
 
 
 def _config(mode: str, listen: str | None = None, connect: str | None = None):

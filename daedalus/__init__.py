@@ -1,6 +1,9 @@
 """daedalus: distributed evolution for swarm robotics.
 
-The version is defined here once; pyproject.toml reads it.
+The version is defined once, in ``agents`` (the bottom layer, so the world can stamp
+its records without importing the CLI package); pyproject.toml reads it there.
 """
 
-__version__ = "0.1.0"
+from agents import __version__
+
+__all__ = ["__version__"]

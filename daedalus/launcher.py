@@ -17,7 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from world.protocol.transport import AGENT_ENV
+from agents.protocol.transport import AGENT_ENV
 
 
 def parse_ids(text: str) -> list[int]:

@@ -2,7 +2,7 @@
 """Write the Zenoh router's ``access_control`` for one daedalus run.
 
 Default deny; every permission is an explicit ``allow`` rule for one message kind and
-one direction, on key expressions built as ``world/protocol/keys.py`` builds them. A
+one direction, on key expressions built as ``agents/protocol/keys.py`` builds them. A
 rule's key expression must *include* the message's: a rule on ``daedalus/<run>/command/*``
 matches ``command/pause``, while a wildcard wider than the rules (an agent subscribing
 to ``daedalus/<run>/**``) matches nothing and is denied.

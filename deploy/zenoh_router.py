@@ -20,7 +20,7 @@ import signal
 import sys
 import threading
 
-PASSWORD_ENV = "DAEDALUS_ZENOH_PASSWORD"  # the same as world/protocol/transport.py
+PASSWORD_ENV = "DAEDALUS_ZENOH_PASSWORD"  # the same as agents/protocol/transport.py
 
 
 def load(path: str, user: str | None = None):

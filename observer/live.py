@@ -12,9 +12,9 @@ from __future__ import annotations
 import threading
 import time
 
+from agents.protocol import keys
+from agents.protocol.messages import ProtocolError, StatusMsg, decode_map
 from observer.view import Frame, WorldInfo, frame_from_telemetry, info_from_header
-from world.protocol import keys
-from world.protocol.messages import ProtocolError, StatusMsg, decode_map
 
 
 class ObserverError(RuntimeError):

@@ -19,7 +19,7 @@ import msgpack
 import numpy as np
 import pytest
 
-from world.protocol.messages import (
+from agents.protocol.messages import (
     MAX_INBOX,
     MAX_MESSAGE,
     MAX_NEIGHBOURS,

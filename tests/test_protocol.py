@@ -8,8 +8,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from world.protocol import keys
-from world.protocol.messages import (
+from agents.protocol import keys
+from agents.protocol.messages import (
     ActionMsg,
     CommandMsg,
     JoinReply,

@@ -18,12 +18,12 @@ import numpy as np
 import pytest
 
 from agents import params
+from agents.protocol.messages import f8, i4
 from daedalus import __version__
 from observer.metrics import Accumulator, from_record
 from observer.report import ReportError, make_report
 from world import record, scenario
 from world.engine import BatchEngine
-from world.protocol.messages import f8, i4
 
 PICTURES = ("snapshots", "trajectories", "timeline", "survivors", "exchanges")
 

@@ -14,10 +14,7 @@ from agents import params
 from agents.mind import MindConfig, control
 from agents.mind_one import control_lists
 from agents.perception import Perception
-from world import kernels, scenario
-from world.engine import BatchEngine
-from world.process import _with_visible
-from world.protocol.messages import (
+from agents.protocol.messages import (
     FLAG_ACTIVE,
     FLAG_AT_GOAL,
     FLAG_DAMAGED,
@@ -26,7 +23,10 @@ from world.protocol.messages import (
     PerceptionMsg,
     ProtocolError,
 )
-from world.protocol.tick import encode_perceptions, read_perception
+from agents.protocol.tick import encode_perceptions, read_perception
+from world import kernels, scenario
+from world.engine import BatchEngine
+from world.process import _with_visible
 
 CASES = [
     ("field", {}),  # obstacles in sight

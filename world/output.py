@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from daedalus import __version__
-from world.protocol.messages import encode_map, f8, i4
+from agents import __version__
+from agents.protocol.messages import encode_map, f8, i4
 from world.record import RecordWriter
 
 log = logging.getLogger("daedalus.world")

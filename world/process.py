@@ -26,11 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from agents.process import mind_config_map
-from world import kernels, medium
-from world.engine import BatchEngine
-from world.output import WorldOutput
-from world.protocol import keys
-from world.protocol.messages import (
+from agents.protocol import keys
+from agents.protocol.messages import (
     FLAG_ACTIVE,
     FLAG_AT_GOAL,
     FLAG_DAMAGED,
@@ -45,8 +42,11 @@ from world.protocol.messages import (
     StatusMsg,
     encode_map,
 )
-from world.protocol.tick import encode_perceptions
-from world.protocol.transport import Coalescer, bridge, liveliness_bridge, zenoh_config
+from agents.protocol.tick import encode_perceptions
+from agents.protocol.transport import Coalescer, bridge, liveliness_bridge, zenoh_config
+from world import kernels, medium
+from world.engine import BatchEngine
+from world.output import WorldOutput
 from world.record import RecordWriter
 from world.scenario import Scenario
 

@@ -30,11 +30,11 @@ def _rss_mb(pid: int) -> float | None:
 async def _one(n: int, bare: bool, ticks: int, seed: int, with_latency: bool = False,
                host: str = "127.0.0.1", wrap=None):
     from agents import params
+    from agents.protocol.transport import free_port
     from daedalus.launcher import Launcher
     from observer.batch import env_seeds
     from world import scenario
     from world.process import World, WorldOptions
-    from world.protocol.transport import free_port
 
     sc = scenario.load("corridor", robots_count=n)
     rules = params.load("lj")

@@ -6,8 +6,8 @@ import argparse
 import logging
 import os
 
+from agents.protocol.transport import add_zenoh_arguments, check_endpoint
 from daedalus.cli.common import non_negative_int
-from world.protocol.transport import add_zenoh_arguments, check_endpoint
 
 
 def add_parser(sub) -> None:

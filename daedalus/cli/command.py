@@ -11,8 +11,8 @@ from __future__ import annotations
 import getpass
 import threading
 
+from agents.protocol.transport import add_zenoh_arguments
 from daedalus.cli.common import open_client_session, print_json
-from world.protocol.transport import add_zenoh_arguments
 
 EXPECT = {"pause": ("paused",), "resume": ("running",), "stop": ("ended", "aborted"),
           "abort": ("aborted", "ended")}
@@ -32,10 +32,10 @@ def add_parser(sub) -> None:
 def main(args) -> int:
     import zenoh
 
+    from agents.protocol import keys
+    from agents.protocol.messages import CommandMsg, ProtocolError, StatusMsg
     from daedalus.cli.main import UserError
     from observer.live import discover_runs
-    from world.protocol import keys
-    from world.protocol.messages import CommandMsg, ProtocolError, StatusMsg
 
     session = open_client_session(args)
     with session:

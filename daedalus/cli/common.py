@@ -95,9 +95,9 @@ def open_client_session(args):
     Zenoh options (config file, user, password); user mistakes become ``UserError``."""
     import zenoh
 
+    from agents.protocol.transport import check_endpoint, zenoh_config
     from daedalus.cli.agent import _zenoh_kwargs
     from daedalus.cli.main import UserError
-    from world.protocol.transport import check_endpoint, zenoh_config
 
     connect = args.connect or "tcp/127.0.0.1:7447"
     try:

@@ -55,7 +55,7 @@ def main(args) -> int:
     out = args.out or Path("runs") / f"experiment-online-{time.strftime('%Y%m%d-%H%M%S')}"
     out.mkdir(parents=True, exist_ok=True)
     if args.distributed:
-        from observer.experiments.online_distributed import DistributedEvaluator
+        from daedalus.online_distributed import DistributedEvaluator
 
         evaluator = DistributedEvaluator()
     else:

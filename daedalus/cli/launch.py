@@ -7,7 +7,7 @@ import signal
 import sys
 from pathlib import Path
 
-from world.protocol.transport import add_zenoh_arguments, check_endpoint
+from agents.protocol.transport import add_zenoh_arguments, check_endpoint
 
 
 def add_parser(sub) -> None:

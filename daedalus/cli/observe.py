@@ -10,8 +10,8 @@ from __future__ import annotations
 import sys
 import time
 
+from agents.protocol.transport import add_zenoh_arguments
 from daedalus.cli.common import open_client_session, print_json
-from world.protocol.transport import add_zenoh_arguments
 
 
 def add_parser(sub) -> None:

@@ -31,7 +31,7 @@ def add_parser(sub) -> None:
 
 
 def main(args) -> int:
-    from world.protocol.transport import free_port
+    from agents.protocol.transport import free_port
 
     sc = scenario_of(args, args.agents)
     learner_setup(args, sc)  # bad options fail before a run directory exists

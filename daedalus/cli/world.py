@@ -5,6 +5,7 @@ from __future__ import annotations
 import asyncio
 import logging
 
+from agents.protocol.transport import add_zenoh_arguments, check_endpoint, port_free
 from daedalus.cli.common import print_json
 from daedalus.cli.worldopts import (
     add_world_options,
@@ -14,7 +15,6 @@ from daedalus.cli.worldopts import (
     summary_of,
     world_options,
 )
-from world.protocol.transport import add_zenoh_arguments, check_endpoint, port_free
 
 
 def add_parser(sub) -> None:

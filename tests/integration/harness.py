@@ -11,7 +11,7 @@ import sys
 import time
 from pathlib import Path
 
-from world.protocol.transport import AGENT_ENV, free_port
+from agents.protocol.transport import AGENT_ENV, free_port
 from world.record import RecordError, read
 
 

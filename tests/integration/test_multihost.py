@@ -38,9 +38,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from agents.protocol.transport import AGENT_ENV
 from tests.integration import netns
 from tests.integration.harness import read_record, recorded_ticks, wait_until
-from world.protocol.transport import AGENT_ENV
 
 pytestmark = [pytest.mark.multihost, pytest.mark.integration]
 

@@ -67,7 +67,7 @@ def test_operator_pause_resume_abort_reach_world_and_agents(cluster_factory):  #
 
 
 def test_command_without_a_world_is_a_clear_error():
-    from world.protocol.transport import free_port
+    from agents.protocol.transport import free_port
 
     p = _daedalus("command", "pause", "--connect", f"tcp/127.0.0.1:{free_port()}",
                   "--timeout", "2")

@@ -22,8 +22,8 @@ from pathlib import Path
 
 import pytest
 
+from agents.protocol import keys
 from tests.integration.harness import free_port, port_open, wait_until
-from world.protocol import keys
 
 pytestmark = pytest.mark.integration
 zenoh = pytest.importorskip("zenoh")

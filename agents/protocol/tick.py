@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import msgpack
 import numpy as np
 
-from world.protocol.codec import (
+from agents.protocol.codec import (
     MAX_ID,
     MAX_INBOX,
     MAX_NEIGHBOURS,

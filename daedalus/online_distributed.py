@@ -17,10 +17,10 @@ from agents.learner import HETEROGENEOUS_RATES
 
 
 async def _one_run(sc, setup, seed: int, run_dir: Path) -> None:
+    from agents.protocol.transport import free_port
     from daedalus.launcher import Launcher
     from world.online import start_rules
     from world.process import World, WorldOptions
-    from world.protocol.transport import free_port
 
     rules, rates = start_rules(sc, setup, seed)
     listen = f"tcp/127.0.0.1:{free_port()}"

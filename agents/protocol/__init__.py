@@ -4,6 +4,6 @@
 numba nor the engine, so agent processes stay light.
 """
 
-from world.protocol.messages import SCHEMA_VERSION, ProtocolError
+from agents.protocol.messages import SCHEMA_VERSION, ProtocolError
 
 __all__ = ["SCHEMA_VERSION", "ProtocolError"]

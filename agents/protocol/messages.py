@@ -1,10 +1,10 @@
 """Messages that cross a process boundary: msgpack maps with a schema version.
 
 Each message type is a small dataclass with ``encode() -> bytes`` and a ``decode(data)``
-classmethod that validates everything a receiver relies on (``world.protocol.codec``
+classmethod that validates everything a receiver relies on (``agents.protocol.codec``
 holds the rules); a failure raises :class:`ProtocolError` with a short reason, and
 receivers drop the message and count the reason, they never crash. The two tick
-messages (perception, action) live in ``world.protocol.tick`` and are re-exported here.
+messages (perception, action) live in ``agents.protocol.tick`` and are re-exported here.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import msgpack
 import numpy as np
 
-from world.protocol.codec import (  # noqa: F401  (re-exported: the wire's one namespace)
+from agents.protocol.codec import (  # noqa: F401  (re-exported: the wire's one namespace)
     FLAG_ACTIVE,
     FLAG_AT_GOAL,
     FLAG_DAMAGED,
@@ -38,7 +38,7 @@ from world.protocol.codec import (  # noqa: F401  (re-exported: the wire's one n
     f8,
     i4,
 )
-from world.protocol.tick import ActionMsg, PerceptionMsg  # noqa: F401
+from agents.protocol.tick import ActionMsg, PerceptionMsg  # noqa: F401
 
 
 @dataclass
