@@ -13,6 +13,7 @@ import sys
 import time
 from pathlib import Path
 
+from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
 from daedalus.cli.common import non_negative_int, positive_int, print_json
 
 
@@ -67,6 +68,7 @@ def add_parser(sub) -> None:
                    "(its own settings are used; --generations may extend it)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG pictures")
     p.add_argument("--json", action="store_true", help="print the result as JSON on stdout")
+    add_artifact_option(p)
     p.set_defaults(func=main)
 
 
@@ -104,6 +106,7 @@ def main(args) -> int:
 
     ev = _build(args)
     done0 = ev.state.generation if ev.state else 0
+    evaluator = None
     if ev.finished:
         print(f"{ev.out}: already finished ({ev.state.generation} generations)", file=sys.stderr)
     else:
@@ -149,6 +152,16 @@ def main(args) -> int:
     result = {"out": str(ev.out), "law": ev.law, "generations": ev.state.generation,
               "best_penalty": ev.state.best_penalty, "best": str(ev.out / "best.json"),
               "pictures": pictures}
+    hist = ev.state.history
+    write_artifact(args, f"evolve-{ev.law}", {
+        **result, "workers": evaluator and evaluator.workers,
+        "evaluator": evaluator and evaluator.name,
+        "generations_this_run": ev.state.generation - done0,
+        "generation_seconds_total": round(sum(float(h["seconds"]) for h in hist), 3),
+        "evaluated_total": sum(int(h.get("evaluated") or 0) for h in hist),
+        "best_params": [float(x) for x in ev.state.best],
+        "best_per_generation": [h["best"] for h in hist],
+        "mean_per_generation": [h["mean"] for h in hist]})
     if args.json:
         print_json(result)
     else:

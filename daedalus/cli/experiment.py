@@ -12,6 +12,7 @@ import sys
 import time
 from pathlib import Path
 
+from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
 from daedalus.cli.common import positive_int, print_json
 
 
@@ -48,6 +49,7 @@ def add_parser(sub) -> None:
     off.add_argument("--out", type=Path, default=None, help="output directory "
                      "(default runs/experiment-offline-TIME)")
     off.add_argument("--json", action="store_true", help="print the file list as JSON")
+    add_artifact_option(off)
     off.set_defaults(func=main_offline)
     from daedalus.cli import experiment_maxelbot, experiment_online
 
@@ -110,6 +112,8 @@ def main_offline(args) -> int:
         files += plot_series(rows, s, out)
     result = {"out": str(out), "cells": len(rows), "seconds": round(wall, 1),
               "files": [str(f) for f in files]}
+    write_artifact(args, "experiment-offline", {**result, "workers": evaluator.workers,
+                                                "quick": bool(args.quick), "rows": rows})
     if args.json:
         print_json(result)
     else:

@@ -15,6 +15,7 @@ import sys
 import time
 from pathlib import Path
 
+from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
 from daedalus.cli.common import positive_int, print_json
 
 
@@ -28,6 +29,7 @@ def add_parser(kinds) -> None:
     mx.add_argument("--out", type=Path,
                     help="output directory (default runs/experiment-maxelbot-TIME)")
     mx.add_argument("--json", action="store_true", help="print the results as JSON")
+    add_artifact_option(mx)
     mx.set_defaults(func=main)
 
 
@@ -43,6 +45,8 @@ def main(args) -> int:
     result = {"out": res["out"], "seconds": round(wall, 1), "files": res["files"],
               "formations": res["formations"], "reflex": res["reflex"],
               "halt_rates": res["halt_rates"]}
+    write_artifact(args, "experiment-maxelbot", {**result, "runs": args.runs, "seed": args.seed,
+                                                 "quick": bool(args.quick)})
     if args.json:
         print_json(result)
     else:

@@ -12,6 +12,7 @@ import sys
 import time
 from pathlib import Path
 
+from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
 from daedalus.cli.common import positive_int, print_json
 
 CHOICES = ["6.3", "6.4", "7.2", "7.3", "7.4", "7.5", "table-7.1", "beyond", "all"]
@@ -34,6 +35,7 @@ def add_parser(kinds) -> None:
     on.add_argument("--out", type=Path,
                     help="output directory (default runs/experiment-online-TIME)")
     on.add_argument("--json", action="store_true", help="print the results as JSON")
+    add_artifact_option(on)
     on.set_defaults(func=main)
 
 
@@ -92,6 +94,9 @@ def main(args) -> int:
     (out / "online.json").write_text(json.dumps(results, indent=1), encoding="utf-8")
     result = {"out": str(out), "figures": list(results), "seconds": round(wall, 1),
               "files": [str(f) for f in files]}
+    write_artifact(args, "experiment-online", {
+        **result, "workers": evaluator.workers, "runs": runs, "seed": args.seed,
+        "distributed": bool(args.distributed), "results": results})
     if args.json:
         print_json(result)
     else:

@@ -1,0 +1,33 @@
+"""``--artifact PATH``: the measuring commands write what they measured, with provenance.
+
+Every measuring subcommand (experiment, evolve, bench) takes the option; the file is a
+:mod:`daedalus.artifacts` document, and the docs cite it (docs/artifacts/README.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+_STARTED = time.monotonic()
+
+
+def add_artifact_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--artifact", type=Path, metavar="PATH",
+                   help="also write the measured values with their provenance (command, "
+                        "commit, date, nproc) to this JSON file, e.g. docs/artifacts/NAME.json")
+
+
+def write_artifact(args, kind: str, raw) -> Path | None:
+    """Write ``raw`` to ``args.artifact`` if given; returns the path written (or None)."""
+    from daedalus import artifacts
+    from daedalus.cli.main import UserError
+
+    path = getattr(args, "artifact", None)
+    if path is None:
+        return None
+    try:
+        return artifacts.write(path, kind, raw, started=_STARTED)
+    except OSError as exc:
+        raise UserError(f"--artifact {path}: cannot write ({exc.strerror or exc})") from None
