@@ -1,10 +1,13 @@
 """Benchmark of the distributed lockstep: real world, real agent processes, real Zenoh.
 
-For each agent count, alternately: the full run (corridor physics, perception through
-the medium, the mind in every agent) and the floor (the same lockstep with no-op
-agents: the world sends empty perceptions and integrates nothing). Alternating keeps a
-shared, noisy machine from favouring one side; medians are reported, and the ratio
-``bare / full`` (1.0 = no cost above the transport floor).
+For each agent count, alternately, in one run: the full run (corridor physics,
+perception through the medium, the mind in every agent), the floor (the same lockstep
+with no-op agents: the world sends empty perceptions and integrates nothing), and the
+two thinnest-agent echo floors of :mod:`daedalus.bench.echo_floor` (one router, N echo
+agent processes answering from asyncio, or from inside the Zenoh callback). Alternating
+keeps a shared, noisy machine from favouring one side; medians are reported, with the
+ratios ``full / bare``, ``full / asyncio echo`` and ``full / callback echo`` (1.0 = no
+cost above that floor), all from the same run.
 """
 
 from __future__ import annotations
@@ -67,29 +70,49 @@ async def _one(n: int, bare: bool, ticks: int, seed: int, with_latency: bool = F
 
 def bench_distributed(counts=(20, 60, 100), ticks: int = 300, repeats: int = 2, seed: int = 1,
                       report=print) -> dict:
+    from daedalus.bench.echo_floor import router
+
     rows = []
     for n in counts:
-        full, bare, rss = [], [], []
+        full, bare, echo, cb, rss = [], [], [], [], []
         for _ in range(repeats):
             b_rate, _ = asyncio.run(_one(n, True, ticks, seed))
             f_rate, f_rss = asyncio.run(_one(n, False, ticks, seed))
+            e_rate = router(n, ticks, "asyncio")
+            c_rate = router(n, ticks, "callback")
             bare.append(b_rate)
             full.append(f_rate)
+            echo.append(e_rate)
+            cb.append(c_rate)
             rss += f_rss
-            report(f"{n} agents: full {f_rate:.1f} ticks/s, bare {b_rate:.1f} ticks/s")
+            report(f"{n} agents: full {f_rate:.1f} ticks/s, bare {b_rate:.1f}, asyncio echo "
+                   f"{e_rate:.1f}, callback echo {c_rate:.1f}")
+        med = {k: statistics.median(v) for k, v in
+               (("full", full), ("bare", bare), ("asyncio_echo", echo), ("callback_echo", cb))}
         row = {
             "agents": n, "ticks": ticks, "repeats": repeats,
-            "ticks_per_s": statistics.median(full), "bare_ticks_per_s": statistics.median(bare),
-            "ratio": statistics.median(bare) / statistics.median(full),
+            "ticks_per_s": med["full"], "bare_ticks_per_s": med["bare"],
+            "asyncio_echo_ticks_per_s": med["asyncio_echo"],
+            "callback_echo_ticks_per_s": med["callback_echo"],
+            "samples": {"full": full, "bare": bare, "asyncio_echo": echo, "callback_echo": cb},
+            "ratios": {"full/bare": med["full"] / med["bare"],
+                       "full/asyncio_echo": med["full"] / med["asyncio_echo"],
+                       "full/callback_echo": med["full"] / med["callback_echo"]},
+            "ratio": med["bare"] / med["full"],  # bare / full, as before
             "agent_rss_mb_median": statistics.median(rss) if rss else None,
             "agent_rss_mb_max": max(rss) if rss else None,
         }
         rows.append(row)
-        report(f"{n} agents: median full {row['ticks_per_s']:.1f} ticks/s, bare "
-               f"{row['bare_ticks_per_s']:.1f} ticks/s, ratio {row['ratio']:.2f}; agent RSS "
-               f"median {row['agent_rss_mb_median'] or 0:.1f} MB, "
+        r = row["ratios"]
+        report(f"{n} agents (median of {repeats}): full {med['full']:.1f} ticks/s, bare "
+               f"{med['bare']:.1f}, asyncio echo {med['asyncio_echo']:.1f}, callback echo "
+               f"{med['callback_echo']:.1f}; full/bare {r['full/bare']:.2f}, full/asyncio echo "
+               f"{r['full/asyncio_echo']:.2f}, full/callback echo "
+               f"{r['full/callback_echo']:.2f}; agent RSS median "
+               f"{row['agent_rss_mb_median'] or 0:.1f} MB, "
                f"max {row['agent_rss_mb_max'] or 0:.1f} MB")
-    return {"runs": rows}
+    return {"timing": f"median of {repeats} alternated rounds (bare, full, asyncio echo, "
+                      "callback echo)", "runs": rows}
 
 
 def bench_scale(counts=(50, 100, 200), ticks: int = 200, seed: int = 1, report=print,

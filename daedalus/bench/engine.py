@@ -6,6 +6,13 @@
   and the same first steps; the ratio compares the two on that common window;
 - scale: 1,000 and 10,000 robots with 100 obstacles, robots on a jittered hexagonal
   lattice at spacing R in a world sized for them (constant density), one thread.
+
+Both sides are timed the same way: best (minimum wall time) of ``repeats`` runs, each
+on a fresh engine (environments reset, the scale lattice re-placed), so no repeat
+times an environment that has already finished. Every timed window reports that its
+work was live: the steps every environment actually advanced (``live_steps``, from
+the engine's own stage clock, which stops when an environment is done), the mean
+displacement of a robot over the window and over its last step.
 """
 
 from __future__ import annotations
@@ -13,6 +20,8 @@ from __future__ import annotations
 import time
 
 import numpy as np
+
+TIMING = "best of {repeats} (minimum wall time), a fresh engine each repeat"
 
 
 def _engine(sc, envs, rules, mode="kernel"):
@@ -28,6 +37,24 @@ def _timed_steps(eng, steps: int) -> float:
     return time.perf_counter() - t0
 
 
+def _live_window(eng, steps: int) -> tuple[float, dict]:
+    """Time ``steps`` steps of ``eng``; the seconds and the evidence the work was live."""
+    start = eng.pos.copy()
+    ticks0 = eng.stage_tick.copy()
+    t = _timed_steps(eng, steps - 1) if steps > 1 else 0.0
+    before = eng.pos.copy()
+    t += _timed_steps(eng, 1)
+    live = int((eng.stage_tick - ticks0).min())  # stage_tick stops when an env is done
+    check = {
+        "seconds": t,
+        "live_steps": live,
+        "mean_displacement": float(np.linalg.norm(eng.pos - start, axis=-1).mean()),
+        "last_step_displacement": float(np.linalg.norm(eng.pos - before, axis=-1).mean()),
+    }
+    check["live"] = bool(live == steps and check["last_step_displacement"] > 0.0)
+    return t, check
+
+
 def lattice(n: int, spacing: float, rng: np.random.Generator) -> np.ndarray:
     """``(n, 2)`` points of a hexagonal lattice, jittered by 2% of the spacing."""
     side = int(np.ceil(np.sqrt(n * 2 / np.sqrt(3)))) + 1
@@ -36,6 +63,11 @@ def lattice(n: int, spacing: float, rng: np.random.Generator) -> np.ndarray:
     y = jj * spacing * np.sqrt(3) / 2
     pts = np.stack([x.ravel(), y.ravel()], axis=1)[:n]
     return pts + rng.normal(scale=0.02 * spacing, size=pts.shape) + spacing
+
+
+def _fmt_live(c: dict) -> str:
+    return (f"live {c['live_steps']} steps, mean displacement {c['mean_displacement']:.2f} "
+            f"(last step {c['last_step_displacement']:.3f})")
 
 
 def bench_engine(envs: int = 20, steps: int = 2000, ref_steps: int = 100,
@@ -47,33 +79,53 @@ def bench_engine(envs: int = 20, steps: int = 2000, ref_steps: int = 100,
     from world import scenario
 
     numba.set_num_threads(threads)
+    ref_steps = min(ref_steps, steps)
+    # world_steps = steps: the field ends exactly after the last timed step (live_steps
+    # below shows every environment advanced through the whole window).
     sc = scenario.load("field", robots_count=40, obstacles_count=90, controller_law="lj",
                        world_steps=steps)
     rules = params.load("lj")
     n = sc.robots_count
     warm = _engine(sc, 1, rules)
     warm.step()  # compile (cached on disk after the first run)
+    timing = TIMING.format(repeats=repeats)
+    report(f"timing: {timing}")
 
-    # Best of `repeats` full runs: the machine is shared, the minimum is the least noisy.
-    t_window, t_full = np.inf, np.inf
-    for _ in range(repeats):
+    # Kernel: the first ref_steps (the window the reference is compared on), then the rest.
+    kernel_rep = []
+    for r in range(repeats):
         eng = _engine(sc, envs, rules)
-        tw = _timed_steps(eng, ref_steps)
-        t_window = min(t_window, tw)
-        t_full = min(t_full, tw + _timed_steps(eng, steps - ref_steps))
+        tw, cw = _live_window(eng, ref_steps)
+        rest, cr = (_live_window(eng, steps - ref_steps) if steps > ref_steps
+                    else (0.0, None))
+        full = {"seconds": tw + rest, "window": cw, "rest": cr,
+                "live": bool(cw["live"] and (cr is None or cr["live"]))}
+        kernel_rep.append(full)
+        report(f"kernel repeat {r + 1}: {full['seconds']:.3f} s; window {_fmt_live(cw)}"
+               + (f"; rest {_fmt_live(cr)}" if cr else ""))
+    t_full = min(k["seconds"] for k in kernel_rep)
+    t_window = min(k["window"]["seconds"] for k in kernel_rep)
     full_rate = envs * n * steps / t_full
     window_rate = envs * n * ref_steps / t_window
     report(f"kernel: {envs} envs x {n} robots x {steps} steps in {t_full:.2f} s (best of "
            f"{repeats}) = {full_rate / 1e6:.2f} M robot-steps/s")
-    ref = _engine(sc, envs, rules, mode="reference")
-    t_ref = _timed_steps(ref, ref_steps)
+
+    ref_rep = []
+    ref = None
+    for r in range(repeats):
+        ref = _engine(sc, envs, rules, mode="reference")
+        _, c = _live_window(ref, ref_steps)
+        ref_rep.append(c)
+        report(f"reference repeat {r + 1}: {c['seconds']:.3f} s; {_fmt_live(c)}")
+    t_ref = min(c["seconds"] for c in ref_rep)
     ref_rate = envs * n * ref_steps / t_ref
     same = bool(np.array_equal(ref.pos, _replay_positions(sc, envs, rules, ref_steps)))
     report(f"reference: {envs} envs x {n} robots x {ref_steps} steps in {t_ref:.2f} s "
-           f"= {ref_rate / 1e3:.1f} k robot-steps/s; kernel on the same window "
-           f"{window_rate / 1e6:.2f} M/s; ratio {window_rate / ref_rate:.0f}x; "
+           f"(best of {repeats}) = {ref_rate / 1e3:.1f} k robot-steps/s; kernel on the "
+           f"same window {window_rate / 1e6:.2f} M/s; ratio {window_rate / ref_rate:.0f}x; "
            f"identical positions: {same}")
     out = {
+        "timing": timing,
         "threads": threads,
         "robots": n,
         "obstacles": sc.obstacles_count,
@@ -86,19 +138,29 @@ def bench_engine(envs: int = 20, steps: int = 2000, ref_steps: int = 100,
         "reference_robot_steps_per_s": ref_rate,
         "ratio": window_rate / ref_rate,
         "reference_identical": same,
+        "kernel_repeats": kernel_rep,
+        "reference_repeats": ref_rep,
         "scale": [],
     }
     per_robot_40 = 1.0 / full_rate
     for big in scale:
-        rate, sps = _scale_rate(big, scale_steps, rules)
+        reps = _scale_repeats(big, scale_steps, rules, repeats)
+        for r, c in enumerate(reps):
+            report(f"scale {big} repeat {r + 1}: {c['seconds']:.3f} s; {_fmt_live(c)}")
+        t = min(c["seconds"] for c in reps)
+        rate, sps = big * scale_steps / t, scale_steps / t
         out["scale"].append({
             "robots": big, "obstacles": 100, "steps": scale_steps,
             "robot_steps_per_s": rate, "steps_per_s": sps,
             "cost_vs_40": (1.0 / rate) / per_robot_40,
+            "repeats": reps, "live": all(c["live"] for c in reps),
         })
         report(f"scale: {big} robots x 100 obstacles: {sps:.0f} steps/s, "
                f"{rate / 1e6:.2f} M robot-steps/s, cost per robot-step "
-               f"{(1.0 / rate) / per_robot_40:.2f}x that at 40 robots")
+               f"{(1.0 / rate) / per_robot_40:.2f}x that at 40 robots (best of {repeats})")
+    out["live"] = bool(all(k["live"] for k in kernel_rep) and all(c["live"] for c in ref_rep)
+                       and all(s["live"] for s in out["scale"]))
+    report(f"every timed window live: {out['live']}")
     return out
 
 
@@ -109,16 +171,20 @@ def _replay_positions(sc, envs, rules, steps):
     return eng.pos
 
 
-def _scale_rate(n: int, steps: int, rules) -> tuple[float, float]:
+def _scale_repeats(n: int, steps: int, rules, repeats: int) -> list[dict]:
+    """``repeats`` timed windows of ``steps`` steps, each on a fresh engine and lattice."""
     from world import scenario
     from world.engine import BatchEngine
 
     side = 50.0 * np.sqrt(n * np.sqrt(3) / 2) + 200.0
+    # world_steps well past the window: the field never ends while it is timed.
     sc = scenario.load("field", robots_count=n, obstacles_count=100, world_width=side,
                        world_height=side, robots_start_radius=0.5, obstacles_keep_out=0.0,
                        world_steps=steps + 10)
-    eng = BatchEngine(sc, [7], rules)
-    eng.pos[0] = lattice(n, sc.R, np.random.default_rng(7))
-    eng.step()
-    t = min(_timed_steps(eng, steps) for _ in range(3))
-    return n * steps / t, steps / t
+    out = []
+    for _ in range(repeats):
+        eng = BatchEngine(sc, [7], rules)
+        eng.pos[0] = lattice(n, sc.R, np.random.default_rng(7))
+        eng.step()  # first step of this size: buffers, grids (untimed)
+        out.append(_live_window(eng, steps)[1])
+    return out

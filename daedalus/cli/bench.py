@@ -1,27 +1,47 @@
-"""``daedalus bench``: benchmarks that compare side by side in one run."""
+"""``daedalus bench``: benchmarks that compare side by side in one run.
+
+``--artifact PATH`` writes the result (the ``--json`` object) with its provenance to
+PATH (daedalus/artifacts.py); README.md's performance tables are generated from these
+files by ``daedalus tables``.
+"""
 
 from __future__ import annotations
 
 import argparse
+import json
+import subprocess
 import sys
+import time
 
 from daedalus.cli.common import positive_int, print_json
+
+DEFAULT_COUNTS = {"distributed": "20,60,100", "scale": "50,100,200"}
+DEFAULT_SCALE = "1000,10000"
+KINDS = {"engine": "bench-engine", "distributed": "bench-distributed", "scale": "bench-scale"}
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser("bench", help="benchmarks (engine: batch kernel vs reference mind step)")
     p.add_argument("what", choices=["engine", "distributed", "scale"], help="what to measure")
-    p.add_argument("--counts", default="20,60,100", help="distributed: agent counts")
-    p.add_argument("--ticks", type=positive_int, default=300, help="distributed: ticks per run")
+    p.add_argument("--counts", default=None,
+                   help="distributed, scale: agent counts (default: distributed "
+                        f"{DEFAULT_COUNTS['distributed']}, scale {DEFAULT_COUNTS['scale']})")
+    p.add_argument("--ticks", type=positive_int, default=300,
+                   help="distributed, scale: ticks per run")
     p.add_argument("--envs", type=positive_int, default=20, help="environments in the batch")
     p.add_argument("--steps", type=positive_int, default=2000, help="steps of the training world")
     p.add_argument("--ref-steps", type=positive_int, default=100,
                    help="steps over which the reference is timed (same window for the kernel)")
+    p.add_argument("--scale", default=DEFAULT_SCALE,
+                   help=f"engine: robot counts of the scale rows (default {DEFAULT_SCALE})")
     p.add_argument("--scale-steps", type=positive_int, default=50, help="steps of the scale runs")
     p.add_argument("--threads", type=positive_int, default=1, help="numba threads")
     p.add_argument("--repeats", type=positive_int, default=None,
-                   help="repetitions (engine: best of 3; distributed: median of 2 pairs)")
+                   help="repetitions (engine: best of 3, both sides; distributed: median of "
+                        "2 alternated rounds)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--artifact", default=None, metavar="PATH",
+                   help="write the result with its provenance to PATH (docs/artifacts/...)")
     p.add_argument("--netns", action="store_true",
                    help="scale: three hosts made of network namespaces (needs root): the "
                         "world on one, the agents spread over the other two")
@@ -30,64 +50,98 @@ def add_parser(sub) -> None:
     p.set_defaults(func=main)
 
 
+def parse_counts(text: str, flag: str) -> list[int]:
+    """``"20,60,100"`` -> ``[20, 60, 100]``; anything else is a one-line UserError."""
+    from daedalus.cli.main import UserError
+
+    try:
+        counts = [int(c) for c in text.split(",")]
+    except ValueError:
+        counts = []
+    if not counts or any(c < 1 for c in counts):
+        raise UserError(f"{flag} {text!r}: expected positive integers separated by commas, "
+                        "e.g. 20,60,100")
+    return counts
+
+
+def _given(counts: str | None, what: str) -> str:
+    return DEFAULT_COUNTS[what] if counts is None else counts
+
+
 def main(args) -> int:
-    from daedalus.bench.engine import bench_engine
+    from daedalus.bench.echo_floor import EchoFloorError
 
+    started = time.monotonic()
     report = (lambda s: print(s, file=sys.stderr, flush=True)) if args.json else print
-    if args.what == "scale":
-        from daedalus.bench.distributed import bench_scale
-        from daedalus.cli.main import UserError
+    kind = KINDS[args.what]
+    try:
+        if args.what == "engine":
+            from daedalus.bench.engine import bench_engine
 
-        try:
-            counts = [int(c) for c in (args.counts if args.counts != "20,60,100"
-                                       else "50,100,200").split(",") if c.strip()]
-        except ValueError:
-            raise UserError(f"--counts {args.counts!r}: expected e.g. 50,100,200") from None
-        if args.netns:
-            return _scale_in_namespaces(args, counts)
-        out = bench_scale(counts, ticks=args.ticks, report=report,
-                          host=args.inner_host or "127.0.0.1",
-                          agent_netns=args.agent_netns.split(",") if args.agent_netns else None)
-        if args.json:
-            print_json(out)
-        return 0
-    if args.what == "distributed":
-        from daedalus.bench.distributed import bench_distributed
-        from daedalus.cli.main import UserError
+            out = bench_engine(envs=args.envs, steps=args.steps,
+                               ref_steps=min(args.ref_steps, args.steps),
+                               scale=parse_counts(args.scale, "--scale"),
+                               scale_steps=args.scale_steps, threads=args.threads,
+                               repeats=args.repeats or 3, report=report)
+        elif args.what == "distributed":
+            from daedalus.bench.distributed import bench_distributed
 
-        try:
-            counts = [int(c) for c in args.counts.split(",") if c.strip()]
-        except ValueError:
-            raise UserError(f"--counts {args.counts!r}: expected e.g. 20,60,100") from None
-        out = bench_distributed(counts, ticks=args.ticks, repeats=args.repeats or 2,
-                                report=report)
-        if args.json:
-            print_json(out)
-        return 0
-    out = bench_engine(envs=args.envs, steps=args.steps, ref_steps=min(args.ref_steps, args.steps),
-                       scale_steps=args.scale_steps, threads=args.threads,
-                       repeats=args.repeats or 3, report=report)
+            counts = parse_counts(_given(args.counts, "distributed"), "--counts")
+            out = bench_distributed(counts, ticks=args.ticks, repeats=args.repeats or 2,
+                                    report=report)
+        else:
+            counts = parse_counts(_given(args.counts, "scale"), "--counts")
+            if args.netns:
+                out = _scale_in_namespaces(args, counts)
+                kind = "bench-scale-netns"
+            else:
+                from daedalus.bench.distributed import bench_scale
+
+                agent_netns = args.agent_netns.split(",") if args.agent_netns else None
+                out = bench_scale(counts, ticks=args.ticks, report=report,
+                                  host=args.inner_host or "127.0.0.1", agent_netns=agent_netns)
+    except EchoFloorError as exc:
+        print(f"daedalus bench: error: echo floor: {exc}", file=sys.stderr)
+        return 1
     if args.json:
         print_json(out)
+    if args.artifact:
+        from daedalus import artifacts
+
+        path = artifacts.write(args.artifact, kind, out, started=started)
+        print(f"artifact: {path}", file=sys.stderr, flush=True)
     return 0
 
 
-def _scale_in_namespaces(args, counts) -> int:
+def _scale_in_namespaces(args, counts) -> dict:
     """Build three namespace hosts, run the scale benchmark inside host A with the agents
-    on B and C, tear everything down (also on failure or Ctrl-C)."""
+    on B and C, tear everything down (also on failure or Ctrl-C); the inner run's JSON."""
     from daedalus.cli.main import UserError
     from daedalus.netns import Network, unavailable_reason
 
     reason = unavailable_reason()
     if reason:
         raise UserError(f"--netns: {reason}")
+    # Each count: at most 180 s to join and 600 s to run (daedalus.bench.distributed).
+    timeout = 120.0 + 900.0 * len(counts)
     with Network(3) as net:
         a = net["a"]
         cmd = [sys.executable, "-m", "daedalus", "bench", "scale", "--counts",
                ",".join(map(str, counts)), "--ticks", str(args.ticks), "--inner-host", a.ip,
-               "--agent-netns", f"{net['b'].netns},{net['c'].netns}"]
-        if args.json:
-            cmd.append("--json")
+               "--agent-netns", f"{net['b'].netns},{net['c'].netns}", "--json"]
         print(f"hosts: world on {a.netns} ({a.ip}), agents on {net['b'].netns} and "
               f"{net['c'].netns}", file=sys.stderr, flush=True)
-        return a.popen(cmd).wait()
+        proc = a.popen(cmd, stdout=subprocess.PIPE, text=True)
+        try:
+            stdout, _ = proc.communicate(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.communicate(timeout=30)
+            raise UserError(f"--netns: the benchmark inside {a.netns} took over "
+                            f"{timeout:.0f} s") from None
+    if proc.returncode != 0:
+        raise UserError(f"--netns: the benchmark inside {a.netns} exited {proc.returncode}")
+    try:
+        return json.loads(stdout)
+    except ValueError:
+        raise UserError(f"--netns: the benchmark inside {a.netns} printed no JSON") from None

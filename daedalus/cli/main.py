@@ -28,6 +28,7 @@ COMMANDS = {
     "emulate": "daedalus.cli.emulate",
     "bench": "daedalus.cli.bench",
     "scenarios": "daedalus.cli.scenarios",
+    "tables": "daedalus.cli.tables",
 }
 
 

@@ -18,7 +18,8 @@ def test_echo_floor_runs_and_leaves_nothing(mode):
                           "--mode", mode], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert f"{mode} echo, 3 agents:" in out.stdout and "ticks/s" in out.stdout
-    left = subprocess.run(["pgrep", "-f", f"{SCRIPT.name} --agent"], capture_output=True)
+    left = subprocess.run(["pgrep", "-f", "daedalus.bench.echo_floor --agent"],
+                          capture_output=True)
     assert left.stdout.strip() == b""
 
 

@@ -1,0 +1,216 @@
+"""README.md's performance tables, generated from the measurement artifacts.
+
+Each table lives between ``<!-- tables:begin NAME -->`` and ``<!-- tables:end NAME -->``
+in README.md; :func:`render` rewrites what is between the markers from the artifact
+files (docs/artifacts/bench-*.json, written by ``daedalus bench ... --artifact``) and
+from the provenance of the shipped evolved parameter sets (agents/params/*-evolved.json).
+Every block cites its file and the command, commit and date that produced it; a missing
+file gives "not measured yet: run <command>", a field the file does not carry gives
+"not recorded". Nothing is estimated or filled in by hand.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+from daedalus import artifacts
+
+ROOT = artifacts.ROOT
+README = ROOT / "README.md"
+PARAMS = ROOT / "agents" / "params"
+NOT_RECORDED = "not recorded"
+
+
+class TablesError(ValueError):
+    """README.md lacks a block's markers, or an artifact is unreadable."""
+
+
+@dataclass(frozen=True)
+class Block:
+    name: str
+    file: str  # artifact file name in the artifacts directory
+    command: str  # the command that writes it
+    render: object  # (raw, provenance) -> list of lines
+
+
+def _cite(doc: dict, path: str) -> str:
+    prov = doc.get("provenance") or {}
+    commit = prov.get("commit")
+    commit = commit[:7] if isinstance(commit, str) and commit != "unknown" else NOT_RECORDED
+    if prov.get("dirty"):
+        commit += " (working tree had uncommitted changes)"
+    load = prov.get("loadavg")
+    load = f"{load[0]}" if isinstance(load, list) and load else NOT_RECORDED
+    return (f"From `{path}`, written by `{prov.get('command', NOT_RECORDED)}` at commit "
+            f"{commit}, {prov.get('date', NOT_RECORDED)}; {prov.get('nproc', NOT_RECORDED)} "
+            f"cores, load average {load} at the end, "
+            f"{_num(prov.get('seconds'), '.0f', ' s')} in all.")
+
+
+def _num(x, fmt: str, unit: str = "") -> str:
+    """``x`` as printed (never rescaled: the printed number is the artifact's value)."""
+    if x is None or isinstance(x, bool) or not isinstance(x, (int, float)):
+        return NOT_RECORDED
+    return f"{x:{fmt}}{unit}"
+
+
+def _yes(x) -> str:
+    return {True: "yes", False: "**no**"}.get(x, NOT_RECORDED)
+
+
+def _engine(raw: dict) -> list[str]:
+    envs, n, steps = raw.get("envs"), raw.get("robots"), raw.get("steps")
+    win = raw.get("window_steps")
+    lines = [f"Timing: {raw.get('timing', NOT_RECORDED)}; {raw.get('threads')} numba "
+             f"thread(s); {raw.get('obstacles')} obstacles.", "",
+             "| path | work | robot-steps/s |", "|---|---|---|",
+             f"| kernel | {envs} envs x {n} robots x {steps} steps | "
+             f"{_num(raw.get('robot_steps_per_s'), ',.0f')} |",
+             f"| kernel, first {win} steps | {envs} envs x {n} robots x {win} steps | "
+             f"{_num(raw.get('window_robot_steps_per_s'), ',.0f')} |",
+             f"| reference (numpy perceive, mind step, body) | {envs} envs x {n} robots x "
+             f"{win} steps | {_num(raw.get('reference_robot_steps_per_s'), ',.0f')} |",
+             "",
+             f"Kernel / reference on the same window: "
+             f"{_num(raw.get('ratio'), '.0f', 'x')}; identical positions: "
+             f"{_yes(raw.get('reference_identical'))}; every timed window live (all "
+             f"environments advancing, robots moving on the last step): "
+             f"{_yes(raw.get('live'))}.", "",
+             "| robots | obstacles | steps | steps/s | robot-steps/s | cost per robot-step "
+             f"vs {n} robots |", "|---|---|---|---|---|---|"]
+    for row in raw.get("scale", []):
+        lines.append(f"| {row.get('robots')} | {row.get('obstacles')} | {row.get('steps')} | "
+                     f"{_num(row.get('steps_per_s'), '.0f')} | "
+                     f"{_num(row.get('robot_steps_per_s'), ',.0f')} | "
+                     f"{_num(row.get('cost_vs_40'), '.2f', 'x')} |")
+    return lines
+
+
+def _distributed(raw: dict) -> list[str]:
+    lines = [f"Timing: {raw.get('timing', NOT_RECORDED)}; ticks/s.", "",
+             "| agents | ticks | full | bare (no-op agents) | asyncio echo | callback echo | "
+             "full/bare | full/asyncio echo | full/callback echo | agent RSS |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for row in raw.get("runs", []):
+        r = row.get("ratios") or {}
+        lines.append(
+            f"| {row.get('agents')} | {row.get('ticks')} | "
+            f"{_num(row.get('ticks_per_s'), '.1f')} | {_num(row.get('bare_ticks_per_s'), '.1f')} | "
+            f"{_num(row.get('asyncio_echo_ticks_per_s'), '.1f')} | "
+            f"{_num(row.get('callback_echo_ticks_per_s'), '.1f')} | "
+            f"{_num(r.get('full/bare'), '.2f')} | {_num(r.get('full/asyncio_echo'), '.2f')} | "
+            f"{_num(r.get('full/callback_echo'), '.2f')} | "
+            f"{_num(row.get('agent_rss_mb_median'), '.1f', ' MB')} |")
+    return lines
+
+
+def _scale(raw: dict) -> list[str]:
+    lines = ["| agents | ticks | ticks/s | latency p50 | p90 | p99 | max | agent RSS |",
+             "|---|---|---|---|---|---|---|---|"]
+    for row in raw.get("runs", []):
+        lat = row.get("latency_ms") or {}
+        p = [_num(lat.get(k, lat.get(int(k))), '.1f', ' ms') for k in ("50", "90", "99")]
+        lines.append(f"| {row.get('agents')} | {row.get('ticks')} | "
+                     f"{_num(row.get('ticks_per_s'), '.1f')} | {p[0]} | {p[1]} | {p[2]} | "
+                     f"{_num(row.get('latency_ms_max'), '.1f', ' ms')} | "
+                     f"{_num(row.get('agent_rss_mb_median'), '.1f', ' MB')} |")
+    return lines
+
+
+BLOCKS = [
+    Block("engine", "bench-engine.json", "daedalus bench engine --artifact "
+          "docs/artifacts/bench-engine.json", _engine),
+    Block("distributed", "bench-distributed.json", "daedalus bench distributed --counts "
+          "20,60,100 --ticks 300 --artifact docs/artifacts/bench-distributed.json", _distributed),
+    Block("scale", "bench-scale.json", "daedalus bench scale --counts 50,100,200 --ticks 100 "
+          "--artifact docs/artifacts/bench-scale.json", _scale),
+    Block("scale-netns", "bench-scale-netns.json", "daedalus bench scale --netns --counts "
+          "50,100,200 --ticks 100 --artifact docs/artifacts/bench-scale-netns.json", _scale),
+]
+EVOLVED = [("lj", "lj-evolved.json"), ("newtonian", "newtonian-evolved.json")]
+
+
+def _shown(path: Path) -> str:
+    try:
+        return str(path.resolve().relative_to(ROOT))
+    except ValueError:
+        return str(path)
+
+
+def _bench_block(block: Block, directory: Path) -> list[str]:
+    path = directory / block.file
+    if not path.exists():
+        return [f"Not measured yet: run `{block.command}`."]
+    try:
+        doc = artifacts.read(path)
+    except artifacts.ArtifactError as exc:
+        raise TablesError(str(exc)) from None
+    shown = _shown(path)
+    return [f"<!-- artifacts: {shown} -->", _cite(doc, shown), ""] + block.render(doc["raw"])
+
+
+def _evolution_block(params_dir: Path) -> list[str]:
+    found = [_shown(params_dir / name) for _, name in EVOLVED if (params_dir / name).exists()]
+    lines = ([f"<!-- artifacts: {' '.join(found)} -->"] if found else []) + [
+             "Offline evolution at thesis scale, from the provenance stored in each shipped "
+             "parameter set:", "",
+             "| law | file | command | wall time | commit | date | machine (as recorded) |",
+             "|---|---|---|---|---|---|---|"]
+    for law, name in EVOLVED:
+        path = params_dir / name
+        shown = _shown(path)
+        try:
+            prov = json.loads(path.read_text(encoding="utf-8")).get("provenance") or {}
+        except FileNotFoundError:
+            lines.append(f"| {law} | `{shown}` | not measured yet: run `daedalus evolve --law "
+                         f"{law}` | | | | |")
+            continue
+        except (OSError, ValueError) as exc:
+            raise TablesError(f"{path}: not readable as JSON ({exc})") from None
+        secs = prov.get("wall_seconds", prov.get("seconds"))
+        commit = prov.get("commit")
+        lines.append(f"| {law} | `{shown}` | `{prov.get('command', NOT_RECORDED)}` | "
+                     f"{_num(secs, '.1f', ' s')} | "
+                     f"{commit[:7] if isinstance(commit, str) else NOT_RECORDED} | "
+                     f"{prov.get('date', NOT_RECORDED)} | "
+                     f"{prov.get('machine', NOT_RECORDED)} |")
+    return lines
+
+
+def generate(directory: Path | None = None, params_dir: Path | None = None) -> dict[str, str]:
+    """Every block's text (between its markers), by name."""
+    directory = artifacts.DIR if directory is None else Path(directory)
+    params_dir = PARAMS if params_dir is None else Path(params_dir)
+    out = {b.name: "\n".join(_bench_block(b, directory)) for b in BLOCKS}
+    out["evolution"] = "\n".join(_evolution_block(params_dir))
+    return out
+
+
+def _pattern(name: str) -> re.Pattern:
+    return re.compile(rf"(<!-- tables:begin {re.escape(name)} -->\n)(.*?)"
+                      rf"(<!-- tables:end {re.escape(name)} -->)", re.S)
+
+
+def render(text: str, blocks: dict[str, str]) -> str:
+    """``text`` with every block's markers filled with ``blocks``; TablesError if absent."""
+    for name, body in blocks.items():
+        pat = _pattern(name)
+        if not pat.search(text):
+            raise TablesError(f"README lacks the markers <!-- tables:begin {name} --> / "
+                              f"<!-- tables:end {name} -->")
+        text = pat.sub(lambda m, body=body: m.group(1) + body + "\n" + m.group(3), text,
+                       count=1)
+    return text
+
+
+def differing(text: str, blocks: dict[str, str]) -> list[str]:
+    """Names of the blocks whose text in ``text`` is not what the artifacts give."""
+    out = []
+    for name, body in blocks.items():
+        m = _pattern(name).search(text)
+        if m is None or m.group(2) != body + "\n":
+            out.append(name)
+    return out

@@ -1,0 +1,137 @@
+"""``daedalus bench`` at tiny sizes, its artifacts, and ``daedalus tables``."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from daedalus import artifacts, tables
+
+PROVENANCE = {"command", "commit", "dirty", "date", "nproc", "loadavg", "python", "daedalus",
+              "seconds"}
+
+
+def _daedalus(*args, timeout=300):
+    return subprocess.run([sys.executable, "-m", "daedalus", *args], capture_output=True,
+                          text=True, timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def engine_run(tmp_path_factory):
+    path = tmp_path_factory.mktemp("bench") / "bench-engine.json"
+    out = _daedalus("bench", "engine", "--envs", "2", "--steps", "30", "--ref-steps", "10",
+                    "--scale-steps", "5", "--scale", "200,400", "--json", "--artifact", str(path))
+    assert out.returncode == 0, out.stderr[-2000:]
+    return json.loads(out.stdout), path, out.stderr
+
+
+def test_bench_engine_tiny(engine_run):
+    res, path, err = engine_run
+    assert res["envs"] == 2 and res["steps"] == 30 and res["window_steps"] == 10
+    assert res["repeats"] == 3 and "best of 3" in res["timing"] and "best of 3" in err
+    for key in ("robot_steps_per_s", "window_robot_steps_per_s",
+                "reference_robot_steps_per_s", "ratio"):
+        assert res[key] > 0, key
+    assert res["reference_identical"] is True
+    assert len(res["kernel_repeats"]) == 3 and len(res["reference_repeats"]) == 3
+    for k in res["kernel_repeats"]:
+        assert k["live"] and k["window"]["live_steps"] == 10 and k["rest"]["live_steps"] == 20
+        assert k["window"]["mean_displacement"] > 0 and k["rest"]["last_step_displacement"] > 0
+    assert all(c["live"] and c["live_steps"] == 10 for c in res["reference_repeats"])
+    assert [s["robots"] for s in res["scale"]] == [200, 400]
+    for s in res["scale"]:
+        assert s["robot_steps_per_s"] > 0 and s["live"] and len(s["repeats"]) == 3
+        assert all(c["live_steps"] == 5 and c["last_step_displacement"] > 0
+                   for c in s["repeats"])
+    assert res["live"] is True
+    doc = artifacts.read(path)
+    assert doc["artifact"] == "bench-engine" and doc["raw"] == res
+    assert PROVENANCE <= doc["provenance"].keys()
+    assert doc["provenance"]["command"].startswith("daedalus bench engine --envs 2")
+
+
+@pytest.mark.parametrize("args", [["scale", "--counts", "0,2"], ["distributed", "--counts", "x"],
+                                  ["engine", "--scale", "100,-5"], ["scale", "--counts", ""]])
+def test_bench_rejects_bad_counts_in_one_line(args):
+    out = _daedalus("bench", *args, timeout=60)
+    assert out.returncode == 2
+    assert out.stderr.count("\n") == 1 and "positive integers" in out.stderr
+
+
+@pytest.mark.integration
+def test_bench_distributed_has_every_floor(tmp_path):
+    path = tmp_path / "d.json"
+    out = _daedalus("bench", "distributed", "--counts", "3", "--ticks", "20", "--repeats", "1",
+                    "--json", "--artifact", str(path))
+    assert out.returncode == 0, out.stderr[-2000:]
+    (row,) = json.loads(out.stdout)["runs"]
+    assert row["agents"] == 3
+    for key in ("ticks_per_s", "bare_ticks_per_s", "asyncio_echo_ticks_per_s",
+                "callback_echo_ticks_per_s"):
+        assert row[key] > 0, key
+    assert set(row["ratios"]) == {"full/bare", "full/asyncio_echo", "full/callback_echo"}
+    assert row["ratios"]["full/bare"] == pytest.approx(row["ticks_per_s"] /
+                                                       row["bare_ticks_per_s"])
+    assert {len(v) for v in row["samples"].values()} == {1}
+    assert artifacts.read(path)["artifact"] == "bench-distributed"
+
+
+@pytest.mark.integration
+def test_bench_scale_runs_exactly_the_counts_given():
+    out = _daedalus("bench", "scale", "--counts", "2,3", "--ticks", "20", "--json")
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert [r["agents"] for r in json.loads(out.stdout)["runs"]] == [2, 3]
+
+
+# ------------------------------------------------------------------------ tables
+def _readme(tmp_path):
+    names = [b.name for b in tables.BLOCKS] + ["evolution"]
+    text = "# x\n\n## Performance (measured here)\n\n" + "".join(
+        f"<!-- tables:begin {n} -->\nstale 1.23\n<!-- tables:end {n} -->\n\n" for n in names)
+    path = tmp_path / "README.md"
+    path.write_text(text)
+    return path
+
+
+def test_tables_regenerate_then_check(engine_run, tmp_path):
+    _, art, _ = engine_run
+    readme = _readme(tmp_path)
+    base = ["tables", "--readme", str(readme), "--artifacts", str(art.parent)]
+    out = _daedalus(*base, "--check", timeout=60)
+    assert out.returncode == 1 and "block 'engine' differs" in out.stderr
+    assert _daedalus(*base, timeout=60).returncode == 0
+    text = readme.read_text()
+    assert f"From `{art}`" in text and "daedalus bench engine --envs 2" in text
+    assert "Not measured yet: run `daedalus bench distributed" in text  # no such file there
+    assert "not recorded" in text  # the evolved sets carry no commit nor date
+    assert _daedalus(*base, "--check", timeout=60).returncode == 0
+    rate = f"{json.loads(art.read_text())['raw']['robot_steps_per_s']:,.0f}"
+    assert rate in text
+    readme.write_text(text.replace(rate, "1" + rate, 1))
+    out = _daedalus(*base, "--check", timeout=60)
+    assert out.returncode == 1 and "'engine'" in out.stderr and "'scale'" not in out.stderr
+
+
+def test_generated_numbers_are_found_in_their_artifacts(engine_run, tmp_path):
+    from tests.traceability import check_doc
+
+    _, art, _ = engine_run
+    readme = _readme(tmp_path)
+    readme.write_text(tables.render(readme.read_text(), tables.generate(art.parent)))
+    assert check_doc(readme, {"none": set()}) == []
+
+
+def test_tables_need_their_markers(tmp_path):
+    readme = tmp_path / "README.md"
+    readme.write_text("# no markers\n")
+    out = _daedalus("tables", "--readme", str(readme), timeout=60)
+    assert out.returncode == 2 and "lacks the markers" in out.stderr
+    assert out.stderr.count("\n") == 1
+
+
+def test_readme_tables_match_the_artifacts():
+    out = _daedalus("tables", "--check", timeout=60)
+    assert out.returncode == 0, out.stderr
