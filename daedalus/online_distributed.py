@@ -1,7 +1,9 @@
 """Run the online curves through real processes: a world, one agent process per robot.
 
-Same inputs and outputs as ``observer.experiments.online.run_curve``, so a figure can be
-produced either way and compared; one run at a time (N agent processes share the cores).
+``run_curve_distributed`` takes the task and returns the dict of
+``observer.experiments.online.run_curve``, so a figure can be produced either way and
+compared; ``run_figure_distributed`` is ``run_figure`` through processes. One run at a
+time (N agent processes share the cores), so there is no evaluator to choose.
 """
 
 from __future__ import annotations
@@ -16,7 +18,8 @@ import numpy as np
 from agents.learner import HETEROGENEOUS_RATES
 
 
-async def _one_run(sc, setup, seed: int, run_dir: Path) -> None:
+async def _one_run(sc, setup, seed: int, run_dir: Path):
+    """One world and its agents to the end of the run; the world's ``WorldStats``."""
     from agents.protocol.transport import free_port
     from daedalus.launcher import Launcher
     from world.online import start_rules
@@ -30,22 +33,29 @@ async def _one_run(sc, setup, seed: int, run_dir: Path) -> None:
                                expected=sc.robots_count, join_timeout=180.0, deadline=5.0,
                                run_dir=run_dir))
     task = asyncio.ensure_future(world.run_async())
-    await asyncio.wait({task, asyncio.ensure_future(world.ready.wait())},
-                       return_when=asyncio.FIRST_COMPLETED)
+    ready = asyncio.ensure_future(world.ready.wait())
+    await asyncio.wait({task, ready}, return_when=asyncio.FIRST_COMPLETED)
+    if task.done():
+        ready.cancel()
+        return task.result()  # the world failed to start: raise its error
     la = Launcher(list(range(sc.robots_count)), listen, run)
     await la.start()
     try:
-        await asyncio.wait_for(asyncio.shield(task), timeout=3600)
+        return await asyncio.wait_for(asyncio.shield(task), timeout=3600)
     except asyncio.TimeoutError:
         world.request_stop("timeout")
-        await task
+        return await asyncio.wait_for(task, timeout=60)
     finally:
         if not await la.wait(30):
             await la.stop()
 
 
 def run_curve_distributed(task: tuple) -> dict:
-    """``task = (curve, seeds, steps, robots)`` as in ``run_curve``, through processes."""
+    """``task = (curve, seeds, steps, robots)`` as in ``run_curve``, through processes.
+
+    ``ticks`` is the longest run's tick count from its world's stats, as ``run_curve``'s
+    is the batch engine's lockstep tick (its environments run until the last is done);
+    ``ticks_per_run`` has every run's."""
     from observer.experiments.online import curve_setup
     from observer.metrics import from_record
     from world.online import start_rules
@@ -59,11 +69,13 @@ def run_curve_distributed(task: tuple) -> dict:
     by_rate = np.zeros((len(seeds), stages + 1, len(rates)), np.int64)
     by_group = np.zeros_like(by_rate)
     exchanges = 0
+    ticks: list[int] = []
     t0 = time.monotonic()
     for k, seed in enumerate(seeds):
         with tempfile.TemporaryDirectory(prefix="daedalus-online-") as tmp:
-            asyncio.run(_one_run(sc, setup, int(seed), Path(tmp)))
+            stats = asyncio.run(_one_run(sc, setup, int(seed), Path(tmp)))
             rec = read(Path(tmp))
+        ticks.append(int(stats.ticks))
         m = from_record(rec)
         surv[k, :len(m.survivors)] = m.survivors[:stages]
         dmg[k, :len(m.damaged_survivors)] = m.damaged_survivors[:stages]
@@ -81,17 +93,16 @@ def run_curve_distributed(task: tuple) -> dict:
                     by_group[k, s + 1, j] = int((arrived & np.isclose(start, r)).sum())
     return {"label": curve.label, "survivors": surv, "damaged": dmg, "by_rate": by_rate,
             "by_group": by_group, "exchanges": exchanges, "robots": sc.robots_count,
-            "seconds": time.monotonic() - t0, "ticks": 0}
+            "seconds": time.monotonic() - t0, "ticks": max(ticks, default=0),
+            "ticks_per_run": ticks}
 
 
-class DistributedEvaluator:
-    """An evaluator whose ``map`` runs online curves through real processes, serially."""
+def run_figure_distributed(figure: str, runs: int, seed: int, steps: int | None = None,
+                           robots: int | None = None) -> list[dict]:
+    """``run_figure`` through processes: every curve of the figure on the same ``runs``
+    environment seeds, one run after another; the rows ``summarise`` makes."""
+    from observer.batch import env_seeds
+    from observer.experiments.online import FIGURES, summarise
 
-    name = "distributed"
-    workers = 1
-
-    def map(self, fn, tasks):
-        return [run_curve_distributed(t) for t in tasks]
-
-    def close(self) -> None:
-        pass
+    seeds = env_seeds(seed, runs)
+    return [summarise(run_curve_distributed((c, seeds, steps, robots))) for c in FIGURES[figure]]

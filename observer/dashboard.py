@@ -28,9 +28,15 @@ from observer.minimap import (
     robot_count,
     robot_states,
 )
-from observer.view import FLAG_ACTIVE, FLAG_AT_GOAL, FLAG_DAMAGED, Frame, WorldInfo
+from observer.view import (
+    FLAG_ACTIVE,
+    FLAG_AT_GOAL,
+    FLAG_DAMAGED,
+    SORT_COLUMNS,
+    Frame,
+    WorldInfo,
+)
 
-SORT_COLUMNS = ("id", "worthiness", "mutation", "stage", "collided", "stuck", "rules")
 _HEADERS = ("id", "worthiness", "mutation %", "stage", "collided", "stuck", "rules")
 _MIN_MAP_WIDTH = 30  # narrower than this beside the table: stack the map above it
 _MAX_INVALID_ROWS = 6

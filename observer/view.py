@@ -12,6 +12,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 FLAG_INSIDE, FLAG_HIT, FLAG_AT_GOAL, FLAG_ACTIVE, FLAG_DAMAGED, FLAG_JOINED = 1, 2, 4, 8, 16, 32
+# The agent table's columns, in the order keys 1-7 pick them (here, not in the dashboard,
+# so the command line can offer them as choices without importing rich).
+SORT_COLUMNS = ("id", "worthiness", "mutation", "stage", "collided", "stuck", "rules")
 
 
 @dataclass

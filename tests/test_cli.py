@@ -28,3 +28,35 @@ def test_bad_arguments_exit_2_without_traceback():
         proc = daedalus(*args)
         assert proc.returncode == 2, (args, proc.stderr)
         assert "Traceback" not in proc.stderr
+
+
+def test_a_bad_sort_column_exits_2_in_one_line_before_anything_runs(tmp_path):
+    """observe and replay check --sort when parsing (it used to raise in the dashboard),
+    before looking for a world or reading the record."""
+    for args in (["observe", "--sort", "BAD", "--timeout", "30"],
+                 ["replay", str(tmp_path / "no-run"), "--sort", "BAD"]):
+        proc = daedalus(*args, timeout=60)
+        assert proc.returncode == 2, (args, proc.stderr)
+        assert "Traceback" not in proc.stderr
+        assert "--sort: invalid choice: 'BAD'" in proc.stderr.splitlines()[-1], proc.stderr
+
+
+def test_experiment_online_quick_takes_runs_from_the_command_line(tmp_path):
+    """--quick sets 2 runs, 20 robots and 300 steps; --runs overrides it (as --robots and
+    --steps do) instead of being ignored."""
+    out = tmp_path / "q"
+    proc = daedalus("experiment", "online", "--quick", "--runs", "1", "--figure", "6.3",
+                    "--workers", "1", "--out", str(out), "--json")
+    assert proc.returncode == 0, proc.stderr
+    curves = json.loads((out / "online.json").read_text())["6.3"]
+    assert [(c["runs"], c["robots"]) for c in curves] == [(1, 20)]
+
+
+def test_experiment_online_distributed_refuses_a_pool(tmp_path):
+    for extra in (["--workers", "2"], ["--dask", "tcp://127.0.0.1:1"]):
+        proc = daedalus("experiment", "online", "--distributed", "--quick", *extra,
+                        "--out", str(tmp_path / "d"))
+        assert proc.returncode == 2, (extra, proc.stderr)
+        assert "Traceback" not in proc.stderr
+        assert proc.stderr.strip().count("\n") == 0, proc.stderr  # one line
+    assert not (tmp_path / "d").exists()  # refused before the output directory is made

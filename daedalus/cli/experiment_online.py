@@ -15,23 +15,37 @@ from pathlib import Path
 from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
 from daedalus.cli.common import positive_int, print_json
 
+
+class _Help(argparse.ArgumentDefaultsHelpFormatter):
+    """Defaults in the help, except None (those options say their default themselves)
+    and the False of a switch."""
+
+    def _get_help_string(self, action):
+        if action.default is None or action.default is False:
+            return action.help
+        return super()._get_help_string(action)
+
+
 CHOICES = ["6.3", "6.4", "7.2", "7.3", "7.4", "7.5", "table-7.1", "beyond", "all"]
 
 
 def add_parser(kinds) -> None:
     on = kinds.add_parser("online", help="Chapters 6-7: DAEDALUS in the corridor",
-                          formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                          formatter_class=_Help)
     on.add_argument("--figure", choices=CHOICES, default="all", help="which figure or table")
-    on.add_argument("--runs", type=positive_int, default=100, help="runs per curve")
+    on.add_argument("--runs", type=positive_int,
+                    help="runs per curve (default 100; 2 with --quick)")
     on.add_argument("--quick", action="store_true",
-                    help="small version for tests: 2 runs, 20 robots, 300 steps per stage")
+                    help="small version for tests: 2 runs, 20 robots, 300 steps per stage; "
+                         "--runs, --robots and --steps override each")
     on.add_argument("--steps", type=positive_int, help="steps allowed per stage (default 2000)")
     on.add_argument("--robots", type=positive_int, help="robots (default 60)")
     on.add_argument("--seed", type=int, default=1, help="seed of the environments")
     on.add_argument("--workers", type=positive_int, help="local processes (default: all cores)")
     on.add_argument("--dask", metavar="ADDRESS", help="run on a Dask cluster")
     on.add_argument("--distributed", action="store_true",
-                    help="run through real agent processes over Zenoh (one run at a time)")
+                    help="run through real agent processes over Zenoh (one run at a time: "
+                         "not with --workers or --dask)")
     on.add_argument("--out", type=Path,
                     help="output directory (default runs/experiment-online-TIME)")
     on.add_argument("--json", action="store_true", help="print the results as JSON")
@@ -45,8 +59,10 @@ def main(args) -> int:
     from observer.experiments import online_report as rep
     from observer.experiments.online import FIGURES, run_figure
 
+    if args.distributed and (args.workers or args.dask):
+        raise UserError("--distributed runs one run at a time: drop --workers and --dask")
     figures = list(FIGURES) if args.figure == "all" else [args.figure]
-    runs = 2 if args.quick else args.runs
+    runs = args.runs or (2 if args.quick else 100)
     steps = args.steps or (300 if args.quick else None)
     robots = args.robots or (20 if args.quick else None)
     from agents import params
@@ -56,15 +72,13 @@ def main(args) -> int:
             params.load("lj", c.rules)
     out = args.out or Path("runs") / f"experiment-online-{time.strftime('%Y%m%d-%H%M%S')}"
     out.mkdir(parents=True, exist_ok=True)
-    if args.distributed:
-        from daedalus.online_distributed import DistributedEvaluator
-
-        evaluator = DistributedEvaluator()
-    else:
+    evaluator = None  # --distributed: one run after another through processes, no pool
+    if not args.distributed:
         try:
             evaluator = make_evaluator(args.workers, args.dask) if runs > 1 else SerialEvaluator()
         except RuntimeError as exc:
             raise UserError(str(exc)) from None
+    workers = evaluator.workers if evaluator is not None else 1
     results: dict[str, list[dict]] = {}
     t0 = time.monotonic()
     md = ["# Chapters 6-7: DAEDALUS online learning", ""]
@@ -76,6 +90,10 @@ def main(args) -> int:
                   flush=True)
             if fig == "table-7.1" and "7.5" in results:
                 rows = results["7.5"]  # the same curve on the same seeds
+            elif args.distributed:
+                from daedalus.online_distributed import run_figure_distributed
+
+                rows = run_figure_distributed(fig, runs, args.seed, steps, robots)
             else:
                 rows = run_figure(fig, runs, args.seed, evaluator, steps, robots)
             results[fig] = rows
@@ -85,9 +103,10 @@ def main(args) -> int:
             print(f"figure {fig}: done in {time.monotonic() - t1:.0f} s", file=sys.stderr,
                   flush=True)
     finally:
-        evaluator.close()
+        if evaluator is not None:
+            evaluator.close()
     wall = time.monotonic() - t0
-    md.append(f"Wall time: {wall:.0f} s with {evaluator.workers} worker(s), "
+    md.append(f"Wall time: {wall:.0f} s with {workers} worker(s), "
               f"{'distributed' if args.distributed else 'batch engine'}, seed {args.seed}.\n")
     (out / "online.md").write_text("\n".join(md), encoding="utf-8")
     files = [rep.write_csv(results, out / "online.csv"), out / "online.md", *files]
@@ -95,7 +114,7 @@ def main(args) -> int:
     result = {"out": str(out), "figures": list(results), "seconds": round(wall, 1),
               "files": [str(f) for f in files]}
     write_artifact(args, "experiment-online", {
-        **result, "workers": evaluator.workers, "runs": runs, "seed": args.seed,
+        **result, "workers": workers, "runs": runs, "seed": args.seed,
         "distributed": bool(args.distributed), "results": results})
     if args.json:
         print_json(result)

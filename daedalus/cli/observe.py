@@ -12,14 +12,15 @@ import time
 
 from agents.protocol.transport import add_zenoh_arguments
 from daedalus.cli.common import open_client_session, print_json
+from observer.view import SORT_COLUMNS
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser("observe", help="live dashboard of a running world (read-only)")
     add_zenoh_arguments(p)
     p.add_argument("--run", default=None, help="run name (default: the only live run)")
-    p.add_argument("--sort", default="id", help="agent table column: id, worthiness, mutation, "
-                   "stage, collided, stuck, rules")
+    p.add_argument("--sort", choices=SORT_COLUMNS, default="id",
+                   help="agent table column (default id; keys 1-7 change it)")
     p.add_argument("--no-dashboard", action="store_true", help="plain log lines instead")
     p.add_argument("--duration", type=float, default=None,
                    help="detach after this many seconds (default: when the run ends)")

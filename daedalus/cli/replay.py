@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 from daedalus.cli.common import positive_int
+from observer.view import SORT_COLUMNS
 
 
 def add_parser(sub) -> None:
@@ -18,7 +19,8 @@ def add_parser(sub) -> None:
     p.add_argument("run", type=Path, help="run directory (holds record.dmr)")
     p.add_argument("--speed", type=float, default=30.0, help="ticks per second")
     p.add_argument("--start", type=int, default=0, help="first tick to show")
-    p.add_argument("--sort", default="id", help="agent table column")
+    p.add_argument("--sort", choices=SORT_COLUMNS, default="id",
+                   help="agent table column (default id; keys 1-7 change it)")
     p.add_argument("--no-dashboard", action="store_true", help="plain lines instead")
     p.add_argument("--every", type=positive_int, default=100,
                    help="plain mode: a line every N ticks")

@@ -1,0 +1,74 @@
+"""``daedalus launch --user 'agent-{id}'`` under the generated access control: every agent
+it starts logs in as its own user, with its own password from the environment."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+
+import pytest
+
+from tests.integration.harness import free_port, port_open, wait_until
+from tests.integration.test_security import (
+    DEPLOY,
+    ROOT,
+    USERS,
+    make_acl,
+    render,
+    write_passwords,
+)
+
+pytestmark = pytest.mark.integration
+TICKS = 20
+
+
+def _daedalus(*args, env):
+    return subprocess.Popen([sys.executable, "-m", "daedalus", *args], cwd=ROOT, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def test_launch_gives_every_agent_its_own_user(tmp_path):
+    """The ACL lets agent-K join only as K, put only K's action: both agents joining and
+    no tick coasting means launch logged agent 0 in as agent-0 and agent 1 as agent-1,
+    each with DAEDALUS_ZENOH_PASSWORD_AGENT_<K> (no shared DAEDALUS_ZENOH_PASSWORD)."""
+    port = free_port()
+    ep = f"tcp/127.0.0.1:{port}"
+    pw = write_passwords(tmp_path / "passwords")
+    tpl = render(DEPLOY / "zenoh" / "router.json5", tmp_path / "tpl.json5",
+                 {"/etc/daedalus/passwords": str(pw)})
+    assert make_acl.main(["--run", "t", "--agents", "2", "--template", str(tpl),
+                          "--out", str(tmp_path / "router.json5")]) == 0
+    env = {k: v for k, v in os.environ.items() if not k.startswith("DAEDALUS_ZENOH_PASSWORD")}
+    world = _daedalus("world", "--scenario", "field", "--robots", "2", "--run", "t",
+                      "--listen", ep, "--zenoh-config", str(tmp_path / "router.json5"),
+                      "--run-dir", str(tmp_path / "run"), "--max-ticks", str(TICKS),
+                      "--join-timeout", "60", "--json", "--log-level", "WARNING", env=env)
+    procs = [world]
+    try:
+        wait_until(lambda: port_open(port) or world.poll() is not None, 60, "the world's router")
+        assert world.poll() is None, world.communicate(timeout=10)[1]
+        launch = _daedalus("launch", "--agents", "0-1", "--run", "t", "--connect", ep,
+                           "--zenoh-config", str(DEPLOY / "zenoh" / "agent.json5"),
+                           "--user", "agent-{id}", "--log-dir", str(tmp_path / "logs"),
+                           env={**env, "DAEDALUS_ZENOH_PASSWORD_AGENT_0": USERS["agent-0"],
+                                "DAEDALUS_ZENOH_PASSWORD_AGENT_1": USERS["agent-1"]})
+        procs.append(launch)
+        wout, werr = world.communicate(timeout=120)
+        assert world.returncode == 0, werr[-3000:]
+        summary = json.loads(wout)
+        assert summary["joins"] == 2 and summary["world_ticks"] == TICKS, summary
+        assert summary["coasted"] == 0 and summary["invalid_messages"] == 0, summary
+        assert launch.wait(timeout=60) == 0, launch.communicate(timeout=10)[1][-2000:]
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.send_signal(signal.SIGTERM)
+        for p in procs:
+            try:
+                p.communicate(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.communicate(timeout=10)
