@@ -10,6 +10,8 @@ the measured pose.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from agents.perception import Perception
@@ -20,13 +22,17 @@ class Body:
 
     kind = "abstract"
     external_pose = False  # True: the world takes this body's pose from its reports
+    # True before the first command, after stop() and after a refused command; False while
+    # carrying out a valid non-zero command (a zero command may count either way).
+    stopped = True
 
     def sense(self, perception: Perception) -> Perception:
         """Merge the body's own sensing into the world's perception (N = 1)."""
         return perception
 
     def act(self, command: np.ndarray) -> None:
-        """Carry out a velocity command ``(D,)`` in units/tick."""
+        """Carry out a velocity command ``(D,)`` in units/tick. A non-finite command
+        (NaN or +-inf in any component) is refused: the body does what ``stop()`` does."""
 
     def stop(self) -> None:
         """Motors off, now. Must be safe to call at any time, any number of times."""
@@ -40,7 +46,8 @@ class Body:
 
 
 class SimBody(Body):
-    """A simulated robot: the world integrates, the body only remembers the command."""
+    """A simulated robot: the world integrates, the body only remembers the (last valid)
+    command; a non-finite one is refused like ``stop()`` (``last_command`` None)."""
 
     kind = "sim"
 
@@ -49,7 +56,11 @@ class SimBody(Body):
         self.stopped = True
 
     def act(self, command) -> None:
-        self.last_command = tuple(float(c) for c in command)
+        c = tuple(float(v) for v in command)
+        if not all(math.isfinite(v) for v in c):
+            self.stop()  # refused: a malformed command is never carried out
+            return
+        self.last_command = c
         self.stopped = False
 
     def stop(self) -> None:

@@ -115,29 +115,50 @@ def _cli(args, **kw):
 
 
 def test_kill_and_resume_equals_unbroken(tmp_path):
-    # Long enough generations (~0.1 s) that the poll below catches the run mid-way.
+    """Kill -9 mid-run once a checkpoint is on disk, resume, compare with an unbroken run.
+
+    The broken run is asked for far more generations than it gets, so it is still running
+    when it is killed however fast or slow the machine; the resumed run is then told where
+    to stop (``--generations``, which only sets where the run ends: every generation's
+    randomness depends on the seed and its index alone) and the unbroken run does the same
+    number of generations from the start."""
     base = ["--population", "6", "--envs", "2", "--seed", "9", "--workers", "1", "--no-plots",
             "--robots", "8", "--obstacles", "8", "--steps", "1500"]
-    whole = _cli([*base, "--generations", "6", "--out", str(tmp_path / "whole")])
-    assert whole.wait(timeout=240) == 0, whole.stderr.read()
-    broken = _cli([*base, "--generations", "6", "--out", str(tmp_path / "broken")])
+    broken = _cli([*base, "--generations", "500", "--out", str(tmp_path / "broken")])
     ckpt = tmp_path / "broken" / "checkpoint.json"
-    wait_until(lambda: broken.poll() is not None or (
-        ckpt.exists() and json.loads(ckpt.read_text())["generation"] >= 2),
-        240, "generation 2 on disk", poll=0.01)
-    killed = broken.poll() is None
-    if killed:
+
+    def on_disk():
+        return ckpt.exists() and json.loads(ckpt.read_text())["generation"] >= 2
+
+    try:
+        wait_until(lambda: broken.poll() is not None or on_disk(), 600, "generation 2 on disk")
+        assert broken.poll() is None, "the run ended before the kill: " + broken.stderr.read()
         os.kill(broken.pid, signal.SIGKILL)
-    broken.wait(timeout=30)
-    assert killed, "the run finished before it could be killed; make it longer"
-    assert json.loads(ckpt.read_text())["generation"] < 6
-    resumed = _cli(["--resume", str(tmp_path / "broken"), "--no-plots"])
-    assert resumed.wait(timeout=240) == 0, resumed.stderr.read()
+    finally:
+        if broken.poll() is None:
+            broken.kill()
+        broken.wait(timeout=60)
+    assert broken.returncode == -signal.SIGKILL
+    done = json.loads(ckpt.read_text())["generation"]
+    assert 2 <= done < 500
+    total = done + 3
+    resumed = _cli(["--resume", str(tmp_path / "broken"), "--generations", str(total),
+                    "--no-plots"])
+    _, err = resumed.communicate(timeout=600)
+    assert resumed.returncode == 0, err
+    # It went on from the checkpoint (its first generation is the one after), not from 1.
+    ran = [line.split()[1].rstrip(":") for line in err.splitlines()
+           if line.startswith("generation ")]
+    assert ran == [f"{g}/{total}" for g in range(done + 1, total + 1)], err
+    whole = _cli([*base, "--generations", str(total), "--out", str(tmp_path / "whole")])
+    _, err = whole.communicate(timeout=600)
+    assert whole.returncode == 0, err
     a = json.loads((tmp_path / "whole" / "checkpoint.json").read_text())
     b = json.loads(ckpt.read_text())
-    assert a["generation"] == b["generation"] == 6
+    assert a["generation"] == b["generation"] == total
     assert a["population"] == b["population"] and a["penalty"] == b["penalty"]
     assert [h["best"] for h in a["history"]] == [h["best"] for h in b["history"]]
+    assert [h["mean"] for h in a["history"]] == [h["mean"] for h in b["history"]]
 
 
 def test_dask_local_cluster_matches_serial(tmp_path):

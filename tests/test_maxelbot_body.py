@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from agents.body import SimBody
-from agents.conformance import body_api_test, sample_perception
+from agents.conformance import body_api_test, non_finite_commands, sample_perception
 from firmware_bridge.emulator import Emulator
 from firmware_bridge.maxelbot import MaxelbotBody, open_body
 
@@ -20,9 +20,18 @@ def emulator():
 
 
 def test_both_bodies_pass_the_conformance_test(emulator):
-    _emu, path = emulator
+    emu, path = emulator
     body_api_test(SimBody)
-    body_api_test(lambda: open_body(f"pty:{path}"))
+    body_api_test(lambda: open_body(f"pty:{path}"), advance=emu.advance)
+
+
+def test_sim_body_keeps_no_trace_of_a_refused_command():
+    body = SimBody()
+    for bad in non_finite_commands(2):
+        body.act(np.array([2.0, 0.5]))
+        assert body.last_command == (2.0, 0.5) and not body.stopped
+        body.act(bad)
+        assert body.last_command is None and body.stopped, bad
 
 
 def test_ir_obstacle_is_added_to_the_perception(emulator):

@@ -1,8 +1,11 @@
 """``daedalus report``: a real record from a short batch-engine run, no network.
 
 The record is written with ``world.record.RecordWriter`` and the same frame fields as
-``world.process.World._header`` / ``_record_tick``; the report's metrics must equal
-``observer.metrics.from_record`` and an ``Accumulator`` fed from the same engine steps.
+``world.process.World._header`` / ``_record_tick``. ``make_report`` measures the record
+(``observer.metrics.from_record``), so comparing it with ``from_record`` proves nothing:
+its metrics must equal those the batch engine's ``Accumulator`` computes from the engine
+steps themselves (never written, never read back), and the same metrics computed by hand
+from those steps; a torn record must equal the Accumulator over the steps before the tear.
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ import numpy as np
 import pytest
 
 from agents import params
+from agents.genome import spec_for
 from agents.protocol.messages import f8, i4
 from daedalus import __version__
 from observer.metrics import Accumulator, from_record
@@ -28,14 +32,26 @@ from world.engine import BatchEngine
 PICTURES = ("snapshots", "trajectories", "timeline", "survivors", "exchanges")
 
 
-def write_run(run_dir: Path, seed: int = 3, robots: int = 12, steps: int = 60, name="corridor",
+def weak_obstacle_rules() -> np.ndarray:
+    """The shipped LJ rules with the weakest obstacle force the genome allows, so that a
+    short run has collisions and damaged survivors (with the shipped rules none collide,
+    and a metric that is 0 in every run cannot tell a right record path from a wrong one)."""
+    spec = spec_for("lj")
+    d = spec.to_dict(params.load("lj"))
+    d.update(fmax_o=1.0, eps_o=1.0, c_o=1.0)
+    return spec.from_dict(d)
+
+
+def write_run(run_dir: Path, seed: int = 1, robots: int = 12, steps: int = 250, name="field",
               exchanges: bool = True):
     """Step a batch engine to the end, recording it like the world does.
 
-    Returns ``(record path, Accumulator metrics, header size in bytes, exchanges written)``.
+    Returns ``(record path, Accumulator metrics, header size in bytes, exchanges written,
+    steps)``; ``steps`` holds each engine step's ``(tick, lcc, at_goal, inside, closed)`` of
+    env 0, so the metrics of any prefix can be recomputed without the record.
     """
     sc = scenario.load(name, robots_count=robots, world_steps=steps)
-    rules = params.load("lj")
+    rules = weak_obstacle_rules()
     eng = BatchEngine(sc, [seed], rules)
     lay, n = eng.layouts[0], eng.N
     gen = np.random.default_rng(seed)
@@ -43,6 +59,7 @@ def write_run(run_dir: Path, seed: int = 3, robots: int = 12, steps: int = 60, n
     joined = np.ones(n, bool)
     path = run_dir / "record.dmr"
     sent = 0
+    steps = []
     with record.RecordWriter(path) as w:
         w.write({"t": "header", "v": 1, "daedalus": __version__, "run": run_dir.name,
                  "scenario": sc.to_dict(), "seed": seed, "n": n, "dim": eng.D,
@@ -57,6 +74,8 @@ def write_run(run_dir: Path, seed: int = 3, robots: int = 12, steps: int = 60, n
             live = ~eng.done
             res = eng.step()
             acc.update(res.tick, res.lcc, res.at_goal, res.inside, live, res.closed)
+            steps.append((res.tick, int(res.lcc[0]), res.at_goal[0].copy(), res.inside[0].copy(),
+                          [(s, v, d) for e, s, v, d in res.closed if e == 0]))
             if res.tick == 20:
                 joined[5] = False
                 w.write({"t": "event", "tick": res.tick, "kind": "death", "id": 5,
@@ -81,33 +100,69 @@ def write_run(run_dir: Path, seed: int = 3, robots: int = 12, steps: int = 60, n
         w.write({"t": "end", "tick": eng.tick, "state": "ended", "reason": "", "joins": n,
                  "rejoins": 1, "deaths": 1, "coasted": 0, "late": 0, "invalid": {},
                  "agents_alive": n})
-    return path, acc.results()[0], head, sent
+    return path, acc.results()[0], head, sent, steps
+
+
+def engine_metrics(steps, n: int):
+    """An ``Accumulator`` fed the first ``len(steps)`` engine steps (not the record)."""
+    acc = Accumulator(1, n)
+    for tick, lcc, at_goal, inside, closed in steps:
+        acc.update(tick, np.array([lcc]), at_goal[None], inside[None], np.array([True]),
+                   [(0, s, v, d) for s, v, d in closed])
+    return acc.results()[0]
+
+
+def hand_summary(steps, n: int) -> dict:
+    """The metrics of ``observer.metrics`` written out from the engine steps, no Accumulator."""
+    if not steps:
+        return {"collisions": 0, "connectivity": n, "reachability": 0.0, "time_to_goal": None,
+                "ticks": 0, "survivors": [], "damaged_survivors": []}
+    need = int(np.ceil(0.8 * n - 1e-9))
+    reached = [tick for tick, _, at_goal, _, _ in steps if at_goal.sum() >= need]
+    return {
+        "collisions": int(np.any([inside for *_, inside, _ in steps], axis=0).sum()),
+        "connectivity": min(n, *(lcc for _, lcc, *_ in steps)),
+        "reachability": 100.0 * int(steps[-1][2].sum()) / n,
+        "time_to_goal": reached[0] if reached else None,
+        "ticks": steps[-1][0],
+        "survivors": [v for *_, closed in steps for _, v, _ in closed],
+        "damaged_survivors": [d for *_, closed in steps for _, _, d in closed],
+    }
 
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
-    d = tmp_path_factory.mktemp("runs") / "corridor-run"
+    d = tmp_path_factory.mktemp("runs") / "field-run"
     d.mkdir()
-    path, metrics, head, sent = write_run(d)
-    return d, path, metrics, head, sent
+    path, metrics, head, sent, steps = write_run(d)
+    return d, path, metrics, head, sent, steps
 
 
 def _same_metrics(rep: dict, m) -> None:
-    for key, value in m.summary().items():
+    summary = m if isinstance(m, dict) else m.summary()
+    for key, value in summary.items():
         assert rep[key] == value, key
 
 
 def test_report_metrics_and_pictures(run):
-    d, path, metrics, _, sent = run
+    d, path, metrics, _, sent, steps = run
     rep = make_report(d)
     rec = record.read(d)
-    _same_metrics(rep, from_record(rec))
-    _same_metrics(rep, metrics)
-    assert rep["tick_frames"] == len(rec.ticks) == metrics.ticks
+    _same_metrics(rep, metrics)  # the engine's own Accumulator, not the record
+    _same_metrics(rep, hand_summary(steps, rec.n))
+    # The series the timeline draws, too.
+    m = from_record(rec)
+    assert np.array_equal(m.connectivity_series, metrics.connectivity_series)
+    assert np.array_equal(m.at_goal_series, metrics.at_goal_series)
+    assert rep["tick_frames"] == len(rec.ticks) == metrics.ticks == len(steps)
+    # The run is not degenerate: every metric has something to get wrong.
+    n = rec.n
+    assert 0 < metrics.collisions < n and metrics.connectivity < n, metrics.summary()
+    assert 0 < metrics.reachability < 100 and metrics.time_to_goal is not None
+    assert 0 < metrics.damaged_survivors[0] < metrics.survivors[0], metrics.summary()
     assert (rep["joins"], rep["rejoins"], rep["deaths"]) == (12, 1, 1)
     assert rep["exchanges"] == sent > 0
     assert rep["torn"] is False and rep["ended"] is True
-    assert metrics.survivors, "the corridor run should close at least one stage"
     for name in PICTURES:
         p = Path(rep["pictures"][name])
         assert p.is_file() and p.stat().st_size > 5000, name
@@ -123,8 +178,11 @@ def test_report_metrics_and_pictures(run):
 def test_snapshot_ticks_and_no_exchanges(tmp_path):
     d = tmp_path / "quiet"
     d.mkdir()
-    write_run(d, seed=5, robots=8, steps=25, name="field", exchanges=False)
+    _, metrics, _, _, steps = write_run(d, seed=1, robots=8, steps=150, name="corridor",
+                                        exchanges=False)
     rep = make_report(d, tmp_path / "out", snapshots=[0, 10, 999])
+    _same_metrics(rep, metrics)
+    _same_metrics(rep, hand_summary(steps, 8))
     assert rep["exchanges"] == 0
     assert rep["out_dir"] == str(tmp_path / "out")
     assert Path(rep["pictures"]["exchanges"]).stat().st_size > 5000
@@ -132,32 +190,41 @@ def test_snapshot_ticks_and_no_exchanges(tmp_path):
 
 
 def test_torn_record_reports_up_to_the_tear(run, tmp_path):
-    d, path, _, head, _ = run
+    d, path, _, head, _, steps = run
     data = path.read_bytes()
     rnd = random.Random(7)
-    for _ in range(2):
-        cut = rnd.randrange(head + 1, len(data) - 1)
+    # Two anywhere, one late enough that time to goal (tick 238 of 250) is in the prefix.
+    cuts = [rnd.randrange(head + 1, len(data) - 1) for _ in range(2)] + [int(len(data) * 0.98)]
+    reached = False
+    for cut in cuts:
         torn = tmp_path / f"torn-{cut}"
         torn.mkdir()
         (torn / "record.dmr").write_bytes(data[:cut])
         rec = record.read(torn)
         rep = make_report(torn)
-        _same_metrics(rep, from_record(rec))
-        assert rep["tick_frames"] == len(rec.ticks)
+        k = len(rec.ticks)
+        assert 0 < k < len(steps), "the cut should fall inside the tick frames"
+        assert [int(t["tick"]) for t in rec.ticks] == [s[0] for s in steps[:k]]
+        _same_metrics(rep, engine_metrics(steps[:k], rec.n))
+        _same_metrics(rep, hand_summary(steps[:k], rec.n))
+        reached |= rep["time_to_goal"] is not None
+        assert rep["tick_frames"] == k
         assert rep["torn"] == rec.torn
         assert rep["ended"] is False
         assert "torn" in (torn / "report" / "report.md").read_text() or not rec.torn
         for p in rep["pictures"].values():
             assert Path(p).stat().st_size > 5000
+    assert reached, "no cut reached the time to goal: move the late cut"
 
 
 def test_header_only_record(run, tmp_path):
-    _, path, _, head, _ = run
+    _, path, _, head, _, _ = run
     d = tmp_path / "empty"
     d.mkdir()
     (d / "record.dmr").write_bytes(path.read_bytes()[:head] + b"\x05\x00")
     rep = make_report(d)
     assert rep["tick_frames"] == 0 and rep["ticks"] == 0 and rep["torn"] is True
+    _same_metrics(rep, hand_summary([], 12))
     assert "survivors" not in rep["pictures"]
     assert all(Path(p).is_file() for p in rep["pictures"].values())
 
@@ -165,7 +232,7 @@ def test_header_only_record(run, tmp_path):
 def test_missing_or_broken_record_is_a_report_error(run, tmp_path):
     with pytest.raises(ReportError, match="no run record"):
         make_report(tmp_path)
-    _, path, _, head, _ = run
+    _, path, _, head, _, _ = run
     (tmp_path / "record.dmr").write_bytes(path.read_bytes()[: head // 2])
     with pytest.raises(ReportError):
         make_report(tmp_path)

@@ -2,9 +2,13 @@
 
 Every router here is configured from the shipped files (deploy/zenoh/*.json5 and
 deploy/make_acl.py), listens on a free port, and every wait is bounded. "Not received"
-is checked with a marker: the sender puts the forbidden message, then an allowed one on
-the same session; once the allowed one has arrived, the forbidden one would have arrived
-before it (one link, in order), and a further bounded wait confirms it did not.
+is checked with a marker, never with a time window: the sender puts the forbidden
+message, then an allowed one on the same session; both take the same links in order
+(Zenoh routes a put to every matching link before it reads the next message of that
+session), so once the marker has arrived the forbidden message has arrived too, or never
+will. The check is made at that moment; waiting longer would prove nothing more. The
+control test (ACL off) checks that ordering premise: there the impostor is always in
+before the marker.
 """
 
 from __future__ import annotations
@@ -31,7 +35,7 @@ zenoh = pytest.importorskip("zenoh")
 ROOT = Path(__file__).resolve().parents[2]
 DEPLOY = ROOT / "deploy"
 RUN = "sec"
-GRACE = 0.4  # bounded wait for a message that must NOT come, after the marker arrived
+ARRIVE = 30.0  # s: generous bound on a message that must arrive (a loaded machine is slow)
 
 
 def _load_make_acl():
@@ -104,9 +108,12 @@ class Inbox:
             return self.cond.wait_for(lambda: key in [k for k, _ in self.items], timeout)
 
 
-def assert_dropped(inbox: Inbox, forbidden: bytes, marker: bytes, what: str) -> None:
-    assert inbox.wait_for(marker, 10.0), f"the marker after {what} never arrived"
-    assert not inbox.wait_for(forbidden, GRACE), f"{what} got through: {inbox.items}"
+def assert_dropped(inbox: Inbox, forbidden: bytes, marker: bytes, what: str,
+                   seen: Inbox | None = None) -> None:
+    """The marker (sent after ``forbidden``, same session) arrived at ``seen`` (default
+    ``inbox``), so ``forbidden`` would be in ``inbox`` by now if it had got through."""
+    assert (seen or inbox).wait_for(marker, ARRIVE), f"the marker after {what} never arrived"
+    assert forbidden not in inbox.payloads(), f"{what} got through: {inbox.items}"
 
 
 def write_passwords(path: Path) -> Path:
@@ -170,7 +177,7 @@ def _publisher(stack, session, key):
     return pub
 
 
-def _wait_matching(pub, timeout: float = 10.0) -> None:
+def _wait_matching(pub, timeout: float = ARRIVE) -> None:
     """Until the publisher knows of a subscriber (Zenoh filters writes on the client)."""
     wait_until(lambda: pub.matching_status.matching, timeout, "a matching subscriber")
 
@@ -185,7 +192,7 @@ def test_an_agent_cannot_put_on_another_agents_key(acl_router, stack):
     for pub in (own1, own2, fake2):
         _wait_matching(pub)
     own2.put(b"agent-2 own action")
-    assert actions.wait_for(b"agent-2 own action", 10.0)
+    assert actions.wait_for(b"agent-2 own action", ARRIVE)
     fake2.put(b"impostor action")
     own1.put(b"agent-1 own action")  # the marker: same session, after the impostor's put
     assert_dropped(actions, b"impostor action", b"agent-1 own action", "agent-1 on agent 2's key")
@@ -211,8 +218,15 @@ def test_the_same_impostor_gets_through_without_access_control(tmp_path, stack):
     a1 = _session(stack, ep, "agent-1")
     fake2 = _publisher(stack, a1, keys.action(RUN, 2))
     _wait_matching(fake2)
+    own1 = _publisher(stack, a1, keys.action(RUN, 1))
+    _wait_matching(own1)
     fake2.put(b"impostor action")
-    assert actions.wait_for(b"impostor action", 10.0)
+    own1.put(b"agent-1 own action")
+    assert actions.wait_for(b"agent-1 own action", ARRIVE)
+    # The premise of every "not received" check: what was put first is already in.
+    assert b"impostor action" in actions.payloads(), "the impostor was not in before the marker"
+    assert actions.payloads().index(b"impostor action") < actions.payloads().index(
+        b"agent-1 own action")
 
 
 def test_an_agent_sees_only_its_own_perception_and_cannot_fake_liveliness(acl_router, stack):
@@ -233,13 +247,13 @@ def test_an_agent_sees_only_its_own_perception_and_cannot_fake_liveliness(acl_ro
     _wait_matching(p1)
     _wait_matching(p2)
     p2.put(b"perception 2")
-    assert theirs.wait_for(b"perception 2", 10.0)
+    assert theirs.wait_for(b"perception 2", ARRIVE)  # routed: to agent-1 too, if it leaked
     p1.put(b"perception 1")  # to agent-1's session, after perception 2
-    assert mine.wait_for(b"perception 1", 10.0)
-    assert not stolen.wait_for(b"perception 2", GRACE), "agent-1 read agent 2's perception"
+    assert_dropped(stolen, b"perception 2", b"perception 1", "agent 2's perception", seen=mine)
     assert b"perception 2" not in wide.payloads(), "a wildcard subscription leaked"
-    assert alive.wait_key(keys.alive(RUN, "agent", 1), 10.0), "agent-1's own token"
-    assert not alive.wait_key(keys.alive(RUN, "agent", 2), GRACE), "a forged token was seen"
+    # the tokens were declared forged first, own second, on one session
+    assert alive.wait_key(keys.alive(RUN, "agent", 1), ARRIVE), "agent-1's own token"
+    assert keys.alive(RUN, "agent", 2) not in [k for k, _ in alive.items], "a forged token"
 
 
 def test_an_agent_can_ask_to_join_only_as_itself(acl_router, stack):
@@ -266,21 +280,26 @@ def test_an_agent_can_ask_to_join_only_as_itself(acl_router, stack):
 
 # ------------------------------------------------------------------ (c) commands
 def test_the_operator_can_command_an_agent_or_observer_cannot(acl_router, stack):
-    ep, _router = acl_router
+    ep, router = acl_router
+    stack.callback(router.declare_queryable(
+        keys.info(RUN), lambda q: q.reply(q.key_expr, b"info")).undeclare)
     _world, actions, commands = _world_view(stack, ep)
     op, a1, ob = (_session(stack, ep, u) for u in ("operator", "agent-1", "observer"))
     a1_action = _publisher(stack, a1, keys.action(RUN, 1))
     _wait_matching(a1_action)
     a1.put(keys.command(RUN, "abort"), b"agent abort")
     a1_action.put(b"agent marker")  # the world has the agent's later message ...
-    assert actions.wait_for(b"agent marker", 10.0)
+    assert_dropped(commands, b"agent abort", b"agent marker", "an agent's command", seen=actions)
     ob.put(keys.command(RUN, "abort"), b"observer abort")
+    # The observer has nothing it may put, so its marker is a query: once the router has
+    # answered it, it has routed the put before it; the operator's command comes after.
+    assert [r.ok.payload.to_bytes() for r in ob.get(keys.info(RUN), timeout=ARRIVE)
+            if r.ok is not None] == [b"info"]
     op_pub = _publisher(stack, op, keys.command(RUN, "pause"))
     _wait_matching(op_pub)
-    op_pub.put(b"operator pause")  # marker for the operator; also the allowed command
-    assert commands.wait_for(b"operator pause", 10.0)
-    assert not commands.wait_for(b"agent abort", GRACE), "an agent's command got through"
-    assert b"observer abort" not in commands.payloads(), "an observer's command got through"
+    op_pub.put(b"operator pause")  # the allowed command, after the observer's
+    assert_dropped(commands, b"observer abort", b"operator pause", "an observer's command")
+    assert b"agent abort" not in commands.payloads()
 
 
 def test_the_observer_reads_telemetry_and_nothing_else(acl_router, stack):
@@ -296,12 +315,11 @@ def test_the_observer_reads_telemetry_and_nothing_else(acl_router, stack):
     a1_pub = _publisher(stack, a1, keys.action(RUN, 1))
     _wait_matching(a1_pub)
     a1_pub.put(b"action 1")
-    assert world_actions.wait_for(b"action 1", 10.0)  # sent and routed, to the world only
+    assert world_actions.wait_for(b"action 1", ARRIVE)  # routed: to the observer too, if leaked
     tpub = _publisher(stack, router, keys.telemetry(RUN, "world"))
     _wait_matching(tpub)
-    tpub.put(b"telemetry")
-    assert tele.wait_for(b"telemetry", 10.0)
-    assert not actions.wait_for(b"action 1", GRACE), "the observer read an agent's action"
+    tpub.put(b"telemetry")  # to the observer's session, after the action was routed
+    assert_dropped(actions, b"action 1", b"telemetry", "an agent's action", seen=tele)
     assert [r.ok.payload.to_bytes() for r in ob.get(keys.info(RUN), timeout=5.0)
             if r.ok is not None] == [b"info"]
 
@@ -369,7 +387,7 @@ def _exchange(stack, router, session) -> None:
     _wait_matching(pub_down)
     pub_up.put(b"hello router")
     pub_down.put(b"hello client")
-    assert up.wait_for(b"hello router", 10.0) and down.wait_for(b"hello client", 10.0)
+    assert up.wait_for(b"hello router", ARRIVE) and down.wait_for(b"hello client", ARRIVE)
 
 
 def test_tls_client_with_the_ca_talks_and_one_without_is_refused(pki, stack):
@@ -470,7 +488,7 @@ def test_host_router_linked_to_the_world_router_over_mutual_tls(pki, tmp_path, s
     p1 = _publisher(stack, world, keys.perception(RUN, 1))
     _wait_matching(p1, 20.0)
     p1.put(b"perception via host")
-    assert perception.wait_for(b"perception via host", 10.0)
+    assert perception.wait_for(b"perception via host", ARRIVE)
     assert [r.ok.payload.to_bytes() for r in a1.get(keys.join(RUN, 1), timeout=5.0)
             if r.ok is not None] == [b"welcome"]
     # valid credentials but no client certificate: the world's TLS port stays closed
