@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Re-measure every artifact the docs cite, one after another (the cores are shared:
+# never two measurements at once), then regenerate README.md's generated tables.
+# Each line is the exact command recorded in its artifact's provenance
+# (tests/test_artifacts.py holds the two together). Run from the repository root with
+# the venv's daedalus on PATH (e.g. PATH=.venv/bin:$PATH). Hours in all: select lines.
+set -euo pipefail
+A=docs/artifacts
+daedalus experiment offline --workers 2 --out docs/artifacts/experiment-offline --artifact docs/artifacts/experiment-offline.json
+daedalus experiment maxelbot --out docs/artifacts/experiment-maxelbot --artifact docs/artifacts/experiment-maxelbot.json
+daedalus experiment online --figure all --runs 100 --workers 2 --out docs/artifacts/experiment-online --artifact docs/artifacts/experiment-online.json
+rm -rf $A/evolve-lj $A/evolve-newtonian
+daedalus evolve --law lj --population 100 --generations 100 --envs 5 --seed 1 --workers 2 --out docs/artifacts/evolve-lj --artifact docs/artifacts/evolve-lj.json
+daedalus evolve --law newtonian --population 100 --generations 100 --envs 5 --seed 1 --workers 2 --out docs/artifacts/evolve-newtonian --artifact docs/artifacts/evolve-newtonian.json
+daedalus bench engine --artifact docs/artifacts/bench-engine.json
+daedalus bench distributed --counts 20,60,100 --ticks 300 --artifact docs/artifacts/bench-distributed.json
+daedalus bench scale --counts 50,100,200 --ticks 100 --artifact docs/artifacts/bench-scale.json
+daedalus bench scale --netns --counts 50,100,200 --ticks 100 --artifact docs/artifacts/bench-scale-netns.json
+daedalus tables

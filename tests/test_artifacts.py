@@ -1,0 +1,58 @@
+"""The measurement artifacts the docs cite are whole: each is an artifact with its
+provenance, each was written by a command listed in docs/artifacts/regenerate.sh, and
+the shipped evolved parameter sets are what the recorded evolutions produced."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from daedalus import artifacts
+
+ROOT = Path(__file__).resolve().parents[1]
+FILES = sorted((ROOT / "docs" / "artifacts").glob("*.json"))
+SCRIPT = (ROOT / "docs" / "artifacts" / "regenerate.sh").read_text(encoding="utf-8")
+
+
+def test_there_are_artifacts():
+    assert FILES, "docs/artifacts/ holds no artifact"
+
+
+@pytest.mark.parametrize("path", FILES, ids=lambda p: p.name)
+def test_artifact_has_provenance_and_its_command_is_listed(path):
+    doc = artifacts.read(path)
+    prov = doc["provenance"]
+    for key in ("command", "commit", "date", "nproc", "seconds"):
+        assert prov.get(key) not in (None, ""), f"{path.name}: provenance lacks {key}"
+    assert prov["command"].startswith("daedalus ")
+    assert len(prov["commit"]) == 40, prov["commit"]
+    listed = [ln.strip() for ln in SCRIPT.splitlines() if ln.startswith("daedalus ")]
+    assert prov["command"] in listed, f"{path.name}: {prov['command']!r} not in regenerate.sh"
+    assert "--artifact docs/artifacts/" + path.name in prov["command"]
+
+
+@pytest.mark.parametrize("law", ["lj", "newtonian"])
+def test_shipped_evolved_parameters_are_the_recorded_evolution(law):
+    path = ROOT / "docs" / "artifacts" / f"evolve-{law}.json"
+    if not path.exists():
+        pytest.skip(f"{path.name} not measured")
+    raw = artifacts.read(path)["raw"]
+    shipped = json.loads((ROOT / "agents" / "params" / f"{law}-evolved.json").read_text())
+    values = shipped["params"]
+    values = list(values.values()) if isinstance(values, dict) else values
+    np.testing.assert_array_equal(np.array(raw["best_params"], float), np.array(values, float))
+    assert raw["generations"] == shipped["provenance"]["generations_done"]
+    assert raw["best_penalty"] == pytest.approx(shipped["provenance"]["best_penalty"], abs=1e-9)
+
+
+def test_reading_a_broken_artifact_names_the_file(tmp_path):
+    bad = tmp_path / "x.json"
+    bad.write_text("{not json")
+    with pytest.raises(artifacts.ArtifactError, match="x.json"):
+        artifacts.read(bad)
+    bad.write_text('{"raw": 1}')
+    with pytest.raises(artifacts.ArtifactError, match="not an artifact"):
+        artifacts.read(bad)
