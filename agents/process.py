@@ -10,6 +10,9 @@ own rules, worthiness and mutation rate. It never sees another robot's keys.
   again from time to time (a restarted world takes it back).
 - ``ended``/``aborted`` status, SIGINT or SIGTERM: the body stops, the session closes,
   the process exits 0 (clean). A refused join exits 1.
+- No world on the run within ``join_timeout`` (or, without a run name, not exactly one
+  world on the router): exit 2 with one line naming the runs the router has
+  (``exit_reason``), so a wrong ``--run`` or endpoint never waits in silence.
 - ``--noop``: answer with a zero command and no mind (the transport floor benchmark).
 - ``--checkpoint FILE``: the agent's own state (rules, worthiness, mutation rate) is
   written atomically every 50 ticks and on exit, and offered to the world on rejoin.
@@ -51,6 +54,51 @@ from agents.protocol.transport import bridge, liveliness_bridge, zenoh_config
 
 log = logging.getLogger("daedalus.agent")
 CHECKPOINT_EVERY = 50
+# A world that is there (its liveliness token is seen) but slow to answer the join, as
+# when a hundred agents start at once on two cores, is given at least this long.
+SEEN_JOIN_TIMEOUT = 60.0
+
+
+def zenoh_error(exc: Exception) -> str:
+    """A Zenoh error in one line, without the Rust source location it ends with."""
+    return str(exc).split("  at ", 1)[0].strip().rstrip("!") or type(exc).__name__
+
+
+class NoWorld(Exception):
+    """No world to join on this router: a one-line reason for the user."""
+
+
+def live_runs(session, run: str | None = None, timeout: float = 1.0) -> list[str]:
+    """Runs with a live world on this router, from the worlds' liveliness tokens.
+
+    With ``run``, only that run's token is asked for: under access control an agent may
+    query its own run's world and nothing wider (a denied query answers nothing)."""
+    runs = set()
+    for reply in session.liveliness().get(keys.any_world(run), timeout=timeout):
+        if reply.ok is not None:
+            name = keys.run_of(str(reply.ok.key_expr))
+            if name is not None:
+                runs.add(name)
+    return sorted(runs)
+
+
+async def find_run(session, loop, connect: str, timeout: float, stopper) -> str | None:
+    """The run of the only world on this router, waiting up to ``timeout`` s for one.
+
+    Raises NoWorld when none appears in time or several are live; None if stopped."""
+    deadline = time.monotonic() + timeout
+    while not stopper.done():
+        runs = await loop.run_in_executor(None, live_runs, session, None, 1.0)
+        if len(runs) == 1:
+            return runs[0]
+        if runs:
+            raise NoWorld(f"several worlds on {connect} ({', '.join(map(repr, runs))}): "
+                          "pick one with --run")
+        if time.monotonic() >= deadline:
+            raise NoWorld(f"no world on {connect} within {timeout:g} s (is it up? under "
+                          "access control, pass --run)")
+        await asyncio.wait({stopper}, timeout=0.5)
+    return None
 
 
 def perception_of(m: PerceptionMsg) -> Perception:
@@ -101,13 +149,14 @@ def mind_config_map(cfg: MindConfig) -> dict:
 
 
 class Agent:
-    """Robot ``agent_id`` of run ``run``, connected to the router at ``connect``."""
+    """Robot ``agent_id`` of run ``run`` (None: the only world's), connected to the
+    router at ``connect``."""
 
-    def __init__(self, run: str, agent_id: int, connect: str, *, body: Body | None = None,
-                 noop: bool = False, checkpoint: str | None = None,
-                 zenoh_kwargs: dict | None = None, join_timeout: float = 60.0,
+    def __init__(self, run: str | None, agent_id: int, connect: str, *,
+                 body: Body | None = None, noop: bool = False, checkpoint: str | None = None,
+                 zenoh_kwargs: dict | None = None, join_timeout: float = 15.0,
                  parent_pid: int | None = None):
-        self.run = keys.check_run(run)
+        self.run = None if run is None else keys.check_run(run)
         self.id = agent_id
         self.connect = connect
         self.body = body or SimBody()
@@ -140,13 +189,28 @@ class Agent:
                 pass
         if self.parent_pid:
             asyncio.ensure_future(self._watch_parent(stop))
-        cfg = zenoh_config("client", connect=[self.connect], **self.zenoh_kwargs)
         try:
+            cfg = zenoh_config("client", connect=[self.connect], **self.zenoh_kwargs)
             session = await loop.run_in_executor(None, zenoh.open, cfg)
-        except Exception as exc:  # zenoh raises ZError for unreachable routers
-            log.error("agent %d: cannot open Zenoh session to %s: %s", self.id, self.connect, exc)
-            return 1
+        except Exception as exc:  # ZError for unreachable routers, ValueError for a config
+            self.exit_reason = f"cannot connect to {self.connect}: {zenoh_error(exc)}"
+            return 2
         try:
+            if self.run is None:
+                stopper = asyncio.ensure_future(stop.wait())
+                try:
+                    self.run = await find_run(session, loop, self.connect, self.join_timeout,
+                                              stopper)
+                except NoWorld as exc:
+                    self.exit_reason = str(exc)
+                    return 2
+                finally:
+                    stopper.cancel()
+                if self.run is None:
+                    self.exit_reason = "signal"
+                    return 0
+                log.info("agent %d: the only world on %s runs %r", self.id, self.connect,
+                         self.run)
             return await self._serve(session, loop, stop)
         finally:
             self.body.stop()
@@ -194,8 +258,7 @@ class Agent:
         ]
         stopper = asyncio.ensure_future(stop.wait())
         try:
-            code = await self._join(session, loop, stopper,
-                                    deadline=time.monotonic() + self.join_timeout)
+            code = await self._join(session, loop, stopper, bounded=True)
             if code is not None:
                 return code
             self._last_seen = time.monotonic()
@@ -208,7 +271,7 @@ class Agent:
                     log.warning("agent %d: world silent for %.1f s; body stopped, rejoining",
                                 self.id, time.monotonic() - self._last_seen)
                     self._world_gone = False
-                    code = await self._join(session, loop, stopper, deadline=None)
+                    code = await self._join(session, loop, stopper, bounded=False)
                     if code is not None:
                         return code
                     self._last_seen = time.monotonic()
@@ -236,10 +299,15 @@ class Agent:
             log.warning("agent %d: the world left; body stopped", self.id)
 
     # ------------------------------------------------------------------ join
-    async def _join(self, session, loop, stopper, deadline: float | None) -> int | None:
-        """Ask to join until accepted; None when joined, else an exit code."""
+    async def _join(self, session, loop, stopper, bounded: bool) -> int | None:
+        """Ask to join until accepted; None when joined, else an exit code.
+
+        ``bounded`` (the first join): give up with exit 2 after ``join_timeout`` s if the
+        run's world is not seen, after at least SEEN_JOIN_TIMEOUT s if it is. A rejoin
+        after silence waits for a restarted world as long as it takes."""
         req = JoinRequest(self.run, self.id, self.body.kind, os.getpid(), self._checkpoint_state())
         payload = req.encode()
+        t0, seen = time.monotonic(), False
         while not stopper.done():
             replies = await loop.run_in_executor(None, self._query_join, session, payload)
             for data in replies:
@@ -256,13 +324,26 @@ class Agent:
                 self._adopt(reply)
                 log.info("agent %d: joined run %s at tick %d", self.id, self.run, reply.tick)
                 return None
-            if deadline is not None and time.monotonic() > deadline:
-                log.error("agent %d: no world answered on %s", self.id, self.connect)
-                self.exit_reason = "no world"
-                return 1
+            if bounded:
+                seen = seen or bool(await loop.run_in_executor(None, live_runs, session,
+                                                               self.run, 1.0))
+                limit = max(self.join_timeout, SEEN_JOIN_TIMEOUT) if seen else self.join_timeout
+                if time.monotonic() - t0 >= limit:
+                    self.exit_reason = await loop.run_in_executor(
+                        None, self._no_world, session, seen, limit)
+                    return 2
             await asyncio.wait({stopper}, timeout=0.5)
         self.exit_reason = "signal"
         return 0
+
+    def _no_world(self, session, seen: bool, waited: float) -> str:
+        """Why the first join failed, naming the runs this router has."""
+        if seen:
+            return (f"the world of run {self.run!r} on {self.connect} did not answer the "
+                    f"join within {waited:g} s")
+        others = ", ".join(repr(r) for r in live_runs(session)) or "none"
+        return (f"no world of run {self.run!r} on {self.connect} within {waited:g} s "
+                f"(worlds there: {others})")
 
     def _query_join(self, session, payload: bytes) -> list[bytes]:
         import zenoh

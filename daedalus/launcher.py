@@ -3,7 +3,8 @@
 Agents are started with ``subprocess`` (never ``fork``: a Zenoh session opened after a
 fork in a process that holds one hangs). Each agent watches its parent and stops if
 the launcher disappears, so a killed launcher leaves nothing running; a normal stop
-sends SIGTERM, waits, then SIGKILLs stragglers.
+sends SIGTERM, waits, then SIGKILLs stragglers. The last line an agent wrote on stderr
+is kept as its ``reason`` (an agent that cannot find its world says why in one line).
 """
 
 from __future__ import annotations
@@ -49,19 +50,23 @@ class AgentProc:
     proc: asyncio.subprocess.Process
     started: float
     returncode: int | None = None
+    reason: str = ""  # the last line of its stderr once it has exited
+    watcher: asyncio.Future | None = None
 
 
 @dataclass
 class Launcher:
-    """Agents ``ids`` of run ``run`` connecting to ``connect``.
+    """Agents ``ids`` of run ``run`` (None: each joins the only world) connecting to
+    ``connect``.
 
     extra: more ``daedalus agent`` arguments; log_dir: one log file per agent (else
-    their output is discarded); on_exit(id, code) is called as each one exits.
+    only the last line of their stderr is kept); on_exit(id, code) is called as each
+    one exits, its ``procs[id].reason`` already set.
     """
 
     ids: list[int]
     connect: str
-    run: str
+    run: str | None
     extra: list[str] = field(default_factory=list)
     log_dir: Path | None = None
     on_exit: Callable[[int, int], None] | None = None
@@ -74,8 +79,8 @@ class Launcher:
 
     def command(self, k: int) -> list[str]:
         cmd = [sys.executable, "-m", "daedalus", "agent", "--id", str(k), "--connect",
-               self.connect, "--run", self.run, "--parent-pid", str(os.getpid()),
-               "--nice", str(self.nice), *self.extra]
+               self.connect, *(["--run", self.run] if self.run is not None else []),
+               "--parent-pid", str(os.getpid()), "--nice", str(self.nice), *self.extra]
         if self.per_agent_extra is not None:
             cmd += self.per_agent_extra(k)
         return cmd if self.wrap is None else self.wrap(k, cmd)
@@ -85,23 +90,31 @@ class Launcher:
             await self.start_one(k)
 
     async def start_one(self, k: int) -> AgentProc:
-        out = asyncio.subprocess.DEVNULL
+        out, err = asyncio.subprocess.DEVNULL, asyncio.subprocess.PIPE
         if self.log_dir is not None:
             self.log_dir.mkdir(parents=True, exist_ok=True)
-            out = open(self.log_dir / f"agent-{k}.log", "ab")
+            out = err = open(self.log_dir / f"agent-{k}.log", "ab")
         env = {**AGENT_ENV, **os.environ, "PYTHONUNBUFFERED": "1"}
         env.pop("PYTHONDONTWRITEBYTECODE", None)  # let a hundred starts share cached bytecode
         proc = await asyncio.create_subprocess_exec(
-            *self.command(k), stdin=asyncio.subprocess.DEVNULL, stdout=out, stderr=out, env=env)
+            *self.command(k), stdin=asyncio.subprocess.DEVNULL, stdout=out, stderr=err, env=env)
         if out is not asyncio.subprocess.DEVNULL:
             out.close()
         ap = AgentProc(k, proc, time.monotonic())
         self.procs[k] = ap
-        asyncio.ensure_future(self._watch(ap))
+        ap.watcher = asyncio.ensure_future(self._watch(ap))
         return ap
 
     async def _watch(self, ap: AgentProc) -> None:
+        tail = b""
+        if ap.proc.stderr is not None:
+            # Drained as it comes (a full pipe would block the agent); the tail is kept.
+            while chunk := await ap.proc.stderr.read(65536):
+                tail = (tail + chunk)[-4096:]
         code = await ap.proc.wait()
+        if self.log_dir is not None:
+            tail = _tail(self.log_dir / f"agent-{ap.id}.log")
+        ap.reason = _last_line(tail)
         ap.returncode = code
         if self.on_exit is not None:
             self.on_exit(ap.id, code)
@@ -110,15 +123,12 @@ class Launcher:
         return [k for k, ap in self.procs.items() if ap.returncode is None]
 
     async def wait(self, timeout: float | None = None) -> bool:
-        """Wait for every agent to exit; False on timeout."""
-        waits = [ap.proc.wait() for ap in self.procs.values() if ap.returncode is None]
+        """Wait for every agent to exit (and its exit to be reported); False on timeout."""
+        waits = {ap.watcher for ap in self.procs.values() if ap.returncode is None}
         if not waits:
             return True
-        try:
-            await asyncio.wait_for(asyncio.gather(*waits), timeout)
-            return True
-        except asyncio.TimeoutError:
-            return False
+        _, pending = await asyncio.wait(waits, timeout=timeout)  # never cancels a watcher
+        return not pending
 
     def kill(self, k: int, sig: int = signal.SIGKILL) -> None:
         ap = self.procs.get(k)
@@ -137,3 +147,18 @@ class Launcher:
                 self.kill(k, signal.SIGKILL)
             await self.wait(5.0)
         await asyncio.sleep(0)  # let the exit watchers run
+
+
+def _tail(path: Path, size: int = 4096) -> bytes:
+    try:
+        with open(path, "rb") as f:
+            f.seek(max(0, f.seek(0, os.SEEK_END) - size))
+            return f.read()
+    except OSError:
+        return b""
+
+
+def _last_line(data: bytes) -> str:
+    """The last non-empty line, without the CLI's ``daedalus agent: error:`` prefix."""
+    lines = [ln.strip() for ln in data.decode("utf-8", "replace").splitlines() if ln.strip()]
+    return lines[-1].removeprefix("daedalus agent: error: ") if lines else ""

@@ -60,3 +60,36 @@ def test_experiment_online_distributed_refuses_a_pool(tmp_path):
         assert "Traceback" not in proc.stderr
         assert proc.stderr.strip().count("\n") == 0, proc.stderr  # one line
     assert not (tmp_path / "d").exists()  # refused before the output directory is made
+
+
+def test_a_scenario_seed_is_the_run_seed_unless_seed_is_given(tmp_path):
+    """``[world] seed = 7`` runs as ``--seed 7`` does, unlike seed 1; ``--seed`` wins."""
+    import numpy as np
+
+    from daedalus.cli.main import build_parser
+    from daedalus.cli.worldopts import scenario_of, world_options
+    from world.engine import BatchEngine
+
+    base = "[world]\nkind = \"field\"\nsteps = 30\nseed = {}\n[robots]\ncount = 6\n" \
+           "[obstacles]\ncount = 8\n"
+    seven, one = tmp_path / "seven.toml", tmp_path / "one.toml"
+    seven.write_text(base.format(7))
+    one.write_text(base.format(1))
+
+    def run(*argv):
+        args = build_parser().parse_args(["world", *argv])
+        sc = scenario_of(args, args.robots)
+        o = world_options(args, sc, expected=0, run_dir=None)
+        eng = BatchEngine(sc, [o.seed], o.rules[None], mode="reference")
+        for _ in range(5):
+            eng.step()
+        return args.seed, o.seed, eng.obstacles[0].copy(), eng.pos[0].copy()
+
+    def same(a, b):
+        return a[:2] == b[:2] and all(np.array_equal(x, y) for x, y in zip(a[2:], b[2:]))
+
+    from_file = run("--scenario", str(seven))
+    assert from_file[0] == 7
+    assert same(from_file, run("--scenario", str(one), "--seed", "7"))
+    assert not same(from_file, run("--scenario", str(one)))
+    assert same(run("--scenario", str(seven), "--seed", "1"), run("--scenario", str(one)))

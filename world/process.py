@@ -343,12 +343,20 @@ class World(WorldOutput):
         if self.o.expected <= 0:
             return
         self._set_state("waiting")
-        try:
-            await asyncio.wait_for(self._first_of(self._joined_event, self._stop),
-                                   timeout=self.o.join_timeout)
-        except asyncio.TimeoutError:
-            log.warning("%d of %d agents joined within %.0f s; starting with them",
-                        int(self.joined.sum()), self.o.expected, self.o.join_timeout)
+        deadline = time.monotonic() + self.o.join_timeout
+        while not (self._joined_event.is_set() or self._stop.is_set()):
+            left = deadline - time.monotonic()
+            if left <= 0:
+                log.warning("%d of %d agents joined within %.0f s; starting with them",
+                            int(self.joined.sum()), self.o.expected, self.o.join_timeout)
+                return
+            try:
+                await asyncio.wait_for(self._first_of(self._joined_event, self._stop),
+                                       timeout=min(1.0, left))
+            except asyncio.TimeoutError:
+                # The status every second: agents that joined early hear the world while
+                # it waits for the rest, instead of taking it for silent and rejoining.
+                self._publish_status()
 
     @staticmethod
     async def _first_of(*events: asyncio.Event) -> None:

@@ -20,6 +20,9 @@ import re
 
 _RUN = re.compile(r"^[A-Za-z0-9_.-]{1,64}$")
 ROOT = "daedalus"
+# The run of a world started without --run. Agents and launchers started without --run
+# join the only world on their router, whatever its name (``any_world``).
+DEFAULT_RUN = "default"
 
 
 def check_run(run: str) -> str:
@@ -62,6 +65,20 @@ def alive(run: str, role: str, ident: int | str) -> str:
 
 def alive_role(run: str, role: str) -> str:
     return f"{ROOT}/{check_run(run)}/alive/{role}/*"
+
+
+def any_world(run: str | None = None) -> str:
+    """The worlds' liveliness tokens: of ``run``, or of every run on the router (the
+    latter is wider than any access-control rule, so it is denied under an ACL)."""
+    return f"{ROOT}/{'*' if run is None else check_run(run)}/alive/world/*"
+
+
+def run_of(key: str) -> str | None:
+    """The run name in ``daedalus/<run>/...``, or None for a foreign key."""
+    parts = key.split("/")
+    if len(parts) >= 2 and parts[0] == ROOT and _RUN.match(parts[1]):
+        return parts[1]
+    return None
 
 
 def telemetry(run: str, topic: str) -> str:

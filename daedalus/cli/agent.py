@@ -6,6 +6,7 @@ import argparse
 import logging
 import os
 
+from agents.protocol import keys
 from agents.protocol.transport import add_zenoh_arguments, check_endpoint
 from daedalus.cli.common import non_negative_int
 
@@ -13,7 +14,9 @@ from daedalus.cli.common import non_negative_int
 def add_parser(sub) -> None:
     p = sub.add_parser("agent", help="run one robot (an agent process) against a world")
     p.add_argument("--id", type=non_negative_int, required=True, help="robot id")
-    p.add_argument("--run", default="default", help="run name (key expressions)")
+    p.add_argument("--run", default=None,
+                   help="run name (default: the only world's on the router; none or several "
+                        "is an error naming the runs there)")
     p.add_argument("--body", choices=["sim", "maxelbot"], default="sim",
                    help="sim: the world integrates; maxelbot: boards over --port")
     p.add_argument("--port", default=None,
@@ -21,11 +24,14 @@ def add_parser(sub) -> None:
                         "i2c:/dev/i2c-1?motor=0x10&oam=0x20")
     p.add_argument("--noop", action="store_true", help="answer zero commands (benchmark floor)")
     p.add_argument("--checkpoint", default=None, help="file for this agent's own state")
-    p.add_argument("--join-timeout", type=float, default=60.0, help="seconds to find a world")
+    p.add_argument("--join-timeout", type=float, default=15.0,
+                   help="seconds to find the world, then exit 2 naming the runs seen (a "
+                        "world found but slow to answer gets at least 60 s); default 15")
     p.add_argument("--parent-pid", type=int, default=None, help=argparse.SUPPRESS)
     p.add_argument("--nice", type=int, default=0,
-                   help="lower this process's CPU priority (the launcher uses 10 so the "
-                        "lockstep world, the serial bottleneck, is never preempted by agents)")
+                   help="lower this process's CPU priority by this much (default 0, as the "
+                        "launcher: nicing agents below the world measured slower, "
+                        "docs/distributed.md)")
     p.add_argument("--log-level", default="WARNING", help="DEBUG, INFO, WARNING, ERROR")
     add_zenoh_arguments(p)
     p.set_defaults(func=main)
@@ -44,8 +50,12 @@ def main(args) -> int:
     connect = args.connect or "tcp/127.0.0.1:7447"
     try:
         check_endpoint(connect)
+        if args.run is not None:
+            keys.check_run(args.run)
     except ValueError as exc:
         raise UserError(str(exc)) from None
+    if args.join_timeout <= 0:
+        raise UserError("--join-timeout must be positive")
     body = None
     if args.body == "maxelbot":
         if not args.port:
@@ -57,7 +67,10 @@ def main(args) -> int:
                   checkpoint=args.checkpoint, join_timeout=args.join_timeout,
                   parent_pid=args.parent_pid,
                   zenoh_kwargs=_zenoh_kwargs(args))
-    return agent.run_sync()
+    code = agent.run_sync()
+    if code == 2:  # no world to join, or none reachable: the user's to fix
+        raise UserError(agent.exit_reason)
+    return code
 
 
 def _zenoh_kwargs(args) -> dict:

@@ -13,7 +13,12 @@ from agents.protocol.transport import add_zenoh_arguments, check_endpoint
 def add_parser(sub) -> None:
     p = sub.add_parser("launch", help="start agent processes on this machine")
     p.add_argument("--agents", required=True, help="ids, e.g. 0-59 or 30-59,70")
-    p.add_argument("--run", default="default", help="run name")
+    p.add_argument("--run", default=None,
+                   help="run name (default: the only world's on the router; none or several "
+                        "is an error naming the runs there)")
+    p.add_argument("--join-timeout", type=float, default=15.0,
+                   help="seconds to find the world (for the launcher and each agent), then "
+                        "fail naming the runs seen; default 15")
     p.add_argument("--log-dir", default=None, help="one log file per agent")
     p.add_argument("--checkpoint-dir", default=None, help="each agent keeps its state here")
     p.add_argument("--noop", action="store_true", help="no-op agents (benchmark floor)")
@@ -22,20 +27,30 @@ def add_parser(sub) -> None:
 
 
 def main(args) -> int:
+    from agents.protocol import keys
     from daedalus.cli.main import UserError
     from daedalus.launcher import parse_ids
 
     try:
         ids = parse_ids(args.agents)
         connect = check_endpoint(args.connect or "tcp/127.0.0.1:7447")
+        if args.run is not None:
+            keys.check_run(args.run)
     except ValueError as exc:
         raise UserError(str(exc)) from None
-    extra = ["--noop"] if args.noop else []
+    if args.join_timeout <= 0:
+        raise UserError("--join-timeout must be positive")
+    extra = ["--join-timeout", f"{args.join_timeout:g}"]
+    if args.noop:
+        extra.append("--noop")
     if args.zenoh_config:
         extra += ["--zenoh-config", args.zenoh_config]
     per_user = bool(args.user) and "{id}" in args.user
     if args.user and not per_user:
         extra += ["--user", args.user, "--password", args.password or ""]
+    if per_user and args.run is None:
+        raise UserError("--user with {id} needs --run (under access control the runs of a "
+                        "router cannot be listed)")
     root = Path(args.checkpoint_dir) if args.checkpoint_dir else None
 
     def per_agent(k: int) -> list[str]:
@@ -49,8 +64,40 @@ def main(args) -> int:
             out += ["--checkpoint", str(root / f"agent-{k}.ckpt")]
         return out
 
-    return asyncio.run(_launch(ids, connect, args.run, extra, per_agent,
+    run = args.run
+    if run is None:
+        run = asyncio.run(_find_run(connect, args))
+    return asyncio.run(_launch(ids, connect, run, extra, per_agent,
                                Path(args.log_dir) if args.log_dir else None))
+
+
+async def _find_run(connect: str, args) -> str:
+    """The only world's run, found once here rather than by every agent: one clear
+    line when there is none or several, before any agent starts."""
+    import zenoh
+
+    from agents.process import NoWorld, find_run, zenoh_error
+    from agents.protocol.transport import zenoh_config
+    from daedalus.cli.agent import _zenoh_kwargs
+    from daedalus.cli.main import UserError
+
+    loop = asyncio.get_running_loop()
+    try:
+        cfg = zenoh_config("client", connect=[connect], **_zenoh_kwargs(args))
+        session = await loop.run_in_executor(None, zenoh.open, cfg)
+    except Exception as exc:  # zenoh raises ZError for unreachable routers
+        raise UserError(f"cannot connect to {connect}: {zenoh_error(exc)}") from None
+    never = loop.create_future()  # Ctrl-C raises KeyboardInterrupt (exit 130)
+    try:
+        run = await find_run(session, loop, connect, args.join_timeout, never)
+    except NoWorld as exc:
+        raise UserError(str(exc)) from None
+    finally:
+        never.cancel()
+        # Closed before any agent starts: each opens a session of its own.
+        await loop.run_in_executor(None, session.close)
+    print(f"the only world on {connect} runs {run!r}", file=sys.stderr, flush=True)
+    return run
 
 
 async def _launch(ids, connect, run, extra, per_agent, log_dir) -> int:
@@ -64,7 +111,9 @@ async def _launch(ids, connect, run, extra, per_agent, log_dir) -> int:
 
     def on_exit(k: int, code: int) -> None:
         codes[k] = code
-        print(f"agent {k} exited with {code}", file=sys.stderr, flush=True)
+        reason = la.procs[k].reason if code not in (0, -signal.SIGTERM) else ""
+        print(f"agent {k} exited with {code}" + (f": {reason}" if reason else ""),
+              file=sys.stderr, flush=True)
 
     la = Launcher(ids, connect, run, extra=extra, log_dir=log_dir, on_exit=on_exit,
                   per_agent_extra=per_agent)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 import logging
+import sys
 
 from agents.protocol.transport import add_zenoh_arguments, check_endpoint, port_free
 from daedalus.cli.common import print_json
@@ -64,6 +65,9 @@ def main(args) -> int:
         opts = world_options(args, sc, listen=listen, connect=args.connect, expected=expected,
                              run_dir=run_dir, bare=args.bare, zenoh_kwargs=_zenoh_kwargs(args))
     world = World(opts)
+    # By hand, the run name and endpoint are what agents need: say them up front.
+    print(f"run {opts.run}: world on {listen or args.connect}, waiting for {opts.expected} "
+          "agents", file=sys.stderr, flush=True)
     stats = asyncio.run(world.run_async())
     summary = summary_of(run_dir, stats)
     (run_dir / "summary.json").write_text(__import__("json").dumps(summary, indent=2))

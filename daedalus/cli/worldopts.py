@@ -6,6 +6,7 @@ import argparse
 import time
 from pathlib import Path
 
+from agents.protocol.keys import DEFAULT_RUN, check_run
 from daedalus.cli.common import non_negative_int, positive_int
 
 LEARNERS = ("none", "obstacle", "mutate", "receive")
@@ -69,13 +70,16 @@ def add_world_options(p: argparse.ArgumentParser, *, default_scenario: str,
                       learner_default: str = "none") -> None:
     p.add_argument("--scenario", default=default_scenario,
                    help=f"built-in scenario or .toml file (default: {default_scenario})")
-    p.add_argument("--seed", type=int, default=1,
-                   help="run seed; the world is run 0 of `daedalus batch --seed` with it")
+    p.add_argument("--seed", type=int, default=None,
+                   help="run seed (default: the scenario's [world] seed, 1 unless set); the "
+                        "world is run 0 of `daedalus batch --seed` with it")
     p.add_argument("--steps", type=positive_int, default=None, help="steps allowed per stage")
     p.add_argument("--law", choices=["lj", "newtonian"], default=None, help="force law")
     p.add_argument("--rules", default=None, help="parameter set name or JSON file")
     p.add_argument("--obstacles", type=non_negative_int, default=None, help="obstacles per stage")
-    p.add_argument("--run", default=None, help="run name used in key expressions")
+    p.add_argument("--run", default=None,
+                   help=f"run name used in key expressions (default: {DEFAULT_RUN}; agents "
+                        "and launchers without --run join the only world on the router)")
     p.add_argument("--run-dir", default=None, help="directory for the record and summary")
     p.add_argument("--deadline", type=float, default=2.0,
                    help="lockstep: seconds a tick waits for stragglers before they coast")
@@ -89,8 +93,18 @@ def add_world_options(p: argparse.ArgumentParser, *, default_scenario: str,
 
 
 def scenario_of(args, robots: int | None):
+    """The scenario with the command line's overrides. ``args.seed`` is resolved here:
+    ``--seed`` wins over the scenario's ``[world] seed``, which applies without it (so
+    the run directory, config and record all name the seed that ran). ``--run`` is
+    checked here too, before a run directory exists."""
+    from daedalus.cli.main import UserError
     from world import scenario
 
+    if args.run is not None:
+        try:
+            check_run(args.run)
+        except ValueError as exc:
+            raise UserError(str(exc)) from None
     over = {}
     for opt, key in [("law", "controller_law"), ("rules", "controller_rules"),
                      ("obstacles", "obstacles_count"), ("steps", "world_steps")]:
@@ -99,7 +113,11 @@ def scenario_of(args, robots: int | None):
             over[key] = v
     if robots is not None:
         over["robots_count"] = robots
-    return scenario.load(args.scenario, **over)
+    if args.seed is not None:
+        over["world_seed"] = args.seed
+    sc = scenario.load(args.scenario, **over)
+    args.seed = sc.world_seed
+    return sc
 
 
 def make_run_dir(args, sc) -> Path:
@@ -125,7 +143,7 @@ def world_options(args, sc, *, listen=None, connect=None, expected: int, run_dir
 
         raise UserError("--deadline and --rate must be positive")
     return WorldOptions(
-        scenario=sc, run=args.run or f"s{args.seed}", seed=seed,
+        scenario=sc, run=args.run or DEFAULT_RUN, seed=seed,
         rules=rules, mutation_rates=rates, learner=learner, listen=listen,
         connect=connect, expected=expected, join_timeout=args.join_timeout,
         deadline=args.deadline, rate=args.rate, max_ticks=args.max_ticks, run_dir=run_dir,
