@@ -23,13 +23,9 @@ class ObserverError(RuntimeError):
 
 def discover_runs(session, timeout: float = 3.0) -> list[str]:
     """Run names that have a live world, from the worlds' liveliness tokens."""
-    runs = set()
-    for reply in session.liveliness().get(f"{keys.ROOT}/*/alive/world/*", timeout=timeout):
-        if reply.ok is not None:
-            parts = str(reply.ok.key_expr).split("/")
-            if len(parts) >= 2:
-                runs.add(parts[1])
-    return sorted(runs)
+    from agents.process import live_runs
+
+    return live_runs(session, None, timeout)
 
 
 class LiveFeed:

@@ -93,3 +93,25 @@ def test_a_scenario_seed_is_the_run_seed_unless_seed_is_given(tmp_path):
     assert same(from_file, run("--scenario", str(one), "--seed", "7"))
     assert not same(from_file, run("--scenario", str(one)))
     assert same(run("--scenario", str(seven), "--seed", "1"), run("--scenario", str(one)))
+
+
+def test_batch_takes_the_scenario_seed_unless_seed_is_given(tmp_path):
+    """`[world] seed` is the run seed of `daedalus batch` when --seed is not given."""
+    import re
+    from pathlib import Path
+
+    import world
+
+    text = (Path(world.__file__).parent / "scenarios" / "field.toml").read_text()
+    body = re.sub(r"(?m)^seed\s*=.*$", "", text).replace("[world]", "[world]\nseed = 7", 1)
+    path = tmp_path / "seven.toml"
+    path.write_text(body)
+    common = ("batch", "--runs", "2", "--steps", "150", "--robots", "10", "--json")
+    by_file = json.loads(daedalus(*common, "--scenario", str(path)).stdout)
+    by_flag = json.loads(daedalus(*common, "--scenario", "field", "--seed", "7").stdout)
+    flag_wins = json.loads(daedalus(*common, "--scenario", str(path), "--seed", "1").stdout)
+    by_one = json.loads(daedalus(*common, "--scenario", "field", "--seed", "1").stdout)
+    assert by_file["seed"] == 7 and flag_wins["seed"] == 1
+    assert by_file["spread"] == by_flag["spread"]
+    assert flag_wins["spread"] == by_one["spread"]
+    assert by_file["spread"] != by_one["spread"]

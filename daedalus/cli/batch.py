@@ -20,7 +20,9 @@ def add_parser(sub) -> None:
                        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     add_scenario_options(p)
     p.add_argument("--runs", type=positive_int, default=50, help="independent runs")
-    p.add_argument("--seed", type=int, default=1, help="run seed (runs derive theirs from it)")
+    p.add_argument("--seed", type=int, default=None,
+                   help="run seed, runs derive theirs from it (default: the scenario's [world] "
+                        "seed; --seed wins)")
     p.add_argument("--batch", type=positive_int, default=50, help="environments per engine batch")
     p.add_argument("--mode", choices=["kernel", "reference"], default="kernel",
                    help="compiled kernel or the plain numpy reference path")
@@ -32,7 +34,8 @@ def main(args) -> int:
     from observer.batch import run_batch
     from observer.metrics import aggregate
 
-    sc = scenario_from_args(args)
+    sc = scenario_from_args(args)  # --seed, when given, is the scenario's world_seed
+    args.seed = sc.world_seed
     rules = rules_for(sc)
     total = args.runs * sc.world_steps * sc.world_stages
     with progress_bar(enabled=sys.stderr.isatty()) as bar:

@@ -22,7 +22,8 @@ def add_parser(sub) -> None:
     p = sub.add_parser("emulate", help="emulate a robot's boards on a pty (maxelbot)")
     p.add_argument("robot_kind", choices=["maxelbot"], help="which robot")
     p.add_argument("--scenario", default="corridor", help="scenario whose obstacles it sees")
-    p.add_argument("--seed", type=int, default=1, help="run seed (as daedalus run/world)")
+    p.add_argument("--seed", type=int, default=None,
+                   help="run seed, as daedalus run/world (default: the scenario's [world] seed)")
     p.add_argument("--robot", type=non_negative_int, default=0, help="robot id to stand in for")
     p.add_argument("--at", default=None, help="start position x,y in world units")
     p.add_argument("--scale", type=float, default=1.0, help="world units per cm")
@@ -39,6 +40,8 @@ def main(args) -> int:
     from world.generator import generate
 
     sc = scenario.load(args.scenario)
+    if args.seed is None:
+        args.seed = sc.world_seed
     if args.robot >= sc.robots_count:
         raise UserError(f"--robot {args.robot}: the scenario has robots 0..{sc.robots_count - 1}")
     if args.scale <= 0:
