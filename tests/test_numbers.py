@@ -7,7 +7,8 @@ import pytest
 
 from tests.traceability import ROOT, always_sources, check_doc, matches
 
-DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("results*.md"))]
+DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("results*.md")),
+        ROOT / "docs" / "distributed.md"]
 
 
 @pytest.fixture(scope="module")
