@@ -152,32 +152,70 @@ def _bench_block(block: Block, directory: Path) -> list[str]:
     return [f"<!-- artifacts: {shown} -->", _cite(doc, shown), ""] + block.render(doc["raw"])
 
 
-def _evolution_block(params_dir: Path) -> list[str]:
-    found = [_shown(params_dir / name) for _, name in EVOLVED if (params_dir / name).exists()]
-    lines = ([f"<!-- artifacts: {' '.join(found)} -->"] if found else []) + [
-             "Offline evolution at thesis scale, from the provenance stored in each shipped "
-             "parameter set:", "",
-             "| law | file | command | wall time | commit | date | machine (as recorded) |",
-             "|---|---|---|---|---|---|---|"]
+def _shipped_params(path: Path) -> list[float] | None:
+    try:
+        values = json.loads(path.read_text(encoding="utf-8")).get("params")
+    except (OSError, ValueError):
+        return None
+    values = list(values.values()) if isinstance(values, dict) else values
+    return [float(v) for v in values] if isinstance(values, list) else None
+
+
+def _evolution_block(params_dir: Path, directory: Path | None = None) -> list[str]:
+    """One row per law: the evolve artifact (docs/artifacts/evolve-LAW.json) if it was
+    measured, else the provenance stored in the shipped parameter set."""
+    directory = artifacts.DIR if directory is None else directory
+    rows, cited = [], []
     for law, name in EVOLVED:
+        art = directory / f"evolve-{law}.json"
         path = params_dir / name
+        if art.exists():
+            try:
+                doc = artifacts.read(art)
+            except artifacts.ArtifactError as exc:
+                raise TablesError(str(exc)) from None
+            prov, raw = doc["provenance"], doc["raw"]
+            shown = _shown(art)
+            cited.append(shown)
+            shipped = _shipped_params(path)
+            same = ("yes" if shipped == [float(v) for v in raw.get("best_params") or []]
+                    else "no")
+            commit = prov.get("commit")
+            commit = commit[:7] if isinstance(commit, str) else NOT_RECORDED
+            if prov.get("dirty"):
+                commit += " (uncommitted changes)"
+            load = prov.get("loadavg") or [None]
+            rows.append(f"| {law} | `{shown}` | `{prov.get('command', NOT_RECORDED)}` | "
+                        f"{_num(prov.get('seconds'), '.1f', ' s')} | "
+                        f"{_num(raw.get('workers'), 'd')} | "
+                        f"{_num(raw.get('best_penalty'), '.4f')} | "
+                        f"{_num(raw.get('evaluated_total'), 'd')} | {same} | {commit} | "
+                        f"{prov.get('date', NOT_RECORDED)} | {_num(load[0], '.2f')} |")
+            continue
         shown = _shown(path)
         try:
             prov = json.loads(path.read_text(encoding="utf-8")).get("provenance") or {}
         except FileNotFoundError:
-            lines.append(f"| {law} | `{shown}` | not measured yet: run `daedalus evolve --law "
-                         f"{law}` | | | | |")
+            rows.append(f"| {law} | | not measured yet: run `daedalus evolve --law {law} "
+                        f"--artifact docs/artifacts/evolve-{law}.json` | | | | | | | | |")
             continue
         except (OSError, ValueError) as exc:
             raise TablesError(f"{path}: not readable as JSON ({exc})") from None
+        cited.append(shown)
         secs = prov.get("wall_seconds", prov.get("seconds"))
-        commit = prov.get("commit")
-        lines.append(f"| {law} | `{shown}` | `{prov.get('command', NOT_RECORDED)}` | "
-                     f"{_num(secs, '.1f', ' s')} | "
-                     f"{commit[:7] if isinstance(commit, str) else NOT_RECORDED} | "
-                     f"{prov.get('date', NOT_RECORDED)} | "
-                     f"{prov.get('machine', NOT_RECORDED)} |")
-    return lines
+        rows.append(f"| {law} | `{shown}` (provenance) | `{prov.get('command', NOT_RECORDED)}`"
+                    f" | {_num(secs, '.1f', ' s')} | {NOT_RECORDED} | "
+                    f"{_num(prov.get('best_penalty'), '.4f')} | {NOT_RECORDED} | yes | "
+                    f"{NOT_RECORDED} | {prov.get('machine', NOT_RECORDED)} | "
+                    f"{NOT_RECORDED} |")
+    head = ([f"<!-- artifacts: {' '.join(cited)} -->"] if cited else []) + [
+        "Offline evolution at thesis scale (population 100, 100 generations, 5 environments, "
+        "40 robots, 90 obstacles, 2000 steps): wall time of the whole command, and whether "
+        "it produced exactly the shipped parameter set:", "",
+        "| law | from | command | wall time | workers | best penalty | genomes run | "
+        "same parameters as shipped | commit | date | load average at the end |",
+        "|---|---|---|---|---|---|---|---|---|---|---|"]
+    return head + rows
 
 
 def generate(directory: Path | None = None, params_dir: Path | None = None) -> dict[str, str]:
@@ -185,7 +223,7 @@ def generate(directory: Path | None = None, params_dir: Path | None = None) -> d
     directory = artifacts.DIR if directory is None else Path(directory)
     params_dir = PARAMS if params_dir is None else Path(params_dir)
     out = {b.name: "\n".join(_bench_block(b, directory)) for b in BLOCKS}
-    out["evolution"] = "\n".join(_evolution_block(params_dir))
+    out["evolution"] = "\n".join(_evolution_block(params_dir, directory))
     return out
 
 
