@@ -86,12 +86,24 @@ class Cluster:
     def ticks(self) -> int:
         return recorded_ticks(self.run_dir)
 
+    def events(self, kind: str) -> list[dict]:
+        """The recorded events of ``kind`` so far (none while there is no record)."""
+        rec = self.record()
+        return [e for e in rec.events if e["kind"] == kind] if rec is not None else []
+
     def wait_world(self, timeout: float) -> dict:
         import json
 
         out, _ = self.world.communicate(timeout=timeout)
         assert self.world.returncode == 0, (self.logs / "world.log").read_text()[-3000:]
         return json.loads(out)
+
+    def stop_world(self, timeout: float) -> dict:
+        """End an open-ended run now (SIGTERM: the world ends it cleanly, state "ended",
+        and tells its agents); the world's summary."""
+        assert self.world.poll() is None, "the world ended on its own before it was stopped"
+        self.world.send_signal(signal.SIGTERM)
+        return self.wait_world(timeout)
 
     def close(self) -> None:
         for p in [*self.procs.values(), self.world]:

@@ -28,47 +28,72 @@ def _events(c, kind):
     return [e for e in (rec.events if rec else []) if e["kind"] == kind]
 
 
+def _checkpoint(path):
+    """An agent's checkpoint (written atomically), or None while it has written none."""
+    try:
+        return msgpack.unpackb(path.read_bytes(), raw=False)
+    except FileNotFoundError:
+        return None
+
+
 def test_kill_20_percent_of_agents_restart_half_from_their_checkpoints(cluster_factory,  # noqa: F811
                                                                        tmp_path):
-    n, ticks = 20, 700
-    c = cluster_factory(robots=n, max_ticks=ticks, extra_world=LEARN)
+    """Kill -9 four of twenty learning agents; restart two from their checkpoints. A
+    restarted agent is killed only once its checkpoint holds a rules version that moved
+    (> 0), or "it went on from its checkpoint" could not be told from "it started over".
+    The run is open-ended and stopped once both are back in recorded frames."""
+    n = 20
+    c = cluster_factory(robots=n, max_ticks=100000, extra_world=LEARN)
     ckpt = {k: tmp_path / f"agent-{k}.ckpt" for k in range(n)}
     for k in range(n):
         c.start_agent(k, "--checkpoint", str(ckpt[k]))
     rng = random.Random(7)
     victims = sorted(rng.sample(range(n), n // 5))
+    restart = victims[: len(victims) // 2]
     kill_at = sorted(rng.sample(range(120, 400), len(victims)))
     killed = {}
     for k, at in zip(victims, kill_at):
-        wait_until(lambda at=at: c.ticks() >= at, 120, f"tick {at}")
+        wait_until(lambda at=at: c.ticks() >= at, 300, f"tick {at}")
+        if k in restart:
+            wait_until(lambda k=k: (_checkpoint(ckpt[k]) or {}).get("rules_version", 0) > 0,
+                       300, f"agent {k}'s checkpoint to hold a rules version > 0")
         c.procs[k].send_signal(signal.SIGKILL)
-        c.procs[k].wait(timeout=10)
+        c.procs[k].wait(timeout=30)
         killed[k] = c.ticks()
-    wait_until(lambda: len(_events(c, "death")) >= len(victims), 30, "all deaths seen")
+    wait_until(lambda: {e["id"] for e in _events(c, "death")} >= set(victims), 120,
+               "all deaths on record")
     saved = {}
-    for k in victims[: len(victims) // 2]:
-        raw = msgpack.unpackb(ckpt[k].read_bytes(), raw=False)
-        saved[k] = raw
+    for k in restart:
+        saved[k] = _checkpoint(ckpt[k])  # what the restarted process will offer
+        assert saved[k]["rules_version"] > 0, (k, saved[k])
         c.start_agent(k, "--checkpoint", str(ckpt[k]))
-    summary = c.wait_world(timeout=300)
+
+    def back() -> bool:
+        got = {e["id"]: e["tick"] for e in _events(c, "rejoin")}
+        return set(saved) <= set(got) and c.ticks() >= max(got.values()) + 2
+
+    wait_until(back, 300, f"agents {sorted(saved)} to rejoin and tick on", poll=0.2)
+    summary = c.stop_world(timeout=120)
     rec = c.record()
     deaths = {e["id"]: e for e in _events(c, "death")}
     rejoins = {e["id"]: e for e in _events(c, "rejoin")}
     print(f"\nkilled {sorted(killed)} at ticks {[killed[k] for k in sorted(killed)]}; "
           f"deaths recorded at ticks {[deaths[k]['tick'] for k in sorted(deaths)]}; "
-          f"restarted {sorted(saved)}: rejoined at ticks "
+          f"restarted {sorted(saved)} (rules versions "
+          f"{[saved[k]['rules_version'] for k in sorted(saved)]}): rejoined at ticks "
           f"{[rejoins[k]['tick'] for k in sorted(rejoins)]}, "
           f"resumed={[rejoins[k]['resumed'] for k in sorted(rejoins)]}")
     assert set(deaths) == set(victims)
     assert set(rejoins) == set(saved) and all(e["resumed"] for e in rejoins.values())
-    assert summary["world_ticks"] == ticks and rec.end is not None and not rec.torn
+    assert summary["state"] == "ended" and rec.end is not None and not rec.torn
+    assert [t["tick"] for t in rec.ticks] == list(range(1, summary["world_ticks"] + 1))
     # Nothing lost: each restarted agent goes on from its checkpoint, not from scratch.
     for k, raw in saved.items():
         t = rejoins[k]["tick"]
         frame = next(f for f in rec.ticks if f["tick"] == t + 1)
         rv = np.frombuffer(frame["rv"], "<i4")[k]
         mu = np.frombuffer(frame["mu"], "<f8")[k]
-        assert rv >= raw["rules_version"], f"agent {k} lost its rules version"
+        assert rv >= raw["rules_version"] > 0, f"agent {k} lost its rules version"
         assert mu in (raw["mutation_rate"],) or rv > raw["rules_version"]
     flags = np.frombuffer(rec.ticks[-1]["flags"], np.uint8)
     alive = (flags & 32).astype(bool)

@@ -14,11 +14,12 @@ over its veth and the bridge, never over loopback: real TCP between network stac
 - ``test_three_hosts_run_equals_the_batch_engine``: 60 agents (30 on B, 30 on C) for
   150 ticks give exactly the batch engine's poses and metrics for the same seed.
 - ``test_cutting_a_hosts_link_mid_run``: the world in lockstep with a 0.5 s deadline,
-  10 agents on B and 10 on C; C's cable is pulled for 3 s mid-run (longer than the
-  2 s Zenoh lease). C's robots coast, the world records their deaths when the leases
-  expire, and after the link returns the agents, whose world went silent, reconnect
-  and rejoin; the run completes with every robot of C joined again. What was cut,
-  when the world noticed and what was recovered is printed (``pytest -s``).
+  10 agents on B and 10 on C; C's cable is pulled mid-run until the world has recorded
+  the death of an agent of C (a 2 s Zenoh lease expired). C's robots coast meanwhile;
+  every agent of C is recorded dead (some only once the link is back) and, its world
+  having gone silent, reconnects and rejoins; the open-ended run is then stopped with
+  every robot of C joined again. What was cut, when the world noticed and what was
+  recovered is printed (``pytest -s``).
 
 Every process of a host is stopped at the end and the namespaces are deleted, even
 after a failure; the teardown checks that no process of these runs is left.
@@ -30,6 +31,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -199,32 +201,46 @@ def test_three_hosts_run_equals_the_batch_engine(lan, tmp_path):
 
 @pytest.mark.chaos
 def test_cutting_a_hosts_link_mid_run(lan, tmp_path):
-    """Pull host C's cable for 3 s mid-run: C's robots coast, die at the lease, rejoin."""
-    robots, ticks, cut_for = 20, 2000, 3.0
+    """Pull host C's cable mid-run: C's robots coast, die at the lease, rejoin.
+
+    Event by event, never by the clock: the cable stays out until the world has recorded
+    the death of an agent of C (however long the lease takes on a loaded machine), is put
+    back, and the open-ended run (no stage time-out, no tick limit in reach) is stopped
+    once every agent of C has died, rejoined and is joined again in a recorded frame."""
+    robots = 20
     on_b, on_c = list(range(10)), list(range(10, 20))
     r = Run(lan, tmp_path, "mh-cut")
-    r.start_world(robots=robots, seed=11, ticks=ticks,
-                  extra=["--deadline", "0.5", "--join-timeout", "300"])
+    r.start_world(robots=robots, seed=11, ticks=1_000_000,
+                  extra=["--deadline", "0.5", "--join-timeout", "300", "--steps", "1000000"])
     r.launch("b", "0-9")
     r.launch("c", "10-19")
     wait_until(lambda: r.ticks() >= 50, 300, "50 ticks before the cut", poll=0.2)
 
     lan["c"].link_down()
     cut_wall, cut_tick = time.time(), r.ticks()
-    wait_until(lambda: time.time() - cut_wall >= cut_for, cut_for + 5, "the end of the cut")
-    lan["c"].link_up()
+    try:
+        wait_until(lambda: {e["id"] for e in r.events("death")} & set(on_c), 120,
+                   "the world to record the death of an agent of C", poll=0.2)
+    finally:
+        lan["c"].link_up()
     up_wall, up_tick = time.time(), r.ticks()
+    dead_in_cut = sorted({e["id"] for e in r.events("death")})
 
     def recovered():
         rec = r.record()
         if rec is None or not rec.ticks:
             return False
-        if rec.end is not None:
-            return True  # the run ended: the asserts below say whether C made it back
-        return bool((_flags(rec.ticks[-1])[on_c] & JOINED).all())
+        assert rec.end is None, "the open-ended run ended on its own"
+        died = {e["id"]: e["tick"] for e in rec.events if e["kind"] == "death"}
+        back = {e["id"] for e in rec.events if e["kind"] == "rejoin"
+                and e["id"] in died and e["tick"] >= died[e["id"]]}
+        return back >= set(on_c) and bool((_flags(rec.ticks[-1])[on_c] & JOINED).all())
 
-    wait_until(recovered, 120, "the agents of C to be joined again", poll=0.2)
+    wait_until(recovered, 300, "every agent of C to die, rejoin and be joined again", poll=0.2)
     back_wall, back_tick = time.time(), r.ticks()
+    wait_until(lambda: r.ticks() >= back_tick + 20, 120, "20 ticks with C back", poll=0.2)
+    assert r.world.poll() is None, r.log("world")
+    r.world.send_signal(signal.SIGTERM)  # the end of the open-ended run: state "ended"
     summary = r.wait_world(timeout=300)
     r.wait_launchers(timeout=60)
 
@@ -232,7 +248,8 @@ def test_cutting_a_hosts_link_mid_run(lan, tmp_path):
     deaths = [e for e in rec.events if e["kind"] == "death"]
     rejoins = [e for e in rec.events if e["kind"] == "rejoin"]
     print(f"\ncut: host C ({lan['c'].ip}, agents {on_c[0]}-{on_c[-1]}) off the switch at tick "
-          f"{cut_tick} for {up_wall - cut_wall:.1f} s (link back at tick {up_tick})")
+          f"{cut_tick} for {up_wall - cut_wall:.1f} s (link back at tick {up_tick}); "
+          f"dead on record while cut: {dead_in_cut}")
     for e in deaths:
         print(f"  world noticed: agent {e['id']} dead at tick {e['tick']}, "
               f"{e['detected'] - cut_wall:.2f} s after the cut")
@@ -244,15 +261,16 @@ def test_cutting_a_hosts_link_mid_run(lan, tmp_path):
           f"coasted actions {summary['coasted']}, deaths {summary['deaths']}, "
           f"rejoins {summary['rejoins']}")
 
-    assert summary["world_ticks"] == ticks and summary["state"] == "ended"
+    assert summary["state"] == "ended" and summary["world_ticks"] > back_tick
     assert rec.end is not None and rec.end["state"] == "ended" and not rec.torn
-    assert len(rec.ticks) == ticks
+    assert [t["tick"] for t in rec.ticks] == list(range(1, summary["world_ticks"] + 1))
     last = _flags(rec.ticks[-1])
     assert (last[on_c] & JOINED).all(), f"agents of C not joined at the end: {last[on_c]}"
     assert (last[on_b] & JOINED).all(), "an agent of B was lost though its link never went"
     assert summary["agents_alive"] == robots
     assert summary["coasted"] > 0, "nothing coasted: the cut had no effect"
-    assert {e["id"] for e in deaths} <= set(on_c), "only agents of C may die"
+    assert sorted(e["id"] for e in deaths) == on_c, "every agent of C dies once, none of B"
+    assert all(e["tick"] >= cut_tick for e in deaths), "a death on record before the cut"
     for e in deaths:  # every death was followed by that agent's rejoin
         assert any(j["id"] == e["id"] and j["tick"] >= e["tick"] for j in rejoins), e
 
