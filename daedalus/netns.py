@@ -30,6 +30,7 @@ Needs root and a working ``ip netns``; :func:`unavailable_reason` says why not, 
 
 from __future__ import annotations
 
+import fcntl
 import os
 import shutil
 import signal
@@ -43,6 +44,12 @@ SUBNET = "10.77.0"  # 10.77.0.0/24: private, and unlikely to clash with a real n
 SWITCH = PREFIX + "sw"
 BRIDGE = "br0"
 IP_TIMEOUT = 20.0
+# One network of hosts at a time on a machine: every network uses the same names (and
+# removes a crashed run's leftovers by them), so a second run waits for this lock
+# instead of deleting the first one's namespaces. The kernel drops the lock of a
+# process that dies, so a crash never leaves it held.
+LOCK_PATH = "/run/daedalus-netns.lock"
+LOCK_TIMEOUT = 900.0
 
 
 class NetnsError(RuntimeError):
@@ -244,6 +251,7 @@ class Network:
         return self.hosts[name]
 
     def __enter__(self) -> Network:
+        self._lock = _acquire_lock()
         cleanup_leftovers(self.prefix)
         try:
             self._build()
@@ -291,3 +299,27 @@ class Network:
             _ip("netns", "del", ns, check=False)
         cleanup_leftovers(self.prefix)
         self.up = False
+        lock, self._lock = getattr(self, "_lock", None), None
+        if lock is not None:
+            lock.close()  # releases the flock
+
+
+def _acquire_lock(timeout: float = LOCK_TIMEOUT):
+    """The machine-wide lock of the namespace network (an open file holding a flock)."""
+    fh = open(LOCK_PATH, "a")  # noqa: SIM115 (held for the network's lifetime)
+    end = time.monotonic() + timeout
+    said = False
+    while True:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            return fh
+        except BlockingIOError:
+            if time.monotonic() >= end:
+                fh.close()
+                raise NetnsError(f"another network of namespace hosts has been up for "
+                                 f"{timeout:g} s (lock {LOCK_PATH}); is a run stuck?") from None
+            if not said:
+                print(f"waiting for another network of namespace hosts to end ({LOCK_PATH})",
+                      file=sys.stderr, flush=True)
+                said = True
+            time.sleep(0.5)
