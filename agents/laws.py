@@ -18,9 +18,13 @@ Decisions (see docs/physics.md):
 - Obstacles: distance to the obstacle centre, desired distance = the obstacle sensing
   range (``Ro + 20``, or ``Ro + 25`` with the safety zone); obstacles only repel
   (a negative magnitude becomes 0); inside the safety margin the magnitude is ``fmax``.
-- Goal: a virtual particle perceived at ``min(r, 1.5 R)`` with desired distance R, so
-  far from the goal the pull is constant (the thesis' evolved goal law, Figs 4.10, 4.13)
-  and near it the swarm settles around the goal instead of collapsing onto it.
+- Goal (the scenario's ``[goal] model``, docs/physics.md):
+  ``particle`` (the default): a virtual particle perceived at ``min(r, 1.5 R)`` with
+  desired distance R, so far from the goal the pull is constant (the thesis' evolved
+  goal law, Figs 4.10, 4.13) and near it the swarm settles around the goal instead of
+  collapsing onto it; ``constant``: a pull of magnitude ``fmax_g`` at any distance, no
+  desired distance (the thesis' text, lines 610, 668, 723, 793, 834, 1460 of the seed);
+  ``true-distance``: the goal law at the true distance r, no cap.
 """
 
 from __future__ import annotations
@@ -32,7 +36,10 @@ import numpy as np
 from agents.genome import LENNARD_JONES
 
 NEWTONIAN_CUTOFF = 1.5  # Newtonian force is zero beyond 1.5 x desired distance
-GOAL_APPARENT_RANGE = 1.5  # goal perceived at most 1.5 R away
+GOAL_APPARENT_RANGE = 1.5  # goal perceived at most 1.5 R away (the particle model)
+GOAL_PARTICLE, GOAL_CONSTANT, GOAL_TRUE_DISTANCE = 0, 1, 2
+GOAL_MODELS = {"particle": GOAL_PARTICLE, "constant": GOAL_CONSTANT,
+               "true-distance": GOAL_TRUE_DISTANCE}
 
 
 def _pow(r: np.ndarray, p: np.ndarray) -> np.ndarray:
@@ -92,8 +99,20 @@ def obstacle_robot(law: int, genome, r, sense_range, safety_inner):
     return np.where(r < safety_inner, fmax, f)
 
 
-def goal_robot(law: int, genome, r, desired):
-    """Goal-robot magnitude (block 2), the goal seen at ``min(r, 1.5 desired)``."""
+def goal_robot(law: int, genome, r, desired, model: int = GOAL_PARTICLE):
+    """Goal-robot magnitude (block 2) under the goal ``model`` (:data:`GOAL_MODELS`).
+
+    particle: the law at ``min(r, 1.5 desired)``; constant: ``-fmax_g`` (attractive) at
+    every r, broadcast to r's shape; true-distance: the law at r.
+    """
     block = 3 if law != LENNARD_JONES else 4
+    if model == GOAL_CONSTANT:
+        fmax = np.asarray(genome, dtype=np.float64)[..., 3 * block - 1]
+        return -np.broadcast_to(fmax, np.broadcast_shapes(np.shape(fmax), np.shape(r)))
+    if model == GOAL_TRUE_DISTANCE:
+        return pair_magnitude(law, genome, 2 * block, r, desired)
+    if model != GOAL_PARTICLE:
+        raise ValueError(f"goal model must be one of {sorted(GOAL_MODELS.values())}, "
+                         f"got {model!r}")
     r_eff = np.minimum(r, GOAL_APPARENT_RANGE * desired)
     return pair_magnitude(law, genome, 2 * block, r_eff, desired)

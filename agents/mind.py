@@ -54,6 +54,12 @@ class MindConfig:
     obstacle_margin: float = 20.0
     safety_zone: bool = False
     learner: object | None = None
+    goal_model: int = laws.GOAL_PARTICLE
+
+    def __post_init__(self):
+        if self.goal_model not in laws.GOAL_MODELS.values():
+            raise ValueError(f"goal_model must be one of {sorted(laws.GOAL_MODELS.values())} "
+                             f"({', '.join(laws.GOAL_MODELS)}), got {self.goal_model!r}")
 
     @property
     def genome_size(self) -> int:
@@ -180,7 +186,8 @@ def net_force(cfg: MindConfig, rules: np.ndarray, spin: np.ndarray, p: Perceptio
     r = norm(p.goal)
     ok = r > 0.0
     r_safe = np.where(ok, r, 1.0)
-    f = np.where(ok, laws.goal_robot(law, rules, r_safe, np.full(n, cfg.desired)), 0.0)
+    f = np.where(ok, laws.goal_robot(law, rules, r_safe, np.full(n, cfg.desired),
+                                        cfg.goal_model), 0.0)
     return force - (f * (1.0 / r_safe))[:, None] * p.goal
 
 

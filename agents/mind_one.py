@@ -98,11 +98,19 @@ def control_lists(cfg, g: list, spin: int, vel: list, goal: list, robot_rel: lis
         s = f * (1.0 / rs)
         for c in range(dim):
             force[c] = force[c] - s * rel[c]
-    # the goal, seen at most 1.5 R away
+    # the goal: particle (seen at most 1.5 R away), constant pull fmax_g, or true distance
     r = _norm(goal)
     ok = r > 0.0
     rs = r if ok else 1.0
-    f = _pair(law, g, 2 * block, min(rs, 1.5 * cfg.desired), cfg.desired) if ok else 0.0
+    f = 0.0
+    if ok:
+        model = cfg.goal_model
+        if model == 1:
+            f = -g[3 * block - 1]
+        elif model == 2:
+            f = _pair(law, g, 2 * block, rs, cfg.desired)
+        else:
+            f = _pair(law, g, 2 * block, min(rs, 1.5 * cfg.desired), cfg.desired)
     s = f * (1.0 / rs)
     force = [force[c] - s * goal[c] for c in range(dim)]
     # Fig 3.4: friction, dv = dt F / m, clamp to Vmax

@@ -133,9 +133,17 @@ def mind_config_of(mind: dict) -> MindConfig:
             formation=int(mind["formation"]), vmax=float(mind["vmax"]), dt=float(mind["dt"]),
             mass=float(mind["mass"]), obstacle_margin=float(mind["obstacle_margin"]),
             safety_zone=bool(mind["safety_zone"]), learner=learner,
+            goal_model=_goal_model(mind.get("goal_model", 0)),
         )
     except (KeyError, TypeError, ValueError) as exc:
         raise ProtocolError(f"bad mind config ({exc})") from None
+
+
+def _goal_model(value) -> int:
+    """The ``goal_model`` of a mind map: an integer of ``agents.laws.GOAL_MODELS``."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ValueError(f"goal_model must be an integer, got {value!r}")
+    return value  # MindConfig checks the range
 
 
 def mind_config_map(cfg: MindConfig) -> dict:
@@ -143,7 +151,7 @@ def mind_config_map(cfg: MindConfig) -> dict:
     return {
         "law": cfg.law, "desired": cfg.desired, "formation": cfg.formation, "vmax": cfg.vmax,
         "dt": cfg.dt, "mass": cfg.mass, "obstacle_margin": cfg.obstacle_margin,
-        "safety_zone": cfg.safety_zone,
+        "safety_zone": cfg.safety_zone, "goal_model": cfg.goal_model,
         "learner": None if cfg.learner is None else cfg.learner.to_dict(),
     }
 

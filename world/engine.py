@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from agents.genome import LAW_NAMES, pad, spec_for
+from agents.laws import GOAL_MODELS
 from agents.mind import FORMATIONS, SQUARE, MindConfig, MindState, initial_state, mind_step
 from world import kernels, stages
 from world.body import BodyConfig, contacts, move
@@ -61,6 +62,7 @@ def mind_config(sc: Scenario, learner=None) -> MindConfig:
         obstacle_margin=sc.obstacle_margin,
         safety_zone=sc.obstacles_safety_zone,
         learner=learner,
+        goal_model=GOAL_MODELS[sc.goal_model],
     )
 
 
@@ -266,7 +268,7 @@ class BatchEngine:
             sc.robots_dt, sc.robots_mass, sc.robots_radius, sc.goal_radius, sc.world_walls,
             self.body.wall_low, self.body.wall_high, sc.noise_sensor, sc.noise_actuation,
             out_pos, out_vel, out_inside, out_hit, out_at_goal, out_dist, out_lcc,
-            self.vis_count, self.vis_ids,
+            self.vis_count, self.vis_ids, self.cfg.goal_model,
         )
         return out_pos, out_vel, out_inside, out_hit, out_at_goal, out_dist, out_lcc
 

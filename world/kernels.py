@@ -109,8 +109,13 @@ def obstacle_robot(law, g, r, sense, inner):
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def goal_robot(law, g, r, desired):
+def goal_robot(law, g, r, desired, model=0):
+    """Twin of ``agents.laws.goal_robot``: 0 particle, 1 constant, 2 true distance."""
     block = 4 if law == 1 else 3
+    if model == 1:
+        return -g[3 * block - 1]
+    if model == 2:
+        return pair_magnitude(law, g, 2 * block, r, desired)
     r_eff = min(r, 1.5 * desired)
     return pair_magnitude(law, g, 2 * block, r_eff, desired)
 
@@ -178,7 +183,7 @@ def fused_step(
     margin, safety, vmax, dt, mass, robot_radius, reach,
     walls, wall_low, wall_high, noise_sensor, noise_act,
     out_pos, out_vel, out_inside, out_hit, out_at_goal, out_dist_nbrs, out_lcc,
-    out_vis_count, out_vis_ids,
+    out_vis_count, out_vis_ids, goal_model=0,
 ):
     """One step of B environments; see the module docstring.
 
@@ -192,6 +197,7 @@ def fused_step(
     ``(B, N)``; out_dist_nbrs ``(B, N)`` robots within conn_range (active pairs);
     out_lcc ``(B,)`` largest connected component of active robots; out_vis_count
     ``(B, N)`` and out_vis_ids ``(B, N, K)`` visible robots (ids ascending, first K).
+    goal_model: 0 particle (default), 1 constant pull, 2 true distance (``agents.laws``).
     """
     nb_env, n, dim = pos.shape
     kout = out_vis_ids.shape[2]
@@ -417,7 +423,7 @@ def fused_step(
                 rn2 = rn2 + e2 * e2
             rn = math.sqrt(rn2)
             if rn > 0.0:
-                s = goal_robot(law, g, rn, desired) * (1.0 / rn)
+                s = goal_robot(law, g, rn, desired, goal_model) * (1.0 / rn)
                 f0 = f0 - s * e0
                 f1 = f1 - s * e1
                 f2 = f2 - s * e2

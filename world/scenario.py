@@ -72,6 +72,9 @@ KNOBS: tuple[Knob, ...] = (
     Knob("obstacles", "occlusion", bool, False, help="obstructed perception (Sec 7.2)"),
     Knob("goal", "size", float, 20.0, 0.1, 1e4, help="side of the square goal, units"),
     Knob("goal", "reach", float, 4.0, 0.1, 100.0, help="goal reached within reach x R"),
+    Knob("goal", "model", str, "particle", choices=("particle", "constant", "true-distance"),
+         help="goal force: particle (the law at min(r, 1.5 R)); constant (a pull of fmax_g at "
+              "any distance, the thesis' text); true-distance (the law at r)"),
     Knob("noise", "sensor", float, 0.0, 0.0, 1.0,
          help="relative std of perceived distances (uniform, zero mean)"),
     Knob("noise", "actuation", float, 0.0, 0.0, 1.0,
@@ -120,6 +123,7 @@ class Scenario:
     obstacles_occlusion: bool
     goal_size: float
     goal_reach: float
+    goal_model: str
     noise_sensor: float
     noise_actuation: float
     controller_law: str
