@@ -16,9 +16,14 @@ Decisions (SPEC §5 DECIDE; every number is a :class:`LearnerConfig` field):
   ``patience`` (40) ticks since the stage began or the robot last changed its rules.
   Robots at the goal or left behind are never stuck. *Moving* (in the beacon) = not
   stuck, or at the goal.
-- A *mutation at rate m* adds N(0, m x allele range) to every allele of the block,
-  then clips to the thesis bounds (Gaussian mutation, Fig 4.2, with Pm = 1 within the
-  block).
+- A *mutation at rate m* (``mutation = "range"``, the default) adds N(0, m x allele
+  range) to every allele of the block, then clips to the thesis bounds (Gaussian
+  mutation, Fig 4.2, with Pm = 1 within the block). ``mutation = "per-allele"`` reads
+  Fig 4.2 literally: each allele of the block gets N(0, ``allele_sigma`` x range) with
+  probability Pm = m (docs/learning.md gives the thesis lines).
+- Options beyond today's defaults (docs/learning.md): ``mutate_received`` mutates
+  received rules at the receiver's rate; ``left_behind_cost`` penalises a robot that
+  loses neighbours while it moves toward the goal.
 - Every active robot broadcasts a beacon each tick (worthiness, mutation rate, moving,
   rules version). Rules travel by request and reply: the learner sends ``req`` to the
   chosen neighbour, which answers ``rules`` the next tick, which arrives the tick after:
@@ -45,6 +50,7 @@ from agents import radio, rng
 from agents.genome import spec_for
 
 SURVIVAL = ("none", "mutate", "receive")
+MUTATION_READINGS = ("range", "per-allele")
 HETEROGENEOUS_RATES = (0.01, 0.03, 0.05, 0.07, 0.09)
 _MUT_EXTRA = {"or": 1, "rr": 2, "gr": 3, "init": 0}
 
@@ -70,10 +76,31 @@ class LearnerConfig:
     credit_amount: float = 50.0
     credit_decay: float = 0.5
     warn_window: int = 200
+    mutation: str = "range"  # "range": sigma = rate x range on every allele of the block
+    allele_sigma: float = 0.1  # "per-allele": fixed sigma (x range), Pm = the rate
+    mutate_received: bool = False
+    left_behind_cost: float = 0.0
 
     def __post_init__(self):
         if self.survival not in SURVIVAL:
             raise ValueError(f"survival must be one of {SURVIVAL}, got {self.survival!r}")
+        if self.mutation not in MUTATION_READINGS:
+            raise ValueError(f"mutation must be one of {MUTATION_READINGS}, "
+                             f"got {self.mutation!r}")
+        for name in ("patience", "reply_timeout", "gas_ticks", "warn_window"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+                raise ValueError(f"{name} must be an integer, got {v!r}")
+        if not isinstance(self.mutate_received, bool):
+            raise ValueError(f"mutate_received must be true or false, "
+                             f"got {self.mutate_received!r}")
+        if not (isinstance(self.allele_sigma, (int, float)) and 0.0 < self.allele_sigma <= 1.0):
+            raise ValueError(f"allele_sigma must be in (0, 1] (a fraction of each allele's "
+                             f"range), got {self.allele_sigma!r}")
+        if not (isinstance(self.left_behind_cost, (int, float))
+                and 0.0 <= self.left_behind_cost < float("inf")):
+            raise ValueError(f"left_behind_cost must be a finite number >= 0, "
+                             f"got {self.left_behind_cost!r}")
         if not 0.0 < self.smoothing <= 1.0:
             raise ValueError("smoothing must be in (0, 1]")
         if self.patience < 1 or self.reply_timeout < 1 or self.gas_ticks < 1:
@@ -95,26 +122,48 @@ class LearnerConfig:
 
 # ------------------------------------------------------------------ set-up
 def mutate_block(rules: np.ndarray, law: int, block: str, rate, seed, ids, tick: int,
-                 extra: int = 0) -> np.ndarray:
+                 extra: int = 0, reading: str = "range", allele_sigma: float = 0.1
+                 ) -> np.ndarray:
     """Rules ``(K, G)`` with ``block`` ("or", "rr", "gr" or "all") mutated at ``rate``
-    (``(K,)`` or scalar, fraction of each allele's range), keyed by (seed, id, tick)."""
+    (``(K,)`` or scalar), keyed by (seed, id, tick).
+
+    reading "range": every allele of the block gets N(0, rate x its range);
+    "per-allele" (Fig 4.2): each allele, with probability ``rate``, gets
+    N(0, allele_sigma x its range). Then the thesis bounds clip."""
     spec = spec_for(law)
     cols = np.arange(spec.size) if block == "all" else spec.indices(block)
-    z = rng.normal(seed, ids, tick, rng.PURPOSE["mutation"], spec.size,
-                   extra=_MUT_EXTRA.get(block, 0) + 8 * extra)
-    sigma = np.asarray(rate, np.float64).reshape(-1, 1) * (spec.high - spec.low)
+    key_extra = _MUT_EXTRA.get(block, 0) + 8 * extra
+    z = rng.normal(seed, ids, tick, rng.PURPOSE["mutation"], spec.size, extra=key_extra)
+    rate = np.asarray(rate, np.float64).reshape(-1, 1)
+    if reading == "per-allele":
+        # the allele draws: extras 4..7 (+ 8 k), never the normals' 0..3 (+ 8 k)
+        u = rng.uniform(seed, ids, tick, rng.PURPOSE["mutation"], spec.size,
+                        extra=key_extra + 4)
+        step = np.where(u < rate, z * (allele_sigma * (spec.high - spec.low)), 0.0)
+    elif reading == "range":
+        step = z * (rate * (spec.high - spec.low))
+    else:
+        raise ValueError(f"mutation reading must be one of {MUTATION_READINGS}, got {reading!r}")
     out = rules.copy()
-    out[:, cols] = np.clip(rules[:, cols] + (z * sigma)[:, cols], spec.low[cols], spec.high[cols])
+    out[:, cols] = np.clip(rules[:, cols] + step[:, cols], spec.low[cols], spec.high[cols])
     return out
 
 
-def initial_rules(base: np.ndarray, law: int, seed: int, n: int, rate: float = 0.01) -> np.ndarray:
-    """Each robot's starting rules ``(N, G)``: the base law mutated at ``rate`` (§6.4.1)."""
+def initial_rules(base: np.ndarray, law: int, seed: int, n: int, rate: float = 0.01,
+                  reading: str = "range", allele_sigma: float = 0.1) -> np.ndarray:
+    """Each robot's starting rules ``(N, G)``: the base law mutated at ``rate`` (§6.4.1),
+    under the mutation ``reading`` of :func:`mutate_block`."""
     rules = np.broadcast_to(np.asarray(base, np.float64), (n, base.size)).copy()
     if rate <= 0:
         return rules
     spec = spec_for(law)
     z = rng.normal(seed, np.arange(n), 0, rng.PURPOSE["init_rules"], spec.size)
+    if reading == "per-allele":
+        u = rng.uniform(seed, np.arange(n), 0, rng.PURPOSE["init_rules"], spec.size, extra=1)
+        step = np.where(u < rate, z * (allele_sigma * (spec.high - spec.low)), 0.0)
+        return np.clip(rules + step, spec.low, spec.high)
+    if reading != "range":
+        raise ValueError(f"mutation reading must be one of {MUTATION_READINGS}, got {reading!r}")
     return np.clip(rules + z * (rate * (spec.high - spec.low)), spec.low, spec.high)
 
 
@@ -142,6 +191,7 @@ def init_learner(state, cfg):
         "adopted_tick": np.full(n, -1, np.int64),
         "prev_mu": state.mutation_rate.copy(), "bad_mu": np.full(n, -1.0),
         "bad_until": np.full(n, -1, np.int64), "initial_mu": state.mutation_rate.copy(),
+        "prev_nbrs": np.full(n, -1, np.int64), "prev_gs": np.zeros(n),
     }
     return state
 
@@ -218,12 +268,14 @@ def learn(state, p, inbox, tick: int, cfg):
     L["ema"] = np.where(fresh, 0.0, L["ema"])
     L["gas_used"] = L["gas_used"] & ~fresh  # one gas escape per stage
     L["age"] = np.where(fresh, 0, L["age"] + 1)
-    L["ema"] = (1.0 - lc.smoothing) * L["ema"] + lc.smoothing * _goal_speed(p.velocity, p.goal)
+    gs = _goal_speed(p.velocity, p.goal)
+    L["ema"] = (1.0 - lc.smoothing) * L["ema"] + lc.smoothing * gs
 
     # Replies to our requests.
     rr_cols, or_cols, gr_cols = spec.indices("rr"), spec.indices("or"), spec.indices("gr")
     cols = {1: or_cols, 2: rr_cols, 3: gr_cols}
     R = inbox["rules"]
+    received = np.zeros(n, np.int64)  # the block received this tick (1 or, 2 rr, 3 gr)
     if R["recv"].size:
         match = (L["pend_from"][R["recv"]] == R["from"]) & (L["pend_what"][R["recv"]] == R["what"])
         best = _best_per_receiver(R["recv"], R["from"], R["w"], n, match)
@@ -241,6 +293,17 @@ def learn(state, p, inbox, tick: int, cfg):
                 L["adopted_tick"][i] = tick
             L["pend_from"][i] = -1
             L["age"][i] = 0
+            received[i] = int(R["what"][row])
+    if lc.mutate_received and received.any():
+        # the received block mutated at the receiver's rate (after an extended adoption,
+        # the rate it now carries): thesis lines 1134, 1256; its own key (extra 1)
+        for what, block in ((1, "or"), (2, "rr"), (3, "gr")):
+            sel = received == what
+            if sel.any():
+                seed = state.seed[sel] if np.ndim(state.seed) else state.seed
+                rules[sel] = mutate_block(rules[sel], cfg.law, block, mu[sel], seed,
+                                          state.ids[sel], tick, 1, lc.mutation,
+                                          lc.allele_sigma)
     lapsed = (L["pend_from"] >= 0) & (tick - L["pend_tick"] > lc.reply_timeout)
     L["pend_from"] = np.where(lapsed, -1, L["pend_from"])
 
@@ -254,6 +317,14 @@ def learn(state, p, inbox, tick: int, cfg):
     # What the neighbours said (beacons sent last tick).
     B = inbox["beacon"]
     nbrs = np.bincount(B["recv"], minlength=n)[:n] if B["recv"].size else np.zeros(n, np.int64)
+    if lc.left_behind_cost > 0.0:
+        # neighbours heard last tick and not this tick, while the robot moved toward the
+        # goal (its goal-directed speed at the previous tick > 0): docs/learning.md
+        lost = np.where((L["prev_nbrs"] >= 0) & ~fresh & learning & (L["prev_gs"] > 0.0),
+                        np.maximum(L["prev_nbrs"] - nbrs, 0), 0)
+        w = w - lc.left_behind_cost * lost
+    L["prev_nbrs"] = nbrs
+    L["prev_gs"] = gs
     ranked = _rank(B["recv"], B["from"], B["w"])
     best_any = _best_per_receiver(B["recv"], B["from"], B["w"], n, order=ranked)
     best_mv = _best_per_receiver(B["recv"], B["from"], B["w"], n, B["mv"], order=ranked)
@@ -300,7 +371,8 @@ def learn(state, p, inbox, tick: int, cfg):
         rate = mu[sel] if block == "or" or (block == "gr" and lc.panic_rate is None) else (
             lc.rr_rate if block == "rr" else lc.panic_rate)
         seed = state.seed[sel] if np.ndim(state.seed) else state.seed
-        rules[sel] = mutate_block(rules[sel], cfg.law, block, rate, seed, state.ids[sel], tick)
+        rules[sel] = mutate_block(rules[sel], cfg.law, block, rate, seed, state.ids[sel], tick,
+                                  0, lc.mutation, lc.allele_sigma)
         changed |= sel
         if block != "or":
             L["age"][sel] = 0

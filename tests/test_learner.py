@@ -145,3 +145,32 @@ def test_config_round_trip_and_validation():
     for bad in ({"survival": "maybe"}, {"nope": 1}, {"patience": 0}):
         with pytest.raises((ValueError, TypeError)):
             LearnerConfig.from_dict({**c.to_dict(), **bad})
+
+
+@pytest.mark.parametrize("kind", ["receive", "mutate"])
+def test_batch_equals_per_robot_minds_with_issue_13_settings(kind):
+    """Patience, the per-allele reading, mutated received rules and the left-behind
+    penalty: the online batch driver and the per-robot minds still agree bit for bit."""
+    sc = scenario.load("corridor", robots_count=12, world_steps=150)
+    opts = dict(patience=10, mutation="per-allele" if kind == "receive" else "range",
+                allele_sigma=0.2, mutate_received=True, left_behind_cost=5.0)
+    lc = (LearnerConfig(survival="receive", panic_rate=None, **opts) if kind == "receive"
+          else LearnerConfig(copy_obstacle=True, survival="mutate", extended=True, **opts))
+    setup = OnlineSetup(params.load("lj"), lc, "heterogeneous")
+    seed = env_seeds(4, 1)[0]
+    ticks = 120
+    poses, minds = _distributed_without_processes(sc, seed, setup, ticks)
+    oe = OnlineEngine(sc, [seed], setup)
+    for t in range(ticks):
+        oe.step()
+        assert np.array_equal(oe.eng.pos[0], poses[t]), f"pose differs at tick {t + 1}"
+    for k, m in enumerate(minds):
+        assert np.array_equal(oe.state.rules[k], m.rules[0])
+        assert oe.state.worthiness[k] == m.worthiness[0]
+        assert oe.state.mutation_rate[k] == m.mutation_rate[0]
+    default = OnlineEngine(sc, [seed], OnlineSetup(params.load("lj"), replace(
+        lc, mutation="range", mutate_received=False, left_behind_cost=0.0), "heterogeneous"))
+    for _ in range(ticks):
+        default.step()
+    assert not np.array_equal(default.state.worthiness, oe.state.worthiness)
+    assert kind == "receive" or not np.array_equal(default.state.rules, oe.state.rules)

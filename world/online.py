@@ -39,8 +39,13 @@ def start_rules(sc: Scenario, setup: OnlineSetup, env_seed: int) -> tuple[np.nda
     """``(rules (N, G), mutation rates (N,))`` of one environment; the world uses the same."""
     cfg = mind_config(sc)
     n = sc.robots_count
-    return (initial_rules(setup.base, cfg.law, env_seed, n, setup.init_rate),
-            mutation_rates(n, setup.scheme))
+    lc = setup.learner
+    if lc is None or lc.mutation == "range":  # today's call, unchanged
+        rules = initial_rules(setup.base, cfg.law, env_seed, n, setup.init_rate)
+    else:  # the initial copy mutated by the same reading (thesis line 1152, Fig 4.2)
+        rules = initial_rules(setup.base, cfg.law, env_seed, n, setup.init_rate, lc.mutation,
+                              lc.allele_sigma)
+    return rules, mutation_rates(n, setup.scheme)
 
 
 class OnlineEngine:

@@ -32,6 +32,21 @@ def add_learner_options(p: argparse.ArgumentParser, default: str = "none") -> No
                    help="beyond the thesis: credit trickles back to teachers")
     g.add_argument("--gas", action="store_true",
                    help="beyond the thesis: a gas-like law to escape traps")
+    g.add_argument("--patience", type=int, default=None,
+                   help="ticks a robot waits (since its stage began or its rules last "
+                        "changed) before it may count as stuck and panic (default 40)")
+    g.add_argument("--mutation-reading", choices=("range", "per-allele"), default=None,
+                   help="range: every allele of the block gets N(0, rate x range) (default); "
+                        "per-allele: each allele with probability rate gets N(0, "
+                        "allele-sigma x range) (Fig 4.2)")
+    g.add_argument("--allele-sigma", type=float, default=None,
+                   help="per-allele reading: the fixed sigma, a fraction of each allele's "
+                        "range (default 0.1, the offline EA's)")
+    g.add_argument("--mutate-received", action="store_true",
+                   help="received rules are mutated at the receiver's rate (thesis 1134)")
+    g.add_argument("--left-behind-cost", type=float, default=None,
+                   help="worthiness lost per neighbour left behind while moving toward the "
+                        "goal (thesis 1140; default 0: off)")
 
 
 def learner_setup(args, sc):
@@ -55,12 +70,21 @@ def learner_setup(args, sc):
     kind = args.learner
     lc = None
     if kind != "none":
-        lc = LearnerConfig(copy_obstacle=kind == "obstacle",
-                           survival={"obstacle": "none", "mutate": "mutate",
-                                     "receive": "receive"}[kind],
-                           panic_rate=None if kind == "receive" else 0.05,
-                           extended=args.extended, warn=args.warn, credit=args.credit,
-                           gas=args.gas)
+        extra = {name: getattr(args, opt) for name, opt in (
+            ("patience", "patience"), ("mutation", "mutation_reading"),
+            ("allele_sigma", "allele_sigma"), ("left_behind_cost", "left_behind_cost"))
+            if getattr(args, opt, None) is not None}
+        if getattr(args, "mutate_received", False):
+            extra["mutate_received"] = True
+        try:
+            lc = LearnerConfig(copy_obstacle=kind == "obstacle",
+                               survival={"obstacle": "none", "mutate": "mutate",
+                                         "receive": "receive"}[kind],
+                               panic_rate=None if kind == "receive" else 0.05,
+                               extended=args.extended, warn=args.warn, credit=args.credit,
+                               gas=args.gas, **extra)
+        except ValueError as exc:
+            raise UserError(f"learner options: {exc}") from None
     base = params.load(sc.controller_law, sc.controller_rules)
     init = args.init_rate if kind != "none" else 0.0
     return OnlineSetup(base, lc, scheme, init), lc

@@ -26,6 +26,9 @@ class Curve:
     switches: tuple[str, ...] = ()  # warn, credit, gas
     rules: str = "default"
     overrides: dict = field(default_factory=dict)
+    # LearnerConfig fields beyond the curve's kind (patience, mutation, allele_sigma,
+    # mutate_received, left_behind_cost, ...); empty: today's defaults
+    learner_options: dict = field(default_factory=dict)
 
     def learner_config(self) -> LearnerConfig | None:
         if self.learner == "none":
@@ -35,7 +38,7 @@ class Curve:
             survival={"obstacle": "none", "mutate": "mutate", "receive": "receive"}[self.learner],
             panic_rate=None if self.learner == "receive" else 0.05, extended=self.extended,
             warn="warn" in self.switches, credit="credit" in self.switches,
-            gas="gas" in self.switches)
+            gas="gas" in self.switches, **self.learner_options)
 
 
 NO_OCCLUSION = {"obstacles_occlusion": False}  # Ch. 6 has no obstructed perception
