@@ -224,3 +224,36 @@ def test_leaving_neighbours_behind_costs_worthiness():
     assert np.all(w[2:, 1:] == 1000.0)  # robots 1 and 2 lost robot 0 but did not move
     assert np.all(w[3:, 0] == w[2, 0])  # once: nobody more is lost
     assert np.all(_left_behind(7.0, vel0=-5.0) == 1000.0)  # moving away: not penalised
+
+
+# ------------------------------------------------------------------ ever reached
+def test_engine_tracks_ever_at_goal_without_changing_the_run():
+    from world import scenario
+    from world.engine import BatchEngine
+
+    sc = scenario.load("field", robots_count=8, obstacles_count=0, world_steps=400)
+    eng = BatchEngine(sc, [2], BASE)
+    seen = np.zeros((1, 8), bool)
+    while not eng.done.all():
+        res = eng.step()
+        seen |= res.at_goal
+        assert np.array_equal(eng.ever_at_goal, seen)
+        assert np.all(eng.ever_at_goal >= eng.at_goal)
+    assert seen.any()
+
+
+def test_ever_at_goal_restarts_with_each_corridor_stage():
+    from world import scenario
+    from world.engine import BatchEngine
+
+    sc = scenario.load("corridor", robots_count=6, obstacles_count=0, world_steps=700)
+    eng = BatchEngine(sc, [2], BASE)
+    opened = 0
+    for _ in range(1500):
+        res = eng.step()
+        if res.closed and not eng.done[0]:
+            opened += 1
+            assert not eng.ever_at_goal.any()
+        if eng.done.all():
+            break
+    assert opened >= 1

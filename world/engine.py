@@ -138,6 +138,7 @@ class BatchEngine:
             self.hit = np.zeros((b, n), bool)
             self.damaged = np.zeros((b, n), bool)
             self.at_goal = np.zeros((b, n), bool)
+            self.ever_at_goal = np.zeros((b, n), bool)
             self.stage = np.zeros((b, n), np.int64)
             self.active = np.ones((b, n), bool)
             self.stage_tick = np.zeros(b, np.int64)
@@ -149,7 +150,7 @@ class BatchEngine:
         for e in idx:
             self.pos[e] = self.layouts[e].start
             self.vel[e] = 0.0
-            for arr in (self.inside, self.hit, self.damaged, self.at_goal):
+            for arr in (self.inside, self.hit, self.damaged, self.at_goal, self.ever_at_goal):
                 arr[e] = False
             self.stage[e] = 0
             self.active[e] = True
@@ -233,10 +234,16 @@ class BatchEngine:
         self.pos, self.vel = new_pos, new_vel
         self.inside, self.hit, self.at_goal = inside, hit, at_goal
         self.damaged = self.damaged | inside
+        # within the goal radius at some tick of the current stage (a view for metrics
+        # counting "ever reached"; nothing in the run reads it)
+        self.ever_at_goal = self.ever_at_goal | at_goal
         self.tick += 1
         closed = stages.apply(self)
         if closed:
             self._goal_cache = None
+            for e, *_ in closed:
+                if not self.done[e]:  # a new stage opened: nobody has reached its goal yet
+                    self.ever_at_goal[e] = False
         return StepResult(
             tick=self.tick, lcc=lcc, at_goal=at_goal, inside=inside, hit=hit,
             dist_nbrs=dist_nbrs, active=self.active.copy(), stage=self.stage.copy(),
