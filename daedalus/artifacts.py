@@ -32,6 +32,7 @@ from agents import __version__
 ROOT = Path(__file__).resolve().parents[1]
 DIR = ROOT / "docs" / "artifacts"
 _T0 = time.monotonic()
+_AT_START: dict = {}  # the tree a measurement started from (begin()), if recorded
 
 
 class ArtifactError(ValueError):
@@ -56,18 +57,34 @@ def _git(*args: str) -> str | None:
     return out.stdout.strip() if out.returncode == 0 else None
 
 
+def _tree() -> dict:
+    commit = _git("rev-parse", "HEAD") or "unknown"
+    status = _git("status", "--porcelain", "--untracked-files=no")
+    return {"commit": commit, "dirty": bool(status) if status is not None else None}
+
+
+def begin() -> None:
+    """Record the commit the measurement starts from (the CLI calls this before running a
+    command given ``--artifact``): a long run's artifact names the code it ran, not the
+    commit that happened to be checked out when it ended."""
+    _AT_START.update(_tree())
+
+
 def stamp(argv: list[str] | None = None, started: float | None = None) -> dict:
     """Provenance of a measurement made by this process (command, commit, date, nproc).
 
     ``started``: the ``time.monotonic()`` at which the measurement began (default: this
-    module's import, i.e. about when the command started).
+    module's import, i.e. about when the command started). ``commit``/``dirty`` are the
+    tree's at :func:`begin` if it was called, else now; ``commit_at_end`` says whether
+    HEAD moved during the run.
     """
-    commit = _git("rev-parse", "HEAD") or "unknown"
-    status = _git("status", "--porcelain", "--untracked-files=no")
+    end = _tree()
+    start = dict(_AT_START) or end
     return {
         "command": command_line(argv),
-        "commit": commit,
-        "dirty": bool(status) if status is not None else None,
+        "commit": start["commit"],
+        "dirty": start["dirty"],
+        "commit_at_end": end["commit"],
         "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "nproc": os.cpu_count(),
         "loadavg": [round(x, 2) for x in os.getloadavg()],

@@ -55,6 +55,10 @@ def main(argv: list[str] | None = None) -> int:
 
     parser = build_parser()
     args = parser.parse_args(argv)
+    if getattr(args, "artifact", None):
+        from daedalus import artifacts
+
+        artifacts.begin()
     try:
         return int(args.func(args) or 0)
     except (UserError, ScenarioError, RulesError) as exc:
