@@ -56,3 +56,23 @@ def test_reading_a_broken_artifact_names_the_file(tmp_path):
     bad.write_text('{"raw": 1}')
     with pytest.raises(artifacts.ArtifactError, match="not an artifact"):
         artifacts.read(bad)
+
+
+def test_a_measuring_command_writes_its_artifact(tmp_path):
+    """`--artifact` on an experiment: the raw result, the command as typed, the commit."""
+    import subprocess
+    import sys
+
+    art = tmp_path / "mx.json"
+    cmd = [sys.executable, "-m", "daedalus", "experiment", "maxelbot", "--quick", "--out",
+           str(tmp_path / "out"), "--artifact", str(art), "--json"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    doc = artifacts.read(art)
+    assert doc["artifact"] == "experiment-maxelbot"
+    assert doc["provenance"]["command"] == (
+        f"daedalus experiment maxelbot --quick --out {tmp_path / 'out'} --artifact {art} --json")
+    assert doc["provenance"]["nproc"] >= 1 and doc["provenance"]["seconds"] > 0
+    printed = json.loads(proc.stdout)
+    assert doc["raw"]["formations"] == printed["formations"]
+    assert doc["raw"]["quick"] is True
