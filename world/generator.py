@@ -12,6 +12,9 @@ Decisions (docs/worlds.md):
 - Obstacles: uniform in the stage box, rejected when closer than ``keep_out + Ro`` to
   the edge of the start cluster (stage 0) or of the previous goal (later stages: the
   swarm restarts there) and to the edge of the stage's goal. Obstacles may overlap.
+- Placed obstacles (``[obstacles] placed``, docs/culdesac.md) follow the random ones,
+  with their own radii, in the stage whose x range holds their centre; they draw no
+  random numbers and have no keep-out.
 - Spins (square lattices): robot id parity.
 """
 
@@ -102,6 +105,14 @@ def generate(sc: Scenario, seed: int) -> Layout:
         obstacles.append(got)
         stage_of.append(np.full(len(got), k))
     obs = np.concatenate(obstacles) if obstacles else np.zeros((0, dim))
+    radii = np.full(len(obs), ro)
+    obstacle_stage = np.concatenate(stage_of).astype(np.int64)
+    if sc.obstacles_placed:
+        placed = np.array(sc.obstacles_placed, dtype=np.float64)
+        obs = np.concatenate([obs, placed[:, :dim]])
+        radii = np.concatenate([radii, placed[:, dim]])
+        where = np.clip(np.floor(placed[:, 0] / extent[0]), 0, stages - 1).astype(np.int64)
+        obstacle_stage = np.concatenate([obstacle_stage, where])
     return Layout(
         start=start,
         spin=spin,
@@ -109,6 +120,6 @@ def generate(sc: Scenario, seed: int) -> Layout:
         stage_low=low,
         stage_high=high,
         obstacles=obs,
-        radii=np.full(len(obs), ro),
-        obstacle_stage=np.concatenate(stage_of).astype(np.int64),
+        radii=radii,
+        obstacle_stage=obstacle_stage,
     )

@@ -70,6 +70,9 @@ KNOBS: tuple[Knob, ...] = (
     Knob("obstacles", "keep_out", float, 50.0, 0.0, 1e4,
          help="clearance from the start cluster and the goal, units"),
     Knob("obstacles", "occlusion", bool, False, help="obstructed perception (Sec 7.2)"),
+    Knob("obstacles", "placed", tuple, (),
+         help="obstacles placed by hand, [[x, y, r], ...] ([x, y, z, r] in 3D), added to "
+              "the count random ones of every layout (no keep-out); docs/culdesac.md"),
     Knob("goal", "size", float, 20.0, 0.1, 1e4, help="side of the square goal, units"),
     Knob("goal", "reach", float, 4.0, 0.1, 100.0, help="goal reached within reach x R"),
     Knob("goal", "model", str, "particle", choices=("particle", "constant", "true-distance"),
@@ -129,6 +132,7 @@ class Scenario:
     controller_law: str
     controller_rules: str
     medium_radio_range: float
+    obstacles_placed: tuple = ()  # ((x, y[, z], r), ...), validated by from_dict
 
     # Derived quantities, in world units.
     @property
@@ -162,7 +166,13 @@ class Scenario:
         """Nested ``{section: {key: value}}``, loadable by :func:`from_dict`."""
         out: dict[str, dict[str, Any]] = {}
         for k in KNOBS:
-            out.setdefault(k.section, {})[k.key] = getattr(self, f"{k.section}_{k.key}")
+            value = getattr(self, f"{k.section}_{k.key}")
+            if k.kind is tuple:
+                if value == k.default:  # absent when unset: older dicts stay as they were
+                    out.setdefault(k.section, {})
+                    continue
+                value = [list(v) for v in value]
+            out.setdefault(k.section, {})[k.key] = value
         return out
 
     def with_overrides(self, **overrides: Any) -> Scenario:
@@ -193,12 +203,31 @@ def _check(source: str, knob: Knob, value: Any) -> Any:
             raise ScenarioError(f"{where} must be finite, got {value!r}")
     elif knob.kind is str and not isinstance(value, str):
         raise ScenarioError(f"{where} must be a string, got {value!r}")
+    elif knob.kind is tuple:
+        return _placed(where, value)
     if knob.choices is not None and value not in knob.choices:
         allowed = ", ".join(repr(c) for c in knob.choices)
         raise ScenarioError(f"{where} = {value!r} is not allowed; choose one of {allowed}")
     if knob.low is not None and not (knob.low <= value <= knob.high):
         raise ScenarioError(f"{where} = {value!r} is out of range [{knob.low:g}, {knob.high:g}]")
     return value
+
+
+def _placed(where: str, value: Any) -> tuple:
+    """``[[x, y, r], ...]`` (or ``[x, y, z, r]``) as a tuple of float tuples; the length of
+    each entry against the dimension is checked by :func:`from_dict`."""
+    if not isinstance(value, (list, tuple)):
+        raise ScenarioError(f"{where} must be a list of [x, y, r] entries, got {value!r}")
+    out = []
+    for i, entry in enumerate(value):
+        ok = isinstance(entry, (list, tuple)) and len(entry) in (3, 4) and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and v == v
+            and abs(v) != float("inf") for v in entry)
+        if not ok or not 0.1 <= entry[-1] <= 1e4:
+            raise ScenarioError(f"{where}: entry {i} {entry!r} must be [x, y, r] (or "
+                                f"[x, y, z, r] in 3D) of finite numbers with r in [0.1, 1e4]")
+        out.append(tuple(float(v) for v in entry))
+    return tuple(out)
 
 
 def from_dict(data: dict[str, Any], source: str = "<scenario>") -> Scenario:
@@ -224,6 +253,11 @@ def from_dict(data: dict[str, Any], source: str = "<scenario>") -> Scenario:
         values.setdefault(f"{knob.section}_{knob.key}", knob.default)
     names = {f.name for f in fields(Scenario)}
     scenario = Scenario(source=source, **{k: v for k, v in values.items() if k in names})
+    for i, entry in enumerate(scenario.obstacles_placed):
+        if len(entry) != scenario.world_dimension + 1:
+            form = "[x, y, r]" if scenario.world_dimension == 2 else "[x, y, z, r]"
+            raise ScenarioError(f"{source}: [obstacles] placed: entry {i} {list(entry)!r} "
+                                f"must be {form} in {scenario.world_dimension}D")
     if scenario.world_kind == "field" and scenario.world_stages != 1:
         raise ScenarioError(f"{source}: [world] stages must be 1 for a field "
                             f"(got {scenario.world_stages})")

@@ -1,0 +1,277 @@
+"""The cul-de-sac unit experiment (issue 13, item 3; docs/culdesac.md).
+
+One robot with the corridor's physics starts in a U of corridor obstacles that opens
+away from the goal (``world/scenarios/cul-de-sac.toml``), so every straight path to the
+goal is blocked and escaping means moving away from the goal first. A *cell* is one
+goal model x escape mechanism (x mutation reading x panic patience where they matter),
+run on the same ``seeds`` environments for ``ticks`` ticks on the online batch driver
+(:mod:`world.online`).
+
+Escape mechanisms (:class:`Cell`):
+
+- ``panic``: the learner "mutate" (§6.5.1): a robot stuck alone mutates its robot-goal
+  block at 5% under the mutation ``reading``, at most once per ``patience`` ticks.
+- ``gas``: the learner "receive" with gas (§9.3): a robot stuck alone switches to the
+  gas-like law for ``gas_ticks`` ticks, once per stage; its later panics are at rate 0
+  (null mutations), so the cell measures gas alone and the reading plays no part.
+- ``gas+panic`` (not in the default grid): gas, then panics at 5% (the reading matters).
+- ``neither``: no learner. Reading and patience play no part.
+
+Every cell starts from the same rules (the scenario's set, unmutated), so the cells
+differ only in the goal model and the escape mechanism.
+
+Measured per run (robot 0, the only one): *escape* = the robot's centre leaves the
+trap box (the bounding box of the placed obstacles' discs, each grown by the robot
+radius, i.e. the region where the engine can flag a collision), at the first tick it
+is outside; the side it left by (``x-`` is the cul-de-sac's mouth, ``x+`` its base);
+*through* = the engine's collision flag (``inside``: within Ro + robot radius of an
+obstacle centre) was set at some tick up to the escape tick, else *around*;
+*reached* = within the goal radius at some tick (the run then ends).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from agents.learner import LearnerConfig
+
+GOAL_MODELS = ("particle", "constant", "true-distance")
+READINGS = ("range", "per-allele")
+PATIENCES = (5, 10, 20, 40, 80)
+ESCAPES = ("panic", "gas", "neither")
+ESCAPE_CHOICES = ("panic", "gas", "gas+panic", "neither")
+PANIC_RATE = 0.05  # thesis line 1183
+SIDES = ("x-", "x+", "y-", "y+", "z-", "z+")
+
+
+@dataclass(frozen=True)
+class Cell:
+    goal_model: str
+    escape: str
+    reading: str | None = None  # None where it plays no part (gas, neither)
+    patience: int | None = None  # None where it plays no part (neither)
+
+    def learner(self) -> LearnerConfig | None:
+        if self.escape == "neither":
+            return None
+        reading = self.reading or "range"
+        if self.escape == "panic":
+            return LearnerConfig(survival="mutate", panic_rate=PANIC_RATE,
+                                 patience=self.patience, mutation=reading)
+        rate = PANIC_RATE if self.escape == "gas+panic" else 0.0
+        return LearnerConfig(survival="receive", gas=True, panic_rate=rate,
+                             patience=self.patience, mutation=reading)
+
+    @property
+    def label(self) -> str:
+        parts = [self.goal_model, self.escape]
+        if self.reading:
+            parts.append(self.reading)
+        if self.patience is not None:
+            parts.append(f"patience {self.patience}")
+        return " ".join(parts)
+
+
+@dataclass(frozen=True)
+class Grid:
+    """The grid: goal models x readings x patiences x escapes, deduplicated (a setting
+    that plays no part in an escape mechanism is not varied for it)."""
+
+    goal_models: tuple[str, ...] = GOAL_MODELS
+    readings: tuple[str, ...] = READINGS
+    patiences: tuple[int, ...] = PATIENCES
+    escapes: tuple[str, ...] = ESCAPES
+    seeds: int = 200
+    ticks: int = 2000
+    seed: int = 1
+    scenario: str = "cul-de-sac"
+    rules: str = "default"
+
+    @classmethod
+    def quick(cls, **over) -> Grid:
+        """A small version for tests: the particle goal, range reading, patience 10."""
+        base = dict(goal_models=("particle",), readings=("range",), patiences=(10,),
+                    seeds=6, ticks=300)
+        return cls(**{**base, **over})
+
+    def __post_init__(self):
+        for name, allowed in (("goal_models", GOAL_MODELS), ("readings", READINGS),
+                              ("escapes", ESCAPE_CHOICES)):
+            values = getattr(self, name)
+            bad = [v for v in values if v not in allowed]
+            if bad or not values:
+                raise ValueError(f"{name}: {bad or 'none given'}; choose from "
+                                 f"{', '.join(allowed)}")
+        if not self.patiences or any(int(p) < 1 for p in self.patiences):
+            raise ValueError("patiences must be integers >= 1")
+        if self.seeds < 1 or self.ticks < 1:
+            raise ValueError("seeds and ticks must be >= 1")
+
+    def cells(self) -> list[Cell]:
+        out: list[Cell] = []
+        for g in self.goal_models:
+            for esc in self.escapes:
+                if esc == "neither":
+                    out.append(Cell(g, esc))
+                    continue
+                readings = self.readings if esc in ("panic", "gas+panic") else (None,)
+                for r in readings:
+                    for p in self.patiences:
+                        out.append(Cell(g, esc, r, int(p)))
+        return out
+
+
+def trap_box(sc) -> tuple[np.ndarray, np.ndarray]:
+    """``(low (D,), high (D,))``: the bounding box of the placed obstacles' discs grown by
+    the robot radius (the region in which the engine can flag a collision)."""
+    from world.scenario import ScenarioError
+
+    if not sc.obstacles_placed:
+        raise ScenarioError(f"{sc.source}: the cul-de-sac experiment needs [obstacles] placed "
+                            "(the trap)")
+    p = np.array(sc.obstacles_placed, dtype=np.float64)
+    d = sc.world_dimension
+    reach = p[:, d:d + 1] + sc.robots_radius
+    return (p[:, :d] - reach).min(axis=0), (p[:, :d] + reach).max(axis=0)
+
+
+def cell_scenario(cell: Cell, grid: Grid):
+    from world import scenario
+    from world.scenario import ScenarioError
+
+    sc = scenario.load(grid.scenario, world_steps=grid.ticks, goal_model=cell.goal_model)
+    if sc.robots_count != 1 or sc.world_stages != 1:
+        raise ScenarioError(f"{sc.source}: the cul-de-sac experiment runs one robot in one "
+                            f"stage (got {sc.robots_count} robots, {sc.world_stages} stages)")
+    return sc
+
+
+def _rate(k: int, n: int) -> tuple[float | None, float | None]:
+    """A binomial proportion and its standard error, sqrt(p (1 - p) / n)."""
+    if n == 0:
+        return None, None
+    p = k / n
+    return p, math.sqrt(p * (1.0 - p) / n)
+
+
+def run_cell(task: tuple) -> dict:
+    """``task = (index, cell, grid)``: the cell on the grid's seeds (picklable)."""
+    import numba
+
+    from agents import params
+    from world.online import OnlineEngine, OnlineSetup
+
+    index, cell, grid = task
+    numba.set_num_threads(1)
+    t0 = time.monotonic()
+    sc = cell_scenario(cell, grid)
+    base = params.load(sc.controller_law, grid.rules)
+    oe = OnlineEngine(sc, range(grid.seed, grid.seed + grid.seeds),
+                      OnlineSetup(base, cell.learner(), PANIC_RATE, 0.0))
+    lo, hi = trap_box(sc)
+    b, d = oe.B, oe.eng.D
+    escape_tick = np.full(b, -1, np.int64)
+    goal_tick = np.full(b, -1, np.int64)
+    side = np.full(b, -1, np.int64)
+    collided = np.zeros(b, bool)  # inside an obstacle at some tick so far
+    through = np.zeros(b, bool)  # ... up to the escape tick
+    while not oe.done.all():
+        live = ~oe.done
+        res = oe.step()
+        pos = oe.eng.pos[:, 0]
+        collided |= res.inside[:, 0] & live
+        below, above = pos < lo, pos > hi
+        new = live & (escape_tick < 0) & (below | above).any(axis=1)
+        if new.any():
+            escape_tick[new] = res.tick
+            through[new] = collided[new]
+            # the first bound crossed in the order x-, x+, y-, y+ (, z-, z+)
+            crossed = np.stack([m for k in range(d) for m in (below[:, k], above[:, k])], 1)
+            side[new] = np.argmax(crossed[new], axis=1)
+        got = live & (goal_tick < 0) & res.at_goal[:, 0]
+        goal_tick[got] = res.tick
+    esc = escape_tick >= 0
+    k, n = int(esc.sum()), b
+    times = escape_tick[esc].astype(np.float64)
+    row = {"cell": index, "goal_model": cell.goal_model, "escape": cell.escape,
+           "reading": cell.reading or "-", "patience": "-" if cell.patience is None
+           else cell.patience, "seeds": n, "ticks": grid.ticks, "escaped": k}
+    row["escape_rate"], row["escape_se"] = _rate(k, n)
+    reached = int((goal_tick >= 0).sum())
+    row["reached_goal"] = reached
+    row["goal_rate"], row["goal_se"] = _rate(reached, n)
+    row["mean_escape_tick"] = float(times.mean()) if k else None
+    row["escape_tick_se"] = float(times.std(ddof=1) / math.sqrt(k)) if k > 1 else None
+    row["around"], row["through"] = int((esc & ~through).sum()), int((esc & through).sum())
+    row["through_share"], row["through_se"] = _rate(row["through"], k)
+    row["exits"] = {s: int((side[esc] == j).sum()) for j, s in enumerate(SIDES[:2 * d])}
+    row["collided"] = int(collided.sum())
+    row["collided_rate"], row["collided_se"] = _rate(row["collided"], n)
+    row["mutation_events"] = (float(oe.state.rules_version.mean()) if oe.learning else 0.0)
+    row["seconds"] = round(time.monotonic() - t0, 2)
+    return row
+
+
+def run_grid(grid: Grid, evaluator=None, progress=None) -> list[dict]:
+    """Every cell of the grid (in cell order); ``progress(row, done, total)`` per cell."""
+    from observer.evaluators import SerialEvaluator
+
+    cells = grid.cells()
+    cell_scenario(cells[0], grid)  # fail now, with the file's name, not inside a worker
+    evaluator = evaluator or SerialEvaluator()
+    tasks = [(i, c, grid) for i, c in enumerate(cells)]
+    rows: list[dict] = []
+    for row in evaluator.imap(run_cell, tasks):
+        rows.append(row)
+        if progress:
+            progress(row, len(rows), len(tasks))
+    return sorted(rows, key=lambda r: r["cell"])
+
+
+# ---------------------------------------------------------------- output
+CSV_FIELDS = ("goal_model", "escape", "reading", "patience", "seeds", "ticks", "escaped",
+              "escape_rate", "escape_se", "reached_goal", "goal_rate", "goal_se",
+              "mean_escape_tick", "escape_tick_se", "around", "through", "through_share",
+              "through_se", "exit_x-", "exit_x+", "exit_y-", "exit_y+", "collided",
+              "collided_rate", "collided_se", "mutation_events", "seconds")
+
+
+def write_csv(rows: list[dict], path: Path) -> Path:
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=CSV_FIELDS, extrasaction="ignore")
+        w.writeheader()
+        for r in rows:
+            flat = {**r, **{f"exit_{s}": v for s, v in r["exits"].items()}}
+            w.writerow({k: "" if flat.get(k) is None else flat.get(k) for k in CSV_FIELDS})
+    return path
+
+
+def _pct(p, se) -> str:
+    return "-" if p is None else f"{100 * p:.1f} ± {100 * se:.1f}"
+
+
+def markdown(rows: list[dict], title: str) -> str:
+    head = ("| goal model | escape | reading | patience | escaped % | reached goal % | "
+            "mean escape tick | around / through | exits x- / x+ / y- / y+ | collided % |")
+    lines = [f"# {title}", "", head, "|" + "---|" * 10]
+    for r in rows:
+        t = ("-" if r["mean_escape_tick"] is None else f"{r['mean_escape_tick']:.0f}"
+             + ("" if r["escape_tick_se"] is None else f" ± {r['escape_tick_se']:.0f}"))
+        ex = r["exits"]
+        lines.append(
+            f"| {r['goal_model']} | {r['escape']} | {r['reading']} | {r['patience']} | "
+            f"{_pct(r['escape_rate'], r['escape_se'])} | {_pct(r['goal_rate'], r['goal_se'])} "
+            f"| {t} | {r['around']} / {r['through']} | "
+            f"{ex['x-']} / {ex['x+']} / {ex['y-']} / {ex['y+']} | "
+            f"{_pct(r['collided_rate'], r['collided_se'])} |")
+    lines += ["", "Rates over the seeds with binomial standard errors; escape = the robot left "
+              "the trap box (docs/culdesac.md); through = it was inside an obstacle's disc at "
+              "some tick up to its escape, around = it never was; exits: the side of the box "
+              "it left by (x- is the mouth, x+ the base)."]
+    return "\n".join(lines) + "\n"
