@@ -116,10 +116,17 @@ def test_escape_measures_on_an_open_trap(tmp_path):
     assert row["escaped"] == 3 and row["around"] == 3 and row["exits"]["x+"] == 3
     assert row["reached_goal"] == 3 and row["mean_escape_tick"] > 0
     start = write(tmp_path, text.replace(f"placed = {mirrored}", "placed = [[60.0, 350.0, 30.0]]"),
-                  "disc.toml")
+                  "disc.toml")  # a disc on the start: inside it from the first tick
     row = run_cell((0, Cell("particle", "neither"), Grid.quick(seeds=2, ticks=600,
                                                                 scenario=start)))
     assert row["escaped"] == 2 and row["through"] == 2 and row["through_share"] == 1.0
+
+
+def test_a_trap_that_does_not_hold_the_start_is_refused(tmp_path):
+    path = write(tmp_path, "[world]\nkind = \"corridor\"\n[robots]\ncount = 1\n"
+                 "[obstacles]\ncount = 0\nplaced = [[500.0, 350.0, 30.0]]\n")
+    with pytest.raises(ScenarioError, match="starts outside the trap box"):
+        run_cell((0, Cell("particle", "neither"), Grid.quick(seeds=2, ticks=5, scenario=path)))
 
 
 # ---------------------------------------------------------------- the grid

@@ -176,6 +176,14 @@ def run_cell(task: tuple) -> dict:
                       OnlineSetup(base, cell.learner(), PANIC_RATE, 0.0))
     lo, hi = trap_box(sc)
     b, d = oe.B, oe.eng.D
+    start = oe.eng.pos[:, 0]
+    outside = ((start <= lo) | (start >= hi)).any(axis=1)
+    if outside.any():
+        from world.scenario import ScenarioError
+
+        raise ScenarioError(f"{sc.source}: the robot starts outside the trap box "
+                            f"{lo.tolist()} .. {hi.tolist()} in {int(outside.sum())} of "
+                            f"{b} seeds; the placed obstacles must enclose the start")
     escape_tick = np.full(b, -1, np.int64)
     goal_tick = np.full(b, -1, np.int64)
     side = np.full(b, -1, np.int64)
