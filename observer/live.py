@@ -34,9 +34,16 @@ class LiveFeed:
     def __init__(self, session, run: str | None, timeout: float = 5.0):
         self.session = session
         if run is None:
-            runs = discover_runs(session, timeout)
+            # A world that has just opened its router may not have declared its token
+            # yet: ask again until ``timeout`` passes before saying there is none.
+            deadline = time.monotonic() + timeout
+            runs = discover_runs(session, min(1.0, timeout))
+            while not runs and time.monotonic() < deadline:
+                time.sleep(0.25)
+                runs = discover_runs(session, min(1.0, max(0.1, deadline - time.monotonic())))
             if not runs:
-                raise ObserverError("no running world found on this router (is it up?)")
+                raise ObserverError(f"no running world found on this router within "
+                                    f"{timeout:g} s (is it up?)")
             if len(runs) > 1:
                 raise ObserverError(f"several runs are live ({', '.join(runs)}): "
                                     "pick one with --run")
