@@ -71,8 +71,9 @@ KNOBS: tuple[Knob, ...] = (
          help="clearance from the start cluster and the goal, units"),
     Knob("obstacles", "occlusion", bool, False, help="obstructed perception (Sec 7.2)"),
     Knob("obstacles", "placed", tuple, (),
-         help="obstacles placed by hand, [[x, y, r], ...] ([x, y, z, r] in 3D), added to "
-              "the count random ones of every layout (no keep-out); docs/culdesac.md"),
+         help="obstacles placed by hand: a list of (x, y, r) entries, (x, y, z, r) in 3D, "
+              "written as TOML arrays; added to the count random ones of every layout "
+              "(no keep-out); docs/culdesac.md"),
     Knob("goal", "size", float, 20.0, 0.1, 1e4, help="side of the square goal, units"),
     Knob("goal", "reach", float, 4.0, 0.1, 100.0, help="goal reached within reach x R"),
     Knob("goal", "model", str, "particle", choices=("particle", "constant", "true-distance"),

@@ -39,11 +39,11 @@ def add_parser(kinds) -> None:
     # the defaults of observer.experiments.culdesac, spelled out so building the parser
     # imports nothing heavy (tests/test_culdesac.py holds them equal)
     cd = kinds.add_parser("culdesac", help="one robot in a U-shaped trap: escape rate per goal "
-                          "model x escape x reading x patience",
-                          formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                          "model x escape x reading x patience")
     cd.add_argument("--seeds", type=positive_int, help="runs per cell (default 200; quick 6)")
     cd.add_argument("--ticks", type=positive_int, help="ticks per run (default 2000; quick 300)")
-    cd.add_argument("--seed", type=int, default=1, help="first seed (cells share the seeds)")
+    cd.add_argument("--seed", type=int, default=1,
+                    help="first seed (default 1; cells share the seeds)")
     cd.add_argument("--goal-models", type=_names,
                     help="goal models (default particle,constant,true-distance; quick particle)")
     cd.add_argument("--readings", type=_names,
@@ -53,10 +53,12 @@ def add_parser(kinds) -> None:
     cd.add_argument("--escapes", type=_names, help="escape mechanisms of panic,gas,gas+panic,"
                     "neither (default panic,gas,neither)")
     cd.add_argument("--scenario", default="cul-de-sac",
-                    help="the trap: a built-in name or a .toml file with [obstacles] placed")
-    cd.add_argument("--rules", default="default", help="parameter set of the robot")
+                    help="the trap: a built-in name or a .toml file with [obstacles] placed "
+                         "(default cul-de-sac)")
+    cd.add_argument("--rules", default="default",
+                    help="parameter set of the robot (default: the shipped one)")
     cd.add_argument("--workers", type=positive_int, default=1,
-                    help="local processes (cells run in parallel)")
+                    help="local processes, cells run in parallel (default 1)")
     cd.add_argument("--quick", action="store_true",
                     help="small version for tests: particle goal, range reading, patience 10, "
                          "the three escapes, 6 seeds of 300 ticks")
