@@ -9,6 +9,7 @@ A=docs/artifacts
 daedalus experiment offline --workers 2 --out docs/artifacts/experiment-offline --artifact docs/artifacts/experiment-offline.json
 daedalus experiment maxelbot --out docs/artifacts/experiment-maxelbot --artifact docs/artifacts/experiment-maxelbot.json
 daedalus experiment online --figure all --runs 100 --workers 2 --out docs/artifacts/experiment-online --artifact docs/artifacts/experiment-online.json
+daedalus experiment culdesac --workers 2 --out docs/artifacts/experiment-culdesac --artifact docs/artifacts/experiment-culdesac.json
 rm -rf $A/evolve-lj $A/evolve-newtonian
 daedalus evolve --law lj --population 100 --generations 100 --envs 5 --seed 1 --workers 2 --out docs/artifacts/evolve-lj --artifact docs/artifacts/evolve-lj.json
 daedalus evolve --law newtonian --population 100 --generations 100 --envs 5 --seed 1 --workers 2 --out docs/artifacts/evolve-newtonian --artifact docs/artifacts/evolve-newtonian.json
