@@ -15,6 +15,23 @@ from agents.protocol.transport import AGENT_ENV, free_port
 from world.record import RecordError, read
 
 
+def stop_all(procs, grace: float = 10.0) -> None:
+    """SIGTERM every process still running, then wait (SIGKILL after ``grace`` s);
+    collects their output so no pipe is left open."""
+    procs = [p for p in procs if p is not None]
+    for p in procs:
+        if p.poll() is None:
+            p.send_signal(signal.SIGTERM)
+    for p in procs:
+        try:
+            p.communicate(timeout=grace)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.communicate(timeout=10)
+        except ValueError:  # its pipes were already read and closed
+            p.wait(timeout=grace)
+
+
 def wait_until(predicate, timeout: float, what: str, poll: float = 0.05):
     """Poll ``predicate`` until it returns a truthy value; fail after ``timeout`` s."""
     end = time.monotonic() + timeout
@@ -106,12 +123,4 @@ class Cluster:
         return self.wait_world(timeout)
 
     def close(self) -> None:
-        for p in [*self.procs.values(), self.world]:
-            if p.poll() is None:
-                p.send_signal(signal.SIGTERM)
-        for p in [*self.procs.values(), self.world]:
-            try:
-                p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait(timeout=10)
+        stop_all([*self.procs.values(), self.world])

@@ -5,13 +5,12 @@ from __future__ import annotations
 
 import json
 import os
-import signal
 import subprocess
 import sys
 
 import pytest
 
-from tests.integration.harness import free_port, port_open, wait_until
+from tests.integration.harness import free_port, port_open, stop_all, wait_until
 from tests.integration.test_security import (
     DEPLOY,
     ROOT,
@@ -63,12 +62,4 @@ def test_launch_gives_every_agent_its_own_user(tmp_path):
         assert summary["coasted"] == 0 and summary["invalid_messages"] == 0, summary
         assert launch.wait(timeout=60) == 0, launch.communicate(timeout=10)[1][-2000:]
     finally:
-        for p in procs:
-            if p.poll() is None:
-                p.send_signal(signal.SIGTERM)
-        for p in procs:
-            try:
-                p.communicate(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.communicate(timeout=10)
+        stop_all(procs)

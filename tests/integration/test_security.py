@@ -27,7 +27,7 @@ from pathlib import Path
 import pytest
 
 from agents.protocol import keys
-from tests.integration.harness import free_port, port_open, wait_until
+from tests.integration.harness import free_port, port_open, stop_all, wait_until
 
 pytestmark = pytest.mark.integration
 zenoh = pytest.importorskip("zenoh")
@@ -561,15 +561,7 @@ def test_daedalus_world_and_agents_with_the_deploy_configs(tmp_path):
         for a in procs[1:]:
             assert a.wait(timeout=30) == 0, a.communicate(timeout=10)[1][-2000:]
     finally:
-        for p in procs:
-            if p.poll() is None:
-                p.send_signal(signal.SIGTERM)
-        for p in procs:
-            try:
-                p.communicate(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.communicate(timeout=10)
+        stop_all(procs)
 
 
 def test_the_shipped_configs_load_and_the_acl_block_is_generated():
