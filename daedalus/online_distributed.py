@@ -102,7 +102,8 @@ def run_figure_distributed(figure: str, runs: int, seed: int, steps: int | None 
     """``run_figure`` through processes: every curve of the figure on the same ``runs``
     environment seeds, one run after another; the rows ``summarise`` makes."""
     from observer.batch import env_seeds
-    from observer.experiments.online import FIGURES, summarise
+    from observer.experiments.online import FIGURES, add_paired, summarise
 
     seeds = env_seeds(seed, runs)
-    return [summarise(run_curve_distributed((c, seeds, steps, robots))) for c in FIGURES[figure]]
+    return add_paired(figure, [summarise(run_curve_distributed((c, seeds, steps, robots)))
+                               for c in FIGURES[figure]])

@@ -39,3 +39,39 @@ def test_unknown_rules_fail_before_running(tmp_path, capsys, monkeypatch):
     assert main(["experiment", "online", "--figure", "7.4", "--quick",
                  "--out", str(tmp_path)]) == 2
     assert "missing-rules" in capsys.readouterr().err
+
+
+def test_paired_difference_is_per_seed_with_its_standard_error():
+    import numpy as np
+
+    from observer.experiments.online import add_paired
+
+    base = np.array([[10, 5], [12, 6], [8, 4], [11, 7]], float)
+    curve = base + np.array([[1, 2], [0, 1], [2, 3], [1, -1]], float)
+    rows = [{"label": "NO DAEDALUS small/large", "survivors_runs": base.tolist()},
+            {"label": "DAEDALUS small/large 5%", "survivors_runs": curve.tolist()},
+            {"label": "small/small", "survivors_runs": base.tolist()}]
+    add_paired("7.2", rows)
+    p = rows[1]["paired"]
+    d = curve - base
+    assert p["baseline"] == "NO DAEDALUS small/large" and p["runs"] == 4
+    np.testing.assert_allclose(p["difference"], d.mean(axis=0))
+    np.testing.assert_allclose(p["se"], d.std(axis=0, ddof=1) / 2.0)
+    assert p["better_runs"] == [3, 3] and p["worse_runs"] == [0, 1]
+    assert rows[1]["paired_difference"] == p["difference"][-1]
+    assert rows[1]["paired_se"] == p["se"][-1]
+    assert "paired" not in rows[0] and "paired" not in rows[2]
+
+
+def test_json_prints_each_curve_and_the_paired_difference(tmp_path, capsys):
+    assert main(["experiment", "online", "--figure", "7.2", "--quick", "--out",
+                 str(tmp_path), "--json"]) == 0
+    curves = json.loads(capsys.readouterr().out)["curves"]["7.2"]
+    labels = [c["label"] for c in curves]
+    assert labels == [c.label for c in FIGURES["7.2"]]
+    for c in curves:
+        assert len(c["survivors"]) == 5 and all(0 <= v <= 20 for v in c["survivors"])
+    daedalus = curves[labels.index("DAEDALUS small/large 5%")]
+    assert {"paired_difference", "paired_se", "paired"} <= set(daedalus)
+    assert daedalus["paired"]["baseline"] == "NO DAEDALUS small/large"
+    assert "Paired differences" in (tmp_path / "online.md").read_text()

@@ -90,8 +90,9 @@ def test_experiment_online_distributed_at_a_tiny_size(tmp_path):
                     cwd=tmp_path, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
     result = json.loads(proc.stdout)
-    assert set(result) == {"out", "figures", "seconds", "files"}
+    assert set(result) == {"out", "figures", "seconds", "files", "curves"}
     assert result["figures"] == [FIGURE] and result["seconds"] > 0
+    assert [c["label"] for c in result["curves"][FIGURE]] == ["DAEDALUS (collisions)"]
     assert all((tmp_path / f).is_file() for f in result["files"])
     assert "distributed" in (tmp_path / "dist" / "online.md").read_text()
 

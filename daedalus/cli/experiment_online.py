@@ -111,8 +111,12 @@ def main(args) -> int:
     (out / "online.md").write_text("\n".join(md), encoding="utf-8")
     files = [rep.write_csv(results, out / "online.csv"), out / "online.md", *files]
     (out / "online.json").write_text(json.dumps(results, indent=1), encoding="utf-8")
+    keep = ("label", "runs", "survivors", "survivors_std", "surviving_pct", "colliding_pct",
+            "paired", "paired_difference", "paired_se")
+    curves = {fig: [{k: r[k] for k in keep if k in r} for r in rows]
+              for fig, rows in results.items()}
     result = {"out": str(out), "figures": list(results), "seconds": round(wall, 1),
-              "files": [str(f) for f in files]}
+              "files": [str(f) for f in files], "curves": curves}
     write_artifact(args, "experiment-online", {
         **result, "workers": workers, "runs": runs, "seed": args.seed,
         "distributed": bool(args.distributed), "results": results})

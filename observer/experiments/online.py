@@ -146,11 +146,45 @@ def summarise(res: dict) -> dict:
         "surviving_pct": (100.0 * s.mean(axis=0) / res["robots"]).tolist(),
         "colliding_pct": [float(np.nanmean(ratio[:, g])) if np.isfinite(ratio[:, g]).any()
                           else None for g in range(s.shape[1])],
+        "survivors_runs": s.tolist(),  # (runs, goals), in seed order: for paired analysis
         "by_rate": res["by_rate"].mean(axis=0).tolist(),
         "by_group": res["by_group"].mean(axis=0).tolist(),
         "exchanges_per_run": res["exchanges"] / max(1, s.shape[0]),
         "seconds": round(res["seconds"], 1),
     }
+
+
+# Paired comparisons reported per figure: (curve, baseline), both run on the same seeds.
+PAIRS: dict[str, list[tuple[str, str]]] = {
+    "6.4": [("DAEDALUS (collisions)", "offline rules"), ("DAEDALUS (survival)", "offline rules")],
+    "7.2": [("DAEDALUS small/large 5%", "NO DAEDALUS small/large")],
+    "beyond": [(c.label, "extended heterogeneous") for c in FIGURES["beyond"][1:]],
+}
+
+
+def add_paired(figure: str, rows: list[dict]) -> list[dict]:
+    """Attach to each compared curve its paired difference from its baseline: per goal,
+    the mean over runs of (curve - baseline) survivors on the same seed, its standard
+    error (sample sd / sqrt(runs)), and how many runs were better / worse; plus
+    ``paired_difference`` and ``paired_se`` at the last goal. Rows are changed in place."""
+    by_label = {r["label"]: r for r in rows}
+    for label, base in PAIRS.get(figure, []):
+        if label not in by_label or base not in by_label:
+            continue
+        a = np.asarray(by_label[label]["survivors_runs"], np.float64)
+        b = np.asarray(by_label[base]["survivors_runs"], np.float64)
+        if a.shape != b.shape or a.shape[0] == 0:
+            continue
+        d = a - b
+        n = d.shape[0]
+        se = (d.std(axis=0, ddof=1) / np.sqrt(n)) if n > 1 else np.full(d.shape[1], np.nan)
+        paired = {"baseline": base, "runs": n, "difference": d.mean(axis=0).tolist(),
+                  "se": [None if not np.isfinite(x) else float(x) for x in se],
+                  "better_runs": (d > 0).sum(axis=0).tolist(),
+                  "worse_runs": (d < 0).sum(axis=0).tolist()}
+        by_label[label].update(paired=paired, paired_difference=paired["difference"][-1],
+                               paired_se=paired["se"][-1])
+    return rows
 
 
 def run_figure(figure: str, runs: int, seed: int, evaluator, steps: int | None = None,
@@ -170,4 +204,4 @@ def run_figure(figure: str, runs: int, seed: int, evaluator, steps: int | None =
         out.append(summarise(merged))
         if progress:
             progress(c.label)
-    return out
+    return add_paired(figure, out)

@@ -57,6 +57,24 @@ def figure_markdown(figure: str, rows: list[dict]) -> str:
             cells.append(f"{mine} ({th})" if th else mine)
         out.append(f"| {r['label']} | " + " | ".join(cells) + f" | {r['exchanges_per_run']:.0f} |")
     out.append("")
+    paired = [r for r in rows if r.get("paired")]
+    if paired:
+        out += ["Paired differences in survivors (curve - baseline, same seeds): mean +- "
+                "standard error; runs better / worse.", "",
+                "| curve | baseline | " + " | ".join(f"goal {g}" for g in range(1, 6)) + " |",
+                "|---|---|" + "---|" * 5]
+        for r in paired:
+            p = r["paired"]
+            cells = []
+            for g in range(5):
+                if g >= len(p["difference"]):
+                    cells.append("-")
+                    continue
+                se = "n/a" if p["se"][g] is None else f"{p['se'][g]:.2f}"
+                cells.append(f"{p['difference'][g]:+.2f} +- {se} "
+                             f"({p['better_runs'][g]}/{p['worse_runs'][g]})")
+            out.append(f"| {r['label']} | {p['baseline']} | " + " | ".join(cells) + " |")
+        out.append("")
     return "\n".join(out)
 
 
