@@ -104,15 +104,9 @@ def _distributed_without_processes(sc, seed, setup, ticks):
     return out, minds
 
 
-@pytest.mark.parametrize("kind", ["receive", "obstacle-extended"])
-def test_batch_learner_equals_per_robot_minds_with_message_maps(kind):
-    sc = scenario.load("corridor", robots_count=12, world_steps=150)
-    base = params.load("lj")
-    lc = (LearnerConfig(survival="receive", panic_rate=None, patience=10) if kind == "receive"
-          else LearnerConfig(copy_obstacle=True, survival="mutate", extended=True, patience=10))
-    setup = OnlineSetup(base, lc, "heterogeneous")
-    seed = env_seeds(4, 1)[0]
-    ticks = 120
+def _assert_batch_equals_minds(sc, seed, setup, ticks):
+    """The online batch driver and per-robot minds with message maps: the same poses every
+    tick, the same rules, worthiness and rates at the end; the batch engine, for more."""
     poses, minds = _distributed_without_processes(sc, seed, setup, ticks)
     oe = OnlineEngine(sc, [seed], setup)
     for t in range(ticks):
@@ -122,6 +116,19 @@ def test_batch_learner_equals_per_robot_minds_with_message_maps(kind):
         assert np.array_equal(oe.state.rules[k], m.rules[0])
         assert oe.state.worthiness[k] == m.worthiness[0]
         assert oe.state.mutation_rate[k] == m.mutation_rate[0]
+    return oe
+
+
+@pytest.mark.parametrize("kind", ["receive", "obstacle-extended"])
+def test_batch_learner_equals_per_robot_minds_with_message_maps(kind):
+    sc = scenario.load("corridor", robots_count=12, world_steps=150)
+    base = params.load("lj")
+    lc = (LearnerConfig(survival="receive", panic_rate=None, patience=10) if kind == "receive"
+          else LearnerConfig(copy_obstacle=True, survival="mutate", extended=True, patience=10))
+    setup = OnlineSetup(base, lc, "heterogeneous")
+    seed = env_seeds(4, 1)[0]
+    ticks = 120
+    oe = _assert_batch_equals_minds(sc, seed, setup, ticks)
     assert oe.exchanges > 0 or oe.state.rules_version.sum() > 0  # learning happened
 
 
@@ -159,15 +166,7 @@ def test_batch_equals_per_robot_minds_with_issue_13_settings(kind):
     setup = OnlineSetup(params.load("lj"), lc, "heterogeneous")
     seed = env_seeds(4, 1)[0]
     ticks = 120
-    poses, minds = _distributed_without_processes(sc, seed, setup, ticks)
-    oe = OnlineEngine(sc, [seed], setup)
-    for t in range(ticks):
-        oe.step()
-        assert np.array_equal(oe.eng.pos[0], poses[t]), f"pose differs at tick {t + 1}"
-    for k, m in enumerate(minds):
-        assert np.array_equal(oe.state.rules[k], m.rules[0])
-        assert oe.state.worthiness[k] == m.worthiness[0]
-        assert oe.state.mutation_rate[k] == m.mutation_rate[0]
+    oe = _assert_batch_equals_minds(sc, seed, setup, ticks)
     default = OnlineEngine(sc, [seed], OnlineSetup(params.load("lj"), replace(
         lc, mutation="range", mutate_received=False, left_behind_cost=0.0), "heterogeneous"))
     for _ in range(ticks):
