@@ -19,16 +19,13 @@ from agents.mind_one import control_lists
 from agents.process import mind_config_map, mind_config_of
 from agents.protocol.messages import (
     FLAG_ACTIVE,
-    FLAG_AT_GOAL,
-    FLAG_DAMAGED,
-    FLAG_HIT,
     ProtocolError,
 )
 from agents.protocol.tick import encode_perceptions, read_perception
+from tests.test_tick_codec import _state as tick_state
 from world import kernels, scenario
 from world.engine import BatchEngine
 from world.online import OnlineEngine, OnlineSetup
-from world.process import _with_visible
 
 MODELS = ("particle", "constant", "true-distance")
 R = 50.0
@@ -109,18 +106,9 @@ def test_the_models_move_the_swarm_differently():
 
 
 def _state(law, model, ticks=20):
-    sc = scenario.load("field", controller_law=law, goal_model=model, robots_count=16,
-                       obstacles_count=30)
-    eng = BatchEngine(sc, [7], params.load(law), mode="reference")
-    for _ in range(ticks):
-        eng.step()
-    cells, items, meta = eng.ogrid
-    vis = kernels.visibility(eng.pos[0], eng.obstacles[0], eng.radii[0], cells[0], items[0],
-                             meta[0], sc.sensor_range, sc.obstacles_occlusion)
-    p = _with_visible(eng, vis)
-    flags = (p.hit * FLAG_HIT | p.damaged * FLAG_DAMAGED | p.at_goal * FLAG_AT_GOAL
-             | p.active * FLAG_ACTIVE).astype(int)
-    return sc, eng, p, flags
+    """A reference engine after ``ticks`` steps and its perception (test_tick_codec's)."""
+    return tick_state("field", dict(controller_law=law, goal_model=model, robots_count=16,
+                                    obstacles_count=30), ticks)
 
 
 @pytest.mark.parametrize("law,model", CASES)
