@@ -11,14 +11,7 @@ import sys
 import pytest
 
 from tests.integration.harness import free_port, port_open, stop_all, wait_until
-from tests.integration.test_security import (
-    DEPLOY,
-    ROOT,
-    USERS,
-    make_acl,
-    render,
-    write_passwords,
-)
+from tests.integration.test_security import DEPLOY, ROOT, USERS, deployed_router_config
 
 pytestmark = pytest.mark.integration
 TICKS = 20
@@ -35,11 +28,7 @@ def test_launch_gives_every_agent_its_own_user(tmp_path):
     each with DAEDALUS_ZENOH_PASSWORD_AGENT_<K> (no shared DAEDALUS_ZENOH_PASSWORD)."""
     port = free_port()
     ep = f"tcp/127.0.0.1:{port}"
-    pw = write_passwords(tmp_path / "passwords")
-    tpl = render(DEPLOY / "zenoh" / "router.json5", tmp_path / "tpl.json5",
-                 {"/etc/daedalus/passwords": str(pw)})
-    assert make_acl.main(["--run", "t", "--agents", "2", "--template", str(tpl),
-                          "--out", str(tmp_path / "router.json5")]) == 0
+    deployed_router_config(tmp_path)
     env = {k: v for k, v in os.environ.items() if not k.startswith("DAEDALUS_ZENOH_PASSWORD")}
     world = _daedalus("world", "--scenario", "field", "--robots", "2", "--run", "t",
                       "--listen", ep, "--zenoh-config", str(tmp_path / "router.json5"),

@@ -426,6 +426,18 @@ def test_mutual_tls_and_access_control_by_certificate_name(pki, stack):
 
 
 # ------------------------------------------------------------------ multi-host chain
+def deployed_router_config(tmp_path: Path, run: str = "t", agents: int = 2) -> Path:
+    """The shipped router config with this test's password file and the ACL that
+    deploy/make_acl.py generates for ``agents`` agents of ``run``: tmp_path/router.json5."""
+    pw = write_passwords(tmp_path / "passwords")
+    tpl = render(DEPLOY / "zenoh" / "router.json5", tmp_path / "tpl.json5",
+                 {"/etc/daedalus/passwords": str(pw)})
+    out = tmp_path / "router.json5"
+    assert make_acl.main(["--run", run, "--agents", str(agents), "--template", str(tpl),
+                          "--out", str(out)]) == 0
+    return out
+
+
 def render(template: Path, out: Path, subs: dict[str, str]) -> Path:
     text = template.read_text()
     for old, new in subs.items():
@@ -509,11 +521,7 @@ def test_daedalus_world_and_agents_with_the_deploy_configs(tmp_path):
     read-only observer, a refused impostor command and the operator's stop."""
     port = free_port()
     ep = f"tcp/127.0.0.1:{port}"
-    pw = write_passwords(tmp_path / "passwords")
-    tpl = render(DEPLOY / "zenoh" / "router.json5", tmp_path / "tpl.json5",
-                 {"/etc/daedalus/passwords": str(pw)})
-    assert make_acl.main(["--run", "t", "--agents", "2", "--template", str(tpl),
-                          "--out", str(tmp_path / "router.json5")]) == 0
+    deployed_router_config(tmp_path)
     env = {k: v for k, v in os.environ.items() if k != "DAEDALUS_ZENOH_PASSWORD"}
     world = _daedalus("world", "--scenario", "field", "--robots", "2", "--run", "t",
                       "--listen", ep, "--zenoh-config", str(tmp_path / "router.json5"),
