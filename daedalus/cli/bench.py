@@ -11,8 +11,8 @@ import argparse
 import json
 import subprocess
 import sys
-import time
 
+from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
 from daedalus.cli.common import positive_int, print_json
 
 DEFAULT_COUNTS = {"distributed": "20,60,100", "scale": "50,100,200"}
@@ -40,8 +40,7 @@ def add_parser(sub) -> None:
                    help="repetitions (engine: best of 3, both sides; distributed: median of "
                         "2 alternated rounds)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--artifact", default=None, metavar="PATH",
-                   help="write the result with its provenance to PATH (docs/artifacts/...)")
+    add_artifact_option(p)
     p.add_argument("--netns", action="store_true",
                    help="scale: three hosts made of network namespaces (needs root): the "
                         "world on one, the agents spread over the other two")
@@ -71,7 +70,6 @@ def _given(counts: str | None, what: str) -> str:
 def main(args) -> int:
     from daedalus.bench.echo_floor import EchoFloorError
 
-    started = time.monotonic()
     report = (lambda s: print(s, file=sys.stderr, flush=True)) if args.json else print
     kind = KINDS[args.what]
     try:
@@ -105,10 +103,8 @@ def main(args) -> int:
         return 1
     if args.json:
         print_json(out)
-    if args.artifact:
-        from daedalus import artifacts
-
-        path = artifacts.write(args.artifact, kind, out, started=started)
+    path = write_artifact(args, kind, out)
+    if path is not None:
         print(f"artifact: {path}", file=sys.stderr, flush=True)
     return 0
 
