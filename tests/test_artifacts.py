@@ -76,3 +76,17 @@ def test_a_measuring_command_writes_its_artifact(tmp_path):
     printed = json.loads(proc.stdout)
     assert doc["raw"]["formations"] == printed["formations"]
     assert doc["raw"]["quick"] is True
+
+
+def test_an_unwritable_artifact_path_fails_before_measuring(tmp_path):
+    import subprocess
+    import sys
+
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    proc = subprocess.run([sys.executable, "-m", "daedalus", "experiment", "maxelbot", "--out",
+                           str(tmp_path / "out"), "--artifact", str(blocker / "a.json")],
+                          capture_output=True, text=True, timeout=120, cwd=ROOT)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().count("\n") == 0 and "--artifact" in proc.stderr
+    assert not (tmp_path / "out").exists()  # nothing ran

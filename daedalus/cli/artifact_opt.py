@@ -19,6 +19,22 @@ def add_artifact_option(p: argparse.ArgumentParser) -> None:
                         "commit, date, nproc) to this JSON file, e.g. docs/artifacts/NAME.json")
 
 
+def check_writable(path: Path) -> None:
+    """Fail before a long measurement, not after it, when ``path`` cannot be written."""
+    from daedalus.cli.main import UserError
+
+    path = Path(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        probe = path.with_suffix(path.suffix + ".tmp")
+        probe.touch()
+        probe.unlink()
+    except OSError as exc:
+        raise UserError(f"--artifact {path}: cannot write ({exc.strerror or exc})") from None
+    if path.is_dir():
+        raise UserError(f"--artifact {path}: is a directory (give a file, e.g. NAME.json)")
+
+
 def write_artifact(args, kind: str, raw) -> Path | None:
     """Write ``raw`` to ``args.artifact`` if given; returns the path written (or None)."""
     from daedalus import artifacts

@@ -55,11 +55,13 @@ def main(argv: list[str] | None = None) -> int:
 
     parser = build_parser()
     args = parser.parse_args(argv)
-    if getattr(args, "artifact", None):
-        from daedalus import artifacts
-
-        artifacts.begin()
     try:
+        if getattr(args, "artifact", None):
+            from daedalus import artifacts
+            from daedalus.cli.artifact_opt import check_writable
+
+            check_writable(args.artifact)
+            artifacts.begin()
         return int(args.func(args) or 0)
     except (UserError, ScenarioError, RulesError) as exc:
         print(f"daedalus {args.command}: error: {exc}", file=sys.stderr)
