@@ -15,10 +15,9 @@ over its veth and the bridge, never over loopback: real TCP between network stac
   150 ticks give exactly the batch engine's poses and metrics for the same seed.
 - ``test_cutting_a_hosts_link_mid_run``: the world in lockstep with a 0.5 s deadline,
   10 agents on B and 10 on C; C's cable is pulled mid-run until the world has recorded
-  the death of an agent of C (a 2 s Zenoh lease expired). C's robots coast meanwhile;
-  every agent of C is recorded dead (some only once the link is back) and, its world
-  having gone silent, reconnects and rejoins; the open-ended run is then stopped with
-  every robot of C joined again. What was cut, when the world noticed and what was
+  the death of every agent of C (each one's 2 s Zenoh lease expired). C's robots coast
+  meanwhile; every agent of C, its world having gone silent, reconnects and rejoins;
+  the open-ended run is then stopped with every robot of C joined again. What was cut, when the world noticed and what was
   recovered is printed (``pytest -s``).
 
 Every process of a host is stopped at the end and the namespaces are deleted, even
@@ -200,12 +199,13 @@ def test_three_hosts_run_equals_the_batch_engine(lan, tmp_path):
 
 
 @pytest.mark.chaos
+@pytest.mark.timeout(900)  # above the sum of its bounded waits, so theirs is the message
 def test_cutting_a_hosts_link_mid_run(lan, tmp_path):
     """Pull host C's cable mid-run: C's robots coast, die at the lease, rejoin.
 
     Event by event, never by the clock: the cable stays out until the world has recorded
-    the death of an agent of C (however long the lease takes on a loaded machine), is put
-    back, and the open-ended run (no stage time-out, no tick limit in reach) is stopped
+    the death of every agent of C (however long the leases take on a loaded machine), is
+    put back, and the open-ended run (no stage time-out, no tick limit in reach) is stopped
     once every agent of C has died, rejoined and is joined again in a recorded frame."""
     robots = 20
     on_b, on_c = list(range(10)), list(range(10, 20))
@@ -219,8 +219,10 @@ def test_cutting_a_hosts_link_mid_run(lan, tmp_path):
     lan["c"].link_down()
     cut_wall, cut_tick = time.time(), r.ticks()
     try:
-        wait_until(lambda: {e["id"] for e in r.events("death")} & set(on_c), 120,
-                   "the world to record the death of an agent of C", poll=0.2)
+        # every agent of C, not the first: each session has its own lease, and one put
+        # back before its lease ran out survives the cut, never dies and never rejoins
+        wait_until(lambda: {e["id"] for e in r.events("death")} >= set(on_c), 120,
+                   "the world to record the death of every agent of C", poll=0.2)
     finally:
         lan["c"].link_up()
     up_wall, up_tick = time.time(), r.ticks()
