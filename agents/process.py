@@ -454,7 +454,11 @@ class Agent:
             return
         if s.run != self.run:
             return
-        self._last_seen = time.monotonic()
+        if s.state != "running":
+            # A running world proves itself by this agent's perceptions alone: one that
+            # declared the agent dead (a cut shorter than the agent's own lease) still
+            # sends status to everyone, and must not keep the agent from rejoining.
+            self._last_seen = time.monotonic()
         if s.state in ("ended", "aborted") and self.state is not None:
             log.info("agent %d: run %s at tick %d", self.id, s.state, s.tick)
             self._finish(0, s.state)

@@ -48,6 +48,7 @@ def save(world, record_bytes: int) -> Path:
             "learner": None if o.learner is None else o.learner.to_dict(),
             "deadline": o.deadline, "rate": o.rate, "max_ticks": o.max_ticks,
             "join_timeout": o.join_timeout, "silence_timeout": o.silence_timeout,
+            "death_after": o.death_after,
         },
         "was_joined": _pack(world.joined),
         "engine": {k: _pack(getattr(eng, k)) for k in _ENGINE},
@@ -109,7 +110,8 @@ def options(run_dir: Path, listen=None, connect=None, zenoh_kwargs=None):
         run_dir=Path(run_dir),
         mutation_rates=None if o["mutation_rates"] is None else _unpack(o["mutation_rates"]),
         learner=None if o["learner"] is None else LearnerConfig.from_dict(o["learner"]),
-        silence_timeout=float(o["silence_timeout"]), zenoh_kwargs=zenoh_kwargs or {},
+        silence_timeout=float(o["silence_timeout"]),
+        death_after=float(o.get("death_after", 10.0)), zenoh_kwargs=zenoh_kwargs or {},
         resume=True)
 
 

@@ -43,7 +43,8 @@ from agents.protocol.messages import (
     encode_map,
 )
 from agents.protocol.tick import encode_perceptions
-from agents.protocol.transport import Coalescer, bridge, liveliness_bridge, zenoh_config
+from agents.protocol.transport import (Coalescer, bridge, liveliness_bridge, size_router_runtime,
+                                      zenoh_config)
 from world import kernels, medium
 from world.engine import BatchEngine
 from world.output import WorldOutput
@@ -78,6 +79,10 @@ class WorldOptions:
     learner: object | None = None
     bare: bool = False
     silence_timeout: float = 3.0
+    # Seconds a joined agent may stay silent (and MAX_MISSED ticks) before the world
+    # records its death itself: Zenoh's lease alone misses deaths when many links are cut
+    # at once (docs/distributed.md, "Failure detection").
+    death_after: float = 10.0
     resume: bool = False  # continue the run in run_dir from its checkpoint
     checkpoint_every: float = 1.0  # seconds between world checkpoints (0: none)
     zenoh_kwargs: dict = field(default_factory=dict)
@@ -138,6 +143,7 @@ class World(WorldOutput):
         self.exchanges: list = []
         self.exchanges_total = 0
         self.missed = np.zeros(self.N, np.int64)  # consecutive ticks without an action
+        self.last_heard = np.zeros(self.N)  # monotonic s of the last join or action
         # Perception published -> action received, seconds (the last 100k; benchmarks).
         self.latencies: deque[float] = deque(maxlen=100_000)
         self._t_publish = 0.0
@@ -178,6 +184,7 @@ class World(WorldOutput):
         if o.connect:
             cfg = zenoh_config("client", connect=[o.connect], **o.zenoh_kwargs)
         else:
+            size_router_runtime(self.N + 8)  # every agent, observers and launchers
             cfg = zenoh_config("router", listen=[o.listen or "tcp/127.0.0.1:7447"],
                                **o.zenoh_kwargs)
         session = await loop.run_in_executor(None, zenoh.open, cfg)
@@ -301,6 +308,7 @@ class World(WorldOutput):
             self._event(kind, k, pid=req.pid, body=req.body, resumed=req.state is not None)
         self.joined[k] = True
         self.alive[k] = True
+        self.last_heard[k] = time.monotonic()
         self.ever_joined[k] = True
         self.pid[k] = req.pid
         self.external[k] = req.body == "maxelbot"
@@ -330,14 +338,30 @@ class World(WorldOutput):
             self.joined[k] &= alive  # agents leaving after the end are not deaths
             return
         if not alive and self.joined[k]:
-            self.joined[k] = False
-            self.stats.deaths += 1
-            self._event("death", k, detected=time.time())
-            log.warning("agent %d died at tick %d; its body stays as an inert robot", k,
-                        self.engine.tick)
-            self._pending.discard(k)
-            if not self._pending:
-                self._answered.set()
+            self._declare_dead(k, "lease")
+
+    def _declare_dead(self, k: int, cause: str) -> None:
+        """Agent ``k`` is gone (``cause``: its liveliness token dropped, or it stayed
+        silent past ``death_after``); its body stays as an inert robot until it rejoins."""
+        self.joined[k] = False
+        self.stats.deaths += 1
+        self._event("death", k, detected=time.time(), cause=cause)
+        log.warning("agent %d died at tick %d (%s); its body stays as an inert robot", k,
+                    self.engine.tick, cause)
+        self._pending.discard(k)
+        if not self._pending:
+            self._answered.set()
+
+    def _bury_the_silent(self) -> None:
+        """Declare dead every joined agent silent for ``death_after`` s and MAX_MISSED
+        ticks: the failure detector of the world's own, beside the transport's lease."""
+        now = time.monotonic()
+        if now - self.last_heard.max(initial=0.0) > 1.0:
+            return  # nobody heard for a second: the world's own receive may be stalled
+        silent = self.joined & (self.missed >= MAX_MISSED) & (
+            now - self.last_heard > self.o.death_after)
+        for k in np.nonzero(silent)[0].tolist():
+            self._declare_dead(k, "silent")
 
     async def _wait_for_agents(self) -> None:
         if self.o.expected <= 0:
@@ -463,6 +487,7 @@ class World(WorldOutput):
             self.stats.late += 1
             return
         self._actions[k] = a
+        self.last_heard[k] = time.monotonic()
         self.latencies.append(time.monotonic() - self._t_publish)
         if back:
             return  # counts this tick; waited for again from the next one
@@ -500,6 +525,7 @@ class World(WorldOutput):
         answered = np.zeros(self.N, bool)
         answered[list(self._actions)] = True
         self.missed = np.where(answered | ~self.joined, 0, self.missed + 1)
+        self._bury_the_silent()
         if self.o.bare:
             eng.tick += 1
             self.stats.ticks = eng.tick

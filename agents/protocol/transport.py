@@ -7,7 +7,13 @@ Facts measured on this machine (eclipse-zenoh 1.10.2; issue 3):
   one in milliseconds, when its socket closes);
 - callbacks copy the payload and hand it to the event loop with
   ``call_soon_threadsafe``; no Zenoh call is ever made inside a callback;
-- tick traffic uses congestion control BLOCK; publishers are declared once.
+- tick traffic uses congestion control BLOCK; publishers are declared once;
+- a router whose peer vanishes without a FIN (a cable pulled, a radio out of range)
+  closes that link at its lease on a receive-runtime worker, which then blocks for the
+  TCP linger (10 s, fixed in zenoh-link-tcp): with fewer workers than links cut at once,
+  the router reads nothing from anyone meanwhile and later leases are missed.
+  ``size_router_runtime`` gives an embedded router one worker per session
+  (docs/distributed.md, "Failure detection").
 """
 
 from __future__ import annotations
@@ -16,6 +22,7 @@ import argparse
 import asyncio
 import json
 import os
+import re
 import socket
 from collections.abc import Callable
 from pathlib import Path
@@ -26,6 +33,43 @@ LEASE_MS = 2000
 # one): a process's environment is readable only by its owner and root, its command
 # line by every local user (ps). systemd units set it with EnvironmentFile= (deploy/).
 PASSWORD_ENV = "DAEDALUS_ZENOH_PASSWORD"
+
+
+ROUTER_RX_WORKERS_MAX = 256
+
+
+def size_router_runtime(sessions: int) -> str:
+    """Give this process's Zenoh receive runtime at least ``sessions + 2`` workers (4..256).
+
+    Keeps every other runtime of ``ZENOH_RUNTIME`` (agents' one-worker :data:`AGENT_ENV`
+    is often inherited) and a larger rx the user set. Must run before the process opens
+    its first session: the runtime reads the variable once. Returns the value set."""
+    workers = min(max(int(sessions) + 2, 4), ROUTER_RX_WORKERS_MAX)
+    text = os.environ.get("ZENOH_RUNTIME", "").strip()
+    rx = _RX_ENTRY.search(text)
+    if rx is None or int(rx.group(1)) < workers:
+        others = _RX_ENTRY.sub("", text).strip().removeprefix("(").removesuffix(")")
+        others = ", ".join(part.strip() for part in _split_entries(others))
+        text = f"(rx: (worker_threads: {workers}){', ' + others if others else ''})"
+        os.environ["ZENOH_RUNTIME"] = text
+    return text
+
+
+_RX_ENTRY = re.compile(r"rx:\s*\(\s*worker_threads:\s*(\d+)\s*\)\s*,?")
+
+
+def _split_entries(text: str) -> list[str]:
+    """Top-level comma-separated entries of a RON map body (``a: (..), b: (..)``)."""
+    parts, depth, cur = [], 0, ""
+    for ch in text:
+        depth += (ch == "(") - (ch == ")")
+        if ch == "," and depth == 0:
+            parts.append(cur)
+            cur = ""
+        else:
+            cur += ch
+    parts.append(cur)
+    return [p for p in parts if p.strip()]
 
 
 def zenoh_config(mode: str, *, listen=(), connect=(), lease_ms: int = LEASE_MS,

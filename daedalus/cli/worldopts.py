@@ -107,6 +107,9 @@ def add_world_options(p: argparse.ArgumentParser, *, default_scenario: str,
     p.add_argument("--run-dir", default=None, help="directory for the record and summary")
     p.add_argument("--deadline", type=float, default=2.0,
                    help="lockstep: seconds a tick waits for stragglers before they coast")
+    p.add_argument("--death-after", type=float, default=10.0,
+                   help="seconds a joined agent may stay silent before the world records its "
+                        "death, whatever its Zenoh lease says (default 10)")
     p.add_argument("--rate", type=float, default=None,
                    help="real-time mode: ticks per second regardless of stragglers")
     p.add_argument("--max-ticks", type=positive_int, default=None,
@@ -162,6 +165,8 @@ def world_options(args, sc, *, listen=None, connect=None, expected: int, run_dir
     setup, learner = learner_setup(args, sc)
     seed = env_seeds(args.seed, 1)[0]
     rules, rates = start_rules(sc, setup, seed)
+    if args.death_after <= 0:
+        raise UserError("--death-after must be positive")
     if args.deadline <= 0 or (args.rate is not None and args.rate <= 0):
         from daedalus.cli.main import UserError
 
@@ -170,7 +175,7 @@ def world_options(args, sc, *, listen=None, connect=None, expected: int, run_dir
         scenario=sc, run=args.run or DEFAULT_RUN, seed=seed,
         rules=rules, mutation_rates=rates, learner=learner, listen=listen,
         connect=connect, expected=expected, join_timeout=args.join_timeout,
-        deadline=args.deadline, rate=args.rate, max_ticks=args.max_ticks, run_dir=run_dir,
+        deadline=args.deadline, death_after=args.death_after, rate=args.rate, max_ticks=args.max_ticks, run_dir=run_dir,
         bare=bare, zenoh_kwargs=zenoh_kwargs or {},
     )
 
