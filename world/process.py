@@ -43,8 +43,13 @@ from agents.protocol.messages import (
     encode_map,
 )
 from agents.protocol.tick import encode_perceptions
-from agents.protocol.transport import (Coalescer, bridge, liveliness_bridge, size_router_runtime,
-                                      zenoh_config)
+from agents.protocol.transport import (
+    Coalescer,
+    bridge,
+    liveliness_bridge,
+    size_router_runtime,
+    zenoh_config,
+)
 from world import kernels, medium
 from world.engine import BatchEngine
 from world.output import WorldOutput

@@ -165,17 +165,18 @@ def world_options(args, sc, *, listen=None, connect=None, expected: int, run_dir
     setup, learner = learner_setup(args, sc)
     seed = env_seeds(args.seed, 1)[0]
     rules, rates = start_rules(sc, setup, seed)
+    from daedalus.cli.main import UserError
+
     if args.death_after <= 0:
         raise UserError("--death-after must be positive")
     if args.deadline <= 0 or (args.rate is not None and args.rate <= 0):
-        from daedalus.cli.main import UserError
-
         raise UserError("--deadline and --rate must be positive")
     return WorldOptions(
         scenario=sc, run=args.run or DEFAULT_RUN, seed=seed,
         rules=rules, mutation_rates=rates, learner=learner, listen=listen,
         connect=connect, expected=expected, join_timeout=args.join_timeout,
-        deadline=args.deadline, death_after=args.death_after, rate=args.rate, max_ticks=args.max_ticks, run_dir=run_dir,
+        deadline=args.deadline, death_after=args.death_after, rate=args.rate,
+        max_ticks=args.max_ticks, run_dir=run_dir,
         bare=bare, zenoh_kwargs=zenoh_kwargs or {},
     )
 

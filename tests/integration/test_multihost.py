@@ -17,8 +17,8 @@ over its veth and the bridge, never over loopback: real TCP between network stac
   10 agents on B and 10 on C; C's cable is pulled mid-run until the world has recorded
   the death of every agent of C (each one's 2 s Zenoh lease expired). C's robots coast
   meanwhile; every agent of C, its world having gone silent, reconnects and rejoins;
-  the open-ended run is then stopped with every robot of C joined again. What was cut, when the world noticed and what was
-  recovered is printed (``pytest -s``).
+  the open-ended run is then stopped with every robot of C joined again. What was cut,
+  when the world noticed and what was recovered is printed (``pytest -s``).
 
 Every process of a host is stopped at the end and the namespaces are deleted, even
 after a failure; the teardown checks that no process of these runs is left.
