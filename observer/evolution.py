@@ -112,6 +112,9 @@ class Evolution:
         self.overrides = dict(overrides or {})
         self.overrides["controller_law"] = law
         self.scenario = scenario_mod.load(scenario, **self.overrides)
+        # the goal model the rules are evolved under, in the provenance and checkpoint:
+        # rules do not transfer between models, and a resume must not change it
+        self.overrides.setdefault("goal_model", self.scenario.goal_model)
         self.weights = Weights() if weights is None else weights
         self.command = command
         self.spec = spec_for(law)

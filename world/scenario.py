@@ -76,7 +76,7 @@ KNOBS: tuple[Knob, ...] = (
               "(no keep-out); docs/culdesac.md"),
     Knob("goal", "size", float, 20.0, 0.1, 1e4, help="side of the square goal, units"),
     Knob("goal", "reach", float, 4.0, 0.1, 100.0, help="goal reached within reach x R"),
-    Knob("goal", "model", str, "particle", choices=("particle", "constant", "true-distance"),
+    Knob("goal", "model", str, "constant", choices=("particle", "constant", "true-distance"),
          help="goal force: particle (the law at min(r, 1.5 R)); constant (a pull of fmax_g at "
               "any distance, the thesis' text); true-distance (the law at r)"),
     Knob("noise", "sensor", float, 0.0, 0.0, 1.0,
