@@ -16,14 +16,13 @@ Decisions (SPEC §5 DECIDE; every number is a :class:`LearnerConfig` field):
   ``patience`` (40) ticks since the stage began or the robot last changed its rules.
   Robots at the goal or left behind are never stuck. *Moving* (in the beacon) = not
   stuck, or at the goal.
-- A *mutation at rate m* (``mutation = "range"``, the default) adds N(0, m x allele
-  range) to every allele of the block, then clips to the thesis bounds (Gaussian
-  mutation, Fig 4.2, with Pm = 1 within the block). ``mutation = "per-allele"`` reads
-  Fig 4.2 literally: each allele of the block gets N(0, ``allele_sigma`` x range) with
-  probability Pm = m (docs/learning.md gives the thesis lines).
-- Options beyond today's defaults (docs/learning.md): ``mutate_received`` mutates
-  received rules at the receiver's rate; ``left_behind_cost`` penalises a robot that
-  loses neighbours while it moves toward the goal.
+- A *mutation at rate m* (``mutation = "per-allele"``, the default) reads Fig 4.2
+  literally: each allele of the block gets N(0, ``allele_sigma`` x range) with
+  probability Pm = m, then is clipped to the thesis bounds. ``mutation = "range"`` adds
+  N(0, m x allele range) to every allele of the block (Pm = 1 within the block).
+- ``left_behind_cost`` (default 1, on: thesis 1140) penalises a robot that loses
+  neighbours while it moves toward the goal; ``mutate_received`` (off) mutates received
+  rules at the receiver's rate (docs/learning.md, docs/physics.md give the readings).
 - Every active robot broadcasts a beacon each tick (worthiness, mutation rate, moving,
   rules version). Rules travel by request and reply: the learner sends ``req`` to the
   chosen neighbour, which answers ``rules`` the next tick, which arrives the tick after:
@@ -76,10 +75,12 @@ class LearnerConfig:
     credit_amount: float = 50.0
     credit_decay: float = 0.5
     warn_window: int = 200
-    mutation: str = "range"  # "range": sigma = rate x range on every allele of the block
-    allele_sigma: float = 0.1  # "per-allele": fixed sigma (x range), Pm = the rate
+    # Defaults by the rule of docs/physics.md (issue 13): Fig 4.2 read literally, the
+    # "left their neighbours behind" penalty on at the unit of stuck_cost.
+    mutation: str = "per-allele"  # Pm = the rate per allele, N(0, allele_sigma x range)
+    allele_sigma: float = 0.1  # the offline EA's sigma; "range": sigma = rate x range
     mutate_received: bool = False
-    left_behind_cost: float = 0.0
+    left_behind_cost: float = 1.0
 
     def __post_init__(self):
         if self.survival not in SURVIVAL:

@@ -3,7 +3,8 @@
 - collisions: robots that collided with an obstacle at least once;
 - connectivity: the minimum over the run of the largest connected component
   (robots connected within 1.5 R);
-- reachability: % of robots within 4 R of the goal at the end;
+- reachability: % of robots within 4 R of the goal at the end; ``reachability_ever``
+  the % that were there at any step (the other reading of §5.3's "reach the goal");
 - time to goal: the first step at which >= 80% of the robots are at the goal
   (None if never: the thesis' '-' entries);
 - series: connectivity and % at goal per step (Figs 5.4, 5.5);
@@ -36,12 +37,14 @@ class RunMetrics:
     at_goal_series: np.ndarray = field(repr=False)  # % at goal per step
     survivors: list[int] = field(default_factory=list)
     damaged_survivors: list[int] = field(default_factory=list)
+    reachability_ever: float = 0.0
 
     def summary(self) -> dict:
         return {
             "collisions": self.collisions,
             "connectivity": self.connectivity,
             "reachability": self.reachability,
+            "reachability_ever": self.reachability_ever,
             "time_to_goal": self.time_to_goal,
             "ticks": self.ticks,
             "survivors": list(self.survivors),
@@ -59,6 +62,7 @@ class Accumulator:
         self.t80 = np.full(n_envs, -1, np.int64)
         self.ticks = np.zeros(n_envs, np.int64)
         self.final_at_goal = np.zeros(n_envs, np.int64)
+        self.ever_at_goal = np.zeros((n_envs, n_robots), bool)
         self.conn: list[np.ndarray] = []
         self.goal_pct: list[np.ndarray] = []
         self.survivors: list[list[int]] = [[] for _ in range(n_envs)]
@@ -79,6 +83,7 @@ class Accumulator:
         self.t80[reached] = tick
         self.ticks[live] = tick
         self.final_at_goal = np.where(live, count, self.final_at_goal)
+        self.ever_at_goal |= at_goal & live[:, None]
         self.conn.append(np.where(live, lcc, self.conn[-1] if self.conn else lcc))
         pct = 100.0 * count / self.N
         self.goal_pct.append(np.where(live, pct, self.goal_pct[-1] if self.goal_pct else pct))
@@ -94,6 +99,7 @@ class Accumulator:
                 collisions=int(self.collided[e].sum()),
                 connectivity=int(self.min_lcc[e]),
                 reachability=float(100.0 * self.final_at_goal[e] / self.N),
+                reachability_ever=float(100.0 * self.ever_at_goal[e].sum() / self.N),
                 time_to_goal=None if self.t80[e] < 0 else int(self.t80[e]),
                 ticks=int(self.ticks[e]),
                 connectivity_series=conn[:, e],
@@ -119,6 +125,7 @@ def aggregate(runs: list[RunMetrics]) -> dict:
         "collisions": stats([r.collisions for r in runs]),
         "connectivity": stats([r.connectivity for r in runs]),
         "reachability": stats([r.reachability for r in runs]),
+        "reachability_ever": stats([r.reachability_ever for r in runs]),
         "time_to_goal": stats(ttg) if len(ttg) * 2 > len(runs) else None,
         "time_to_goal_runs": len(ttg),
     }

@@ -34,13 +34,15 @@ def test_artifact_has_provenance_and_its_command_is_listed(path):
     assert "--artifact docs/artifacts/" + path.name in prov["command"]
 
 
-@pytest.mark.parametrize("law", ["lj", "newtonian"])
-def test_shipped_evolved_parameters_are_the_recorded_evolution(law):
-    path = ROOT / "docs" / "artifacts" / f"evolve-{law}.json"
+@pytest.mark.parametrize("artifact, shipped_name", [
+    ("evolve-lj", "lj-evolved"), ("evolve-lj-large", "lj-large"),
+    ("evolve-newtonian", "newtonian-evolved")])
+def test_shipped_evolved_parameters_are_the_recorded_evolution(artifact, shipped_name):
+    path = ROOT / "docs" / "artifacts" / f"{artifact}.json"
     if not path.exists():
         pytest.skip(f"{path.name} not measured")
     raw = artifacts.read(path)["raw"]
-    shipped = json.loads((ROOT / "agents" / "params" / f"{law}-evolved.json").read_text())
+    shipped = json.loads((ROOT / "agents" / "params" / f"{shipped_name}.json").read_text())
     values = shipped["params"]
     values = list(values.values()) if isinstance(values, dict) else values
     np.testing.assert_array_equal(np.array(raw["best_params"], float), np.array(values, float))

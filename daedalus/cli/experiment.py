@@ -63,7 +63,13 @@ def main_offline(args) -> int:
     from daedalus.cli.common import progress_bar
     from daedalus.cli.main import UserError
     from observer.evaluators import make_evaluator
-    from observer.experiments.offline import OfflineGrid, run_grid, write_csv
+    from observer.experiments.offline import (
+        OfflineGrid,
+        paired_differences,
+        run_grid,
+        write_csv,
+        write_paired_csv,
+    )
     from observer.experiments.offline_report import plot_series, tables_markdown
 
     laws = tuple(x.strip() for x in args.laws.split(",") if x.strip())
@@ -102,7 +108,8 @@ def main_offline(args) -> int:
     finally:
         evaluator.close()
     wall = time.monotonic() - t0
-    files = [write_csv(rows, out / "offline.csv")]
+    pairs = paired_differences(rows)
+    files = [write_csv(rows, out / "offline.csv"), write_paired_csv(pairs, out / "paired.csv")]
     title = (f"Chapter 5 performance study ({'quick' if args.quick else 'full'} grid, "
              f"seed {args.seed})")
     md = out / "tables.md"
@@ -114,7 +121,8 @@ def main_offline(args) -> int:
     result = {"out": str(out), "cells": len(rows), "seconds": round(wall, 1),
               "files": [str(f) for f in files]}
     write_artifact(args, "experiment-offline", {**result, "workers": evaluator.workers,
-                                                "quick": bool(args.quick), "rows": rows})
+                                                "quick": bool(args.quick), "rows": rows,
+                                                "paired": pairs})
     if args.json:
         print_json(result)
     else:

@@ -49,8 +49,38 @@ def add_parser(kinds) -> None:
     on.add_argument("--out", type=Path,
                     help="output directory (default runs/experiment-online-TIME)")
     on.add_argument("--json", action="store_true", help="print the results as JSON")
+    on.add_argument("--learner-set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a learner setting on every learning curve (repeatable), e.g. "
+                         "patience=10, mutation=range, left_behind_cost=0 (docs/learning.md)")
+    on.add_argument("--only-paired", action="store_true",
+                    help="run only the curves of the figure's paired comparisons (sweeps)")
     add_artifact_option(on)
     on.set_defaults(func=main)
+
+
+def learner_settings(pairs: list[str]) -> dict:
+    """``["patience=10", "mutation=range"]`` -> ``{"patience": 10, "mutation": "range"}``;
+    values read as int, float, true/false, else text (LearnerConfig checks them)."""
+    from daedalus.cli.main import UserError
+
+    out = {}
+    for text in pairs:
+        key, sep, raw = text.partition("=")
+        if not sep or not key.strip() or not raw.strip():
+            raise UserError(f"--learner-set {text!r}: expected KEY=VALUE, e.g. patience=10")
+        raw = raw.strip()
+        value: object = raw
+        if raw.lower() in ("true", "false"):
+            value = raw.lower() == "true"
+        else:
+            for kind in (int, float):
+                try:
+                    value = kind(raw)
+                    break
+                except ValueError:
+                    pass
+        out[key.strip()] = value
+    return out
 
 
 def main(args) -> int:
@@ -67,8 +97,18 @@ def main(args) -> int:
     robots = args.robots or (20 if args.quick else None)
     from agents import params
 
+    options = learner_settings(args.learner_set)
+    if args.distributed and (options or args.only_paired):
+        raise UserError("--learner-set and --only-paired run on the batch engine: "
+                        "drop --distributed")
+    from observer.experiments.online import figure_curves
+
     for fig in figures:  # fail now, in one line, not inside a worker
-        for c in FIGURES[fig]:
+        try:
+            curves = figure_curves(fig, options, args.only_paired)
+        except (TypeError, ValueError) as exc:
+            raise UserError(f"--learner-set: {exc}") from None
+        for c in curves:
             params.load("lj", c.rules)
     out = args.out or Path("runs") / f"experiment-online-{time.strftime('%Y%m%d-%H%M%S')}"
     out.mkdir(parents=True, exist_ok=True)
@@ -95,7 +135,8 @@ def main(args) -> int:
 
                 rows = run_figure_distributed(fig, runs, args.seed, steps, robots)
             else:
-                rows = run_figure(fig, runs, args.seed, evaluator, steps, robots)
+                rows = run_figure(fig, runs, args.seed, evaluator, steps, robots,
+                                  learner_options=options, only_paired=args.only_paired)
             results[fig] = rows
             md.append(rep.figure_markdown(fig, rows))
             md.append(f"({time.monotonic() - t1:.0f} s)\n")
@@ -119,6 +160,7 @@ def main(args) -> int:
               "files": [str(f) for f in files], "curves": curves}
     write_artifact(args, "experiment-online", {
         **result, "workers": workers, "runs": runs, "seed": args.seed,
+        "learner_set": options, "only_paired": bool(args.only_paired),
         "distributed": bool(args.distributed), "results": results})
     if args.json:
         print_json(result)

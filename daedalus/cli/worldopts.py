@@ -36,9 +36,9 @@ def add_learner_options(p: argparse.ArgumentParser, default: str = "none") -> No
                    help="ticks a robot waits (since its stage began or its rules last "
                         "changed) before it may count as stuck and panic (default 40)")
     g.add_argument("--mutation-reading", choices=("range", "per-allele"), default=None,
-                   help="range: every allele of the block gets N(0, rate x range) (default); "
-                        "per-allele: each allele with probability rate gets N(0, "
-                        "allele-sigma x range) (Fig 4.2)")
+                   help="per-allele (default, Fig 4.2): each allele with probability rate "
+                        "gets N(0, allele-sigma x range); range: every allele of the block "
+                        "gets N(0, rate x range)")
     g.add_argument("--allele-sigma", type=float, default=None,
                    help="per-allele reading: the fixed sigma, a fraction of each allele's "
                         "range (default 0.1, the offline EA's)")
@@ -46,7 +46,7 @@ def add_learner_options(p: argparse.ArgumentParser, default: str = "none") -> No
                    help="received rules are mutated at the receiver's rate (thesis 1134)")
     g.add_argument("--left-behind-cost", type=float, default=None,
                    help="worthiness lost per neighbour left behind while moving toward the "
-                        "goal (thesis 1140; default 0: off)")
+                        "goal (thesis 1140; default 1, the unit of the stuck cost; 0: off)")
 
 
 def learner_setup(args, sc):

@@ -73,11 +73,16 @@ def run_cell(task: tuple) -> dict:
         "runs": agg["runs"], "steps": grid.steps,
         "collisions": agg["collisions"]["mean"], "connectivity": agg["connectivity"]["mean"],
         "reachability": agg["reachability"]["mean"],
+        "reachability_ever": agg["reachability_ever"]["mean"],
         "time_to_goal": None if agg["time_to_goal"] is None else agg["time_to_goal"]["mean"],
         "time_to_goal_runs": agg["time_to_goal_runs"],
         "collisions_std": agg["collisions"]["std"], "reachability_std": agg["reachability"]["std"],
         "rules": str(params.resolve(law, grid.rules.get(law, "default")).name),
         "seconds": round(time.monotonic() - t0, 2),
+        # per run, in seed order: the same layouts in both laws' cells (paired below)
+        "runs_values": {m: [getattr(r, m) for r in runs]
+                        for m in ("collisions", "connectivity", "reachability",
+                                  "reachability_ever")},
     }
     if (robots, obstacles) in SERIES_CELLS:
         row["connectivity_series"] = np.mean([r.connectivity_series for r in runs], axis=0)
@@ -97,8 +102,48 @@ def run_grid(grid: OfflineGrid, evaluator, progress: Callable[[dict], None] | No
     return rows
 
 
+PAIRED_METRICS = ("collisions", "connectivity", "reachability", "reachability_ever")
+
+
+def paired_differences(rows: list[dict], law: str = "lj", baseline: str = "newtonian"
+                       ) -> list[dict]:
+    """``law`` - ``baseline`` per cell (safety, robots, obstacles) on the same layouts:
+    for each metric the mean over runs of the per-run difference and its standard error
+    (sample sd / sqrt(runs)). Cells whose runs differ in number are skipped."""
+    cells = {(r["law"], r["safety_zone"], r["robots"], r["obstacles"]): r for r in rows}
+    out = []
+    for (lw, safety, robots, obstacles), row in sorted(cells.items()):
+        base = cells.get((baseline, safety, robots, obstacles))
+        if lw != law or base is None or "runs_values" not in row:
+            continue
+        entry = {"law": law, "baseline": baseline, "safety_zone": safety, "robots": robots,
+                 "obstacles": obstacles}
+        for m in PAIRED_METRICS:
+            a = np.asarray(row["runs_values"][m], np.float64)
+            b = np.asarray(base["runs_values"][m], np.float64)
+            if a.shape != b.shape or a.size < 2:
+                break
+            d = a - b
+            entry[f"{m}_difference"] = float(d.mean())
+            entry[f"{m}_se"] = float(d.std(ddof=1) / np.sqrt(d.size))
+        else:
+            out.append(entry)
+    return out
+
+
+def write_paired_csv(pairs: list[dict], path: Path) -> Path:
+    cols = ["law", "baseline", "safety_zone", "robots", "obstacles"] + [
+        f"{m}_{k}" for m in PAIRED_METRICS for k in ("difference", "se")]
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, cols)
+        w.writeheader()
+        w.writerows(pairs)
+    return Path(path)
+
+
 CSV_COLUMNS = ["law", "safety_zone", "robots", "obstacles", "runs", "steps", "collisions",
-               "connectivity", "reachability", "time_to_goal", "time_to_goal_runs",
+               "connectivity", "reachability", "reachability_ever", "time_to_goal",
+               "time_to_goal_runs",
                "collisions_std", "reachability_std", "thesis_collisions", "thesis_connectivity",
                "thesis_reachability", "thesis_time_to_goal", "rules", "seconds"]
 

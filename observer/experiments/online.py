@@ -187,15 +187,35 @@ def add_paired(figure: str, rows: list[dict]) -> list[dict]:
     return rows
 
 
+def figure_curves(figure: str, learner_options: dict | None = None,
+                  only_paired: bool = False) -> list[Curve]:
+    """The curves of ``figure``; ``learner_options`` (LearnerConfig fields) set on every
+    learning curve; ``only_paired``: just the curves of the figure's paired comparisons
+    (a sensitivity sweep needs no controls). Bad options raise ``ValueError``."""
+    from dataclasses import replace
+
+    curves = FIGURES[figure]
+    if only_paired:
+        keep = {label for pair in PAIRS.get(figure, []) for label in pair}
+        curves = [c for c in curves if c.label in keep]
+    if learner_options:
+        curves = [replace(c, learner_options={**c.learner_options, **learner_options})
+                  if c.learner != "none" else c for c in curves]
+        for c in curves:
+            c.learner_config()  # validate now, in this process
+    return curves
+
+
 def run_figure(figure: str, runs: int, seed: int, evaluator, steps: int | None = None,
-               robots: int | None = None, progress=None) -> list[dict]:
-    """Every curve of one figure on the same ``runs`` environment seeds."""
+               robots: int | None = None, progress=None, learner_options: dict | None = None,
+               only_paired: bool = False) -> list[dict]:
+    """Every curve of one figure (see :func:`figure_curves`) on the same ``runs`` seeds."""
     from observer.batch import env_seeds
 
     seeds = env_seeds(seed, runs)
     chunk = max(1, int(np.ceil(runs / max(1, evaluator.workers))))
     chunks = [seeds[i:i + chunk] for i in range(0, runs, chunk)]
-    curves = FIGURES[figure]
+    curves = figure_curves(figure, learner_options, only_paired)
     tasks = [(c, ch, steps, robots) for c in curves for ch in chunks]
     results = evaluator.map(run_curve, tasks)
     out = []
