@@ -9,6 +9,12 @@ A=docs/artifacts
 daedalus experiment offline --workers 2 --out docs/artifacts/experiment-offline --artifact docs/artifacts/experiment-offline.json
 daedalus experiment maxelbot --out docs/artifacts/experiment-maxelbot --artifact docs/artifacts/experiment-maxelbot.json
 daedalus experiment online --figure all --runs 100 --workers 2 --out docs/artifacts/experiment-online --artifact docs/artifacts/experiment-online.json
+# the panic-patience sweep that chose the default (docs/physics.md, issue 13)
+daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set patience=5 --workers 2 --out docs/artifacts/sweep-patience-5 --artifact docs/artifacts/sweep-patience-5.json
+daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set patience=10 --workers 2 --out docs/artifacts/sweep-patience-10 --artifact docs/artifacts/sweep-patience-10.json
+daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set patience=20 --workers 2 --out docs/artifacts/sweep-patience-20 --artifact docs/artifacts/sweep-patience-20.json
+daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set patience=40 --workers 2 --out docs/artifacts/sweep-patience-40 --artifact docs/artifacts/sweep-patience-40.json
+daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set patience=80 --workers 2 --out docs/artifacts/sweep-patience-80 --artifact docs/artifacts/sweep-patience-80.json
 daedalus experiment culdesac --workers 2 --out docs/artifacts/experiment-culdesac --artifact docs/artifacts/experiment-culdesac.json
 rm -rf $A/evolve-lj $A/evolve-lj-large $A/evolve-newtonian
 daedalus evolve --law lj --population 100 --generations 100 --envs 5 --seed 1 --workers 2 --out docs/artifacts/evolve-lj --artifact docs/artifacts/evolve-lj.json
