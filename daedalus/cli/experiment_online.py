@@ -52,13 +52,20 @@ def add_parser(kinds) -> None:
     on.add_argument("--learner-set", action="append", default=[], metavar="KEY=VALUE",
                     help="a learner setting on every learning curve (repeatable), e.g. "
                          "patience=10, mutation=range, left_behind_cost=0 (docs/learning.md)")
+    on.add_argument("--scenario-set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a corridor knob on every curve (repeatable), e.g. goal_model=particle "
+                         "(`daedalus scenarios` lists them)")
+    on.add_argument("--rules", default=None,
+                    help="parameter set instead of the default one (curves with a set of "
+                         "their own keep it), e.g. lj-evolved-particle")
     on.add_argument("--only-paired", action="store_true",
                     help="run only the curves of the figure's paired comparisons (sweeps)")
     add_artifact_option(on)
     on.set_defaults(func=main)
 
 
-def learner_settings(pairs: list[str]) -> dict:
+def learner_settings(pairs: list[str], option: str = "--learner-set",
+                     example: str = "patience=10") -> dict:
     """``["patience=10", "mutation=range"]`` -> ``{"patience": 10, "mutation": "range"}``;
     values read as int, float, true/false, else text (LearnerConfig checks them)."""
     from daedalus.cli.main import UserError
@@ -67,7 +74,7 @@ def learner_settings(pairs: list[str]) -> dict:
     for text in pairs:
         key, sep, raw = text.partition("=")
         if not sep or not key.strip() or not raw.strip():
-            raise UserError(f"--learner-set {text!r}: expected KEY=VALUE, e.g. patience=10")
+            raise UserError(f"{option} {text!r}: expected KEY=VALUE, e.g. {example}")
         raw = raw.strip()
         value: object = raw
         if raw.lower() in ("true", "false"):
@@ -95,21 +102,24 @@ def main(args) -> int:
     runs = args.runs or (2 if args.quick else 100)
     steps = args.steps or (300 if args.quick else None)
     robots = args.robots or (20 if args.quick else None)
-    from agents import params
 
     options = learner_settings(args.learner_set)
-    if args.distributed and (options or args.only_paired):
-        raise UserError("--learner-set and --only-paired run on the batch engine: "
-                        "drop --distributed")
-    from observer.experiments.online import figure_curves
+    overrides = learner_settings(args.scenario_set, "--scenario-set", "goal_model=particle")
+    if args.distributed and (options or overrides or args.rules or args.only_paired):
+        raise UserError("--learner-set, --scenario-set, --rules and --only-paired run on the "
+                        "batch engine: drop --distributed")
+    from observer.experiments.online import curve_setup, figure_curves
 
     for fig in figures:  # fail now, in one line, not inside a worker
         try:
-            curves = figure_curves(fig, options, args.only_paired)
+            curves = figure_curves(fig, options, args.only_paired, overrides, args.rules)
         except (TypeError, ValueError) as exc:
             raise UserError(f"--learner-set: {exc}") from None
         for c in curves:
-            params.load("lj", c.rules)
+            try:
+                curve_setup(c, steps, robots)  # the scenario knobs and the rules, checked
+            except Exception as exc:  # ScenarioError, RulesError: one line, before any run
+                raise UserError(f"{c.label}: {exc}") from None
     out = args.out or Path("runs") / f"experiment-online-{time.strftime('%Y%m%d-%H%M%S')}"
     out.mkdir(parents=True, exist_ok=True)
     evaluator = None  # --distributed: one run after another through processes, no pool
@@ -136,7 +146,8 @@ def main(args) -> int:
                 rows = run_figure_distributed(fig, runs, args.seed, steps, robots)
             else:
                 rows = run_figure(fig, runs, args.seed, evaluator, steps, robots,
-                                  learner_options=options, only_paired=args.only_paired)
+                                  learner_options=options, only_paired=args.only_paired,
+                                  overrides=overrides, rules=args.rules)
             results[fig] = rows
             md.append(rep.figure_markdown(fig, rows))
             md.append(f"({time.monotonic() - t1:.0f} s)\n")
@@ -160,7 +171,8 @@ def main(args) -> int:
               "files": [str(f) for f in files], "curves": curves}
     write_artifact(args, "experiment-online", {
         **result, "workers": workers, "runs": runs, "seed": args.seed,
-        "learner_set": options, "only_paired": bool(args.only_paired),
+        "learner_set": options, "scenario_set": overrides, "rules": args.rules,
+        "only_paired": bool(args.only_paired),
         "distributed": bool(args.distributed), "results": results})
     if args.json:
         print_json(result)

@@ -6,6 +6,11 @@
 # the venv's daedalus on PATH (e.g. PATH=.venv/bin:$PATH). Hours in all: select lines.
 set -euo pipefail
 A=docs/artifacts
+# the evolved rules first: every experiment below uses them
+rm -rf $A/evolve-lj $A/evolve-lj-large $A/evolve-newtonian
+daedalus evolve --law lj --population 100 --generations 100 --envs 5 --seed 1 --workers 2 --out docs/artifacts/evolve-lj --artifact docs/artifacts/evolve-lj.json
+daedalus evolve --law lj --scenario field-large --population 60 --generations 40 --envs 4 --seed 2 --workers 2 --out docs/artifacts/evolve-lj-large --artifact docs/artifacts/evolve-lj-large.json
+daedalus evolve --law newtonian --population 100 --generations 100 --envs 5 --seed 1 --workers 2 --out docs/artifacts/evolve-newtonian --artifact docs/artifacts/evolve-newtonian.json
 daedalus experiment offline --workers 2 --out docs/artifacts/experiment-offline --artifact docs/artifacts/experiment-offline.json
 daedalus experiment maxelbot --out docs/artifacts/experiment-maxelbot --artifact docs/artifacts/experiment-maxelbot.json
 daedalus experiment online --figure all --runs 100 --workers 2 --out docs/artifacts/experiment-online --artifact docs/artifacts/experiment-online.json
@@ -16,10 +21,6 @@ daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set p
 daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set patience=40 --workers 2 --out docs/artifacts/sweep-patience-40 --artifact docs/artifacts/sweep-patience-40.json
 daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set patience=80 --workers 2 --out docs/artifacts/sweep-patience-80 --artifact docs/artifacts/sweep-patience-80.json
 daedalus experiment culdesac --workers 2 --out docs/artifacts/experiment-culdesac --artifact docs/artifacts/experiment-culdesac.json
-rm -rf $A/evolve-lj $A/evolve-lj-large $A/evolve-newtonian
-daedalus evolve --law lj --population 100 --generations 100 --envs 5 --seed 1 --workers 2 --out docs/artifacts/evolve-lj --artifact docs/artifacts/evolve-lj.json
-daedalus evolve --law lj --scenario field-large --population 60 --generations 40 --envs 4 --seed 2 --workers 2 --out docs/artifacts/evolve-lj-large --artifact docs/artifacts/evolve-lj-large.json
-daedalus evolve --law newtonian --population 100 --generations 100 --envs 5 --seed 1 --workers 2 --out docs/artifacts/evolve-newtonian --artifact docs/artifacts/evolve-newtonian.json
 daedalus bench engine --artifact docs/artifacts/bench-engine.json
 daedalus bench distributed --counts 20,60,100 --ticks 300 --artifact docs/artifacts/bench-distributed.json
 daedalus bench scale --counts 50,100,200 --ticks 100 --artifact docs/artifacts/bench-scale.json

@@ -188,13 +188,20 @@ def add_paired(figure: str, rows: list[dict]) -> list[dict]:
 
 
 def figure_curves(figure: str, learner_options: dict | None = None,
-                  only_paired: bool = False) -> list[Curve]:
+                  only_paired: bool = False, overrides: dict | None = None,
+                  rules: str | None = None) -> list[Curve]:
     """The curves of ``figure``; ``learner_options`` (LearnerConfig fields) set on every
     learning curve; ``only_paired``: just the curves of the figure's paired comparisons
-    (a sensitivity sweep needs no controls). Bad options raise ``ValueError``."""
+    (a sensitivity sweep needs no controls); ``overrides`` (scenario knobs, e.g.
+    ``goal_model``) on every curve; ``rules`` replaces the default parameter set (curves
+    with a set of their own keep it). Bad options raise ``ValueError``."""
     from dataclasses import replace
 
     curves = FIGURES[figure]
+    if overrides:
+        curves = [replace(c, overrides={**c.overrides, **overrides}) for c in curves]
+    if rules:
+        curves = [replace(c, rules=rules) if c.rules == "default" else c for c in curves]
     if only_paired:
         keep = {label for pair in PAIRS.get(figure, []) for label in pair}
         curves = [c for c in curves if c.label in keep]
@@ -208,14 +215,15 @@ def figure_curves(figure: str, learner_options: dict | None = None,
 
 def run_figure(figure: str, runs: int, seed: int, evaluator, steps: int | None = None,
                robots: int | None = None, progress=None, learner_options: dict | None = None,
-               only_paired: bool = False) -> list[dict]:
+               only_paired: bool = False, overrides: dict | None = None,
+               rules: str | None = None) -> list[dict]:
     """Every curve of one figure (see :func:`figure_curves`) on the same ``runs`` seeds."""
     from observer.batch import env_seeds
 
     seeds = env_seeds(seed, runs)
     chunk = max(1, int(np.ceil(runs / max(1, evaluator.workers))))
     chunks = [seeds[i:i + chunk] for i in range(0, runs, chunk)]
-    curves = figure_curves(figure, learner_options, only_paired)
+    curves = figure_curves(figure, learner_options, only_paired, overrides, rules)
     tasks = [(c, ch, steps, robots) for c in curves for ch in chunks]
     results = evaluator.map(run_curve, tasks)
     out = []
