@@ -29,6 +29,7 @@ COMMANDS = {
     "bench": "daedalus.cli.bench",
     "scenarios": "daedalus.cli.scenarios",
     "tables": "daedalus.cli.tables",
+    "readings": "daedalus.cli.readings",
 }
 
 

@@ -20,9 +20,15 @@ daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set p
 daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set patience=20 --workers 2 --out docs/artifacts/sweep-patience-20 --artifact docs/artifacts/sweep-patience-20.json
 daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set patience=40 --workers 2 --out docs/artifacts/sweep-patience-40 --artifact docs/artifacts/sweep-patience-40.json
 daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set patience=80 --workers 2 --out docs/artifacts/sweep-patience-80 --artifact docs/artifacts/sweep-patience-80.json
+# Fig 7.2 under the other readings (docs/results.md, readings table)
+daedalus experiment online --figure 7.2 --runs 100 --only-paired --scenario-set goal_model=particle --rules lj-evolved-particle --learner-set mutation=range --learner-set left_behind_cost=0 --learner-set patience=40 --workers 2 --out docs/artifacts/reading-first-build --artifact docs/artifacts/reading-first-build.json
+daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set mutation=range --workers 2 --out docs/artifacts/reading-mutation-range --artifact docs/artifacts/reading-mutation-range.json
+daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set left_behind_cost=0 --workers 2 --out docs/artifacts/reading-no-left-behind --artifact docs/artifacts/reading-no-left-behind.json
+daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set mutate_received=true --workers 2 --out docs/artifacts/reading-mutate-received --artifact docs/artifacts/reading-mutate-received.json
 daedalus experiment culdesac --workers 2 --out docs/artifacts/experiment-culdesac --artifact docs/artifacts/experiment-culdesac.json
 daedalus bench engine --artifact docs/artifacts/bench-engine.json
 daedalus bench distributed --counts 20,60,100 --ticks 300 --artifact docs/artifacts/bench-distributed.json
 daedalus bench scale --counts 50,100,200 --ticks 100 --artifact docs/artifacts/bench-scale.json
 daedalus bench scale --netns --counts 50,100,200 --ticks 100 --artifact docs/artifacts/bench-scale-netns.json
+daedalus readings --docs docs/results.md --artifact docs/artifacts/readings.json
 daedalus tables

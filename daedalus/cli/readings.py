@@ -1,0 +1,79 @@
+"""``daedalus readings``: the thesis' headlines under each reading of its text (issue 13).
+
+Reads the artifacts of every reading (nothing is run), prints the tables as Markdown,
+writes their values with ``--artifact`` and, with ``--docs FILE``, replaces the block
+between ``<!-- readings:begin -->`` and ``<!-- readings:end -->`` in that file.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
+
+A = Path("docs/artifacts")
+# reading -> (Chapter 5 artifact, Chapters 6-7 artifact)
+COLUMNS = {
+    "first build (particle goal, range mutation, no left-behind penalty)":
+        (A / "first-build/experiment-offline.json", A / "first-build/experiment-online.json"),
+    "defaults (constant goal, per-allele mutation, left-behind penalty)":
+        (A / "experiment-offline.json", A / "experiment-online.json"),
+}
+# Fig 7.2 setting -> its artifact (each an --only-paired run, or the full set)
+FIG72 = {
+    "defaults (the full set)": A / "experiment-online.json",
+    **{f"defaults, patience {k}": A / f"sweep-patience-{k}.json" for k in (5, 10, 20, 40, 80)},
+    "first build's reading, re-run": A / "reading-first-build.json",
+    "defaults, mutation range": A / "reading-mutation-range.json",
+    "defaults, no left-behind penalty": A / "reading-no-left-behind.json",
+    "defaults, received rules mutated": A / "reading-mutate-received.json",
+}
+BLOCK = re.compile(r"(<!-- readings:begin -->\n).*?(<!-- readings:end -->)", re.S)
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("readings", help="the thesis' headlines under each reading, from "
+                                        "docs/artifacts/ (issue 13)")
+    p.add_argument("--docs", default=None, metavar="FILE",
+                   help="replace the readings block of this Markdown file (docs/results.md)")
+    add_artifact_option(p)
+    p.set_defaults(func=main)
+
+
+def _raw(path: Path):
+    from daedalus import artifacts
+
+    if not path.exists():
+        return None
+    try:
+        return artifacts.read(path)["raw"]
+    except artifacts.ArtifactError as exc:
+        from daedalus.cli.main import UserError
+
+        raise UserError(str(exc)) from None
+
+
+def main(args) -> int:
+    from daedalus.cli.main import UserError
+    from observer.experiments import readings as rd
+
+    columns = {name: (_raw(off), _raw(on)) for name, (off, on) in COLUMNS.items()}
+    fig72 = {name: raw for name, path in FIG72.items() if (raw := _raw(path)) is not None}
+    doc = rd.readings(columns, fig72)
+    doc["sources"] = {"columns": {k: [str(p) for p in v] for k, v in COLUMNS.items()},
+                      "fig_7_2": {k: str(v) for k, v in FIG72.items() if k in fig72}}
+    text = rd.markdown(doc)
+    if args.docs:
+        path = Path(args.docs)
+        try:
+            old = path.read_text(encoding="utf-8")
+        except OSError as exc:
+            raise UserError(f"{path}: {exc.strerror or exc}") from None
+        if not BLOCK.search(old):
+            raise UserError(f"{path}: no <!-- readings:begin --> ... <!-- readings:end --> block")
+        path.write_text(BLOCK.sub(lambda m: m.group(1) + text + m.group(2), old),
+                        encoding="utf-8")
+    write_artifact(args, "readings", doc)
+    print(text)
+    return 0
