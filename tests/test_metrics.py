@@ -46,3 +46,15 @@ def test_connectivity_stats_components():
     active = np.array([True, False, True, True, True, True])
     _, lcc = connectivity_stats(pos, active, 75.0)
     assert lcc == 2
+
+
+def test_reachability_ever_counts_robots_that_left_the_goal():
+    """End reachability counts the last step; ``reachability_ever`` any step."""
+    acc = Accumulator(1, 4)
+    lcc, inside, live = np.array([4]), np.zeros((1, 4), bool), np.array([True])
+    acc.update(1, lcc, np.array([[True, True, False, False]]), inside, live)
+    acc.update(2, lcc, np.array([[False, True, True, False]]), inside, live)
+    acc.update(3, lcc, np.array([[False, True, True, False]]), inside, np.array([False]))
+    (run,) = acc.results()
+    assert run.reachability == 50.0 and run.reachability_ever == 75.0
+    assert aggregate([run])["reachability_ever"]["mean"] == 75.0
