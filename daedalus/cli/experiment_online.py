@@ -110,9 +110,11 @@ def main(args) -> int:
                         "batch engine: drop --distributed")
     from observer.experiments.online import curve_setup, figure_curves
 
+    n_curves = {}
     for fig in figures:  # fail now, in one line, not inside a worker
         try:
             curves = figure_curves(fig, options, args.only_paired, overrides, args.rules)
+            n_curves[fig] = len(curves)
         except (TypeError, ValueError) as exc:
             raise UserError(f"--learner-set: {exc}") from None
         for c in curves:
@@ -136,7 +138,7 @@ def main(args) -> int:
     try:
         for fig in figures:
             t1 = time.monotonic()
-            print(f"figure {fig}: {len(FIGURES[fig])} curve(s) x {runs} runs ...", file=sys.stderr,
+            print(f"figure {fig}: {n_curves[fig]} curve(s) x {runs} runs ...", file=sys.stderr,
                   flush=True)
             if fig == "table-7.1" and "7.5" in results:
                 rows = results["7.5"]  # the same curve on the same seeds
