@@ -13,7 +13,7 @@ Decisions (SPEC §5 DECIDE; every number is a :class:`LearnerConfig` field):
 - *Stuck*: the robot's goal-directed speed ``v . g/|g|`` (own odometry and goal
   bearing), smoothed by an exponential moving average of weight ``smoothing`` (0.05,
   about 20 ticks), is below ``stuck_speed`` (0.25 units/tick) after at least
-  ``patience`` (40) ticks since the stage began or the robot last changed its rules.
+  ``patience`` (30) ticks since the stage began or the robot last changed its rules.
   Robots at the goal or left behind are never stuck. *Moving* (in the beacon) = not
   stuck, or at the goal.
 - A *mutation at rate m* (``mutation = "per-allele"``, the default) reads Fig 4.2
@@ -66,7 +66,7 @@ class LearnerConfig:
     stuck_cost: float = 1.0
     stuck_speed: float = 0.25
     smoothing: float = 0.05
-    patience: int = 40
+    patience: int = 30  # chosen by the sweep rule of docs/physics.md (issue 13)
     rr_rate: float = 0.01
     panic_rate: float | None = 0.05  # None: the robot's own mutation rate (Ch. 7)
     reply_timeout: int = 3

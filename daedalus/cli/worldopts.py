@@ -34,7 +34,7 @@ def add_learner_options(p: argparse.ArgumentParser, default: str = "none") -> No
                    help="beyond the thesis: a gas-like law to escape traps")
     g.add_argument("--patience", type=int, default=None,
                    help="ticks a robot waits (since its stage began or its rules last "
-                        "changed) before it may count as stuck and panic (default 40)")
+                        "changed) before it may count as stuck and panic (default 30)")
     g.add_argument("--mutation-reading", choices=("range", "per-allele"), default=None,
                    help="per-allele (default, Fig 4.2): each allele with probability rate "
                         "gets N(0, allele-sigma x range); range: every allele of the block "
