@@ -23,6 +23,7 @@ COLUMNS = {
 # Fig 7.2 setting -> its artifact (each an --only-paired run, or the full set)
 FIG72 = {
     "defaults (the full set)": A / "experiment-online.json",
+    "defaults, 400 runs": A / "defaults-400.json",
     **{f"defaults, patience {k}": A / f"sweep-patience-{k}.json" for k in (5, 10, 20, 40, 80)},
     "first build's reading, re-run": A / "reading-first-build.json",
     "defaults, mutation range": A / "reading-mutation-range.json",
