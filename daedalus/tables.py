@@ -208,6 +208,8 @@ def _evolution_block(params_dir: Path, directory: Path | None = None) -> list[st
                     f"{_num(prov.get('best_penalty'), '.4f')} | {NOT_RECORDED} | yes | "
                     f"{NOT_RECORDED} | {prov.get('machine', NOT_RECORDED)} | "
                     f"{NOT_RECORDED} |")
+    # the training world's sizes come from its scenario file, cited beside the runs
+    cited.append("world/scenarios/field.toml")
     head = ([f"<!-- artifacts: {' '.join(cited)} -->"] if cited else []) + [
         "Offline evolution at thesis scale (population 100, 100 generations, 5 environments, "
         "40 robots, 90 obstacles, 2000 steps): wall time of the whole command, and whether "

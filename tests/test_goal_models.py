@@ -31,9 +31,11 @@ MODELS = ("particle", "constant", "true-distance")
 R = 50.0
 
 
-def test_knob_is_listed_validated_and_defaults_to_particle():
+def test_knob_is_listed_validated_and_defaults_to_constant():
+    """The scenario default is the thesis' text (issue 13); laws.goal_robot's own
+    default argument stays the particle reading."""
     sc = scenario.load("field")
-    assert sc.goal_model == "particle" and sc.to_dict()["goal"]["model"] == "particle"
+    assert sc.goal_model == "constant" and sc.to_dict()["goal"]["model"] == "constant"
     assert any(k.section == "goal" and k.key == "model" for k in scenario.KNOBS)
     assert scenario.load("field", goal_model="constant").goal_model == "constant"
     with pytest.raises(scenario.ScenarioError, match=r"\[goal\] model"):
@@ -63,7 +65,9 @@ def test_goal_law_twins_are_bit_identical_for_every_model(law, spec):
 
 @pytest.mark.parametrize("law,spec", [(LENNARD_JONES, LJ_SPEC), (NEWTONIAN, NEWTONIAN_SPEC)])
 def test_models_mean_what_they_say(law, spec):
-    g = params.load("lj" if law == LENNARD_JONES else "newtonian")
+    g = params.load("lj" if law == LENNARD_JONES else "newtonian").copy()
+    if law == NEWTONIAN:  # a weak, steep pull, so that it fades far away (not clamped)
+        g[2 * spec.block], g[2 * spec.block + 1] = 100.0, 2.0
     fmax = g[3 * spec.block - 1]
     r = np.array([1.0, 10.0, R, 5 * R, 100 * R])
     const = laws.goal_robot(law, g, r, R, laws.GOAL_CONSTANT)

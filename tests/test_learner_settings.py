@@ -41,10 +41,11 @@ NEW = dict(patience=10, mutation="per-allele", allele_sigma=0.2, mutate_received
            left_behind_cost=3.0)
 
 
-def test_defaults_are_todays():
+def test_defaults_are_the_chosen_readings():
+    """The readings chosen by the rule of docs/physics.md (issue 13)."""
     c = LearnerConfig()
     assert (c.patience, c.mutation, c.allele_sigma, c.mutate_received,
-            c.left_behind_cost) == (40, "range", 0.1, False, 0.0)
+            c.left_behind_cost) == (30, "per-allele", 0.1, False, 1.0)
 
 
 def test_settings_round_trip_and_are_validated():
@@ -114,9 +115,9 @@ def test_online_start_uses_the_reading():
     from world.online import OnlineSetup, start_rules
 
     sc = scenario.load("corridor", robots_count=20)
-    r0, _ = start_rules(sc, OnlineSetup(BASE, LearnerConfig(survival="receive")), 3)
-    r1, _ = start_rules(sc, OnlineSetup(BASE, LearnerConfig(survival="receive",
-                                                            mutation="per-allele")), 3)
+    r0, _ = start_rules(sc, OnlineSetup(BASE, LearnerConfig(survival="receive",
+                                                            mutation="range")), 3)
+    r1, _ = start_rules(sc, OnlineSetup(BASE, LearnerConfig(survival="receive")), 3)
     assert np.array_equal(r0, initial_rules(BASE, LENNARD_JONES, 3, 20, 0.01))
     assert (r1 != BASE).mean() < (r0 != BASE).mean()
 
@@ -137,7 +138,7 @@ def _first_panic(lc, ticks=120):
 def test_patience_sets_when_a_stuck_robot_first_panics():
     soon = _first_panic(LearnerConfig(survival="receive", panic_rate=None, patience=5))
     late = _first_panic(LearnerConfig(survival="receive", panic_rate=None))
-    assert soon == 5 and late == 40
+    assert soon == 5 and late == 30
 
 
 def test_patience_and_readings_from_the_command_line():
@@ -183,10 +184,13 @@ def _receive(lc, ticks=30):
 
 def test_received_rules_are_mutated_at_the_receivers_rate_only_when_asked():
     rr = LJ_SPEC.indices("rr")
-    plain = _receive(LearnerConfig(survival="receive", panic_rate=None, patience=5))
+    # the range reading: every received allele moves, so the test cannot miss a mutation
+    plain = _receive(LearnerConfig(survival="receive", panic_rate=None, patience=5,
+                                   mutation="range"))
     assert plain.rules_version[0] > 0
     assert np.array_equal(plain.rules[0, rr], plain.rules[1, rr])  # copied unmutated
-    lc = LearnerConfig(survival="receive", panic_rate=None, patience=5, mutate_received=True)
+    lc = LearnerConfig(survival="receive", panic_rate=None, patience=5, mutate_received=True,
+                       mutation="range")
     mut = _receive(lc)
     assert not np.array_equal(mut.rules[0, rr], mut.rules[1, rr])
     step = np.abs(mut.rules[0, rr] - mut.rules[1, rr]) / RANGE[rr]

@@ -33,11 +33,12 @@ PICTURES = ("snapshots", "trajectories", "timeline", "survivors", "exchanges")
 
 
 def weak_obstacle_rules() -> np.ndarray:
-    """The shipped LJ rules with the weakest obstacle force the genome allows, so that a
-    short run has collisions and damaged survivors (with the shipped rules none collide,
-    and a metric that is 0 in every run cannot tell a right record path from a wrong one)."""
+    """The LJ rules evolved under the particle goal with the weakest obstacle force the
+    genome allows, so that a short run has collisions and damaged survivors (with the
+    shipped rules none collide, and a metric that is 0 in every run cannot tell a right
+    record path from a wrong one)."""
     spec = spec_for("lj")
-    d = spec.to_dict(params.load("lj"))
+    d = spec.to_dict(params.load("lj", "lj-evolved-particle"))
     d.update(fmax_o=1.0, eps_o=1.0, c_o=1.0)
     return spec.from_dict(d)
 
@@ -50,7 +51,9 @@ def write_run(run_dir: Path, seed: int = 1, robots: int = 12, steps: int = 250, 
     steps)``; ``steps`` holds each engine step's ``(tick, lcc, at_goal, inside, closed)`` of
     env 0, so the metrics of any prefix can be recomputed without the record.
     """
-    sc = scenario.load(name, robots_count=robots, world_steps=steps)
+    # the particle goal these rules were evolved under: the swarm settles short of the
+    # goal, so some robots collide and some never arrive (every metric has work to do)
+    sc = scenario.load(name, robots_count=robots, world_steps=steps, goal_model="particle")
     rules = weak_obstacle_rules()
     eng = BatchEngine(sc, [seed], rules)
     lay, n = eng.layouts[0], eng.N

@@ -30,7 +30,10 @@ from world.process import _with_visible
 
 CASES = [
     ("field", {}),  # obstacles in sight
-    ("field", {"controller_law": "newtonian", "robots_formation": "square"}),
+    # rules evolved under the particle goal bring the swarm to obstacles within the 60
+    # ticks stepped (the shipped Newtonian set is slow), so the obstacle slices are used
+    ("field", {"controller_law": "newtonian", "robots_formation": "square",
+               "goal_model": "particle", "rules": "newtonian-evolved-particle"}),
     ("field", {"obstacles_safety_zone": True, "robots_count": 60, "obstacles_occlusion": True}),
     ("corridor", {"robots_count": 40}),
 ]
@@ -41,8 +44,10 @@ INBOX = {3: [{"k": "beacon", "to": -1, "from": 4, "w": 990.0, "mu": 0.05, "mv": 
 
 
 def _state(name, over, ticks=60):
+    over = dict(over)
+    rules = over.pop("rules", "default")
     sc = scenario.load(name, **over)
-    eng = BatchEngine(sc, [7], params.load(sc.controller_law), mode="reference")
+    eng = BatchEngine(sc, [7], params.load(sc.controller_law, rules), mode="reference")
     for _ in range(ticks):
         eng.step()
     cells, items, meta = eng.ogrid
