@@ -174,6 +174,9 @@ class Agent:
         self.join_timeout = join_timeout
         self.cfg: MindConfig | None = None
         self.state: MindState | None = None
+        # The last perception that arrived before the join reply was adopted: the world
+        # may publish the first tick between admitting the agent and the reply's arrival.
+        self._early: bytes | None = None
         self.dim = 2
         self.silence = 3.0
         self.invalid: dict[str, int] = {}
@@ -331,6 +334,9 @@ class Agent:
                     return 1
                 self._adopt(reply)
                 log.info("agent %d: joined run %s at tick %d", self.id, self.run, reply.tick)
+                early, self._early = self._early, None
+                if early is not None:  # a stale tick's answer is only counted late
+                    self._on_perception(early)
                 return None
             if bounded:
                 seen = seen or bool(await loop.run_in_executor(None, live_runs, session,
@@ -396,7 +402,10 @@ class Agent:
 
     # ------------------------------------------------------------------ tick
     def _on_perception(self, data: bytes) -> None:
-        if self.state is None or self._stop.is_set():
+        if self._stop.is_set():
+            return
+        if self.state is None:
+            self._early = data  # answered once the join reply is adopted
             return
         try:
             v = read_perception(data, self.run, self.id)

@@ -226,6 +226,7 @@ class World(WorldOutput):
             self._open_record()
             self.ready.set()
             await self._wait_for_agents()
+            await self._await_routes()
             if not self._stop.is_set():
                 await self._tick_loop(progress)
             return self.stats
@@ -386,6 +387,21 @@ class World(WorldOutput):
                 # The status every second: agents that joined early hear the world while
                 # it waits for the rest, instead of taking it for silent and rejoining.
                 self._publish_status()
+
+    async def _await_routes(self, timeout: float = 5.0) -> None:
+        """Wait (at most ``timeout`` s) until every joined agent's perception subscriber
+        matches its publisher. An agent's join can reach the world before the router has
+        routed its subscriber: tick 0's perception was then lost and the agent coasted
+        its first tick (docs/distributed.md)."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end and not self._stop.is_set():
+            waiting = [k for k in np.nonzero(self.joined)[0].tolist()
+                       if not self.pubs[k].matching_status.matching]
+            if not waiting:
+                return
+            await asyncio.sleep(0.01)  # polling interval of a bounded wait
+        log.warning("perception routes to agents %s not seen within %.0f s; starting",
+                    waiting, timeout)
 
     @staticmethod
     async def _first_of(*events: asyncio.Event) -> None:

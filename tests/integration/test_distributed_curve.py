@@ -22,12 +22,9 @@ def _task(**learner_options):
 
 def test_a_curve_through_processes_equals_the_batch_engine_ticks_included():
     """Fig 6.3's curve, 3 robots, 400 steps per stage, two runs of different lengths:
-    each run's own count comes back.
-
-    The count of rule exchanges is not compared: under the issue-13 defaults it varies
-    from run to run through processes (7, 9 or 12 where the batch driver counts 7, with
-    every trajectory and survivor count equal), an open bug recorded in
-    docs/distributed.md ("Known open")."""
+    each run's own count comes back, and so does the count of rule exchanges (it
+    caught the tick-0 perception that an agent dropped before its join reply was
+    adopted: docs/distributed.md, "The first tick")."""
     task = _task()
     batch = run_curve(task)
     dist = run_curve_distributed(task)
@@ -37,7 +34,7 @@ def test_a_curve_through_processes_equals_the_batch_engine_ticks_included():
     for key in ("survivors", "damaged", "by_rate", "by_group"):
         assert np.array_equal(dist[key], batch[key]), key
     assert dist["survivors"][:, 0].sum() > 0, "nobody reached a goal: the test proves little"
-    for key in ("label", "robots"):
+    assert batch["exchanges"] > 0, "no exchange: the learner idled"
+    for key in ("label", "exchanges", "robots"):
         assert dist[key] == batch[key], key
-    assert dist["exchanges"] > 0 and batch["exchanges"] > 0, "no exchange: the learner idled"
 
