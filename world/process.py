@@ -20,8 +20,7 @@ import signal
 import time
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
-from pathlib import Path
+from dataclasses import replace
 
 import numpy as np
 
@@ -52,71 +51,12 @@ from agents.protocol.transport import (
 )
 from world import kernels, medium
 from world.engine import BatchEngine
+from world.options import WorldOptions, WorldStats
 from world.output import WorldOutput
 from world.record import RecordWriter
-from world.scenario import Scenario
 
 log = logging.getLogger("daedalus.world")
 MAX_MISSED = 3  # deadlines an agent may miss in a row before ticks stop waiting for it
-
-
-@dataclass
-class WorldOptions:
-    """How to run the world. ``rules``: ``(N, G)`` initial rules per robot;
-    ``mutation_rates``: ``(N,)``; ``deadline``: seconds a lockstep tick waits for
-    stragglers; ``rate``: ticks per second in real-time mode (None = lockstep);
-    ``expected``: agents to wait for before tick 0 (``join_timeout`` seconds at most);
-    ``bare``: benchmark floor (no physics, no perception, empty messages)."""
-
-    scenario: Scenario
-    run: str
-    seed: int
-    rules: np.ndarray
-    listen: str | None = None
-    connect: str | None = None
-    expected: int = 0
-    join_timeout: float = 60.0
-    deadline: float = 2.0
-    rate: float | None = None
-    max_ticks: int | None = None
-    run_dir: Path | None = None
-    mutation_rates: np.ndarray | None = None
-    learner: object | None = None
-    bare: bool = False
-    silence_timeout: float = 3.0
-    # Seconds a joined agent may stay silent (and MAX_MISSED ticks) before the world
-    # records its death itself: Zenoh's lease alone misses deaths when many links are cut
-    # at once (docs/distributed.md, "Failure detection").
-    death_after: float = 10.0
-    resume: bool = False  # continue the run in run_dir from its checkpoint
-    checkpoint_every: float = 1.0  # seconds between world checkpoints (0: none)
-    zenoh_kwargs: dict = field(default_factory=dict)
-
-
-@dataclass
-class WorldStats:
-    """Counters of a run, reported in the summary."""
-
-    ticks: int = 0
-    joins: int = 0
-    rejoins: int = 0
-    deaths: int = 0
-    coasted: int = 0
-    late: int = 0
-    invalid: dict = field(default_factory=dict)
-    state: str = "waiting"
-    started: float = 0.0
-    finished: float = 0.0
-    tick_rate: float = 0.0
-
-    @property
-    def mean_tick_rate(self) -> float:
-        wall = self.finished - self.started
-        return self.ticks / wall if wall > 0 and self.started else 0.0
-
-    @property
-    def invalid_total(self) -> int:
-        return sum(self.invalid.values())
 
 
 class World(WorldOutput):
