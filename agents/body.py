@@ -25,6 +25,10 @@ class Body:
     # True before the first command, after stop() and after a refused command; False while
     # carrying out a valid non-zero command (a zero command may count either way).
     stopped = True
+    # True: sense/act/pose may run on a Zenoh callback thread while stop() runs on the
+    # asyncio loop (the agent's callback tick path); a body driving hardware says False
+    # and its agent ticks on the loop instead.
+    thread_safe = False
 
     def sense(self, perception: Perception) -> Perception:
         """Merge the body's own sensing into the world's perception (N = 1)."""
@@ -50,6 +54,7 @@ class SimBody(Body):
     command; a non-finite one is refused like ``stop()`` (``last_command`` None)."""
 
     kind = "sim"
+    thread_safe = True  # act() only records the command
 
     def __init__(self) -> None:
         self.last_command: tuple[float, ...] | None = None

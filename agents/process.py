@@ -13,6 +13,12 @@ own rules, worthiness and mutation rate. It never sees another robot's keys.
 - No world on the run within ``join_timeout`` (or, without a run name, not exactly one
   world on the router): exit 2 with one line naming the runs the router has
   (``exit_reason``), so a wrong ``--run`` or endpoint never waits in silence.
+- The tick (decode, mind, encode, put) runs on the perception subscriber's own Zenoh
+  callback thread (``tick_thread="callback"``, the default), or on the asyncio loop
+  (``"asyncio"``, and always for a body that is not ``thread_safe``, i.e. hardware).
+- Several robots can share one process and one session (``agents.host``): each keeps
+  this class's state, join, checkpoint and liveliness token; the host carries their
+  tick traffic in one message each way (``answer`` gives a robot's action bytes).
 - ``--noop``: answer with a zero command and no mind (the transport floor benchmark).
 - ``--checkpoint FILE``: the agent's own state (rules, worthiness, mutation rate) is
   written atomically every 50 ticks and on exit, and offered to the world on rejoin.
@@ -24,6 +30,7 @@ import asyncio
 import logging
 import os
 import signal
+import threading
 import time
 from pathlib import Path
 
@@ -31,15 +38,17 @@ import msgpack
 import numpy as np
 
 from agents.body import Body, SimBody
+from agents.discovery import NoWorld, find_run, live_runs, zenoh_error  # noqa: F401 (API)
 from agents.mind import MindConfig, MindState, initial_state, mind_step
+from agents.mind_config import (  # noqa: F401 (the agent's API)
+    mind_config_map,
+    mind_config_of,
+    perception_of,
+)
 from agents.mind_one import control_lists
-from agents.perception import Perception
 from agents.protocol import keys
 from agents.protocol.messages import (
     FLAG_ACTIVE,
-    FLAG_AT_GOAL,
-    FLAG_DAMAGED,
-    FLAG_HIT,
     ActionMsg,
     CommandMsg,
     JoinReply,
@@ -57,103 +66,7 @@ CHECKPOINT_EVERY = 50
 # A world that is there (its liveliness token is seen) but slow to answer the join, as
 # when a hundred agents start at once on two cores, is given at least this long.
 SEEN_JOIN_TIMEOUT = 60.0
-
-
-def zenoh_error(exc: Exception) -> str:
-    """A Zenoh error in one line, without the Rust source location it ends with."""
-    return str(exc).split("  at ", 1)[0].strip().rstrip("!") or type(exc).__name__
-
-
-class NoWorld(Exception):
-    """No world to join on this router: a one-line reason for the user."""
-
-
-def live_runs(session, run: str | None = None, timeout: float = 1.0) -> list[str]:
-    """Runs with a live world on this router, from the worlds' liveliness tokens.
-
-    With ``run``, only that run's token is asked for: under access control an agent may
-    query its own run's world and nothing wider (a denied query answers nothing)."""
-    runs = set()
-    for reply in session.liveliness().get(keys.any_world(run), timeout=timeout):
-        if reply.ok is not None:
-            name = keys.run_of(str(reply.ok.key_expr))
-            if name is not None:
-                runs.add(name)
-    return sorted(runs)
-
-
-async def find_run(session, loop, connect: str, timeout: float, stopper) -> str | None:
-    """The run of the only world on this router, waiting up to ``timeout`` s for one.
-
-    Raises NoWorld when none appears in time or several are live; None if stopped."""
-    deadline = time.monotonic() + timeout
-    while not stopper.done():
-        runs = await loop.run_in_executor(None, live_runs, session, None, 1.0)
-        if len(runs) == 1:
-            return runs[0]
-        if runs:
-            raise NoWorld(f"several worlds on {connect} ({', '.join(map(repr, runs))}): "
-                          "pick one with --run")
-        if time.monotonic() >= deadline:
-            raise NoWorld(f"no world on {connect} within {timeout:g} s (is it up? under "
-                          "access control, pass --run)")
-        await asyncio.wait({stopper}, timeout=0.5)
-    return None
-
-
-def perception_of(m: PerceptionMsg) -> Perception:
-    """The mind's view (N = 1) of a decoded perception message."""
-    dim = m.vel.size
-    return Perception(
-        velocity=m.vel.reshape(1, dim),
-        goal=m.goal.reshape(1, dim),
-        robot_rel=m.robot_rel.reshape(1, -1, dim),
-        robot_id=m.robot_id.reshape(1, -1),
-        robot_spin=m.robot_spin.astype(np.int8).reshape(1, -1),
-        obstacle_rel=m.obstacle_rel.reshape(1, -1, dim),
-        obstacle_radius=m.obstacle_radius.reshape(1, -1),
-        hit=np.array([bool(m.flags & FLAG_HIT)]),
-        damaged=np.array([bool(m.flags & FLAG_DAMAGED)]),
-        at_goal=np.array([bool(m.flags & FLAG_AT_GOAL)]),
-        stage=np.array([m.stage], np.int64),
-        active=np.array([bool(m.flags & FLAG_ACTIVE)]),
-    )
-
-
-def mind_config_of(mind: dict) -> MindConfig:
-    """MindConfig from the join reply's ``mind`` map (validated)."""
-    try:
-        learner = mind.get("learner")
-        if learner is not None:
-            from agents.learner import LearnerConfig
-
-            learner = LearnerConfig.from_dict(learner)
-        return MindConfig(
-            law=int(mind["law"]), desired=float(mind["desired"]),
-            formation=int(mind["formation"]), vmax=float(mind["vmax"]), dt=float(mind["dt"]),
-            mass=float(mind["mass"]), obstacle_margin=float(mind["obstacle_margin"]),
-            safety_zone=bool(mind["safety_zone"]), learner=learner,
-            goal_model=_goal_model(mind.get("goal_model", 0)),
-        )
-    except (KeyError, TypeError, ValueError) as exc:
-        raise ProtocolError(f"bad mind config ({exc})") from None
-
-
-def _goal_model(value) -> int:
-    """The ``goal_model`` of a mind map: an integer of ``agents.laws.GOAL_MODELS``."""
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise ValueError(f"goal_model must be an integer, got {value!r}")
-    return value  # MindConfig checks the range
-
-
-def mind_config_map(cfg: MindConfig) -> dict:
-    """The inverse of :func:`mind_config_of` (the world sends this)."""
-    return {
-        "law": cfg.law, "desired": cfg.desired, "formation": cfg.formation, "vmax": cfg.vmax,
-        "dt": cfg.dt, "mass": cfg.mass, "obstacle_margin": cfg.obstacle_margin,
-        "safety_zone": cfg.safety_zone, "goal_model": cfg.goal_model,
-        "learner": None if cfg.learner is None else cfg.learner.to_dict(),
-    }
+TICK_THREADS = ("callback", "asyncio")
 
 
 class Agent:
@@ -163,8 +76,16 @@ class Agent:
     def __init__(self, run: str | None, agent_id: int, connect: str, *,
                  body: Body | None = None, noop: bool = False, checkpoint: str | None = None,
                  zenoh_kwargs: dict | None = None, join_timeout: float = 15.0,
-                 parent_pid: int | None = None):
+                 parent_pid: int | None = None, tick_thread: str = "callback",
+                 host: str | None = None):
+        if tick_thread not in TICK_THREADS:
+            raise ValueError(f"tick thread {tick_thread!r}: one of {', '.join(TICK_THREADS)}")
         self.run = None if run is None else keys.check_run(run)
+        self.host = None if host is None else keys.check_host(host)
+        self.tick_thread = tick_thread
+        # The tick may run on the perception subscriber's thread while the loop adopts a
+        # join reply or writes the checkpoint: both sides hold this lock.
+        self._lock = threading.Lock()
         self.id = agent_id
         self.connect = connect
         self.body = body or SimBody()
@@ -225,7 +146,8 @@ class Agent:
             return await self._serve(session, loop, stop)
         finally:
             self.body.stop()
-            self._write_checkpoint()
+            with self._lock:
+                self._write_checkpoint()
             await loop.run_in_executor(None, session.close)
 
     async def _watch_parent(self, stop: asyncio.Event) -> None:
@@ -238,27 +160,24 @@ class Agent:
                 return
             await asyncio.sleep(0.5)
 
+    @property
+    def tick_in_callback(self) -> bool:
+        """Whether the tick runs on the Zenoh callback thread: asked for, and the body
+        may be driven from a thread other than the loop's (else the asyncio fallback)."""
+        return self.tick_thread == "callback" and self.body.thread_safe
+
     async def _serve(self, session, loop, stop: asyncio.Event) -> int:
         """Declare everything, join, then react to messages until told to stop.
 
-        Zenoh callbacks hand each payload to the loop (``bridge``); the handlers run on
-        the loop thread and answer at once, so a tick costs one loop wake-up.
+        The perception is answered on the subscriber's own thread (``tick_in_callback``:
+        decode, mind, encode, put; zenoh-python runs each subscriber's callbacks on one
+        Python thread of its own, docs/distributed.md) or handed to the loop
+        (``bridge``); joins, liveliness, status, commands and checkpoints are the loop's.
         """
         import zenoh
 
-        self._stop = stop
-        self._code = 0
-        self._last_seen = time.monotonic()
-        self._world_gone = False
-        pub = session.declare_publisher(keys.action(self.run, self.id),
-                                        congestion_control=zenoh.CongestionControl.BLOCK)
-        pose_pub = session.declare_publisher(keys.pose(self.run, self.id),
-                                             congestion_control=zenoh.CongestionControl.BLOCK)
-        self._pub, self._pose_pub = pub, pose_pub
-        token = session.liveliness().declare_token(keys.alive(self.run, "agent", self.id))
-        subs = [
-            session.declare_subscriber(keys.perception(self.run, self.id),
-                                       bridge(loop, lambda k, d: self._on_perception(d))),
+        own = self.declare_own(session, stop)  # first: answer() needs the stop event
+        shared = [
             session.declare_subscriber(keys.status(self.run),
                                        bridge(loop, lambda k, d: self._on_status(d))),
             session.declare_subscriber(keys.all_commands(self.run),
@@ -267,35 +186,61 @@ class Agent:
                 keys.alive(self.run, "world", 0),
                 liveliness_bridge(loop, lambda k, alive: self._on_world(alive))),
         ]
+        if self.tick_in_callback:
+            def on_sample(sample) -> None:
+                self._on_perception(sample.payload.to_bytes())
+        else:
+            on_sample = bridge(loop, lambda k, d: self._on_perception(d))
+        pub = session.declare_publisher(keys.action(self.run, self.id),
+                                        congestion_control=zenoh.CongestionControl.BLOCK)
+        self._pub = pub
+        perception = session.declare_subscriber(keys.perception(self.run, self.id), on_sample)
         stopper = asyncio.ensure_future(stop.wait())
         try:
-            code = await self._join(session, loop, stopper, bounded=True)
-            if code is not None:
-                return code
-            self._last_seen = time.monotonic()
-            while not stop.is_set():
-                await asyncio.wait({stopper}, timeout=max(self.silence / 4, 0.05))
-                if stop.is_set():
-                    break
-                if time.monotonic() - self._last_seen >= self.silence or self._world_gone:
-                    self.body.stop()
-                    log.warning("agent %d: world silent for %.1f s; body stopped, rejoining",
-                                self.id, time.monotonic() - self._last_seen)
-                    self._world_gone = False
-                    code = await self._join(session, loop, stopper, bounded=False)
-                    if code is not None:
-                        return code
-                    self._last_seen = time.monotonic()
-            if not self.exit_reason:
-                self.exit_reason = "signal"
-            return self._code
+            return await self.supervise(session, loop, stopper)
         finally:
             stopper.cancel()
-            for s in subs:
+            for s in (*shared, perception, pub, *own):
                 s.undeclare()
-            pub.undeclare()
-            pose_pub.undeclare()
-            token.undeclare()
+
+    def declare_own(self, session, stop: asyncio.Event) -> list:
+        """What is this robot's alone whoever carries its tick traffic: the pose
+        publisher and the liveliness token. Returns them for undeclaring."""
+        import zenoh
+
+        self._stop = stop
+        self._code = 0
+        self._last_seen = time.monotonic()
+        self._world_gone = False
+        self._pose_pub = session.declare_publisher(
+            keys.pose(self.run, self.id), congestion_control=zenoh.CongestionControl.BLOCK)
+        token = session.liveliness().declare_token(keys.alive(self.run, "agent", self.id))
+        return [self._pose_pub, token]
+
+    async def supervise(self, session, loop, stopper) -> int:
+        """Join, then rejoin whenever the world goes silent, until ``stopper``; the exit
+        code."""
+        stop = self._stop
+        code = await self._join(session, loop, stopper, bounded=True)
+        if code is not None:
+            return code
+        self._last_seen = time.monotonic()
+        while not stop.is_set():
+            await asyncio.wait({stopper}, timeout=max(self.silence / 4, 0.05))
+            if stop.is_set():
+                break
+            if time.monotonic() - self._last_seen >= self.silence or self._world_gone:
+                self.body.stop()
+                log.warning("agent %d: world silent for %.1f s; body stopped, rejoining",
+                            self.id, time.monotonic() - self._last_seen)
+                self._world_gone = False
+                code = await self._join(session, loop, stopper, bounded=False)
+                if code is not None:
+                    return code
+                self._last_seen = time.monotonic()
+        if not self.exit_reason:
+            self.exit_reason = "signal"
+        return self._code
 
     def _finish(self, code: int, reason: str) -> None:
         self.body.stop()
@@ -316,7 +261,8 @@ class Agent:
         ``bounded`` (the first join): give up with exit 2 after ``join_timeout`` s if the
         run's world is not seen, after at least SEEN_JOIN_TIMEOUT s if it is. A rejoin
         after silence waits for a restarted world as long as it takes."""
-        req = JoinRequest(self.run, self.id, self.body.kind, os.getpid(), self._checkpoint_state())
+        req = JoinRequest(self.run, self.id, self.body.kind, os.getpid(), self._checkpoint_state(),
+                          host=self.host)
         payload = req.encode()
         t0, seen = time.monotonic(), False
         while not stopper.done():
@@ -332,9 +278,10 @@ class Agent:
                     log.error("agent %d: join refused: %s", self.id, reply.reason)
                     self.exit_reason = f"refused: {reply.reason}"
                     return 1
-                self._adopt(reply)
+                with self._lock:
+                    self._adopt(reply)
+                    early, self._early = self._early, None
                 log.info("agent %d: joined run %s at tick %d", self.id, self.run, reply.tick)
-                early, self._early = self._early, None
                 if early is not None:  # a stale tick's answer is only counted late
                     self._on_perception(early)
                 return None
@@ -402,32 +349,38 @@ class Agent:
 
     # ------------------------------------------------------------------ tick
     def _on_perception(self, data: bytes) -> None:
-        if self._stop.is_set():
-            return
-        if self.state is None:
-            self._early = data  # answered once the join reply is adopted
-            return
-        try:
-            v = read_perception(data, self.run, self.id)
-        except ProtocolError as exc:
-            self._count(str(exc))
-            return
-        self._last_seen = time.monotonic()
-        if self.noop:
-            self._pub.put(ActionMsg(self.run, v.tick, self.id, [0.0] * v.dim).encode())
-            return
-        if v.paused:
-            self.body.stop()
-            return
-        if self._plain:
-            self._plain_tick(v)
-        else:
-            self._full_tick(v)
-        self.ticks += 1
-        if self.ticks % CHECKPOINT_EVERY == 0:
-            self._write_checkpoint(v.tick)
+        out = self.answer(data)
+        if out is not None:
+            self._pub.put(out)
 
-    def _plain_tick(self, v: PerceptionView) -> None:
+    def answer(self, data: bytes) -> bytes | None:
+        """The action bytes answering perception ``data``, or None (invalid, paused, not
+        joined yet: then kept and answered once the join reply is adopted). Safe on any
+        one thread at a time beside the loop."""
+        if self._stop.is_set():
+            return None
+        with self._lock:
+            if self.state is None:
+                self._early = data
+                return None
+            try:
+                v = read_perception(data, self.run, self.id)
+            except ProtocolError as exc:
+                self._count(str(exc))
+                return None
+            self._last_seen = time.monotonic()
+            if self.noop:
+                return ActionMsg(self.run, v.tick, self.id, [0.0] * v.dim).encode()
+            if v.paused:
+                self.body.stop()
+                return None
+            out = self._plain_tick(v) if self._plain else self._full_tick(v)
+            self.ticks += 1
+            if self.ticks % CHECKPOINT_EVERY == 0:
+                self._write_checkpoint(v.tick)
+            return out
+
+    def _plain_tick(self, v: PerceptionView) -> bytes:
         """No learner and a body that adds no sensing: the controller straight from the
         validated message, in Python floats (``mind.control`` for N = 1 does the same
         arithmetic: ``agents.mind_one``)."""
@@ -435,25 +388,25 @@ class Agent:
                                 v.robot_id, v.robot_spin, v.obstacle_rel, v.obstacle_radius,
                                 bool(v.flags & FLAG_ACTIVE))
         self.body.act(command)
-        self._pub.put(ActionMsg(
-            self.run, v.tick, self.id, command, worthiness=self._report[0],
-            mutation_rate=self._report[1], rules_version=self._report[2]).encode())
+        return ActionMsg(self.run, v.tick, self.id, command, worthiness=self._report[0],
+                         mutation_rate=self._report[1], rules_version=self._report[2]).encode()
 
-    def _full_tick(self, v: PerceptionView) -> None:
+    def _full_tick(self, v: PerceptionView) -> bytes:
         p = self.body.sense(perception_of(PerceptionMsg.of_view(v)))
         self.state, command, outbox = mind_step(self.state, p, v.inbox or None, v.tick, self.cfg)
         self.body.act(command[0])
         st = self.state
-        self._pub.put(ActionMsg(
+        out = ActionMsg(
             self.run, v.tick, self.id, command[0], outbox=_outbox_list(outbox),
             worthiness=float(st.worthiness[0]), mutation_rate=float(st.mutation_rate[0]),
             rules_version=int(st.rules_version[0]),
             stuck=bool(st.learner["stuck"][0]) if "stuck" in st.learner else False,
-        ).encode())
+        ).encode()
         measured = self.body.pose()
         if measured is not None:
             self._pose_pub.put(PoseMsg(self.run, v.tick, self.id, measured[0],
                                        measured[1]).encode())
+        return out
 
     def _on_status(self, data: bytes) -> None:
         try:

@@ -1,4 +1,5 @@
-"""Start one OS process per agent on this machine and keep track of them.
+"""Start agent processes on this machine and keep track of them: one per robot, or one
+per K robots (``per_process``: ``daedalus agent --ids``, ``agents.host``).
 
 Agents are started with ``subprocess`` (never ``fork``: a Zenoh session opened after a
 fork in a process that holds one hangs). Each agent watches its parent and stops if
@@ -44,14 +45,34 @@ def parse_ids(text: str) -> list[int]:
     return sorted(ids)
 
 
+def chunks(ids: list[int], size: int) -> list[list[int]]:
+    """``ids`` in consecutive groups of at most ``size`` (the robots of each process)."""
+    if size < 1:
+        raise ValueError("robots per process must be >= 1")
+    return [ids[i:i + size] for i in range(0, len(ids), size)]
+
+
+def ids_text(ids: list[int]) -> str:
+    """``[0, 1, 2, 5]`` -> ``"0-2,5"`` (what :func:`parse_ids` reads back)."""
+    parts, i = [], 0
+    while i < len(ids):
+        j = i
+        while j + 1 < len(ids) and ids[j + 1] == ids[j] + 1:
+            j += 1
+        parts.append(str(ids[i]) if i == j else f"{ids[i]}-{ids[j]}")
+        i = j + 1
+    return ",".join(parts)
+
+
 @dataclass
 class AgentProc:
-    id: int
+    id: int  # the process's first robot
     proc: asyncio.subprocess.Process
     started: float
     returncode: int | None = None
     reason: str = ""  # the last line of its stderr once it has exited
     watcher: asyncio.Future | None = None
+    ids: list[int] = field(default_factory=list)  # every robot it runs
 
 
 @dataclass
@@ -59,9 +80,11 @@ class Launcher:
     """Agents ``ids`` of run ``run`` (None: each joins the only world) connecting to
     ``connect``.
 
-    extra: more ``daedalus agent`` arguments; log_dir: one log file per agent (else
+    extra: more ``daedalus agent`` arguments; log_dir: one log file per process (else
     only the last line of their stderr is kept); on_exit(id, code) is called as each
-    one exits, its ``procs[id].reason`` already set.
+    one exits, its ``procs[id].reason`` already set. per_process: robots per process
+    (> 1: hosts, keyed by their first robot's id; ``per_agent_extra`` then gets that id
+    and the host's name is ``agents.host.host_name`` of its robots).
     """
 
     ids: list[int]
@@ -75,10 +98,19 @@ class Launcher:
     # Wraps agent k's command, e.g. ``ip netns exec HOST ...`` to start it in another
     # network namespace (a "host"; the benchmark's --netns mode).
     wrap: Callable[[int, list[str]], list[str]] | None = None
+    per_process: int = 1
     procs: dict[int, AgentProc] = field(default_factory=dict)
 
+    def __post_init__(self) -> None:
+        self.groups = {g[0]: g for g in chunks(list(self.ids), self.per_process)}
+        self.leader = {k: lead for lead, g in self.groups.items() for k in g}
+
     def command(self, k: int) -> list[str]:
-        cmd = [sys.executable, "-m", "daedalus", "agent", "--id", str(k), "--connect",
+        """The command of the process whose first robot is ``k``."""
+        group = self.groups.get(k, [k])
+        who = (["--id", str(k)] if self.per_process == 1
+               else ["--ids", ids_text(group)])
+        cmd = [sys.executable, "-m", "daedalus", "agent", *who, "--connect",
                self.connect, *(["--run", self.run] if self.run is not None else []),
                "--parent-pid", str(os.getpid()), "--nice", str(self.nice), *self.extra]
         if self.per_agent_extra is not None:
@@ -86,10 +118,12 @@ class Launcher:
         return cmd if self.wrap is None else self.wrap(k, cmd)
 
     async def start(self) -> None:
-        for k in self.ids:
+        for k in self.groups:
             await self.start_one(k)
 
     async def start_one(self, k: int) -> AgentProc:
+        """Start (or restart) the process that runs robot ``k``."""
+        k = self.leader.get(k, k)
         out, err = asyncio.subprocess.DEVNULL, asyncio.subprocess.PIPE
         if self.log_dir is not None:
             self.log_dir.mkdir(parents=True, exist_ok=True)
@@ -100,7 +134,7 @@ class Launcher:
             *self.command(k), stdin=asyncio.subprocess.DEVNULL, stdout=out, stderr=err, env=env)
         if out is not asyncio.subprocess.DEVNULL:
             out.close()
-        ap = AgentProc(k, proc, time.monotonic())
+        ap = AgentProc(k, proc, time.monotonic(), ids=list(self.groups.get(k, [k])))
         self.procs[k] = ap
         ap.watcher = asyncio.ensure_future(self._watch(ap))
         return ap
@@ -120,7 +154,11 @@ class Launcher:
             self.on_exit(ap.id, code)
 
     def running(self) -> list[int]:
+        """The processes still running (each by its first robot's id)."""
         return [k for k, ap in self.procs.items() if ap.returncode is None]
+
+    def running_robots(self) -> list[int]:
+        return sorted(r for k in self.running() for r in self.procs[k].ids)
 
     async def wait(self, timeout: float | None = None) -> bool:
         """Wait for every agent to exit (and its exit to be reported); False on timeout."""
@@ -131,7 +169,8 @@ class Launcher:
         return not pending
 
     def kill(self, k: int, sig: int = signal.SIGKILL) -> None:
-        ap = self.procs.get(k)
+        """Signal the process that runs robot ``k`` (with all its robots)."""
+        ap = self.procs.get(self.leader.get(k, k))
         if ap is not None and ap.returncode is None:
             try:
                 ap.proc.send_signal(sig)

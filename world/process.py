@@ -51,6 +51,7 @@ from agents.protocol.transport import (
 )
 from world import kernels, medium
 from world.engine import BatchEngine
+from world.hosts import HostTraffic
 from world.options import WorldOptions, WorldStats
 from world.output import WorldOutput
 from world.record import RecordWriter
@@ -59,7 +60,7 @@ log = logging.getLogger("daedalus.world")
 MAX_MISSED = 3  # deadlines an agent may miss in a row before ticks stop waiting for it
 
 
-class World(WorldOutput):
+class World(HostTraffic, WorldOutput):
     def __init__(self, opts: WorldOptions):
         self.o = opts
         sc = opts.scenario
@@ -108,6 +109,7 @@ class World(WorldOutput):
         self._last_status = 0.0
         self._status_state = "waiting"
         self.cfg_map = mind_config_map(replace(self.engine.cfg, learner=opts.learner))
+        self._init_hosts()
 
     # ------------------------------------------------------------------ lifecycle
     def request_stop(self, reason: str = "stop") -> None:
@@ -145,6 +147,7 @@ class World(WorldOutput):
 
         run = self.run
         block = zenoh.CongestionControl.BLOCK
+        self._session = session
         self.pubs = [session.declare_publisher(keys.perception(run, k), congestion_control=block)
                      for k in range(self.N)]
         self.status_pub = session.declare_publisher(keys.status(run), congestion_control=block)
@@ -154,6 +157,8 @@ class World(WorldOutput):
         decls = [
             session.declare_subscriber(keys.all_actions(run),
                                        Coalescer(loop, self._on_action).callback),
+            session.declare_subscriber(keys.all_host_actions(run),
+                                       Coalescer(loop, self._on_host_action).callback),
             session.declare_subscriber(keys.all_poses(run), bridge(loop, self._on_pose)),
             session.declare_subscriber(keys.all_commands(run), bridge(loop, self._on_command)),
             session.liveliness().declare_subscriber(keys.alive_role(run, "agent"),
@@ -179,6 +184,7 @@ class World(WorldOutput):
             token.undeclare()
             for p in self.pubs:
                 p.undeclare()
+            self._undeclare_hosts()
             self.status_pub.undeclare()
             self.tele_pub.undeclare()
 
@@ -257,6 +263,7 @@ class World(WorldOutput):
         self.last_heard[k] = time.monotonic()
         self.ever_joined[k] = True
         self.pid[k] = req.pid
+        self.host_of[k] = req.host
         self.external[k] = req.body == "maxelbot"
         if self.external[k]:
             # Hardware reports odometry from where it started: anchor it at the body's
@@ -336,7 +343,8 @@ class World(WorldOutput):
         end = time.monotonic() + timeout
         while time.monotonic() < end and not self._stop.is_set():
             waiting = [k for k in np.nonzero(self.joined)[0].tolist()
-                       if not self.pubs[k].matching_status.matching]
+                       if self.host_of[k] is None and not self.pubs[k].matching_status.matching]
+            waiting += self._host_routes_waiting()
             if not waiting:
                 return
             await asyncio.sleep(0.01)  # polling interval of a bounded wait
@@ -409,9 +417,12 @@ class World(WorldOutput):
                 self.run, t, 0, self.N, np.zeros(self.D), np.zeros(self.D),
                 np.zeros(0, np.int64), np.zeros((0, self.D)), np.zeros(0, np.int8),
                 np.zeros((0, self.D)), np.zeros(0), FLAG_ACTIVE, 0)
-            for k in live.tolist():
+            ids = live.tolist()
+            msgs = []
+            for k in ids:
                 empty.id = k
-                self.pubs[k].put(empty.encode())
+                msgs.append(empty.encode())
+            self._send(t, ids, msgs)
             return None
         eng, sc = self.engine, self.o.scenario
         cells, items, meta = eng.ogrid
@@ -425,9 +436,7 @@ class World(WorldOutput):
         flags = (p.hit * FLAG_HIT | p.damaged * FLAG_DAMAGED | p.at_goal * FLAG_AT_GOAL
                  | p.active * FLAG_ACTIVE).astype(int)
         ids = live.tolist()
-        for k, data in zip(ids, encode_perceptions(self.run, t, self.N, p, flags, ids,
-                                                   self.inbox)):
-            self.pubs[k].put(data)
+        self._send(t, ids, encode_perceptions(self.run, t, self.N, p, flags, ids, self.inbox))
         return radio
 
     def _on_action(self, key: str, data: bytes) -> None:
@@ -440,6 +449,13 @@ class World(WorldOutput):
         if k != a.id:
             self._count("id does not match key")
             return
+        if self.host_of[k] is not None:
+            self._count("action on the own key of a hosted robot")
+            return
+        self._take_action(k, a)
+
+    def _take_action(self, k: int, a: ActionMsg) -> None:
+        """Agent ``k``'s validated action for this tick (own key or host bundle)."""
         if not self.joined[k]:
             self._count("action from an agent that has not joined")
             return

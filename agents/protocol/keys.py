@@ -4,6 +4,8 @@
 daedalus/<run>/agent/<id>/perception   world -> agent
 daedalus/<run>/agent/<id>/action       agent -> world
 daedalus/<run>/agent/<id>/pose         hardware body -> world (external pose)
+daedalus/<run>/host/<name>/perception  world -> host: its robots' perceptions, one message
+daedalus/<run>/host/<name>/action      host -> world: its robots' actions, one message
 daedalus/<run>/alive/<role>/<id>       liveliness tokens (world, agent, observer)
 daedalus/<run>/telemetry/<topic>       world and agents -> observers (read-only view)
 daedalus/<run>/command/<verb>          operator -> world and agents
@@ -47,6 +49,33 @@ def action(run: str, agent_id: int) -> str:
 
 def pose(run: str, agent_id: int) -> str:
     return f"{ROOT}/{check_run(run)}/agent/{_id(agent_id)}/pose"
+
+
+def check_host(name: str) -> str:
+    """A host name (``--per-process``: K robots in one process) is a key chunk like a run."""
+    if not isinstance(name, str) or not _RUN.match(name):
+        raise ValueError(f"host name {name!r}: use 1-64 letters, digits, '_', '.', '-'")
+    return name
+
+
+def host_perception(run: str, host: str) -> str:
+    return f"{ROOT}/{check_run(run)}/host/{check_host(host)}/perception"
+
+
+def host_action(run: str, host: str) -> str:
+    return f"{ROOT}/{check_run(run)}/host/{check_host(host)}/action"
+
+
+def all_host_actions(run: str) -> str:
+    return f"{ROOT}/{check_run(run)}/host/*/action"
+
+
+def host_of(key: str) -> str | None:
+    """The host name in ``daedalus/<run>/host/<name>/...``, or None."""
+    parts = key.split("/")
+    if len(parts) >= 5 and parts[2] == "host" and _RUN.match(parts[3]):
+        return parts[3]
+    return None
 
 
 def all_actions(run: str) -> str:

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import msgpack
 import numpy as np
 
+from agents.protocol import keys
 from agents.protocol.codec import (  # noqa: F401  (re-exported: the wire's one namespace)
     FLAG_ACTIVE,
     FLAG_AT_GOAL,
@@ -70,26 +71,38 @@ class PoseMsg:
 class JoinRequest:
     """Agent -> world (query payload): robot ``id`` asks to join with a body kind.
 
-    ``state``: the agent's own checkpoint when it restarts (rules, worthiness, ...)."""
+    ``state``: the agent's own checkpoint when it restarts (rules, worthiness, ...);
+    ``host``: the name of the process that runs this robot among others
+    (``--per-process``), whose robots' tick traffic travels in one message each way on
+    ``keys.host_perception``/``keys.host_action``; None: the robot's own keys."""
 
     run: str
     id: int
     body: str = "sim"
     pid: int = 0
     state: dict | None = None
+    host: str | None = None
 
     def encode(self) -> bytes:
-        return msgpack.packb({"v": SCHEMA_VERSION, "t": "join", "run": self.run,
-                              "id": self.id, "body": self.body, "pid": self.pid,
-                              "state": _pack_state(self.state)}, use_bin_type=True)
+        m = {"v": SCHEMA_VERSION, "t": "join", "run": self.run, "id": self.id,
+             "body": self.body, "pid": self.pid, "state": _pack_state(self.state)}
+        if self.host is not None:
+            m["host"] = self.host
+        return msgpack.packb(m, use_bin_type=True)
 
     @classmethod
     def decode(cls, data: bytes):
         m = _unpack(data, "join")
         state = m.get("state")
+        host = m.get("host")
+        if host is not None:
+            try:
+                keys.check_host(host)
+            except ValueError as exc:
+                raise ProtocolError(f"bad host ({exc})") from None
         return cls(run=_str(m, "run"), id=_int(m, "id", 0, MAX_ID),
                    body=_str(m, "body", ("sim", "maxelbot")), pid=_int(m, "pid", 0, 2**31),
-                   state=None if state is None else _check_state(state))
+                   state=None if state is None else _check_state(state), host=host)
 
 
 def _pack_state(state: dict | None):

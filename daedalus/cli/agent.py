@@ -12,8 +12,21 @@ from daedalus.cli.common import non_negative_int
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("agent", help="run one robot (an agent process) against a world")
-    p.add_argument("--id", type=non_negative_int, required=True, help="robot id")
+    p = sub.add_parser("agent", help="run one robot (an agent process), or several in one "
+                                     "process (--ids), against a world")
+    who = p.add_mutually_exclusive_group(required=True)
+    who.add_argument("--id", type=non_negative_int, help="robot id")
+    who.add_argument("--ids", default=None,
+                     help="several robots in this process (a host), e.g. 0-99: one Zenoh "
+                          "session, each robot its own join, state, checkpoint and token")
+    p.add_argument("--host", default=None,
+                   help="with --ids: the host's name in its keys (default h<first>-<last>; "
+                        "under access control, the name the ACL grants)")
+    p.add_argument("--checkpoint-dir", default=None,
+                   help="with --ids: each robot keeps its state in agent-<id>.ckpt here")
+    p.add_argument("--tick-thread", choices=["callback", "asyncio"], default="callback",
+                   help="where the tick runs: on the Zenoh callback thread (default) or on "
+                        "the asyncio loop; a hardware body always uses the loop")
     p.add_argument("--run", default=None,
                    help="run name (default: the only world's on the router; none or several "
                         "is an error naming the runs there)")
@@ -56,6 +69,10 @@ def main(args) -> int:
         raise UserError(str(exc)) from None
     if args.join_timeout <= 0:
         raise UserError("--join-timeout must be positive")
+    if args.ids is not None:
+        return _host(args, connect)
+    if args.host or args.checkpoint_dir:
+        raise UserError("--host and --checkpoint-dir go with --ids (use --checkpoint with --id)")
     body = None
     if args.body == "maxelbot":
         if not args.port:
@@ -65,11 +82,37 @@ def main(args) -> int:
         body = open_body(args.port)
     agent = Agent(args.run, args.id, connect, body=body, noop=args.noop,
                   checkpoint=args.checkpoint, join_timeout=args.join_timeout,
-                  parent_pid=args.parent_pid,
+                  parent_pid=args.parent_pid, tick_thread=args.tick_thread,
                   zenoh_kwargs=_zenoh_kwargs(args))
     code = agent.run_sync()
     if code == 2:  # no world to join, or none reachable: the user's to fix
         raise UserError(agent.exit_reason)
+    return code
+
+
+def _host(args, connect: str) -> int:
+    """Robots ``--ids`` in this one process (``agents.host``)."""
+    from agents.host import Host
+    from daedalus.cli.main import UserError
+    from daedalus.launcher import parse_ids
+
+    if args.body != "sim":
+        raise UserError("--ids runs simulated robots; a hardware body runs alone (--id)")
+    if args.checkpoint:
+        raise UserError("--ids keeps one checkpoint per robot: use --checkpoint-dir")
+    try:
+        ids = parse_ids(args.ids)
+        if args.host is not None:
+            keys.check_host(args.host)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    host = Host(args.run, ids, connect, name=args.host, noop=args.noop,
+                checkpoint_dir=args.checkpoint_dir, join_timeout=args.join_timeout,
+                parent_pid=args.parent_pid, tick_thread=args.tick_thread,
+                zenoh_kwargs=_zenoh_kwargs(args))
+    code = host.run_sync()
+    if code == 2:
+        raise UserError(host.exit_reason)
     return code
 
 

@@ -1,4 +1,5 @@
-"""``daedalus launch``: one OS process per agent on this machine."""
+"""``daedalus launch``: agent processes on this machine, one per robot or one per K
+robots (``--per-process K``)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import sys
 from pathlib import Path
 
 from agents.protocol.transport import add_zenoh_arguments, check_endpoint
+from daedalus.cli.common import positive_int
 
 
 def add_parser(sub) -> None:
@@ -22,6 +24,12 @@ def add_parser(sub) -> None:
     p.add_argument("--log-dir", default=None, help="one log file per agent")
     p.add_argument("--checkpoint-dir", default=None, help="each agent keeps its state here")
     p.add_argument("--noop", action="store_true", help="no-op agents (benchmark floor)")
+    p.add_argument("--per-process", type=positive_int, default=1, metavar="K",
+                   help="robots per OS process (default 1); K > 1 runs hosts sharing one "
+                        "Zenoh session, named h<first>-<last> (a --user with {id} gets that "
+                        "name; docs/security.md)")
+    p.add_argument("--tick-thread", choices=["callback", "asyncio"], default="callback",
+                   help="where each agent's tick runs (daedalus agent --tick-thread)")
     add_zenoh_arguments(p)
     p.set_defaults(func=main)
 
@@ -40,7 +48,7 @@ def main(args) -> int:
         raise UserError(str(exc)) from None
     if args.join_timeout <= 0:
         raise UserError("--join-timeout must be positive")
-    extra = ["--join-timeout", f"{args.join_timeout:g}"]
+    extra = ["--join-timeout", f"{args.join_timeout:g}", "--tick-thread", args.tick_thread]
     if args.noop:
         extra.append("--noop")
     if args.zenoh_config:
@@ -58,6 +66,16 @@ def main(args) -> int:
         identity, so the router's ACL holds it to its own keys; the password comes from
         DAEDALUS_ZENOH_PASSWORD_AGENT_<ID> or DAEDALUS_ZENOH_PASSWORD) and checkpoint file."""
         out = []
+        if args.per_process > 1:
+            from agents.host import host_name
+            from daedalus.launcher import chunks
+
+            group = next(g for g in chunks(ids, args.per_process) if g[0] == k)
+            if per_user:
+                out += ["--user", args.user.replace("{id}", host_name(group))]
+            if root is not None:
+                out += ["--checkpoint-dir", str(root)]
+            return out
         if per_user:
             out += ["--user", args.user.replace("{id}", str(k))]
         if root is not None:
@@ -68,7 +86,7 @@ def main(args) -> int:
     if run is None:
         run = asyncio.run(_find_run(connect, args))
     return asyncio.run(_launch(ids, connect, run, extra, per_agent,
-                               Path(args.log_dir) if args.log_dir else None))
+                               Path(args.log_dir) if args.log_dir else None, args.per_process))
 
 
 async def _find_run(connect: str, args) -> str:
@@ -100,8 +118,8 @@ async def _find_run(connect: str, args) -> str:
     return run
 
 
-async def _launch(ids, connect, run, extra, per_agent, log_dir) -> int:
-    from daedalus.launcher import Launcher
+async def _launch(ids, connect, run, extra, per_agent, log_dir, per_process=1) -> int:
+    from daedalus.launcher import Launcher, ids_text
 
     loop = asyncio.get_running_loop()
     stop = asyncio.Event()
@@ -112,13 +130,15 @@ async def _launch(ids, connect, run, extra, per_agent, log_dir) -> int:
     def on_exit(k: int, code: int) -> None:
         codes[k] = code
         reason = la.procs[k].reason if code not in (0, -signal.SIGTERM) else ""
-        print(f"agent {k} exited with {code}" + (f": {reason}" if reason else ""),
+        who = f"agent {k}" if per_process == 1 else f"host of agents {ids_text(la.procs[k].ids)}"
+        print(f"{who} exited with {code}" + (f": {reason}" if reason else ""),
               file=sys.stderr, flush=True)
 
     la = Launcher(ids, connect, run, extra=extra, log_dir=log_dir, on_exit=on_exit,
-                  per_agent_extra=per_agent)
+                  per_agent_extra=per_agent, per_process=per_process)
     await la.start()
-    print(f"started {len(ids)} agents for run {run!r} on {connect}", file=sys.stderr, flush=True)
+    print(f"started {len(ids)} agents in {len(la.groups)} processes for run {run!r} on "
+          f"{connect}", file=sys.stderr, flush=True)
     waiter = asyncio.ensure_future(la.wait())
     stopper = asyncio.ensure_future(stop.wait())
     await asyncio.wait({waiter, stopper}, return_when=asyncio.FIRST_COMPLETED)
@@ -128,5 +148,5 @@ async def _launch(ids, connect, run, extra, per_agent, log_dir) -> int:
     waiter.cancel()
     stopper.cancel()
     failed = [k for k, c in codes.items() if c not in (0, -signal.SIGTERM)]
-    print(f"{len(codes)} agents exited; {len(failed)} failed", file=sys.stderr)
+    print(f"{len(codes)} agent processes exited; {len(failed)} failed", file=sys.stderr)
     return 1 if failed else 0

@@ -93,6 +93,17 @@ class Cluster:
         self.procs[k] = p
         return p
 
+    def start_host(self, ids: str, *extra: str) -> subprocess.Popen:
+        """Robots ``ids`` (e.g. ``"0-8"``) in one process (``daedalus agent --ids``),
+        keyed in ``procs`` by the first id."""
+        first = int(ids.split("-")[0].split(",")[0])
+        cmd = [sys.executable, "-m", "daedalus", "agent", "--ids", ids, "--connect",
+               self.endpoint, "--run", self.run, "--log-level", "INFO", *extra]
+        p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL,
+                             stderr=open(self.logs / f"host-{first}.log", "ab"), env=self.env)
+        self.procs[first] = p
+        return p
+
     def start_agents(self, ids) -> None:
         for k in ids:
             self.start_agent(k)

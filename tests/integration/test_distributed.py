@@ -37,9 +37,26 @@ def cluster_factory(tmp_path):
 
 def test_distributed_run_equals_the_batch_engine(cluster_factory):
     """20 agent processes, 220 ticks: every pose equal to the batch engine's, exactly."""
-    ticks, robots, seed = 220, 20, 3
-    c = cluster_factory(robots=robots, seed=seed, max_ticks=ticks)
-    c.start_agents(range(robots))
+    c = cluster_factory(robots=20, seed=3, max_ticks=220)
+    c.start_agents(range(20))
+    _equals_the_batch_engine(c, 220, 20, 3)
+
+
+def test_hosts_and_both_tick_threads_equal_the_batch_engine(cluster_factory):
+    """The same world with robots 0-8 and 9-17 in two hosts (one process each, tick
+    bundles), 18 ticking on its callback thread and 19 on its asyncio loop: every pose
+    equal to the batch engine's, exactly: which process runs a robot changes nothing."""
+    c = cluster_factory(robots=20, seed=3, max_ticks=220)
+    c.start_host("0-8")
+    c.start_host("9-17", "--tick-thread", "asyncio")
+    c.start_agent(18, "--tick-thread", "callback")
+    c.start_agent(19, "--tick-thread", "asyncio")
+    _equals_the_batch_engine(c, 220, 20, 3)
+    for p in c.procs.values():  # the run's end ends every host and agent cleanly
+        assert p.wait(timeout=20) == 0
+
+
+def _equals_the_batch_engine(c, ticks: int, robots: int, seed: int) -> None:
     summary = c.wait_world(timeout=240)
     assert summary["world_ticks"] == ticks and summary["coasted"] == 0
     assert summary["invalid_messages"] == 0

@@ -1,0 +1,194 @@
+"""Several robots in one OS process: one Zenoh session, one message per tick each way.
+
+``daedalus agent --ids 0-99`` (``daedalus launch --per-process 100``) runs robots 0..99
+here. Each robot is an :class:`agents.process.Agent` with everything of its own: its
+join (on its own join key, with its checkpoint), its liveliness token, its mind, rules,
+worthiness and mutation rate, its checkpoint file. What the robots share is the
+transport: the session, the run-wide subscriptions (status, commands, the world's
+liveliness), and the tick traffic, which the world sends as one bundle of the robots'
+individually filtered perceptions and takes back as one bundle of their actions
+(``agents.protocol.bundle``). Every robot answers its own perception with the code of a
+robot alone in its process (``Agent.answer``), so its trajectory never depends on which
+host runs it.
+
+Killing the process kills its K robots (their tokens drop together); a restarted host
+brings them back, each from its own checkpoint.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import os
+import signal
+from pathlib import Path
+
+from agents.discovery import NoWorld, find_run, zenoh_error
+from agents.process import Agent
+from agents.protocol import keys
+from agents.protocol.bundle import decode_bundle, encode_bundle
+from agents.protocol.messages import ProtocolError
+from agents.protocol.transport import bridge, liveliness_bridge, zenoh_config
+
+log = logging.getLogger("daedalus.agent")
+
+
+def host_name(ids: list[int]) -> str:
+    """The default name of the host of ``ids``: ``h<first>-<last>`` (a key chunk)."""
+    return f"h{ids[0]}-{ids[-1]}"
+
+
+class Host:
+    """Robots ``ids`` of run ``run`` (None: the only world's) through router ``connect``.
+
+    ``checkpoint_dir``: one file ``agent-<id>.ckpt`` per robot there."""
+
+    def __init__(self, run: str | None, ids: list[int], connect: str, *,
+                 name: str | None = None, noop: bool = False,
+                 checkpoint_dir: str | None = None, zenoh_kwargs: dict | None = None,
+                 join_timeout: float = 15.0, parent_pid: int | None = None,
+                 tick_thread: str = "callback"):
+        if not ids:
+            raise ValueError("a host needs at least one robot id")
+        self.ids = sorted(ids)
+        self.name = keys.check_host(name or host_name(self.ids))
+        self.run = None if run is None else keys.check_run(run)
+        self.connect = connect
+        self.zenoh_kwargs = zenoh_kwargs or {}
+        self.join_timeout = join_timeout
+        self.parent_pid = parent_pid
+        self.tick_thread = tick_thread
+        ckpt = Path(checkpoint_dir) if checkpoint_dir else None
+        self.robots = {k: Agent(run, k, connect, noop=noop, join_timeout=join_timeout,
+                                checkpoint=str(ckpt / f"agent-{k}.ckpt") if ckpt else None,
+                                tick_thread=tick_thread, host=self.name)
+                       for k in self.ids}
+        self.invalid: dict[str, int] = {}
+        self.exit_reason = ""
+
+    def run_sync(self) -> int:
+        return asyncio.run(self.run_async())
+
+    async def run_async(self) -> int:
+        import zenoh
+
+        loop = asyncio.get_running_loop()
+        stop = asyncio.Event()
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            try:
+                loop.add_signal_handler(sig, stop.set)
+            except (NotImplementedError, RuntimeError, ValueError):
+                pass
+        watcher = asyncio.ensure_future(self._watch_parent(stop)) if self.parent_pid else None
+        try:
+            cfg = zenoh_config("client", connect=[self.connect], **self.zenoh_kwargs)
+            session = await loop.run_in_executor(None, zenoh.open, cfg)
+        except Exception as exc:
+            self.exit_reason = f"cannot connect to {self.connect}: {zenoh_error(exc)}"
+            return 2
+        try:
+            if self.run is None:
+                stopper = asyncio.ensure_future(stop.wait())
+                try:
+                    self.run = await find_run(session, loop, self.connect, self.join_timeout,
+                                              stopper)
+                except NoWorld as exc:
+                    self.exit_reason = str(exc)
+                    return 2
+                finally:
+                    stopper.cancel()
+                if self.run is None:
+                    self.exit_reason = "signal"
+                    return 0
+                for r in self.robots.values():
+                    r.run = self.run
+            return await self._serve(session, loop, stop)
+        finally:
+            if watcher is not None:
+                watcher.cancel()
+            for r in self.robots.values():
+                r.body.stop()
+                with r._lock:
+                    r._write_checkpoint()
+            await loop.run_in_executor(None, session.close)
+
+    async def _watch_parent(self, stop: asyncio.Event) -> None:
+        while not stop.is_set():
+            if os.getppid() != self.parent_pid:
+                log.warning("host %s: launcher %d is gone; stopping", self.name, self.parent_pid)
+                self.exit_reason = "launcher gone"
+                stop.set()
+                return
+            await asyncio.sleep(0.5)
+
+    async def _serve(self, session, loop, stop: asyncio.Event) -> int:
+        import zenoh
+
+        run, robots = self.run, list(self.robots.values())
+        in_callback = all(r.tick_in_callback for r in robots)
+        on_bundle = ((lambda sample: self._on_bundle(sample.payload.to_bytes()))
+                     if in_callback else bridge(loop, lambda k, d: self._on_bundle(d)))
+        stops = {k: asyncio.Event() for k in self.ids}
+        decls = []
+        for r in robots:  # before the bundle subscriber: answer() needs each robot's stop
+            decls += r.declare_own(session, stops[r.id])
+        self._pub = session.declare_publisher(keys.host_action(run, self.name),
+                                              congestion_control=zenoh.CongestionControl.BLOCK)
+        decls += [
+            self._pub,
+            session.declare_subscriber(keys.host_perception(run, self.name), on_bundle),
+            session.declare_subscriber(keys.status(run), bridge(
+                loop, lambda k, d: [r._on_status(d) for r in robots])),
+            session.declare_subscriber(keys.all_commands(run), bridge(
+                loop, lambda k, d: [r._on_command(d) for r in robots])),
+            session.liveliness().declare_subscriber(keys.alive(run, "world", 0), liveliness_bridge(
+                loop, lambda k, alive: [r._on_world(alive) for r in robots])),
+        ]
+        stoppers = {k: asyncio.ensure_future(e.wait()) for k, e in stops.items()}
+        host_stop = asyncio.ensure_future(stop.wait())
+        host_stop.add_done_callback(lambda _f: [e.set() for e in stops.values()])
+        try:
+            codes = await asyncio.gather(*(r.supervise(session, loop, stoppers[r.id])
+                                           for r in robots))
+            failed = [r for r, c in zip(robots, codes) if c == 2]
+            if failed:
+                self.exit_reason = f"robot {failed[0].id}: {failed[0].exit_reason}"
+                return 2
+            reasons = {r.exit_reason for r in robots}
+            self.exit_reason = ", ".join(sorted(reasons))
+            return max(codes)
+        finally:
+            host_stop.cancel()
+            for f in stoppers.values():
+                f.cancel()
+            for d in decls:
+                d.undeclare()
+
+    def _on_bundle(self, data: bytes) -> None:
+        """Every robot's answer to its perception in the world's bundle, sent back as one
+        bundle (robots that do not answer, e.g. paused or not joined yet, are left out)."""
+        try:
+            tick, items, ids = decode_bundle(data, "perceptions", self.run, self.name)
+        except ProtocolError as exc:
+            self._count(f"bundle: {exc}")
+            return
+        out_items, out_ids = [], []
+        for k, item in zip(ids, items):
+            r = self.robots.get(k)
+            if r is None:
+                self._count("perception of a robot this host does not run")
+                continue
+            out = r.answer(item)
+            if out is not None:
+                out_items.append(out)
+                out_ids.append(k)
+        if out_items:
+            self._pub.put(encode_bundle("actions", self.run, tick, self.name, out_items,
+                                        out_ids))
+
+    def _count(self, reason: str) -> None:
+        self.invalid[reason] = self.invalid.get(reason, 0) + 1
+
+    @property
+    def ticks(self) -> int:
+        return sum(r.ticks for r in self.robots.values())

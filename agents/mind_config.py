@@ -1,0 +1,71 @@
+"""The mind's configuration and perception as they cross the wire (join reply, tick)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agents.mind import MindConfig
+from agents.perception import Perception
+from agents.protocol.messages import (
+    FLAG_ACTIVE,
+    FLAG_AT_GOAL,
+    FLAG_DAMAGED,
+    FLAG_HIT,
+    PerceptionMsg,
+    ProtocolError,
+)
+
+
+def perception_of(m: PerceptionMsg) -> Perception:
+    """The mind's view (N = 1) of a decoded perception message."""
+    dim = m.vel.size
+    return Perception(
+        velocity=m.vel.reshape(1, dim),
+        goal=m.goal.reshape(1, dim),
+        robot_rel=m.robot_rel.reshape(1, -1, dim),
+        robot_id=m.robot_id.reshape(1, -1),
+        robot_spin=m.robot_spin.astype(np.int8).reshape(1, -1),
+        obstacle_rel=m.obstacle_rel.reshape(1, -1, dim),
+        obstacle_radius=m.obstacle_radius.reshape(1, -1),
+        hit=np.array([bool(m.flags & FLAG_HIT)]),
+        damaged=np.array([bool(m.flags & FLAG_DAMAGED)]),
+        at_goal=np.array([bool(m.flags & FLAG_AT_GOAL)]),
+        stage=np.array([m.stage], np.int64),
+        active=np.array([bool(m.flags & FLAG_ACTIVE)]),
+    )
+
+
+def mind_config_of(mind: dict) -> MindConfig:
+    """MindConfig from the join reply's ``mind`` map (validated)."""
+    try:
+        learner = mind.get("learner")
+        if learner is not None:
+            from agents.learner import LearnerConfig
+
+            learner = LearnerConfig.from_dict(learner)
+        return MindConfig(
+            law=int(mind["law"]), desired=float(mind["desired"]),
+            formation=int(mind["formation"]), vmax=float(mind["vmax"]), dt=float(mind["dt"]),
+            mass=float(mind["mass"]), obstacle_margin=float(mind["obstacle_margin"]),
+            safety_zone=bool(mind["safety_zone"]), learner=learner,
+            goal_model=_goal_model(mind.get("goal_model", 0)),
+        )
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ProtocolError(f"bad mind config ({exc})") from None
+
+
+def _goal_model(value) -> int:
+    """The ``goal_model`` of a mind map: an integer of ``agents.laws.GOAL_MODELS``."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ValueError(f"goal_model must be an integer, got {value!r}")
+    return value  # MindConfig checks the range
+
+
+def mind_config_map(cfg: MindConfig) -> dict:
+    """The inverse of :func:`mind_config_of` (the world sends this)."""
+    return {
+        "law": cfg.law, "desired": cfg.desired, "formation": cfg.formation, "vmax": cfg.vmax,
+        "dt": cfg.dt, "mass": cfg.mass, "obstacle_margin": cfg.obstacle_margin,
+        "safety_zone": cfg.safety_zone, "goal_model": cfg.goal_model,
+        "learner": None if cfg.learner is None else cfg.learner.to_dict(),
+    }

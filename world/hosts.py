@@ -1,0 +1,92 @@
+"""The world's side of hosts: robots that share one agent process (``--per-process K``).
+
+A robot that joins with a host name keeps everything of its own (join key, liveliness
+token, checkpoint, its own filtered perception and radio); only its tick traffic rides
+in its host's one message per tick each way (``agents.protocol.bundle``). The world
+checks that every action of a host's bundle belongs to a robot that joined with that
+host: a host speaks for its robots and no other.
+"""
+
+from __future__ import annotations
+
+import logging
+
+from agents.protocol import keys
+from agents.protocol.bundle import decode_bundle, encode_bundle
+from agents.protocol.messages import ActionMsg, ProtocolError
+
+log = logging.getLogger("daedalus.world")
+
+
+class HostTraffic:
+    """Mixin of :class:`world.process.World`: per-host publishers and bundles."""
+
+    def _init_hosts(self) -> None:
+        self.host_of: list[str | None] = [None] * self.N  # the host each robot joined with
+        self.host_pubs: dict[str, object] = {}
+
+    def _host_pub(self, name: str):
+        """The publisher of host ``name``'s perception bundles, declared on first use."""
+        import zenoh
+
+        pub = self.host_pubs.get(name)
+        if pub is None:
+            pub = self._session.declare_publisher(
+                keys.host_perception(self.run, name),
+                congestion_control=zenoh.CongestionControl.BLOCK)
+            self.host_pubs[name] = pub
+        return pub
+
+    def _split_by_host(self, ids: list[int]) -> tuple[list[int], dict[str, list[int]]]:
+        """``ids`` (ascending) as (robots of their own process, host -> its robots)."""
+        own: list[int] = []
+        hosted: dict[str, list[int]] = {}
+        for k in ids:
+            h = self.host_of[k]
+            if h is None:
+                own.append(k)
+            else:
+                hosted.setdefault(h, []).append(k)
+        return own, hosted
+
+    def _send(self, t: int, ids: list[int], messages: list[bytes]) -> None:
+        """Publish robot ``ids[i]``'s perception ``messages[i]``: on its own key, or in its
+        host's bundle."""
+        by_id = dict(zip(ids, messages))
+        own, hosted = self._split_by_host(ids)
+        for k in own:
+            self.pubs[k].put(by_id[k])
+        for name, members in hosted.items():
+            self._host_pub(name).put(encode_bundle(
+                "perceptions", self.run, t, name, [by_id[k] for k in members], members))
+
+    def _on_host_action(self, key: str, data: bytes) -> None:
+        name = keys.host_of(key)
+        if name is None:
+            self._count("host action key")
+            return
+        try:
+            _tick, items, ids = decode_bundle(data, "actions", self.run, name)
+        except ProtocolError as exc:
+            self._count(f"host bundle: {exc}")
+            return
+        for k, item in zip(ids, items):
+            try:
+                a = ActionMsg.decode(item, self.run, self.N, self.D, self.o.scenario.robots_vmax)
+            except ProtocolError as exc:
+                self._count(str(exc))
+                continue
+            if a.id != k or self.host_of[k] != name:
+                self._count("action of a robot this host does not run")
+                continue
+            self._take_action(k, a)
+
+    def _host_routes_waiting(self) -> list[str]:
+        """Hosts with joined robots whose perception bundle has no subscriber yet."""
+        names = {self.host_of[k] for k in range(self.N) if self.joined[k]} - {None}
+        return sorted(n for n in names if not self._host_pub(n).matching_status.matching)
+
+    def _undeclare_hosts(self) -> None:
+        for pub in self.host_pubs.values():
+            pub.undeclare()
+        self.host_pubs.clear()
