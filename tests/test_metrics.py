@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from observer.metrics import Accumulator, aggregate
+from world.kernel_grids import connectivity
 from world.metrics_core import connectivity_stats
 
 
@@ -58,3 +61,22 @@ def test_reachability_ever_counts_robots_that_left_the_goal():
     (run,) = acc.results()
     assert run.reachability == 50.0 and run.reachability_ever == 75.0
     assert aggregate([run])["reachability_ever"]["mean"] == 75.0
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(1, 60), st.integers(2, 3), st.floats(5.0, 400.0), st.integers(0, 2**31 - 1),
+       st.floats(0.0, 1.0))
+def test_the_grid_connectivity_equals_the_reference(n, dim, spread, seed, inactive):
+    """The world's O(N k) grid twin (``kernel_grids.connectivity``) gives the reference's
+    neighbour counts and largest component exactly, points on the range boundary,
+    duplicates and inactive robots included."""
+    rng = np.random.default_rng(seed)
+    pos = rng.uniform(0.0, spread, (n, dim))
+    if n > 3:  # exact ties: a pair at exactly the range, and a duplicate point
+        pos[1] = pos[0]
+        pos[2] = pos[0]
+        pos[2, 0] += 75.0
+    active = rng.uniform(size=n) >= inactive * 0.5
+    want_counts, want_lcc = connectivity_stats(pos, active, 75.0)
+    got_counts, got_lcc = connectivity(pos, active, 75.0)
+    assert got_counts.tolist() == want_counts.tolist() and got_lcc == want_lcc

@@ -193,7 +193,7 @@ class BatchEngine:
         external: ``(B, N)`` bodies whose pose comes from outside (hardware) with
         ``external_pos``/``external_vel`` ``(B, N, D)`` instead of integration.
         """
-        from world.metrics_core import connectivity_stats
+        from world.kernel_grids import connectivity
 
         goal = self._goal()
         b, n, d = self.B, self.N, self.D
@@ -209,7 +209,8 @@ class BatchEngine:
                 new_vel[e][external[e]] = external_vel[e][external[e]]
             inside[e], at_goal[e] = contacts(self.body, new_pos[e], self.obstacles[e],
                                              self.radii[e], goal[e])
-            dist_nbrs[e], lcc[e] = connectivity_stats(self.pos[e], self.active[e], 1.5 * self.sc.R)
+            # the grid twin of metrics_core.connectivity_stats (O(N k), equal: tests)
+            dist_nbrs[e], lcc[e] = connectivity(self.pos[e], self.active[e], 1.5 * self.sc.R)
         hit = inside & ~self.inside
         return self._finish(new_pos, new_vel, inside, hit, at_goal, dist_nbrs, lcc)
 

@@ -7,6 +7,8 @@ candidates gives the kernel the ascending order it sums in.
 
 from __future__ import annotations
 
+import math
+
 import numba as nb
 import numpy as np
 
@@ -112,3 +114,53 @@ def obstacle_grids(obs: np.ndarray, rad: np.ndarray, cell: float, occlusion_reac
         cells[e, : len(s)] = s
         cells[e, len(s):] = s[-1]
     return cells, items, np.array(metas, dtype=np.float64)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def connectivity(pos, active, rng):
+    """``(neighbour counts (N,) int32, largest connected component)`` of one environment,
+    equal to ``world.metrics_core.connectivity_stats`` (same distance arithmetic) in
+    O(N k) through a uniform grid of cell ``rng`` instead of an N x N matrix.
+
+    pos ``(N, D)`` (the grid bins x, y; z only enters the distance); active ``(N,)``.
+    """
+    n, dim = pos.shape
+    counts = np.zeros(n, np.int32)
+    if n == 0:
+        return counts, 0
+    x0, y0, cell, nx, ny = grid_shape(pos, n, rng)
+    start = np.empty(nx * ny + 1, np.int64)
+    items = np.empty(n, np.int64)
+    build_grid(pos, n, cell, x0, y0, nx, ny, start, items)
+    parent = np.arange(n)
+    for i in range(n):
+        if not active[i]:
+            continue
+        cx = min(max(int((pos[i, 0] - x0) / cell), 0), nx - 1)
+        cy = min(max(int((pos[i, 1] - y0) / cell), 0), ny - 1)
+        for gy in range(max(cy - 1, 0), min(cy + 2, ny)):
+            for gx in range(max(cx - 1, 0), min(cx + 2, nx)):
+                c = gy * nx + gx
+                for t in range(start[c], start[c + 1]):
+                    j = items[t]
+                    if j == i or not active[j]:
+                        continue
+                    r2 = 0.0
+                    for k in range(dim):
+                        e = pos[j, k] - pos[i, k]
+                        r2 = e * e if k == 0 else r2 + e * e
+                    if math.sqrt(r2) <= rng:
+                        counts[i] += 1
+                        ri = _find(parent, i)
+                        rj = _find(parent, j)
+                        if ri != rj:
+                            parent[max(ri, rj)] = min(ri, rj)
+    sizes = np.zeros(n, np.int64)
+    best = 0
+    for i in range(n):
+        if active[i]:
+            root = _find(parent, i)
+            sizes[root] += 1
+            if sizes[root] > best:
+                best = sizes[root]
+    return counts, best

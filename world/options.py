@@ -41,6 +41,9 @@ class WorldOptions:
     resume: bool = False  # continue the run in run_dir from its checkpoint
     checkpoint_every: float = 1.0  # seconds between world checkpoints (0: none)
     zenoh_kwargs: dict = field(default_factory=dict)
+    # Zenoh sessions to size the embedded router's receive runtime for (0: one per robot
+    # plus observers; hosts of K robots need only N / K + 8).
+    sessions: int = 0
 
 
 @dataclass
@@ -58,6 +61,7 @@ class WorldStats:
     started: float = 0.0
     finished: float = 0.0
     tick_rate: float = 0.0
+    complete: int = 0  # ticks in which every joined agent's action arrived in time
 
     @property
     def mean_tick_rate(self) -> float:

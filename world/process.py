@@ -36,7 +36,6 @@ from agents.protocol.messages import (
     JoinReply,
     JoinRequest,
     PerceptionMsg,
-    PoseMsg,
     ProtocolError,
     StatusMsg,
     encode_map,
@@ -51,16 +50,15 @@ from agents.protocol.transport import (
 )
 from world import kernels, medium
 from world.engine import BatchEngine
-from world.hosts import HostTraffic
 from world.options import WorldOptions, WorldStats
 from world.output import WorldOutput
 from world.record import RecordWriter
+from world.traffic import MAX_MISSED, TickTraffic
 
 log = logging.getLogger("daedalus.world")
-MAX_MISSED = 3  # deadlines an agent may miss in a row before ticks stop waiting for it
 
 
-class World(HostTraffic, WorldOutput):
+class World(TickTraffic, WorldOutput):
     def __init__(self, opts: WorldOptions):
         self.o = opts
         sc = opts.scenario
@@ -90,8 +88,14 @@ class World(HostTraffic, WorldOutput):
         self.exchanges_total = 0
         self.missed = np.zeros(self.N, np.int64)  # consecutive ticks without an action
         self.last_heard = np.zeros(self.N)  # monotonic s of the last join or action
-        # Perception published -> action received, seconds (the last 100k; benchmarks).
+        # Perception published -> action received, seconds (the last 100k; benchmarks),
+        # and per robot (the last 1,000 of each).
         self.latencies: deque[float] = deque(maxlen=100_000)
+        self.robot_latencies = [deque(maxlen=1000) for _ in range(self.N)]
+        # The world's serial part of each tick, seconds: (perceive + encode + publish,
+        # action decode, integrate + route + record) of the last 100k ticks.
+        self.serial: deque[tuple[float, float, float]] = deque(maxlen=100_000)
+        self._decode_s = 0.0
         self._t_publish = 0.0
         self.telemetry_map: dict | None = None  # the last telemetry published (dashboards)
         self.survivors: list[int] = []
@@ -131,7 +135,7 @@ class World(HostTraffic, WorldOutput):
         if o.connect:
             cfg = zenoh_config("client", connect=[o.connect], **o.zenoh_kwargs)
         else:
-            size_router_runtime(self.N + 8)  # every agent, observers and launchers
+            size_router_runtime(o.sessions or self.N + 8)  # agents, observers, launchers
             cfg = zenoh_config("router", listen=[o.listen or "tcp/127.0.0.1:7447"],
                                **o.zenoh_kwargs)
         session = await loop.run_in_executor(None, zenoh.open, cfg)
@@ -375,7 +379,9 @@ class World(HostTraffic, WorldOutput):
                 await self._first_of(self._resume, self._stop)
                 continue
             t = eng.tick
+            t0 = time.perf_counter()
             visible = self._publish(t)
+            t_pub = time.perf_counter() - t0
             wait = self.o.deadline
             if period is not None:
                 next_tick += period
@@ -389,7 +395,9 @@ class World(HostTraffic, WorldOutput):
                 await asyncio.sleep(wait)
             if self._stop.is_set():
                 break
+            t0 = time.perf_counter()
             self._integrate(t, visible)
+            self.serial.append((t_pub, self._decode_s, time.perf_counter() - t0))
             rate_ticks += 1
             now = time.monotonic()
             if now - rate_t0 >= 1.0:
@@ -403,6 +411,7 @@ class World(HostTraffic, WorldOutput):
     def _publish(self, t: int) -> np.ndarray | None:
         """Send tick ``t``'s perceptions; returns the radio visibility for routing."""
         self._actions = {}
+        self._decode_s = 0.0
         self._answered.clear()
         live = np.nonzero(self.joined)[0]
         # An agent that missed MAX_MISSED deadlines in a row (a partition its lease has
@@ -439,51 +448,6 @@ class World(HostTraffic, WorldOutput):
         self._send(t, ids, encode_perceptions(self.run, t, self.N, p, flags, ids, self.inbox))
         return radio
 
-    def _on_action(self, key: str, data: bytes) -> None:
-        k = keys.agent_id_of(key)
-        try:
-            a = ActionMsg.decode(data, self.run, self.N, self.D, self.o.scenario.robots_vmax)
-        except ProtocolError as exc:
-            self._count(str(exc))
-            return
-        if k != a.id:
-            self._count("id does not match key")
-            return
-        if self.host_of[k] is not None:
-            self._count("action on the own key of a hosted robot")
-            return
-        self._take_action(k, a)
-
-    def _take_action(self, k: int, a: ActionMsg) -> None:
-        """Agent ``k``'s validated action for this tick (own key or host bundle)."""
-        if not self.joined[k]:
-            self._count("action from an agent that has not joined")
-            return
-        back = self.missed[k] >= MAX_MISSED and k not in self._actions  # not waited for
-        if a.tick != self.engine.tick or not (k in self._pending or back):
-            self.stats.late += 1
-            return
-        self._actions[k] = a
-        self.last_heard[k] = time.monotonic()
-        self.latencies.append(time.monotonic() - self._t_publish)
-        if back:
-            return  # counts this tick; waited for again from the next one
-        self._pending.discard(k)
-        if not self._pending:
-            self._answered.set()
-
-    def _on_pose(self, key: str, data: bytes) -> None:
-        k = keys.agent_id_of(key)
-        try:
-            m = PoseMsg.decode(data, self.run, self.N, self.D)
-        except ProtocolError as exc:
-            self._count(f"pose: {exc}")
-            return
-        if k != m.id or not self.external[k]:
-            self._count("pose from a body that is not external")
-            return
-        self.ext_pos[k], self.ext_vel[k] = self.ext_anchor[k] + m.pos, m.vel
-
     def _integrate(self, t: int, radio: np.ndarray | None) -> None:
         eng = self.engine
         commands = np.zeros((1, self.N, self.D))
@@ -498,7 +462,9 @@ class World(HostTraffic, WorldOutput):
             self.stuck[k] = a.stuck
             if a.outbox:
                 outboxes[k] = a.outbox
-        self.stats.coasted += int(self.joined.sum()) - len(self._actions)
+        missing = int(self.joined.sum()) - len(self._actions)
+        self.stats.coasted += missing
+        self.stats.complete += missing <= 0
         answered = np.zeros(self.N, bool)
         answered[list(self._actions)] = True
         self.missed = np.where(answered | ~self.joined, 0, self.missed + 1)

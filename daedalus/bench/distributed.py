@@ -13,6 +13,7 @@ cost above that floor), all from the same run.
 from __future__ import annotations
 
 import asyncio
+import os
 import statistics
 import time
 from pathlib import Path
@@ -30,8 +31,19 @@ def _rss_mb(pid: int) -> float | None:
     return None
 
 
-async def _one(n: int, bare: bool, ticks: int, seed: int, with_latency: bool = False,
-               host: str = "127.0.0.1", wrap=None):
+def _rss_total_mb(pid: int) -> float | None:
+    """RSS of a process and its children (a host may fork nothing; an ``ip netns exec``
+    wrapper execs, so the pid is the agent's)."""
+    return _rss_mb(pid)
+
+
+async def run_world(n: int, *, bare: bool = False, ticks: int = 300, seed: int = 1,
+                    scenario_name: str = "corridor", per_process: int = 1,
+                    tick_thread: str = "callback", rate: float | None = None,
+                    host: str = "127.0.0.1", wrap=None) -> dict:
+    """One lockstep run of ``n`` robots in agent processes of ``per_process`` robots each:
+    ticks/s, the agents' RSS (per process, MB, sampled at half way), the world's serial
+    part per tick and the perception -> action latencies (s), per tick and per robot."""
     from agents import params
     from agents.protocol.transport import free_port
     from daedalus.launcher import Launcher
@@ -39,109 +51,113 @@ async def _one(n: int, bare: bool, ticks: int, seed: int, with_latency: bool = F
     from world import scenario
     from world.process import World, WorldOptions
 
-    sc = scenario.load("corridor", robots_count=n)
+    sc = scenario.load(scenario_name, robots_count=n)
     rules = params.load("lj")
     listen = f"tcp/{host}:{free_port(host)}"
     run = f"bench{n}{'b' if bare else 'f'}"
+    processes = -(-n // per_process)
     world = World(WorldOptions(
         scenario=sc, run=run, seed=env_seeds(seed, 1)[0],
         rules=np.broadcast_to(rules, (n, rules.size)).copy(), listen=listen, expected=n,
-        join_timeout=180.0, deadline=5.0, max_ticks=ticks, bare=bare))
+        join_timeout=180.0, deadline=5.0 if rate is None else 1.0, max_ticks=ticks,
+        bare=bare, rate=rate, sessions=processes + 8))
     task = asyncio.ensure_future(world.run_async())
     await asyncio.wait({task, asyncio.ensure_future(world.ready.wait())},
                        return_when=asyncio.FIRST_COMPLETED)
-    la = Launcher(list(range(n)), listen, run, extra=["--noop"] if bare else [], wrap=wrap)
+    extra = (["--noop"] if bare else []) + ["--tick-thread", tick_thread]
+    la = Launcher(list(range(n)), listen, run, extra=extra, wrap=wrap, per_process=per_process)
     await la.start()
     rss: list[float] = []
     deadline = time.monotonic() + 600
     while not task.done() and time.monotonic() < deadline:
         await asyncio.wait({task}, timeout=0.2)
         if not rss and world.stats.ticks >= ticks // 2:
-            rss = [r for r in (_rss_mb(ap.proc.pid) for ap in la.procs.values()) if r]
+            rss = [r for r in (_rss_total_mb(ap.proc.pid) for ap in la.procs.values()) if r]
     if not task.done():
         world.request_stop("bench timeout")
     stats = await task
     if not await la.wait(30):
         await la.stop()
-    if with_latency:
-        return stats.mean_tick_rate, rss, np.array(world.latencies)
-    return stats.mean_tick_rate, rss
+    serial = np.array(world.serial) if world.serial else np.zeros((0, 3))
+    return {"rate": stats.mean_tick_rate, "rss": rss, "processes": processes,
+            "latencies": np.array(world.latencies), "serial": serial,
+            "robot_latencies": [np.array(d) for d in world.robot_latencies],
+            "ticks": stats.ticks, "complete": stats.complete, "coasted": stats.coasted,
+            "world_rss_mb": _rss_mb(os.getpid())}
+
+
+async def _one(n: int, bare: bool, ticks: int, seed: int, tick_thread: str = "callback"):
+    r = await run_world(n, bare=bare, ticks=ticks, seed=seed, tick_thread=tick_thread)
+    return r["rate"], r["rss"], r["serial"]
+
+
+def _serial_ms(serial: np.ndarray) -> dict:
+    """Medians (ms) of the world's serial part per tick, and of its three pieces."""
+    if not len(serial):
+        return {}
+    ms = serial * 1e3
+    return {"publish": float(np.median(ms[:, 0])), "action_decode": float(np.median(ms[:, 1])),
+            "integrate": float(np.median(ms[:, 2])), "total": float(np.median(ms.sum(axis=1)))}
 
 
 def bench_distributed(counts=(20, 60, 100), ticks: int = 300, repeats: int = 2, seed: int = 1,
                       report=print) -> dict:
+    """Per agent count, ``repeats`` alternated rounds of: the bare world, the full run
+    with the tick on the callback thread (the default), the full run with the tick on
+    the asyncio loop, and both echo floors; medians, ratios, agent RSS, the world's
+    serial part, and where a tick's time goes (``daedalus.bench.costs``)."""
+    from daedalus.bench.costs import tick_costs
     from daedalus.bench.echo_floor import router
 
     rows = []
     for n in counts:
-        full, bare, echo, cb, rss = [], [], [], [], []
+        runs = {k: [] for k in ("full", "full_asyncio", "bare", "asyncio_echo", "callback_echo")}
+        rss: list[float] = []
+        serial = []
         for _ in range(repeats):
-            b_rate, _ = asyncio.run(_one(n, True, ticks, seed))
-            f_rate, f_rss = asyncio.run(_one(n, False, ticks, seed))
+            b_rate, _, _ = asyncio.run(_one(n, True, ticks, seed))
+            f_rate, f_rss, f_serial = asyncio.run(_one(n, False, ticks, seed))
+            a_rate, _, _ = asyncio.run(_one(n, False, ticks, seed, tick_thread="asyncio"))
             e_rate = router(n, ticks, "asyncio")
             c_rate = router(n, ticks, "callback")
-            bare.append(b_rate)
-            full.append(f_rate)
-            echo.append(e_rate)
-            cb.append(c_rate)
+            for k, v in (("full", f_rate), ("full_asyncio", a_rate), ("bare", b_rate),
+                         ("asyncio_echo", e_rate), ("callback_echo", c_rate)):
+                runs[k].append(v)
             rss += f_rss
-            report(f"{n} agents: full {f_rate:.1f} ticks/s, bare {b_rate:.1f}, asyncio echo "
-                   f"{e_rate:.1f}, callback echo {c_rate:.1f}")
-        med = {k: statistics.median(v) for k, v in
-               (("full", full), ("bare", bare), ("asyncio_echo", echo), ("callback_echo", cb))}
+            serial.append(f_serial)
+            report(f"{n} agents: full {f_rate:.1f} ticks/s (asyncio tick {a_rate:.1f}), bare "
+                   f"{b_rate:.1f}, asyncio echo {e_rate:.1f}, callback echo {c_rate:.1f}")
+        med = {k: statistics.median(v) for k, v in runs.items()}
+        costs = tick_costs(n)
         row = {
             "agents": n, "ticks": ticks, "repeats": repeats,
-            "ticks_per_s": med["full"], "bare_ticks_per_s": med["bare"],
+            "ticks_per_s": med["full"], "asyncio_tick_ticks_per_s": med["full_asyncio"],
+            "bare_ticks_per_s": med["bare"],
+            "echo_asyncio_ticks_per_s": med["asyncio_echo"],
+            "echo_callback_ticks_per_s": med["callback_echo"],
+            # the names of the first artifacts, kept for the README's tables
             "asyncio_echo_ticks_per_s": med["asyncio_echo"],
             "callback_echo_ticks_per_s": med["callback_echo"],
-            "samples": {"full": full, "bare": bare, "asyncio_echo": echo, "callback_echo": cb},
+            "samples": runs,
             "ratios": {"full/bare": med["full"] / med["bare"],
                        "full/asyncio_echo": med["full"] / med["asyncio_echo"],
-                       "full/callback_echo": med["full"] / med["callback_echo"]},
+                       "full/callback_echo": med["full"] / med["callback_echo"],
+                       "callback_tick/asyncio_tick": med["full"] / med["full_asyncio"]},
             "ratio": med["bare"] / med["full"],  # bare / full, as before
+            "agent_rss_mb": max(rss) if rss else None,
             "agent_rss_mb_median": statistics.median(rss) if rss else None,
             "agent_rss_mb_max": max(rss) if rss else None,
+            "world_serial_ms": _serial_ms(np.concatenate(serial)),
+            "tick_ms": 1e3 / med["full"] if med["full"] else None,
+            "costs": costs,
         }
         rows.append(row)
         r = row["ratios"]
-        report(f"{n} agents (median of {repeats}): full {med['full']:.1f} ticks/s, bare "
-               f"{med['bare']:.1f}, asyncio echo {med['asyncio_echo']:.1f}, callback echo "
-               f"{med['callback_echo']:.1f}; full/bare {r['full/bare']:.2f}, full/asyncio echo "
-               f"{r['full/asyncio_echo']:.2f}, full/callback echo "
-               f"{r['full/callback_echo']:.2f}; agent RSS median "
-               f"{row['agent_rss_mb_median'] or 0:.1f} MB, "
-               f"max {row['agent_rss_mb_max'] or 0:.1f} MB")
-    return {"timing": f"median of {repeats} alternated rounds (bare, full, asyncio echo, "
-                      "callback echo)", "runs": rows}
-
-
-def bench_scale(counts=(50, 100, 200), ticks: int = 200, seed: int = 1, report=print,
-                host: str = "127.0.0.1", agent_netns: list[str] | None = None) -> dict:
-    """As many agent processes as the machine holds: ticks/s, the round trip from a
-    perception's publication to its action's arrival (percentiles), agent RSS.
-
-    ``agent_netns``: network namespaces the agents are spread over (round robin), the
-    world listening on ``host`` (its address in its own namespace): every message then
-    crosses veths and a bridge, as between machines."""
-    wrap = None
-    if agent_netns:
-        def wrap(k, cmd):
-            return ["ip", "netns", "exec", agent_netns[k % len(agent_netns)], *cmd]
-    rows = []
-    for n in counts:
-        t0 = time.monotonic()
-        rate, rss, lat = asyncio.run(_one(n, False, ticks, seed, with_latency=True,
-                                          host=host, wrap=wrap))
-        ms = lat * 1000.0
-        row = {"agents": n, "ticks": ticks, "ticks_per_s": rate,
-               "latency_ms": {p: float(np.percentile(ms, p)) if ms.size else None
-                              for p in (50, 90, 99)},
-               "latency_ms_max": float(ms.max()) if ms.size else None,
-               "agent_rss_mb_median": statistics.median(rss) if rss else None,
-               "wall_s": round(time.monotonic() - t0, 1)}
-        rows.append(row)
-        lm = row["latency_ms"]
-        report(f"{n} agents: {rate:.1f} ticks/s; perception->action p50 {lm[50]:.1f} ms, "
-               f"p90 {lm[90]:.1f} ms, p99 {lm[99]:.1f} ms; agent RSS median "
-               f"{row['agent_rss_mb_median'] or 0:.1f} MB ({row['wall_s']} s)")
-    return {"runs": rows}
+        report(f"{n} agents (median of {repeats}): full {med['full']:.1f} ticks/s, asyncio tick "
+               f"{med['full_asyncio']:.1f}, bare {med['bare']:.1f}, asyncio echo "
+               f"{med['asyncio_echo']:.1f}, callback echo {med['callback_echo']:.1f}; "
+               f"full/callback echo {r['full/callback_echo']:.2f}; world serial "
+               f"{row['world_serial_ms'].get('total', 0):.2f} ms/tick; agent RSS max "
+               f"{row['agent_rss_mb'] or 0:.1f} MB")
+    return {"timing": f"median of {repeats} alternated rounds (bare, full, full with the "
+                      "asyncio tick, asyncio echo, callback echo)", "runs": rows}

@@ -15,7 +15,7 @@ import sys
 from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
 from daedalus.cli.common import positive_int, print_json
 
-DEFAULT_COUNTS = {"distributed": "20,60,100", "scale": "50,100,200"}
+DEFAULT_COUNTS = {"distributed": "20,60,100", "scale": "1000"}
 DEFAULT_SCALE = "1000,10000"
 KINDS = {"engine": "bench-engine", "distributed": "bench-distributed", "scale": "bench-scale"}
 
@@ -26,6 +26,14 @@ def add_parser(sub) -> None:
     p.add_argument("--counts", default=None,
                    help="distributed, scale: agent counts (default: distributed "
                         f"{DEFAULT_COUNTS['distributed']}, scale {DEFAULT_COUNTS['scale']})")
+    p.add_argument("--robots", default=None,
+                   help="scale: robot counts (the same as --counts; default "
+                        f"{DEFAULT_COUNTS['scale']})")
+    p.add_argument("--per-process", type=positive_int, default=None, metavar="K",
+                   help="scale: robots per agent process (default 100)")
+    p.add_argument("--rate", type=float, default=None, metavar="HZ",
+                   help="scale: real time at HZ ticks/s (default: lockstep, as fast as it goes)")
+    p.add_argument("--scenario", default="swarm", help="scale: the world (default swarm)")
     p.add_argument("--ticks", type=positive_int, default=300,
                    help="distributed, scale: ticks per run")
     p.add_argument("--envs", type=positive_int, default=20, help="environments in the batch")
@@ -67,8 +75,19 @@ def _given(counts: str | None, what: str) -> str:
     return DEFAULT_COUNTS[what] if counts is None else counts
 
 
+def _check_scenario(name: str) -> None:
+    from daedalus.cli.main import UserError
+    from world import scenario
+
+    try:
+        scenario.load(name)
+    except scenario.ScenarioError as exc:
+        raise UserError(str(exc)) from None
+
+
 def main(args) -> int:
     from daedalus.bench.echo_floor import EchoFloorError
+    from daedalus.cli.main import UserError
 
     report = (lambda s: print(s, file=sys.stderr, flush=True)) if args.json else print
     kind = KINDS[args.what]
@@ -88,16 +107,25 @@ def main(args) -> int:
             out = bench_distributed(counts, ticks=args.ticks, repeats=args.repeats or 2,
                                     report=report)
         else:
-            counts = parse_counts(_given(args.counts, "scale"), "--counts")
+            from daedalus.bench.scale import DEFAULT_PER_PROCESS, bench_scale
+
+            if args.robots is not None and args.counts is not None:
+                raise UserError("--robots and --counts are the same option: give one")
+            text = args.robots if args.robots is not None else _given(args.counts, "scale")
+            counts = parse_counts(text, "--robots")
+            if args.rate is not None and not 0.0 < args.rate <= 1000.0:
+                raise UserError(f"--rate {args.rate:g}: expected 0 < HZ <= 1000")
+            _check_scenario(args.scenario)
+            args.per_process = args.per_process or DEFAULT_PER_PROCESS
             if args.netns:
                 out = _scale_in_namespaces(args, counts)
                 kind = "bench-scale-netns"
             else:
-                from daedalus.bench.distributed import bench_scale
-
                 agent_netns = args.agent_netns.split(",") if args.agent_netns else None
-                out = bench_scale(counts, ticks=args.ticks, report=report,
-                                  host=args.inner_host or "127.0.0.1", agent_netns=agent_netns)
+                out = bench_scale(counts, per_process=args.per_process, ticks=args.ticks,
+                                  report=report, host=args.inner_host or "127.0.0.1",
+                                  agent_netns=agent_netns, rate=args.rate,
+                                  scenario_name=args.scenario)
     except EchoFloorError as exc:
         print(f"daedalus bench: error: echo floor: {exc}", file=sys.stderr)
         return 1
@@ -122,8 +150,10 @@ def _scale_in_namespaces(args, counts) -> dict:
     timeout = 120.0 + 900.0 * len(counts)
     with Network(3) as net:
         a = net["a"]
-        cmd = [sys.executable, "-m", "daedalus", "bench", "scale", "--counts",
+        cmd = [sys.executable, "-m", "daedalus", "bench", "scale", "--robots",
                ",".join(map(str, counts)), "--ticks", str(args.ticks), "--inner-host", a.ip,
+               "--per-process", str(args.per_process), "--scenario", args.scenario,
+               *(["--rate", str(args.rate)] if args.rate is not None else []),
                "--agent-netns", f"{net['b'].netns},{net['c'].netns}", "--json"]
         print(f"hosts: world on {a.netns} ({a.ip}), agents on {net['b'].netns} and "
               f"{net['c'].netns}", file=sys.stderr, flush=True)

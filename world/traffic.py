@@ -1,4 +1,5 @@
-"""The world's side of hosts: robots that share one agent process (``--per-process K``).
+"""The world's tick traffic: perceptions out, actions in, on a robot's own keys or in its
+host's bundle (robots that share one agent process, ``--per-process K``).
 
 A robot that joins with a host name keeps everything of its own (join key, liveliness
 token, checkpoint, its own filtered perception and radio); only its tick traffic rides
@@ -10,16 +11,19 @@ host: a host speaks for its robots and no other.
 from __future__ import annotations
 
 import logging
+import time
 
 from agents.protocol import keys
 from agents.protocol.bundle import decode_bundle, encode_bundle
-from agents.protocol.messages import ActionMsg, ProtocolError
+from agents.protocol.messages import ActionMsg, PoseMsg, ProtocolError
+
+MAX_MISSED = 3  # deadlines an agent may miss in a row before ticks stop waiting for it
 
 log = logging.getLogger("daedalus.world")
 
 
-class HostTraffic:
-    """Mixin of :class:`world.process.World`: per-host publishers and bundles."""
+class TickTraffic:
+    """Mixin of :class:`world.process.World`: sending perceptions, taking actions."""
 
     def _init_hosts(self) -> None:
         self.host_of: list[str | None] = [None] * self.N  # the host each robot joined with
@@ -61,6 +65,13 @@ class HostTraffic:
                 "perceptions", self.run, t, name, [by_id[k] for k in members], members))
 
     def _on_host_action(self, key: str, data: bytes) -> None:
+        t0 = time.perf_counter()
+        try:
+            self._on_host_action_timed(key, data)
+        finally:
+            self._decode_s += time.perf_counter() - t0
+
+    def _on_host_action_timed(self, key: str, data: bytes) -> None:
         name = keys.host_of(key)
         if name is None:
             self._count("host action key")
@@ -90,3 +101,56 @@ class HostTraffic:
         for pub in self.host_pubs.values():
             pub.undeclare()
         self.host_pubs.clear()
+
+    def _on_action(self, key: str, data: bytes) -> None:
+        t0 = time.perf_counter()
+        try:
+            self._on_action_timed(key, data)
+        finally:
+            self._decode_s += time.perf_counter() - t0
+
+    def _on_action_timed(self, key: str, data: bytes) -> None:
+        k = keys.agent_id_of(key)
+        try:
+            a = ActionMsg.decode(data, self.run, self.N, self.D, self.o.scenario.robots_vmax)
+        except ProtocolError as exc:
+            self._count(str(exc))
+            return
+        if k != a.id:
+            self._count("id does not match key")
+            return
+        if self.host_of[k] is not None:
+            self._count("action on the own key of a hosted robot")
+            return
+        self._take_action(k, a)
+
+    def _take_action(self, k: int, a: ActionMsg) -> None:
+        """Agent ``k``'s validated action for this tick (own key or host bundle)."""
+        if not self.joined[k]:
+            self._count("action from an agent that has not joined")
+            return
+        back = self.missed[k] >= MAX_MISSED and k not in self._actions  # not waited for
+        if a.tick != self.engine.tick or not (k in self._pending or back):
+            self.stats.late += 1
+            return
+        self._actions[k] = a
+        self.last_heard[k] = now = time.monotonic()
+        self.latencies.append(now - self._t_publish)
+        self.robot_latencies[k].append(now - self._t_publish)
+        if back:
+            return  # counts this tick; waited for again from the next one
+        self._pending.discard(k)
+        if not self._pending:
+            self._answered.set()
+
+    def _on_pose(self, key: str, data: bytes) -> None:
+        k = keys.agent_id_of(key)
+        try:
+            m = PoseMsg.decode(data, self.run, self.N, self.D)
+        except ProtocolError as exc:
+            self._count(f"pose: {exc}")
+            return
+        if k != m.id or not self.external[k]:
+            self._count("pose from a body that is not external")
+            return
+        self.ext_pos[k], self.ext_vel[k] = self.ext_anchor[k] + m.pos, m.vel
