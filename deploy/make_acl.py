@@ -17,7 +17,10 @@ Who may do what (``<r>`` = ``daedalus/<run>``; docs/security.md has the threat m
   ``<r>/agent/*/pose``: a Zenoh 1.x client drops its own puts unless it knows of a
   matching subscriber, and declarations pass the ACL too (key expressions only).
 - a group (``--group NAME=30-59``): one user name with the union of those agents'
-  rights, for ``daedalus launch`` (one ``--user`` for all the agents it starts).
+  rights, for ``daedalus launch`` (one ``--user`` for all the agents it starts), and
+  the tick bundles of the host named NAME (``daedalus agent --ids 30-59 --host NAME``,
+  K robots in one process): put ``<r>/host/NAME/action``, subscribe to and receive
+  ``<r>/host/NAME/perception``.
 - a router (``--router NAME=30-59``): a host router linked to this one; the union of its
   agents' rights, plus the declarations under ``<r>/**`` it must see to forward
   anything. This router sees one session for the whole host: the host router enforces
@@ -100,6 +103,18 @@ def _agent_rules(rid: str, r: str, ids: list[int]) -> list[dict]:
     ]
 
 
+def _host_rules(rid: str, r: str, name: str) -> list[dict]:
+    """The tick bundles of host ``name`` (its robots' perceptions in, actions out)."""
+    if not _RUN.match(name):
+        raise ValueError(f"host name {name!r}: use 1-64 letters, digits, '_', '.', '-'")
+    return [
+        _rule(f"{rid}-host-put", ["put"], "ingress", [f"{r}/host/{name}/action"]),
+        _rule(f"{rid}-host-sub", ["declare_subscriber"], "ingress",
+              [f"{r}/host/{name}/perception"]),
+        _rule(f"{rid}-host-recv", ["put"], "egress", [f"{r}/host/{name}/perception"]),
+    ]
+
+
 def _shared_rules(r: str) -> dict[str, dict]:
     status, commands, world_alive = f"{r}/world/status", f"{r}/command/*", f"{r}/alive/world/*"
     rules = [
@@ -118,7 +133,7 @@ def _shared_rules(r: str) -> dict[str, dict]:
         # (a superset key expression matches no narrower rule). Declarations carry key
         # expressions only, never payloads.
         _rule("agents-see-world", ["declare_subscriber"], "egress",
-              [f"{r}/agent/*/action", f"{r}/agent/*/pose"]),
+              [f"{r}/agent/*/action", f"{r}/agent/*/pose", f"{r}/host/*/action"]),
         # a downstream router only forwards what it knows someone here subscribes to or
         # answers: let it see the declarations (key expressions, never payloads)
         _rule("link-declarations", ["declare_subscriber", "declare_queryable",
@@ -212,7 +227,9 @@ def access_control(run: str, agents=(), *, groups: dict[str, list[int]] | None =
             sid = f"{kind}-{name}"
             subject(sid, [name], router_by if kind == "router" else by)
             extra = ["link-declarations"] if kind == "router" else []
-            policy(sid, [*AGENT_COMMON, *extra], _agent_rules(sid, r, ids))
+            own = _agent_rules(sid, r, ids) + (_host_rules(sid, r, name) if kind == "group"
+                                               else [])
+            policy(sid, [*AGENT_COMMON, *extra], own)
     if len({s["id"] for s in subjects}) != len(subjects):
         raise ValueError("two subjects share a name (an agent, group or router id twice?)")
     return {"enabled": True, "default_permission": "deny", "rules": list(rules.values()),

@@ -100,6 +100,49 @@ def test_kill_20_percent_of_agents_restart_half_from_their_checkpoints(cluster_f
     assert alive.sum() == n - len(victims) + len(saved)
 
 
+def test_kill_a_host_of_eight_robots_and_restart_it_from_their_checkpoints(  # noqa: F811
+        cluster_factory, tmp_path):
+    """Kill -9 the process of robots 0-7 (a host, ``--ids``) of a learning run with two
+    more hosts: all eight die together and no other; the host restarted with the same
+    checkpoint directory brings each robot back with its own state (resumed), and the
+    others never missed a beat."""
+    n = 24
+    c = cluster_factory(robots=n, max_ticks=100000, extra_world=LEARN)
+    ckpt = tmp_path / "ckpt"
+    for ids in ("0-7", "8-15", "16-23"):
+        c.start_host(ids, "--checkpoint-dir", str(ckpt))
+    victims = list(range(8))
+    wait_until(lambda: all((_checkpoint(ckpt / f"agent-{k}.ckpt") or {}).get("tick", 0) > 0
+                           for k in victims), 300, "every victim's checkpoint")
+    killed_at = c.ticks()
+    c.procs[0].send_signal(signal.SIGKILL)
+    c.procs[0].wait(timeout=30)
+    wait_until(lambda: {e["id"] for e in _events(c, "death")} >= set(victims), 120,
+               "the eight deaths on record")
+    saved = {k: _checkpoint(ckpt / f"agent-{k}.ckpt") for k in victims}
+    c.start_host("0-7", "--checkpoint-dir", str(ckpt))
+
+    def back() -> bool:
+        got = {e["id"]: e["tick"] for e in _events(c, "rejoin")}
+        return set(victims) <= set(got) and c.ticks() >= max(got.values()) + 2
+
+    wait_until(back, 300, "robots 0-7 to rejoin and tick on", poll=0.2)
+    summary = c.stop_world(timeout=120)
+    rec = c.record()
+    deaths = {e["id"] for e in _events(c, "death")}
+    rejoins = {e["id"]: e for e in _events(c, "rejoin")}
+    print(f"\nkilled host 0-7 at tick {killed_at}; deaths {sorted(deaths)}; rejoined at "
+          f"{sorted({e['tick'] for e in rejoins.values()})}")
+    assert deaths == set(victims), "exactly the host's robots die"
+    assert set(rejoins) == set(victims) and all(e["resumed"] for e in rejoins.values())
+    assert summary["state"] == "ended" and rec.end is not None and not rec.torn
+    for k in victims:  # each robot's own state came back, not a copy of another's
+        frame = next(f for f in rec.ticks if f["tick"] == rejoins[k]["tick"] + 1)
+        assert np.frombuffer(frame["rv"], "<i4")[k] >= saved[k]["rules_version"]
+    alive = (np.frombuffer(rec.ticks[-1]["flags"], np.uint8) & 32).astype(bool)
+    assert alive.all()
+
+
 def test_kill_the_world_and_resume_it_from_its_checkpoint(cluster_factory):  # noqa: F811
     n, ticks = 10, 900
     c = cluster_factory(robots=n, max_ticks=ticks, extra_world=LEARN)
