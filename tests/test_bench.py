@@ -69,10 +69,15 @@ def test_bench_distributed_has_every_floor(tmp_path):
     assert out.returncode == 0, out.stderr[-2000:]
     (row,) = json.loads(out.stdout)["runs"]
     assert row["agents"] == 3
-    for key in ("ticks_per_s", "bare_ticks_per_s", "asyncio_echo_ticks_per_s",
-                "callback_echo_ticks_per_s"):
+    for key in ("ticks_per_s", "bare_ticks_per_s", "echo_asyncio_ticks_per_s",
+                "echo_callback_ticks_per_s", "asyncio_tick_ticks_per_s", "agent_rss_mb"):
         assert row[key] > 0, key
-    assert set(row["ratios"]) == {"full/bare", "full/asyncio_echo", "full/callback_echo"}
+    assert set(row["ratios"]) == {"full/bare", "full/asyncio_echo", "full/callback_echo",
+                                  "callback_tick/asyncio_tick"}
+    assert row["world_serial_ms"]["total"] > 0
+    costs = row["costs"]
+    assert costs["robots"] == 3 and costs["world_ms"]["serial_total"] > 0
+    assert set(costs["agent_us_per_robot"]) == {"perception_decode", "mind", "action_encode"}
     assert row["ratios"]["full/bare"] == pytest.approx(row["ticks_per_s"] /
                                                        row["bare_ticks_per_s"])
     assert {len(v) for v in row["samples"].values()} == {1}
@@ -81,9 +86,26 @@ def test_bench_distributed_has_every_floor(tmp_path):
 
 @pytest.mark.integration
 def test_bench_scale_runs_exactly_the_counts_given():
-    out = _daedalus("bench", "scale", "--counts", "2,3", "--ticks", "20", "--json")
+    out = _daedalus("bench", "scale", "--robots", "2,5", "--per-process", "2", "--ticks", "20",
+                    "--json")
     assert out.returncode == 0, out.stderr[-2000:]
-    assert [r["agents"] for r in json.loads(out.stdout)["runs"]] == [2, 3]
+    rows = json.loads(out.stdout)["runs"]
+    assert [(r["robots"], r["processes"]) for r in rows] == [(2, 1), (5, 3)]
+    for r in rows:
+        assert r["ticks_done"] == 20 and r["complete_ticks"] == 20, r
+        for key in ("ticks_per_s", "batch_ticks_per_s", "world_serial_ms_p50",
+                    "rss_mb_per_robot"):
+            assert r[key] > 0, key
+
+
+@pytest.mark.parametrize("args, says", [
+    (["--robots", "2", "--counts", "2"], "the same option"),
+    (["--rate", "0"], "--rate"), (["--scenario", "nowhere"], "nowhere"),
+    (["--per-process", "0"], "per-process")])
+def test_bench_scale_rejects_bad_options_in_one_line(args, says):
+    out = _daedalus("bench", "scale", *args, timeout=60)
+    assert out.returncode == 2
+    assert says in out.stderr.strip().splitlines()[-1], out.stderr  # the error, one line
 
 
 # ------------------------------------------------------------------------ tables

@@ -19,6 +19,7 @@ import msgpack
 import numpy as np
 import pytest
 
+from agents.protocol.bundle import decode_bundle, encode_bundle
 from agents.protocol.messages import (
     MAX_INBOX,
     MAX_MESSAGE,
@@ -71,6 +72,7 @@ def _originals() -> dict[str, bytes]:
         "status": StatusMsg(RUN, "running", 17).encode(),
         "command": CommandMsg(RUN, "pause", "alice", "lunch").encode(),
         "map": encode_map("telemetry", {"tick": 3, "rate": 20.5, "pos": f8(np.zeros(4))}),
+        "bundle": encode_bundle("actions", RUN, 5, "h0-9", [b"\x81\xa1v\x01"], [ME]),
     }
 
 
@@ -84,6 +86,7 @@ DECODERS = {
     "StatusMsg": ("status", StatusMsg.decode),
     "CommandMsg": ("command", CommandMsg.decode),
     "decode_map": ("map", lambda d: decode_map(d, "telemetry")),
+    "decode_bundle": ("bundle", lambda d: decode_bundle(d, "actions", RUN, "h0-9")),
     "check_radio": (None, lambda item: check_radio(item, N, sent=False)),
 }
 
@@ -102,6 +105,7 @@ FIELDS = {
                 "mu": "num", "rv": "int", "silence": "num"},
     "status": {"run": "str", "state": "choice", "tick": "int"},
     "command": {"run": "str", "verb": "choice", "operator": "str", "reason": "str"},
+    "bundle": {"run": "str", "tick": "int", "host": "choice", "ids": "list", "items": "list"},
 }
 FLOAT_FIELDS = {"perception": ["vel", "goal", "rrel", "orel", "orad"],
                 "action": ["cmd", "w", "mu"], "pose": ["pos", "vel"],
@@ -206,7 +210,8 @@ class Corpus:
                "pose": ("pos", f8(np.zeros(50_000))), "join": ("state", {
                    **self.maps["join"]["state"], "rules": f8(np.zeros(5000))}),
                "welcome": ("rules", f8(np.zeros(5000))), "status": ("tick", 2**64 - 1),
-               "command": ("reason", "y" * 300), "map": ("v", 2**64 - 1)}[key]
+               "command": ("reason", "y" * 300), "map": ("v", 2**64 - 1),
+               "bundle": ("items", [b"x"] * 4097)}[key]
         if key == "perception" and self.rng.random() < 0.5:
             big = ("inbox", [dict(_BEACON)] * (MAX_INBOX + 1))
         m[big[0]] = big[1]
@@ -268,6 +273,8 @@ class Corpus:
             "status": [("state", "exploded"), ("tick", -1)],
             "command": [("verb", "selfdestruct"), ("verb", "PAUSE")],
             "map": [("t", "perception"), ("t", "")],
+            "bundle": [("host", "h1-9"), ("run", "other"), ("ids", [ME, ME]), ("ids", [-1]),
+                       ("ids", [2**40]), ("t", "perceptions")],
         }[key]
         field, value = self.pick(options)
         m[field] = value

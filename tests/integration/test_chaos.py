@@ -100,8 +100,8 @@ def test_kill_20_percent_of_agents_restart_half_from_their_checkpoints(cluster_f
     assert alive.sum() == n - len(victims) + len(saved)
 
 
-def test_kill_a_host_of_eight_robots_and_restart_it_from_their_checkpoints(  # noqa: F811
-        cluster_factory, tmp_path):
+def test_kill_a_host_of_eight_robots_and_restart_it_from_their_checkpoints(
+        cluster_factory, tmp_path):  # noqa: F811
     """Kill -9 the process of robots 0-7 (a host, ``--ids``) of a learning run with two
     more hosts: all eight die together and no other; the host restarted with the same
     checkpoint directory brings each robot back with its own state (resumed), and the

@@ -277,15 +277,19 @@ def test_cutting_a_hosts_link_mid_run(lan, tmp_path):
         assert any(j["id"] == e["id"] and j["tick"] >= e["tick"] for j in rejoins), e
 
 
+@pytest.mark.timeout(900)
 def test_bench_scale_across_namespace_hosts():
-    """``daedalus bench scale --netns``: the world on host A, agents on B and C."""
+    """``daedalus bench scale --netns``: the 1,000-robot world on host A, its robots in
+    ten host processes on B and C, every tick answered by every robot."""
     netns.skip_unless_available()
     out = subprocess.run([sys.executable, "-m", "daedalus", "bench", "scale", "--netns",
-                          "--counts", "6", "--ticks", "30", "--json"], capture_output=True,
-                         text=True, timeout=180)
+                          "--robots", "1000", "--per-process", "100", "--ticks", "20",
+                          "--json"], capture_output=True, text=True, timeout=800)
     assert out.returncode == 0, out.stderr[-2000:]
     row = json.loads(out.stdout)["runs"][0]
-    assert row["agents"] == 6 and row["ticks_per_s"] > 0 and row["latency_ms"]["50"] > 0
+    assert row["robots"] == 1000 and row["processes"] == 10 and row["ticks_done"] == 20
+    assert row["complete_ticks"] == 20 and row["coasted_actions"] == 0
+    assert row["ticks_per_s"] > 0 and row["latency_ms"]["50"] > 0
     assert "agents on dmh-b and dmh-c" in out.stderr
     left = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True).stdout
     assert netns.PREFIX not in left, "namespaces left behind"

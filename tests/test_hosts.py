@@ -1,0 +1,97 @@
+"""Hosts (K robots in one process) without the transport: the world takes from a host's
+bundle only the actions of robots that joined with that host; the launcher groups ids."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agents import params
+from agents.protocol import keys
+from agents.protocol.bundle import encode_bundle
+from agents.protocol.messages import ActionMsg, JoinRequest
+from daedalus.launcher import Launcher, chunks, ids_text, parse_ids
+from world import scenario
+from world.process import World, WorldOptions
+
+
+def _world(n: int = 6) -> World:
+    sc = scenario.load("field", robots_count=n)
+    rules = params.load("lj")
+    return World(WorldOptions(scenario=sc, run="h", seed=1, listen="tcp/127.0.0.1:1",
+                              rules=np.broadcast_to(rules, (n, rules.size)).copy(), expected=n))
+
+
+def _join(w: World, k: int, host: str | None) -> None:
+    reply = w._admit(JoinRequest("h", k, "sim", 100 + k, host=host))
+    assert reply.accepted, reply.reason
+
+
+def test_a_host_bundle_counts_only_its_own_robots():
+    w = _world()
+    for k in range(6):
+        _join(w, k, "ha" if k < 3 else ("hb" if k < 5 else None))
+    w._pending = set(range(6))
+    act = {k: ActionMsg("h", 0, k, [0.1, 0.0]).encode() for k in range(6)}
+    w._on_host_action(keys.host_action("h", "ha"),
+                      encode_bundle("actions", "h", 0, "ha", [act[0], act[3], act[5]], [0, 3, 5]))
+    assert set(w._actions) == {0}
+    assert w.stats.invalid == {"action of a robot this host does not run": 2}
+    # a hosted robot's action on its own key is refused too: its host speaks for it
+    w._on_action(keys.action("h", 1), act[1])
+    assert 1 not in w._actions and w.stats.invalid["action on the own key of a hosted robot"] == 1
+    # the robot of its own process answers on its own key, the other host in its bundle
+    w._on_action(keys.action("h", 5), act[5])
+    w._on_host_action(keys.host_action("h", "hb"),
+                      encode_bundle("actions", "h", 0, "hb", [act[3], act[4]], [3, 4]))
+    assert set(w._actions) == {0, 3, 4, 5}
+    # an item whose id is not the one the envelope gives is refused
+    w._on_host_action(keys.host_action("h", "ha"),
+                      encode_bundle("actions", "h", 0, "ha", [act[2]], [1]))
+    assert 1 not in w._actions and 2 not in w._actions
+
+
+def test_a_bundle_on_another_hosts_key_is_refused():
+    w = _world()
+    _join(w, 0, "ha")
+    w._pending = {0}
+    data = encode_bundle("actions", "h", 0, "ha", [ActionMsg("h", 0, 0, [0.0, 0.0]).encode()],
+                         [0])
+    w._on_host_action(keys.host_action("h", "hb"), data)  # the envelope says ha
+    assert not w._actions and w.stats.invalid == {"host bundle: wrong host": 1}
+
+
+def test_the_world_sends_each_host_one_bundle(monkeypatch):
+    w = _world()
+    for k in range(6):
+        _join(w, k, "ha" if k % 2 else None)
+    sent: dict[str, list] = {}
+
+    class Pub:
+        def __init__(self, name):
+            self.name = name
+
+        def put(self, data):
+            sent.setdefault(self.name, []).append(data)
+
+    w.pubs = [Pub(f"own{k}") for k in range(6)]
+    monkeypatch.setattr(w, "_host_pub", lambda name: Pub(name))
+    w._send(0, list(range(6)), [bytes([k]) for k in range(6)])
+    assert sorted(sent) == ["ha", "own0", "own2", "own4"] and len(sent["ha"]) == 1
+
+
+@pytest.mark.parametrize("ids, k, want", [([0, 1, 2, 3, 4], 2, [[0, 1], [2, 3], [4]]),
+                                          ([5, 9], 10, [[5, 9]])])
+def test_launcher_groups(ids, k, want):
+    assert chunks(ids, k) == want
+    la = Launcher(ids, "tcp/127.0.0.1:1", "h", per_process=k)
+    assert [la.groups[g[0]] for g in want] == want
+    cmd = la.command(want[0][0])
+    assert cmd[cmd.index("--ids") + 1] == ids_text(want[0])
+    assert parse_ids(ids_text(want[0])) == want[0]
+    assert la.leader[want[-1][-1]] == want[-1][0]
+
+
+def test_one_robot_per_process_keeps_the_single_agent_command():
+    la = Launcher([3, 4], "tcp/127.0.0.1:1", "h")
+    assert "--id" in la.command(3) and "--ids" not in la.command(3)
