@@ -26,7 +26,7 @@ from pathlib import Path
 from agents.discovery import NoWorld, find_run, zenoh_error
 from agents.process import Agent
 from agents.protocol import keys
-from agents.protocol.bundle import decode_bundle, encode_bundle
+from agents.protocol.bundle import decode_bundle, encode_actions
 from agents.protocol.messages import ProtocolError
 from agents.protocol.transport import bridge, liveliness_bridge, zenoh_config
 
@@ -132,6 +132,7 @@ class Host:
         decls = []
         for r in robots:  # before the bundle subscriber: answer() needs each robot's stop
             decls += r.declare_own(session, stops[r.id])
+            r.send = self._send_one  # an answer outside a bundle (tick 0 before the join)
         self._pub = session.declare_publisher(keys.host_action(run, self.name),
                                               congestion_control=zenoh.CongestionControl.BLOCK)
         decls += [
@@ -172,19 +173,20 @@ class Host:
         except ProtocolError as exc:
             self._count(f"bundle: {exc}")
             return
-        out_items, out_ids = [], []
+        actions = []
         for k, item in zip(ids, items):
             r = self.robots.get(k)
             if r is None:
                 self._count("perception of a robot this host does not run")
                 continue
-            out = r.answer(item)
-            if out is not None:
-                out_items.append(out)
-                out_ids.append(k)
-        if out_items:
-            self._pub.put(encode_bundle("actions", self.run, tick, self.name, out_items,
-                                        out_ids))
+            out = r.answer_msg(item)
+            if out is not None and out.tick == tick:
+                actions.append(out)
+        if actions:
+            self._pub.put(encode_actions(self.run, tick, self.name, actions))
+
+    def _send_one(self, action) -> None:
+        self._pub.put(encode_actions(self.run, action.tick, self.name, [action]))
 
     def _count(self, reason: str) -> None:
         self.invalid[reason] = self.invalid.get(reason, 0) + 1

@@ -349,12 +349,22 @@ class Agent:
 
     # ------------------------------------------------------------------ tick
     def _on_perception(self, data: bytes) -> None:
-        out = self.answer(data)
+        out = self.answer_msg(data)
         if out is not None:
-            self._pub.put(out)
+            self.send(out)
+
+    def send(self, action: ActionMsg) -> None:
+        """Publish this robot's action on its own key (a host replaces this: its robots'
+        actions travel in its bundle)."""
+        self._pub.put(action.encode())
 
     def answer(self, data: bytes) -> bytes | None:
-        """The action bytes answering perception ``data``, or None (invalid, paused, not
+        """The action bytes answering perception ``data`` (see :meth:`answer_msg`)."""
+        out = self.answer_msg(data)
+        return None if out is None else out.encode()
+
+    def answer_msg(self, data: bytes) -> ActionMsg | None:
+        """The action answering perception ``data``, or None (invalid, paused, not
         joined yet: then kept and answered once the join reply is adopted). Safe on any
         one thread at a time beside the loop."""
         if self._stop.is_set():
@@ -370,7 +380,7 @@ class Agent:
                 return None
             self._last_seen = time.monotonic()
             if self.noop:
-                return ActionMsg(self.run, v.tick, self.id, [0.0] * v.dim).encode()
+                return ActionMsg(self.run, v.tick, self.id, [0.0] * v.dim)
             if v.paused:
                 self.body.stop()
                 return None
@@ -380,7 +390,7 @@ class Agent:
                 self._write_checkpoint(v.tick)
             return out
 
-    def _plain_tick(self, v: PerceptionView) -> bytes:
+    def _plain_tick(self, v: PerceptionView) -> ActionMsg:
         """No learner and a body that adds no sensing: the controller straight from the
         validated message, in Python floats (``mind.control`` for N = 1 does the same
         arithmetic: ``agents.mind_one``)."""
@@ -389,9 +399,9 @@ class Agent:
                                 bool(v.flags & FLAG_ACTIVE))
         self.body.act(command)
         return ActionMsg(self.run, v.tick, self.id, command, worthiness=self._report[0],
-                         mutation_rate=self._report[1], rules_version=self._report[2]).encode()
+                         mutation_rate=self._report[1], rules_version=self._report[2])
 
-    def _full_tick(self, v: PerceptionView) -> bytes:
+    def _full_tick(self, v: PerceptionView) -> ActionMsg:
         p = self.body.sense(perception_of(PerceptionMsg.of_view(v)))
         self.state, command, outbox = mind_step(self.state, p, v.inbox or None, v.tick, self.cfg)
         self.body.act(command[0])
@@ -401,7 +411,7 @@ class Agent:
             worthiness=float(st.worthiness[0]), mutation_rate=float(st.mutation_rate[0]),
             rules_version=int(st.rules_version[0]),
             stuck=bool(st.learner["stuck"][0]) if "stuck" in st.learner else False,
-        ).encode()
+        )
         measured = self.body.pose()
         if measured is not None:
             self._pose_pub.put(PoseMsg(self.run, v.tick, self.id, measured[0],

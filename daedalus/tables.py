@@ -90,33 +90,76 @@ def _engine(raw: dict) -> list[str]:
 
 
 def _distributed(raw: dict) -> list[str]:
-    lines = [f"Timing: {raw.get('timing', NOT_RECORDED)}; ticks/s.", "",
-             "| agents | ticks | full | bare (no-op agents) | asyncio echo | callback echo | "
-             "full/bare | full/asyncio echo | full/callback echo | agent RSS |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [f"Timing: {raw.get('timing', NOT_RECORDED)}; ticks/s. The tick runs on each "
+             "agent's Zenoh callback thread (full) or on its asyncio loop (asyncio tick).", "",
+             "| agents | ticks | full | asyncio tick | bare (no-op agents) | asyncio echo | "
+             "callback echo | full/callback echo | full/asyncio echo | world serial part | "
+             "agent RSS (max) |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for row in raw.get("runs", []):
         r = row.get("ratios") or {}
+        serial = (row.get("world_serial_ms") or {}).get("total")
         lines.append(
             f"| {row.get('agents')} | {row.get('ticks')} | "
-            f"{_num(row.get('ticks_per_s'), '.1f')} | {_num(row.get('bare_ticks_per_s'), '.1f')} | "
+            f"{_num(row.get('ticks_per_s'), '.1f')} | "
+            f"{_num(row.get('asyncio_tick_ticks_per_s'), '.1f')} | "
+            f"{_num(row.get('bare_ticks_per_s'), '.1f')} | "
             f"{_num(row.get('asyncio_echo_ticks_per_s'), '.1f')} | "
             f"{_num(row.get('callback_echo_ticks_per_s'), '.1f')} | "
-            f"{_num(r.get('full/bare'), '.2f')} | {_num(r.get('full/asyncio_echo'), '.2f')} | "
             f"{_num(r.get('full/callback_echo'), '.2f')} | "
-            f"{_num(row.get('agent_rss_mb_median'), '.1f', ' MB')} |")
+            f"{_num(r.get('full/asyncio_echo'), '.2f')} | "
+            f"{_num(serial, '.2f', ' ms')} | "
+            f"{_num(row.get('agent_rss_mb', row.get('agent_rss_mb_median')), '.1f', ' MB')} |")
     return lines
 
 
 def _scale(raw: dict) -> list[str]:
-    lines = ["| agents | ticks | ticks/s | latency p50 | p90 | p99 | max | agent RSS |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = ["| robots | processes | ticks | rate | ticks/s | batch engine ticks/s | world serial "
+             "p50 | RSS per robot | latency p50 | p90 | p99 | complete ticks | coasted |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for row in raw.get("runs", []):
         lat = row.get("latency_ms") or {}
         p = [_num(lat.get(k, lat.get(int(k))), '.1f', ' ms') for k in ("50", "90", "99")]
-        lines.append(f"| {row.get('agents')} | {row.get('ticks')} | "
-                     f"{_num(row.get('ticks_per_s'), '.1f')} | {p[0]} | {p[1]} | {p[2]} | "
-                     f"{_num(row.get('latency_ms_max'), '.1f', ' ms')} | "
-                     f"{_num(row.get('agent_rss_mb_median'), '.1f', ' MB')} |")
+        rate = row.get("rate_hz")
+        lines.append(f"| {row.get('robots', row.get('agents'))} | "
+                     f"{_num(row.get('processes'), 'd')} | {row.get('ticks')} | "
+                     f"{'lockstep' if rate is None else _num(rate, 'g', ' Hz')} | "
+                     f"{_num(row.get('ticks_per_s'), '.1f')} | "
+                     f"{_num(row.get('batch_ticks_per_s'), '.0f')} | "
+                     f"{_num(row.get('world_serial_ms_p50'), '.1f', ' ms')} | "
+                     f"{_num(row.get('rss_mb_per_robot'), '.2f', ' MB')} | "
+                     f"{p[0]} | {p[1]} | {p[2]} | "
+                     f"{_num(row.get('complete_ticks'), 'd')} of "
+                     f"{_num(row.get('ticks_done'), 'd')} | "
+                     f"{_num(row.get('coasted_actions'), 'd')} |")
+    return lines
+
+
+def _costs_rows(costs: dict, live_serial: dict | None, tick_ms) -> list[str]:
+    w, a = costs.get("world_ms") or {}, costs.get("agent_us_per_robot") or {}
+    n = costs.get("robots")
+    live = live_serial or {}
+    agent_ms = (sum(a.values()) * n / 1e3) if a and n else None
+    return [f"| {n} | {_num(costs.get('neighbours_mean'), '.1f')} | "
+            f"{_num(w.get('visibility'), '.2f')} | {_num(w.get('perceive'), '.2f')} | "
+            f"{_num(w.get('perception_encode'), '.2f')} | {_num(w.get('action_decode'), '.2f')} | "
+            f"{_num(w.get('physics'), '.2f')} | {_num(w.get('serial_total'), '.2f')} | "
+            f"{_num(live.get('total'), '.2f')} | {_num(a.get('perception_decode'), '.1f')} | "
+            f"{_num(a.get('mind'), '.1f')} | {_num(a.get('action_encode'), '.1f')} | "
+            f"{_num(agent_ms, '.1f')} | {_num(tick_ms, '.1f')} |"]
+
+
+def _costs(raw: dict) -> list[str]:
+    """Where the time of a tick goes (bench distributed rows, and bench scale's costs)."""
+    lines = ["| robots | neighbours sensed | visibility | perceive | perception encode | "
+             "action decode | physics | world serial (pieces) | world serial (live, p50) | "
+             "agent decode (us/robot) | mind (us/robot) | encode (us/robot) | all agents' "
+             "CPU per tick | tick (live) |", "|---|---|---|---|---|---|---|---|---|---|---|---|"
+             "---|---|"]
+    for row in raw.get("runs", []):
+        if row.get("costs"):
+            rate = row.get("ticks_per_s")
+            lines += _costs_rows(row["costs"], row.get("world_serial_ms"),
+                                 1e3 / rate if rate else None)
     return lines
 
 
@@ -124,12 +167,25 @@ BLOCKS = [
     Block("engine", "bench-engine.json", "daedalus bench engine --artifact "
           "docs/artifacts/bench-engine.json", _engine),
     Block("distributed", "bench-distributed.json", "daedalus bench distributed --counts "
-          "20,60,100 --ticks 300 --artifact docs/artifacts/bench-distributed.json", _distributed),
-    Block("scale", "bench-scale.json", "daedalus bench scale --counts 50,100,200 --ticks 100 "
+          "60,100 --ticks 300 --artifact docs/artifacts/bench-distributed.json", _distributed),
+    Block("scale", "bench-scale.json", "daedalus bench scale --robots 1000 --ticks 300 "
           "--artifact docs/artifacts/bench-scale.json", _scale),
-    Block("scale-netns", "bench-scale-netns.json", "daedalus bench scale --netns --counts "
-          "50,100,200 --ticks 100 --artifact docs/artifacts/bench-scale-netns.json", _scale),
+    Block("scale-netns", "bench-scale-netns.json", "daedalus bench scale --netns --robots 1000 "
+          "--ticks 100 --artifact docs/artifacts/bench-scale-netns.json", _scale),
+    Block("realtime-100", "bench-realtime-100.json", "daedalus bench scale --robots 100 "
+          "--per-process 1 --scenario corridor --rate 10 --ticks 300 --artifact "
+          "docs/artifacts/bench-realtime-100.json", _scale),
+    Block("realtime-1000", "bench-realtime-1000.json", "daedalus bench scale --robots 1000 "
+          "--rate 10 --ticks 300 --artifact docs/artifacts/bench-realtime-1000.json", _scale),
 ]
+# Blocks of docs/distributed.md (rendered there when its markers are present)
+DOC_BLOCKS = [
+    Block("costs", "bench-distributed.json", "daedalus bench distributed --counts 60,100 "
+          "--ticks 300 --artifact docs/artifacts/bench-distributed.json", _costs),
+    Block("costs-scale", "bench-scale.json", "daedalus bench scale --robots 1000 --ticks 300 "
+          "--artifact docs/artifacts/bench-scale.json", _costs),
+]
+DOCS = ROOT / "docs" / "distributed.md"
 EVOLVED = [("lj", "lj-evolved.json"), ("newtonian", "newtonian-evolved.json")]
 
 
@@ -221,12 +277,18 @@ def _evolution_block(params_dir: Path, directory: Path | None = None) -> list[st
 
 
 def generate(directory: Path | None = None, params_dir: Path | None = None) -> dict[str, str]:
-    """Every block's text (between its markers), by name."""
+    """Every README block's text (between its markers), by name."""
     directory = artifacts.DIR if directory is None else Path(directory)
     params_dir = PARAMS if params_dir is None else Path(params_dir)
     out = {b.name: "\n".join(_bench_block(b, directory)) for b in BLOCKS}
     out["evolution"] = "\n".join(_evolution_block(params_dir, directory))
     return out
+
+
+def generate_docs(directory: Path | None = None) -> dict[str, str]:
+    """The blocks of docs/distributed.md, by name."""
+    directory = artifacts.DIR if directory is None else Path(directory)
+    return {b.name: "\n".join(_bench_block(b, directory)) for b in DOC_BLOCKS}
 
 
 def _pattern(name: str) -> re.Pattern:

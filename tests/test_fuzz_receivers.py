@@ -19,7 +19,7 @@ import msgpack
 import numpy as np
 import pytest
 
-from agents.protocol.bundle import decode_bundle, encode_bundle
+from agents.protocol.bundle import decode_actions, decode_bundle, encode_actions, encode_bundle
 from agents.protocol.messages import (
     MAX_INBOX,
     MAX_MESSAGE,
@@ -41,6 +41,14 @@ from agents.protocol.messages import (
 )
 
 SEED = 20261214
+
+
+def _all_rows(result):
+    """A columnar bundle refuses bad rows one by one: here, one refused row is a refusal."""
+    actions, refused = result
+    if refused:
+        raise ProtocolError(refused[0][1])
+    return actions
 TOTAL = 10_000
 RUN, N, DIM, VMAX, ME = "r", 10, 2, 1.0, 3
 
@@ -72,7 +80,8 @@ def _originals() -> dict[str, bytes]:
         "status": StatusMsg(RUN, "running", 17).encode(),
         "command": CommandMsg(RUN, "pause", "alice", "lunch").encode(),
         "map": encode_map("telemetry", {"tick": 3, "rate": 20.5, "pos": f8(np.zeros(4))}),
-        "bundle": encode_bundle("actions", RUN, 5, "h0-9", [b"\x81\xa1v\x01"], [ME]),
+        "bundle": encode_bundle("perceptions", RUN, 5, "h0-9", [b"\x81\xa1v\x01"], [ME]),
+        "actions": encode_actions(RUN, 5, "h0-9", [ActionMsg(RUN, 5, ME, [0.1, 0.2])]),
     }
 
 
@@ -86,7 +95,9 @@ DECODERS = {
     "StatusMsg": ("status", StatusMsg.decode),
     "CommandMsg": ("command", CommandMsg.decode),
     "decode_map": ("map", lambda d: decode_map(d, "telemetry")),
-    "decode_bundle": ("bundle", lambda d: decode_bundle(d, "actions", RUN, "h0-9")),
+    "decode_bundle": ("bundle", lambda d: decode_bundle(d, "perceptions", RUN, "h0-9")),
+    "decode_actions": ("actions", lambda d: _all_rows(decode_actions(d, RUN, "h0-9", N, DIM,
+                                                                     VMAX))),
     "check_radio": (None, lambda item: check_radio(item, N, sent=False)),
 }
 
@@ -106,6 +117,8 @@ FIELDS = {
     "status": {"run": "str", "state": "choice", "tick": "int"},
     "command": {"run": "str", "verb": "choice", "operator": "str", "reason": "str"},
     "bundle": {"run": "str", "tick": "int", "host": "choice", "ids": "list", "items": "list"},
+    "actions": {"run": "str", "tick": "int", "host": "choice", "ids": "bin", "cmd": "bin",
+                "w": "bin", "mu": "bin", "rv": "bin", "stuck": "bin", "outbox": "list"},
 }
 FLOAT_FIELDS = {"perception": ["vel", "goal", "rrel", "orel", "orad"],
                 "action": ["cmd", "w", "mu"], "pose": ["pos", "vel"],
@@ -211,7 +224,8 @@ class Corpus:
                    **self.maps["join"]["state"], "rules": f8(np.zeros(5000))}),
                "welcome": ("rules", f8(np.zeros(5000))), "status": ("tick", 2**64 - 1),
                "command": ("reason", "y" * 300), "map": ("v", 2**64 - 1),
-               "bundle": ("items", [b"x"] * 4097)}[key]
+               "bundle": ("items", [b"x"] * 4097),
+               "actions": ("ids", np.arange(5000, dtype="<i4").tobytes())}[key]
         if key == "perception" and self.rng.random() < 0.5:
             big = ("inbox", [dict(_BEACON)] * (MAX_INBOX + 1))
         m[big[0]] = big[1]
@@ -274,7 +288,10 @@ class Corpus:
             "command": [("verb", "selfdestruct"), ("verb", "PAUSE")],
             "map": [("t", "perception"), ("t", "")],
             "bundle": [("host", "h1-9"), ("run", "other"), ("ids", [ME, ME]), ("ids", [-1]),
-                       ("ids", [2**40]), ("t", "perceptions")],
+                       ("ids", [2**40]), ("t", "actions")],
+            "actions": [("host", "h1-9"), ("run", "other"), ("ids", np.array([N], "<i4").tobytes()),
+                        ("outbox", [[ME + 1, []]]), ("outbox", [[ME, [{"k": "nope"}]]]),
+                        ("cmd", f8([5.0, 0.0])), ("mu", f8([2.0])), ("t", "perceptions")],
         }[key]
         field, value = self.pick(options)
         m[field] = value

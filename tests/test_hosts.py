@@ -8,7 +8,7 @@ import pytest
 
 from agents import params
 from agents.protocol import keys
-from agents.protocol.bundle import encode_bundle
+from agents.protocol.bundle import decode_actions, encode_actions
 from agents.protocol.messages import ActionMsg, JoinRequest
 from daedalus.launcher import Launcher, chunks, ids_text, parse_ids
 from world import scenario
@@ -32,31 +32,45 @@ def test_a_host_bundle_counts_only_its_own_robots():
     for k in range(6):
         _join(w, k, "ha" if k < 3 else ("hb" if k < 5 else None))
     w._pending = set(range(6))
-    act = {k: ActionMsg("h", 0, k, [0.1, 0.0]).encode() for k in range(6)}
+    act = {k: ActionMsg("h", 0, k, [0.1, 0.0]) for k in range(6)}
     w._on_host_action(keys.host_action("h", "ha"),
-                      encode_bundle("actions", "h", 0, "ha", [act[0], act[3], act[5]], [0, 3, 5]))
+                      encode_actions("h", 0, "ha", [act[0], act[3], act[5]]))
     assert set(w._actions) == {0}
     assert w.stats.invalid == {"action of a robot this host does not run": 2}
     # a hosted robot's action on its own key is refused too: its host speaks for it
-    w._on_action(keys.action("h", 1), act[1])
+    w._on_action(keys.action("h", 1), act[1].encode())
     assert 1 not in w._actions and w.stats.invalid["action on the own key of a hosted robot"] == 1
     # the robot of its own process answers on its own key, the other host in its bundle
-    w._on_action(keys.action("h", 5), act[5])
-    w._on_host_action(keys.host_action("h", "hb"),
-                      encode_bundle("actions", "h", 0, "hb", [act[3], act[4]], [3, 4]))
+    w._on_action(keys.action("h", 5), act[5].encode())
+    w._on_host_action(keys.host_action("h", "hb"), encode_actions("h", 0, "hb", [act[3], act[4]]))
     assert set(w._actions) == {0, 3, 4, 5}
-    # an item whose id is not the one the envelope gives is refused
-    w._on_host_action(keys.host_action("h", "ha"),
-                      encode_bundle("actions", "h", 0, "ha", [act[2]], [1]))
-    assert 1 not in w._actions and 2 not in w._actions
+    assert w._actions[4].command == [0.1, 0.0] and w._actions[4].worthiness == 1000.0
+
+
+def test_a_columnar_bundle_refuses_bad_rows_and_keeps_the_rest():
+    vmax = 1.0
+    rows = [ActionMsg("h", 2, 0, [0.5, 0.5], worthiness=5.0, mutation_rate=0.25,
+                      rules_version=3, stuck=True,
+                      outbox=[{"k": "req", "to": 1, "what": "rr"}]),
+            ActionMsg("h", 2, 1, [2.0, 0.0]),  # above vmax
+            ActionMsg("h", 2, 2, [float("nan"), 0.0]),
+            ActionMsg("h", 2, 3, [0.0, 0.0], mutation_rate=1.5),
+            ActionMsg("h", 2, 4, [0.0, 0.0], outbox=[{"k": "nope", "to": 1}])]
+    got, refused = decode_actions(encode_actions("h", 2, "ha", rows), "h", "ha", 6, 2, vmax)
+    assert [a.id for a in got] == [0]
+    a = got[0]
+    assert (a.tick, a.command, a.worthiness, a.mutation_rate, a.rules_version, a.stuck) == (
+        2, [0.5, 0.5], 5.0, 0.25, 3, True)
+    assert a.outbox == [{"k": "req", "to": 1, "what": "rr"}]
+    assert [k for k, _ in refused] == [1, 2, 3, 4]
+    assert refused[0][1] == "command above vmax" and refused[3][1].startswith("outbox")
 
 
 def test_a_bundle_on_another_hosts_key_is_refused():
     w = _world()
     _join(w, 0, "ha")
     w._pending = {0}
-    data = encode_bundle("actions", "h", 0, "ha", [ActionMsg("h", 0, 0, [0.0, 0.0]).encode()],
-                         [0])
+    data = encode_actions("h", 0, "ha", [ActionMsg("h", 0, 0, [0.0, 0.0])])
     w._on_host_action(keys.host_action("h", "hb"), data)  # the envelope says ha
     assert not w._actions and w.stats.invalid == {"host bundle: wrong host": 1}
 

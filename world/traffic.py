@@ -14,7 +14,7 @@ import logging
 import time
 
 from agents.protocol import keys
-from agents.protocol.bundle import decode_bundle, encode_bundle
+from agents.protocol.bundle import decode_actions, encode_bundle
 from agents.protocol.messages import ActionMsg, PoseMsg, ProtocolError
 
 MAX_MISSED = 3  # deadlines an agent may miss in a row before ticks stop waiting for it
@@ -77,20 +77,19 @@ class TickTraffic:
             self._count("host action key")
             return
         try:
-            _tick, items, ids = decode_bundle(data, "actions", self.run, name)
+            actions, refused = decode_actions(data, self.run, name, self.N, self.D,
+                                              self.o.scenario.robots_vmax)
         except ProtocolError as exc:
             self._count(f"host bundle: {exc}")
             return
-        for k, item in zip(ids, items):
-            try:
-                a = ActionMsg.decode(item, self.run, self.N, self.D, self.o.scenario.robots_vmax)
-            except ProtocolError as exc:
-                self._count(str(exc))
-                continue
-            if a.id != k or self.host_of[k] != name:
+        for _k, why in refused:
+            self._count(why)
+        host_of = self.host_of
+        for a in actions:
+            if host_of[a.id] != name:
                 self._count("action of a robot this host does not run")
                 continue
-            self._take_action(k, a)
+            self._take_action(a.id, a)
 
     def _host_routes_waiting(self) -> list[str]:
         """Hosts with joined robots whose perception bundle has no subscriber yet."""

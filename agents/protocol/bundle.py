@@ -59,3 +59,88 @@ def check_host_name(name: str) -> str:
         return keys.check_host(name)
     except ValueError as exc:
         raise ProtocolError(str(exc)) from None
+
+
+# ------------------------------------------------------------------ columnar actions
+# A host's actions travel as columns: the world validates them with a few array
+# operations instead of one msgpack map per robot (measured: the per-robot decode was
+# the largest piece of the world's serial part at 1,000 robots, docs/distributed.md).
+def encode_actions(run: str, tick: int, host: str, actions: list) -> bytes:
+    """``actions``: ``ActionMsg`` of the host's robots (ascending ids, one tick) as one
+    columnar bundle: ids int32, cmd float64 (K, D), w and mu float64, rv int64, stuck
+    uint8, and the outboxes of the robots that have one as ``[[id, [radio...]], ...]``."""
+    import numpy as np
+
+    from agents.protocol.codec import _pack_radio
+
+    ids = [a.id for a in actions]
+    cmd = np.array([a.command for a in actions], "<f8").reshape(len(actions), -1)
+    return msgpack.packb({
+        "v": SCHEMA_VERSION, "t": "actions", "run": run, "tick": tick, "host": host,
+        "ids": np.asarray(ids, "<i4").tobytes(), "cmd": cmd.tobytes(),
+        "w": np.asarray([a.worthiness for a in actions], "<f8").tobytes(),
+        "mu": np.asarray([a.mutation_rate for a in actions], "<f8").tobytes(),
+        "rv": np.asarray([a.rules_version for a in actions], "<i8").tobytes(),
+        "stuck": np.asarray([a.stuck for a in actions], "u1").tobytes(),
+        "outbox": [[a.id, _pack_radio(a.outbox)] for a in actions if a.outbox],
+    }, use_bin_type=True)
+
+
+def decode_actions(data: bytes, run: str, host: str, n_robots: int, dim: int,
+                   vmax: float) -> tuple[list, list[tuple[int, str]]]:
+    """``(actions, refused)`` of a columnar bundle: ``ActionMsg`` per valid row, and
+    ``(id, reason)`` per row refused by the per-robot rules of ``ActionMsg.decode``
+    (finite command within vmax, worthiness, mutation rate, rules version, outbox).
+    ProtocolError if the envelope is malformed (the whole bundle is then dropped)."""
+    import numpy as np
+
+    from agents.protocol.codec import MAX_OUTBOX, _arr, _radio_list
+    from agents.protocol.tick import ActionMsg
+
+    m = _unpack(data, "actions")
+    if _str(m, "run") != run:
+        raise ProtocolError("wrong run")
+    if _str(m, "host") != host:
+        raise ProtocolError("wrong host")
+    tick = _int(m, "tick")
+    ids = _arr(m, "ids", "<i4", max_count=MAX_ROBOTS)
+    k = ids.size
+    if k and (ids[0] < 0 or ids[-1] >= n_robots or (k > 1 and (np.diff(ids) <= 0).any())):
+        raise ProtocolError("bad ids")
+    cmd = _arr(m, "cmd", "<f8", k * dim, finite=False).reshape(k, dim)
+    w = _arr(m, "w", "<f8", k, finite=False)
+    mu = _arr(m, "mu", "<f8", k, finite=False)
+    rv = _arr(m, "rv", "<i8", k)
+    stuck = _arr(m, "stuck", "u1", k)
+    boxes = m.get("outbox")
+    if not isinstance(boxes, list) or len(boxes) > k:
+        raise ProtocolError("bad outbox")
+    r2 = cmd[:, 0] * cmd[:, 0]
+    for d in range(1, dim):
+        r2 = r2 + cmd[:, d] * cmd[:, d]
+    bad = {}
+    for why, mask in (("command above vmax", ~(np.sqrt(r2) <= vmax * (1.0 + 1e-6))),
+                      ("non-finite cmd", ~np.isfinite(cmd).all(axis=1)),
+                      ("bad w", ~((w >= -1e9) & (w <= 1e9))),
+                      ("bad mu", ~((mu >= 0.0) & (mu <= 1.0))),
+                      ("bad rv", (rv < 0) | (rv > 2**40)), ("bad stuck", stuck > 1)):
+        for i in np.nonzero(mask)[0].tolist():
+            bad.setdefault(i, why)
+    row = {int(x): i for i, x in enumerate(ids.tolist())}
+    outboxes: dict[int, list] = {}
+    for entry in boxes:
+        if (not isinstance(entry, list) or len(entry) != 2 or type(entry[0]) is not int
+                or entry[0] not in row or entry[0] in outboxes):
+            raise ProtocolError("bad outbox entry")
+        try:
+            outboxes[entry[0]] = _radio_list({"o": entry[1]}, "o", n_robots, sent=True,
+                                             limit=MAX_OUTBOX)
+        except ProtocolError as exc:
+            bad.setdefault(row[entry[0]], f"outbox: {exc}")
+    ids_l, cmd_l = ids.tolist(), cmd.tolist()
+    w_l, mu_l, rv_l, st_l = w.tolist(), mu.tolist(), rv.tolist(), stuck.tolist()
+    actions = [ActionMsg(run, tick, ids_l[i], cmd_l[i], outbox=outboxes.get(ids_l[i], []),
+                         worthiness=w_l[i], mutation_rate=mu_l[i], rules_version=rv_l[i],
+                         stuck=bool(st_l[i]))
+               for i in range(k) if i not in bad]
+    return actions, [(ids_l[i], why) for i, why in sorted(bad.items())]

@@ -103,7 +103,7 @@ def i4(a) -> bytes:
     return np.ascontiguousarray(a, dtype="<i4").tobytes()
 
 
-_ITEMSIZE = {"<f8": 8, "<i4": 4, "i1": 1}
+_ITEMSIZE = {"<f8": 8, "<i4": 4, "<i8": 8, "i1": 1, "u1": 1}
 _LITTLE = sys.byteorder == "little"
 
 

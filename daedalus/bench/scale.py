@@ -56,13 +56,16 @@ def batch_rate(n: int, ticks: int, seed: int, scenario_name: str) -> float:
     return ticks / (time.perf_counter() - t)
 
 
-def bench_scale(robots=(1000,), per_process: int = DEFAULT_PER_PROCESS, ticks: int = 100,
+def bench_scale(robots=(1000,), per_process=(DEFAULT_PER_PROCESS,), ticks: int = 100,
                 seed: int = 1, report=print, host: str = "127.0.0.1",
                 agent_netns: list[str] | None = None, rate: float | None = None,
                 scenario_name: str = "swarm", tick_thread: str = "callback") -> dict:
-    """``agent_netns``: namespaces the agent processes are spread over (round robin by
+    """One row per robot count and robots-per-process value (``per_process``: ints).
+    ``agent_netns``: namespaces the agent processes are spread over (round robin by
     process), the world listening on ``host`` in its own: every message crosses veths
     and a bridge, as between machines."""
+    if isinstance(per_process, int):
+        per_process = (per_process,)
     wrap = None
     if agent_netns:
         order = {}
@@ -71,9 +74,9 @@ def bench_scale(robots=(1000,), per_process: int = DEFAULT_PER_PROCESS, ticks: i
             i = order.setdefault(k, len(order))
             return ["ip", "netns", "exec", agent_netns[i % len(agent_netns)], *cmd]
     rows = []
-    for n in robots:
+    for n, want in [(n, k) for n in robots for k in per_process]:
         t0 = time.monotonic()
-        k = min(per_process, n)
+        k = min(want, n)
         r = asyncio.run(run_world(n, ticks=ticks, seed=seed, scenario_name=scenario_name,
                                   per_process=k, tick_thread=tick_thread, rate=rate,
                                   host=host, wrap=wrap))

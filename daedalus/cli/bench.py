@@ -29,8 +29,9 @@ def add_parser(sub) -> None:
     p.add_argument("--robots", default=None,
                    help="scale: robot counts (the same as --counts; default "
                         f"{DEFAULT_COUNTS['scale']})")
-    p.add_argument("--per-process", type=positive_int, default=None, metavar="K",
-                   help="scale: robots per agent process (default 100)")
+    p.add_argument("--per-process", default=None, metavar="K",
+                   help="scale: robots per agent process, or several values to compare, "
+                        "e.g. 50,100,250 (default 100)")
     p.add_argument("--rate", type=float, default=None, metavar="HZ",
                    help="scale: real time at HZ ticks/s (default: lockstep, as fast as it goes)")
     p.add_argument("--scenario", default="swarm", help="scale: the world (default swarm)")
@@ -116,13 +117,15 @@ def main(args) -> int:
             if args.rate is not None and not 0.0 < args.rate <= 1000.0:
                 raise UserError(f"--rate {args.rate:g}: expected 0 < HZ <= 1000")
             _check_scenario(args.scenario)
-            args.per_process = args.per_process or DEFAULT_PER_PROCESS
+            per = (parse_counts(args.per_process, "--per-process") if args.per_process
+                   else [DEFAULT_PER_PROCESS])
+            args.per_process = ",".join(map(str, per))
             if args.netns:
                 out = _scale_in_namespaces(args, counts)
                 kind = "bench-scale-netns"
             else:
                 agent_netns = args.agent_netns.split(",") if args.agent_netns else None
-                out = bench_scale(counts, per_process=args.per_process, ticks=args.ticks,
+                out = bench_scale(counts, per_process=per, ticks=args.ticks,
                                   report=report, host=args.inner_host or "127.0.0.1",
                                   agent_netns=agent_netns, rate=args.rate,
                                   scenario_name=args.scenario)

@@ -23,15 +23,24 @@ def add_parser(sub) -> None:
 
 def main(args) -> int:
     from daedalus import tables
+
+    code = _one(args, Path(args.readme) if args.readme else tables.README,
+                lambda: tables.generate(args.artifacts))
+    if args.readme is None:  # the project's own docs: docs/distributed.md's blocks too
+        code = max(code, _one(args, tables.DOCS, lambda: tables.generate_docs(args.artifacts)))
+    return code
+
+
+def _one(args, readme: Path, make) -> int:
+    from daedalus import tables
     from daedalus.cli.main import UserError
 
-    readme = Path(args.readme) if args.readme else tables.README
     try:
         text = readme.read_text(encoding="utf-8")
     except OSError as exc:
         raise UserError(f"{readme}: {exc.strerror or exc}") from None
     try:
-        blocks = tables.generate(args.artifacts)
+        blocks = make()
         new = tables.render(text, blocks)
     except tables.TablesError as exc:
         raise UserError(f"{readme}: {exc}") from None
