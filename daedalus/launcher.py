@@ -19,7 +19,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from agents.protocol.transport import AGENT_ENV
+from agents.protocol.transport import agent_env
 
 
 def parse_ids(text: str) -> list[int]:
@@ -128,7 +128,7 @@ class Launcher:
         if self.log_dir is not None:
             self.log_dir.mkdir(parents=True, exist_ok=True)
             out = err = open(self.log_dir / f"agent-{k}.log", "ab")
-        env = {**AGENT_ENV, **os.environ, "PYTHONUNBUFFERED": "1"}
+        env = {**agent_env(), "PYTHONUNBUFFERED": "1"}
         env.pop("PYTHONDONTWRITEBYTECODE", None)  # let a hundred starts share cached bytecode
         proc = await asyncio.create_subprocess_exec(
             *self.command(k), stdin=asyncio.subprocess.DEVNULL, stdout=out, stderr=err, env=env)

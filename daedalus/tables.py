@@ -94,7 +94,9 @@ def _distributed(raw: dict) -> list[str]:
              "agent's Zenoh callback thread (full) or on its asyncio loop (asyncio tick).", "",
              "| agents | ticks | full | asyncio tick | bare (no-op agents) | asyncio echo | "
              "callback echo | full/callback echo | full/asyncio echo | world serial part | "
-             "agent RSS (max) |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "agent RSS (max) | agents' CPU per tick | world's CPU per tick | the machine's "
+             "(cores x wall) | same robots in hosts |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for row in raw.get("runs", []):
         r = row.get("ratios") or {}
         serial = (row.get("world_serial_ms") or {}).get("total")
@@ -108,8 +110,22 @@ def _distributed(raw: dict) -> list[str]:
             f"{_num(r.get('full/callback_echo'), '.2f')} | "
             f"{_num(r.get('full/asyncio_echo'), '.2f')} | "
             f"{_num(serial, '.2f', ' ms')} | "
-            f"{_num(row.get('agent_rss_mb', row.get('agent_rss_mb_median')), '.1f', ' MB')} |")
+            f"{_num(row.get('agent_rss_mb', row.get('agent_rss_mb_median')), '.1f', ' MB')} | "
+            f"{_cpu(row, 'agents_cpu_ms')} | {_cpu(row, 'world_cpu_ms')} | "
+            f"{_cpu(row, 'machine_cpu_ms')} | {_num(row.get('host_ticks_per_s'), '.1f')} "
+            f"({row.get('host_per_process', NOT_RECORDED)} per process) |")
     return lines
+
+
+def _cpu(row: dict, key: str) -> str:
+    """The median over rounds of a CPU-per-tick figure (ms)."""
+    vals = [c[key] for c in row.get("cpu_per_tick") or [] if c and key in c]
+    if not vals:
+        return NOT_RECORDED
+    vals.sort()
+    return _num(vals[len(vals) // 2] if len(vals) % 2 else sum(vals[len(vals) // 2 - 1:
+                                                                   len(vals) // 2 + 1]) / 2,
+                '.1f', ' ms')
 
 
 def _scale(raw: dict) -> list[str]:

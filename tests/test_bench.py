@@ -73,7 +73,7 @@ def test_bench_distributed_has_every_floor(tmp_path):
                 "echo_callback_ticks_per_s", "asyncio_tick_ticks_per_s", "agent_rss_mb"):
         assert row[key] > 0, key
     assert set(row["ratios"]) == {"full/bare", "full/asyncio_echo", "full/callback_echo",
-                                  "callback_tick/asyncio_tick"}
+                                  "callback_tick/asyncio_tick", "hosts/callback_echo"}
     assert row["world_serial_ms"]["total"] > 0
     costs = row["costs"]
     assert costs["robots"] == 3 and costs["world_ms"]["serial_total"] > 0

@@ -36,6 +36,20 @@ PASSWORD_ENV = "DAEDALUS_ZENOH_PASSWORD"
 
 
 ROUTER_RX_WORKERS_MAX = 256
+# ZENOH_RUNTIME as it was before size_router_runtime changed it in this process: the
+# agents a launcher starts from a world's process must not inherit the router's runtime
+# (measured: ~70 rx threads in every agent process of `daedalus run`, docs/distributed.md).
+_RUNTIME_BEFORE: list[str | None] = []
+
+
+def agent_env() -> dict[str, str]:
+    """The environment of an agent process started from this one: :data:`AGENT_ENV`
+    under this process's environment, but without a router runtime this process set."""
+    env = {**AGENT_ENV, **os.environ}
+    if _RUNTIME_BEFORE:
+        before = _RUNTIME_BEFORE[0]
+        env["ZENOH_RUNTIME"] = AGENT_ENV["ZENOH_RUNTIME"] if before is None else before
+    return env
 
 
 def size_router_runtime(sessions: int) -> str:
@@ -48,6 +62,8 @@ def size_router_runtime(sessions: int) -> str:
     text = os.environ.get("ZENOH_RUNTIME", "").strip()
     rx = _RX_ENTRY.search(text)
     if rx is None or int(rx.group(1)) < workers:
+        if not _RUNTIME_BEFORE:
+            _RUNTIME_BEFORE.append(os.environ.get("ZENOH_RUNTIME"))
         others = _RX_ENTRY.sub("", text).strip().removeprefix("(").removesuffix(")")
         others = ", ".join(part.strip() for part in _split_entries(others))
         text = f"(rx: (worker_threads: {workers}){', ' + others if others else ''})"

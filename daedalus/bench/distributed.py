@@ -32,9 +32,65 @@ def _rss_mb(pid: int) -> float | None:
 
 
 def _rss_total_mb(pid: int) -> float | None:
-    """RSS of a process and its children (a host may fork nothing; an ``ip netns exec``
-    wrapper execs, so the pid is the agent's)."""
+    """RSS of an agent process (an ``ip netns exec`` wrapper execs: the pid is the
+    agent's)."""
     return _rss_mb(pid)
+
+
+_TICK_S = os.sysconf("SC_CLK_TCK")
+
+
+def _cpu_s(pid: int) -> float | None:
+    """User + system CPU seconds of ``pid`` (all its threads), from /proc."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / _TICK_S
+    except (OSError, IndexError, ValueError):
+        return None
+
+
+def _threads_cpu_s(pid: int) -> dict[str, float]:
+    """CPU seconds of ``pid``'s threads by thread name (Zenoh names its runtime threads
+    rx-0, tx-0, ...; Python threads are "python"), numbers dropped: rx-3 counts as rx."""
+    out: dict[str, float] = {}
+    try:
+        tasks = list(Path(f"/proc/{pid}/task").iterdir())
+    except OSError:
+        return out
+    for t in tasks:
+        try:
+            name = (t / "comm").read_text().strip().split("-")[0]
+            f = (t / "stat").read_text().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue
+        out[name] = out.get(name, 0.0) + (int(f[11]) + int(f[12])) / _TICK_S
+    return out
+
+
+def _cpu_sample(world, pids: list[int]) -> tuple:
+    """(tick, monotonic s, CPU s of the agent processes, CPU s of this process, CPU s of
+    the agents' threads by name)."""
+    threads: dict[str, float] = {}
+    for p in pids:
+        for name, c in _threads_cpu_s(p).items():
+            threads[name] = threads.get(name, 0.0) + c
+    agents = sum(c for c in (_cpu_s(p) for p in pids) if c is not None)
+    return world.stats.ticks, time.monotonic(), agents, _cpu_s(os.getpid()) or 0.0, threads
+
+
+def _cpu_per_tick(a, b, robots: int) -> dict | None:
+    """CPU milliseconds per tick between two samples: agents, world (this process), and
+    the wall time per tick (times the cores: the CPU the machine had); the agents' CPU
+    per robot per tick by thread name (microseconds)."""
+    ticks = b[0] - a[0]
+    if ticks <= 0:
+        return None
+    wall = (b[1] - a[1]) / ticks * 1e3
+    per = {name: (c - a[4].get(name, 0.0)) / ticks / robots * 1e6 for name, c in b[4].items()}
+    return {"ticks": ticks, "agents_cpu_ms": (b[2] - a[2]) / ticks * 1e3,
+            "world_cpu_ms": (b[3] - a[3]) / ticks * 1e3, "wall_ms": wall,
+            "cores": os.cpu_count(), "machine_cpu_ms": wall * (os.cpu_count() or 1),
+            "agent_threads_us_per_robot": {k: v for k, v in sorted(per.items()) if v > 0}}
 
 
 async def run_world(n: int, *, bare: bool = False, ticks: int = 300, seed: int = 1,
@@ -68,11 +124,16 @@ async def run_world(n: int, *, bare: bool = False, ticks: int = 300, seed: int =
     la = Launcher(list(range(n)), listen, run, extra=extra, wrap=wrap, per_process=per_process)
     await la.start()
     rss: list[float] = []
+    cpu: list[tuple] = []
+    pids = [ap.proc.pid for ap in la.procs.values()]
     deadline = time.monotonic() + 600
     while not task.done() and time.monotonic() < deadline:
-        await asyncio.wait({task}, timeout=0.2)
-        if not rss and world.stats.ticks >= ticks // 2:
+        await asyncio.wait({task}, timeout=0.05)
+        done = world.stats.ticks
+        if not rss and done >= ticks // 2:
             rss = [r for r in (_rss_total_mb(ap.proc.pid) for ap in la.procs.values()) if r]
+        if len(cpu) == 0 and done >= ticks // 4 or len(cpu) == 1 and done >= 3 * ticks // 4:
+            cpu.append(_cpu_sample(world, pids))
     if not task.done():
         world.request_stop("bench timeout")
     stats = await task
@@ -83,12 +144,12 @@ async def run_world(n: int, *, bare: bool = False, ticks: int = 300, seed: int =
             "latencies": np.array(world.latencies), "serial": serial,
             "robot_latencies": [np.array(d) for d in world.robot_latencies],
             "ticks": stats.ticks, "complete": stats.complete, "coasted": stats.coasted,
-            "world_rss_mb": _rss_mb(os.getpid())}
+            "world_rss_mb": _rss_mb(os.getpid()),
+            "cpu": _cpu_per_tick(*cpu, n) if len(cpu) == 2 else None}
 
 
 async def _one(n: int, bare: bool, ticks: int, seed: int, tick_thread: str = "callback"):
-    r = await run_world(n, bare=bare, ticks=ticks, seed=seed, tick_thread=tick_thread)
-    return r["rate"], r["rss"], r["serial"]
+    return await run_world(n, bare=bare, ticks=ticks, seed=seed, tick_thread=tick_thread)
 
 
 def _serial_ms(serial: np.ndarray) -> dict:
@@ -101,37 +162,50 @@ def _serial_ms(serial: np.ndarray) -> dict:
 
 
 def bench_distributed(counts=(20, 60, 100), ticks: int = 300, repeats: int = 2, seed: int = 1,
-                      report=print) -> dict:
+                      report=print, host_size: int = 50) -> dict:
     """Per agent count, ``repeats`` alternated rounds of: the bare world, the full run
     with the tick on the callback thread (the default), the full run with the tick on
-    the asyncio loop, and both echo floors; medians, ratios, agent RSS, the world's
-    serial part, and where a tick's time goes (``daedalus.bench.costs``)."""
+    the asyncio loop, both echo floors, and the same robots in hosts of ``host_size``
+    (one process and one message each way per host); medians, ratios, agent RSS, the
+    world's serial part, CPU per tick, and where a tick's time goes
+    (``daedalus.bench.costs``)."""
     from daedalus.bench.costs import tick_costs
     from daedalus.bench.echo_floor import router
 
     rows = []
     for n in counts:
-        runs = {k: [] for k in ("full", "full_asyncio", "bare", "asyncio_echo", "callback_echo")}
+        runs = {k: [] for k in ("full", "full_asyncio", "bare", "asyncio_echo", "callback_echo",
+                                "hosts")}
         rss: list[float] = []
-        serial = []
+        serial, cpu, echo_cpu = [], [], []
         for _ in range(repeats):
-            b_rate, _, _ = asyncio.run(_one(n, True, ticks, seed))
-            f_rate, f_rss, f_serial = asyncio.run(_one(n, False, ticks, seed))
-            a_rate, _, _ = asyncio.run(_one(n, False, ticks, seed, tick_thread="asyncio"))
-            e_rate = router(n, ticks, "asyncio")
-            c_rate = router(n, ticks, "callback")
+            b_rate = asyncio.run(_one(n, True, ticks, seed))["rate"]
+            full = asyncio.run(_one(n, False, ticks, seed))
+            f_rate, f_rss, f_serial = full["rate"], full["rss"], full["serial"]
+            cpu.append(full["cpu"])
+            a_rate = asyncio.run(_one(n, False, ticks, seed, tick_thread="asyncio"))["rate"]
+            h_rate = asyncio.run(run_world(n, ticks=ticks, seed=seed,
+                                           per_process=host_size))["rate"]
+            e_cpu, c_cpu = {}, {}
+            e_rate = router(n, ticks, "asyncio", cpu=e_cpu)
+            c_rate = router(n, ticks, "callback", cpu=c_cpu)
+            echo_cpu.append({"asyncio": e_cpu, "callback": c_cpu})
             for k, v in (("full", f_rate), ("full_asyncio", a_rate), ("bare", b_rate),
-                         ("asyncio_echo", e_rate), ("callback_echo", c_rate)):
+                         ("asyncio_echo", e_rate), ("callback_echo", c_rate),
+                         ("hosts", h_rate)):
                 runs[k].append(v)
             rss += f_rss
             serial.append(f_serial)
-            report(f"{n} agents: full {f_rate:.1f} ticks/s (asyncio tick {a_rate:.1f}), bare "
-                   f"{b_rate:.1f}, asyncio echo {e_rate:.1f}, callback echo {c_rate:.1f}")
+            report(f"{n} agents: full {f_rate:.1f} ticks/s (asyncio tick {a_rate:.1f}; hosts of "
+                   f"{host_size} {h_rate:.1f}), bare {b_rate:.1f}, asyncio echo {e_rate:.1f}, "
+                   f"callback echo {c_rate:.1f}")
         med = {k: statistics.median(v) for k, v in runs.items()}
         costs = tick_costs(n)
         row = {
             "agents": n, "ticks": ticks, "repeats": repeats,
             "ticks_per_s": med["full"], "asyncio_tick_ticks_per_s": med["full_asyncio"],
+            # the same robots in hosts of host_size (daedalus launch --per-process)
+            "host_ticks_per_s": med["hosts"], "host_per_process": host_size,
             "bare_ticks_per_s": med["bare"],
             "echo_asyncio_ticks_per_s": med["asyncio_echo"],
             "echo_callback_ticks_per_s": med["callback_echo"],
@@ -142,12 +216,14 @@ def bench_distributed(counts=(20, 60, 100), ticks: int = 300, repeats: int = 2, 
             "ratios": {"full/bare": med["full"] / med["bare"],
                        "full/asyncio_echo": med["full"] / med["asyncio_echo"],
                        "full/callback_echo": med["full"] / med["callback_echo"],
-                       "callback_tick/asyncio_tick": med["full"] / med["full_asyncio"]},
+                       "callback_tick/asyncio_tick": med["full"] / med["full_asyncio"],
+                       "hosts/callback_echo": med["hosts"] / med["callback_echo"]},
             "ratio": med["bare"] / med["full"],  # bare / full, as before
             "agent_rss_mb": max(rss) if rss else None,
             "agent_rss_mb_median": statistics.median(rss) if rss else None,
             "agent_rss_mb_max": max(rss) if rss else None,
             "world_serial_ms": _serial_ms(np.concatenate(serial)),
+            "cpu_per_tick": cpu, "echo_cpu_per_tick": echo_cpu,
             "tick_ms": 1e3 / med["full"] if med["full"] else None,
             "costs": costs,
         }
@@ -160,4 +236,4 @@ def bench_distributed(counts=(20, 60, 100), ticks: int = 300, repeats: int = 2, 
                f"{row['world_serial_ms'].get('total', 0):.2f} ms/tick; agent RSS max "
                f"{row['agent_rss_mb'] or 0:.1f} MB")
     return {"timing": f"median of {repeats} alternated rounds (bare, full, full with the "
-                      "asyncio tick, asyncio echo, callback echo)", "runs": rows}
+                      "asyncio tick, hosts, asyncio echo, callback echo)", "runs": rows}

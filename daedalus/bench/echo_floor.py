@@ -78,9 +78,21 @@ def agent_command(k: int, endpoint: str, mode: str) -> list[str]:
             "--endpoint", endpoint, "--mode", mode]
 
 
+def _cpu_s(pid: int) -> float:
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return 0.0
+
+
 def router(n: int, ticks: int, mode: str, host: str = "127.0.0.1",
-           join_timeout: float = 120.0, tick_timeout: float = 10.0) -> float:
-    """Start ``n`` echo agents in ``mode``, run ``ticks`` lockstep ticks; ticks/s."""
+           join_timeout: float = 120.0, tick_timeout: float = 10.0,
+           cpu: dict | None = None) -> float:
+    """Start ``n`` echo agents in ``mode``, run ``ticks`` lockstep ticks; ticks/s.
+
+    ``cpu``: filled with the CPU milliseconds per tick of the agents (all together) and
+    of this router process over the timed ticks."""
     import zenoh
 
     from agents.protocol.transport import AGENT_ENV, free_port
@@ -118,6 +130,7 @@ def router(n: int, ticks: int, mode: str, host: str = "127.0.0.1",
             if len(alive) < n:
                 raise EchoFloorError(f"only {len(alive)} of {n} echo agents came up in "
                                      f"{join_timeout:.0f} s")
+            c0 = sum(_cpu_s(p.pid) for p in procs), _cpu_s(os.getpid())
             t0 = time.perf_counter()
             for _ in range(ticks):
                 with lock:
@@ -127,7 +140,13 @@ def router(n: int, ticks: int, mode: str, host: str = "127.0.0.1",
                     p.put(PAYLOAD)
                 if not done.wait(tick_timeout):
                     raise EchoFloorError(f"a tick timed out with {got[0]} of {n} replies")
-            return ticks / (time.perf_counter() - t0)
+            wall = time.perf_counter() - t0
+            if cpu is not None:
+                c1 = sum(_cpu_s(p.pid) for p in procs), _cpu_s(os.getpid())
+                cpu.update(agents_cpu_ms=(c1[0] - c0[0]) / ticks * 1e3,
+                           world_cpu_ms=(c1[1] - c0[1]) / ticks * 1e3,
+                           wall_ms=wall / ticks * 1e3)
+            return ticks / wall
         finally:
             for p in procs:
                 p.kill()

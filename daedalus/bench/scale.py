@@ -73,7 +73,10 @@ def bench_scale(robots=(1000,), per_process=(DEFAULT_PER_PROCESS,), ticks: int =
         def wrap(k, cmd):
             i = order.setdefault(k, len(order))
             return ["ip", "netns", "exec", agent_netns[i % len(agent_netns)], *cmd]
+    from daedalus.bench.costs import tick_costs
+
     rows = []
+    costs = {n: tick_costs(n, scenario_name) for n in robots}
     for n, want in [(n, k) for n in robots for k in per_process]:
         t0 = time.monotonic()
         k = min(want, n)
@@ -97,6 +100,7 @@ def bench_scale(robots=(1000,), per_process=(DEFAULT_PER_PROCESS,), ticks: int =
             "latency_per_robot_ms": _per_robot(r["robot_latencies"]),
             "complete_ticks": r["complete"], "coasted_actions": r["coasted"],
             "complete_share": r["complete"] / r["ticks"] if r["ticks"] else None,
+            "cpu_per_tick": r["cpu"], "costs": costs[n],
             "wall_s": round(time.monotonic() - t0, 1),
         }
         rows.append(row)
