@@ -184,8 +184,8 @@ BLOCKS = [
           "docs/artifacts/bench-engine.json", _engine),
     Block("distributed", "bench-distributed.json", "daedalus bench distributed --counts "
           "60,100 --ticks 300 --artifact docs/artifacts/bench-distributed.json", _distributed),
-    Block("scale", "bench-scale.json", "daedalus bench scale --robots 1000 --ticks 300 "
-          "--artifact docs/artifacts/bench-scale.json", _scale),
+    Block("scale", "bench-scale.json", "daedalus bench scale --robots 1000 --per-process "
+          "50,100,250,500 --ticks 300 --artifact docs/artifacts/bench-scale.json", _scale),
     Block("scale-netns", "bench-scale-netns.json", "daedalus bench scale --netns --robots 1000 "
           "--ticks 100 --artifact docs/artifacts/bench-scale-netns.json", _scale),
     Block("realtime-100", "bench-realtime-100.json", "daedalus bench scale --robots 100 "
@@ -198,8 +198,8 @@ BLOCKS = [
 DOC_BLOCKS = [
     Block("costs", "bench-distributed.json", "daedalus bench distributed --counts 60,100 "
           "--ticks 300 --artifact docs/artifacts/bench-distributed.json", _costs),
-    Block("costs-scale", "bench-scale.json", "daedalus bench scale --robots 1000 --ticks 300 "
-          "--artifact docs/artifacts/bench-scale.json", _costs),
+    Block("costs-scale", "bench-scale.json", "daedalus bench scale --robots 1000 --per-process "
+          "50,100,250,500 --ticks 300 --artifact docs/artifacts/bench-scale.json", _costs),
 ]
 DOCS = ROOT / "docs" / "distributed.md"
 EVOLVED = [("lj", "lj-evolved.json"), ("newtonian", "newtonian-evolved.json")]

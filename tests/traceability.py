@@ -33,7 +33,7 @@ DECL = re.compile(r"<!--\s*artifacts:\s*(.*?)-->", re.S)
 NUMBER = re.compile(r"(?<![\w.])[-+]?(?:\d{1,3}(?:,\d{3})+|\d+)(?:\.\d+)?(?![\w])")
 REFERENCE = re.compile(
     r"(?:(?:\b(?:Tables?|Figs?\.?|Figures?|Chapters?|Ch\.|Sections?|issues?|Eqs?\.?|eq|"
-    r"lines?|Algorithm|Appendix)|§)\s*)$", re.I)
+    r"lines?|Algorithm|Appendix|PRs?)|§)\s*)$", re.I)
 WORDNUM = re.compile(r"(?:\d+-[A-Za-z])")
 
 

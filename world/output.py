@@ -69,8 +69,10 @@ class WorldOutput:
         if self.record is None:
             return
         eng = self.engine
+        answered = np.zeros(self.N, bool)  # its action arrived in time (else it coasted)
+        answered[list(self._actions)] = True
         flags = (res.inside[0] * 1 | res.hit[0] * 2 | res.at_goal[0] * 4 | res.active[0] * 8
-                 | eng.damaged[0] * 16 | self.joined * 32).astype(np.uint8)
+                 | eng.damaged[0] * 16 | self.joined * 32 | answered * 64).astype(np.uint8)
         self.record.write({
             "t": "tick", "tick": eng.tick, "pos": f8(eng.pos[0]), "vel": f8(eng.vel[0]),
             "flags": flags.tobytes(), "stage": i4(eng.stage[0]), "lcc": int(res.lcc[0]),
@@ -89,6 +91,7 @@ class WorldOutput:
             "t": "end", "tick": self.engine.tick, "state": s.state, "reason": self.abort_reason,
             "joins": s.joins, "rejoins": s.rejoins, "deaths": s.deaths, "coasted": s.coasted,
             "late": s.late, "invalid": dict(s.invalid), "agents_alive": int(self.joined.sum()),
+            "complete_ticks": s.complete,
         })
         rec.close()
 

@@ -71,8 +71,9 @@ def main(args) -> int:
             from daedalus.launcher import chunks
 
             group = next(g for g in chunks(ids, args.per_process) if g[0] == k)
-            if per_user:
-                out += ["--user", args.user.replace("{id}", host_name(group))]
+            if per_user:  # the host's name in its keys is its user: the ACL's group name
+                user = args.user.replace("{id}", host_name(group))
+                out += ["--user", user, "--host", user]
             if root is not None:
                 out += ["--checkpoint-dir", str(root)]
             return out

@@ -19,6 +19,12 @@ COLUMNS = {
         (A / "first-build/experiment-offline.json", A / "first-build/experiment-online.json"),
     "defaults (constant goal, per-allele mutation, left-behind penalty)":
         (A / "experiment-offline.json", A / "experiment-online.json"),
+    # The learner's readings change nothing offline (Chapter 5 runs no learner): their
+    # Chapter 5 cells are the defaults' grid, their Chapters 6-7 cells their own runs.
+    "defaults, mutation range (rate as step size)":
+        (A / "experiment-offline.json", A / "reading-mutation-range-all.json"),
+    "defaults, received rules mutated":
+        (A / "experiment-offline.json", A / "reading-mutate-received-all.json"),
 }
 # Fig 7.2 setting -> its artifact (each an --only-paired run, or the full set)
 FIG72 = {

@@ -25,12 +25,17 @@ daedalus experiment online --figure 7.2 --runs 100 --only-paired --scenario-set 
 daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set mutation=range --workers 2 --out docs/artifacts/reading-mutation-range --artifact docs/artifacts/reading-mutation-range.json
 daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set left_behind_cost=0 --workers 2 --out docs/artifacts/reading-no-left-behind --artifact docs/artifacts/reading-no-left-behind.json
 daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set mutate_received=true --workers 2 --out docs/artifacts/reading-mutate-received --artifact docs/artifacts/reading-mutate-received.json
+# every figure under the two learner readings that change DAEDALUS most (readings table)
+daedalus experiment online --figure all --runs 100 --learner-set mutation=range --workers 2 --out docs/artifacts/reading-mutation-range-all --artifact docs/artifacts/reading-mutation-range-all.json
+daedalus experiment online --figure all --runs 100 --learner-set mutate_received=true --workers 2 --out docs/artifacts/reading-mutate-received-all --artifact docs/artifacts/reading-mutate-received-all.json
 # the defaults' Fig 7.2 gain at 400 paired runs (a tighter standard error)
 daedalus experiment online --figure 7.2 --runs 400 --only-paired --workers 2 --out docs/artifacts/defaults-400 --artifact docs/artifacts/defaults-400.json
 daedalus experiment culdesac --workers 2 --out docs/artifacts/experiment-culdesac --artifact docs/artifacts/experiment-culdesac.json
 daedalus bench engine --artifact docs/artifacts/bench-engine.json
-daedalus bench distributed --counts 20,60,100 --ticks 300 --artifact docs/artifacts/bench-distributed.json
-daedalus bench scale --counts 50,100,200 --ticks 100 --artifact docs/artifacts/bench-scale.json
-daedalus bench scale --netns --counts 50,100,200 --ticks 100 --artifact docs/artifacts/bench-scale-netns.json
+daedalus bench distributed --counts 60,100 --ticks 300 --artifact docs/artifacts/bench-distributed.json
+daedalus bench scale --robots 1000 --per-process 50,100,250,500 --ticks 300 --artifact docs/artifacts/bench-scale.json
+daedalus bench scale --netns --robots 1000 --ticks 100 --artifact docs/artifacts/bench-scale-netns.json
+daedalus bench scale --robots 100 --per-process 1 --scenario corridor --rate 10 --ticks 300 --artifact docs/artifacts/bench-realtime-100.json
+daedalus bench scale --robots 1000 --rate 10 --ticks 300 --artifact docs/artifacts/bench-realtime-1000.json
 daedalus readings --docs docs/results.md --artifact docs/artifacts/readings.json
 daedalus tables

@@ -49,7 +49,7 @@ make_acl = _load_make_acl()
 
 USERS = {"world": "w-secret", "observer": "o-secret", "operator": "op-secret",
          "host-b": "hb-secret", "agent-0": "a0-secret", "agent-1": "a1-secret",
-         "agent-2": "a2-secret"}
+         "agent-2": "a2-secret", "host-h0-1": "h01-secret", "host-h2-3": "h23-secret"}
 
 
 # ------------------------------------------------------------------ helpers
@@ -461,15 +461,16 @@ def test_mutual_tls_and_access_control_by_certificate_name(pki, stack):
 
 
 # ------------------------------------------------------------------ multi-host chain
-def deployed_router_config(tmp_path: Path, run: str = "t", agents: int = 2) -> Path:
+def deployed_router_config(tmp_path: Path, run: str = "t", agents: int = 2,
+                           extra: tuple[str, ...] = ()) -> Path:
     """The shipped router config with this test's password file and the ACL that
     deploy/make_acl.py generates for ``agents`` agents of ``run``: tmp_path/router.json5."""
     pw = write_passwords(tmp_path / "passwords")
     tpl = render(DEPLOY / "zenoh" / "router.json5", tmp_path / "tpl.json5",
                  {"/etc/daedalus/passwords": str(pw)})
     out = tmp_path / "router.json5"
-    assert make_acl.main(["--run", run, "--agents", str(agents), "--template", str(tpl),
-                          "--out", str(out)]) == 0
+    assert make_acl.main(["--run", run, "--agents", str(agents), *extra, "--template",
+                          str(tpl), "--out", str(out)]) == 0
     return out
 
 
