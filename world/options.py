@@ -62,6 +62,7 @@ class WorldStats:
     finished: float = 0.0
     tick_rate: float = 0.0
     complete: int = 0  # ticks in which every joined agent's action arrived in time
+    overruns: int = 0  # real time: ticks whose own work outlasted the period
 
     @property
     def mean_tick_rate(self) -> float:

@@ -91,7 +91,7 @@ class WorldOutput:
             "t": "end", "tick": self.engine.tick, "state": s.state, "reason": self.abort_reason,
             "joins": s.joins, "rejoins": s.rejoins, "deaths": s.deaths, "coasted": s.coasted,
             "late": s.late, "invalid": dict(s.invalid), "agents_alive": int(self.joined.sum()),
-            "complete_ticks": s.complete,
+            "complete_ticks": s.complete, "overruns": s.overruns,
         })
         rec.close()
 

@@ -355,6 +355,12 @@ class World(TickTraffic, WorldOutput):
         log.warning("perception routes to agents %s not seen within %.0f s; starting",
                     waiting, timeout)
 
+    async def _first_of_timeout(self, event: asyncio.Event, timeout: float) -> None:
+        try:
+            await asyncio.wait_for(event.wait(), timeout=timeout)
+        except asyncio.TimeoutError:
+            pass
+
     @staticmethod
     async def _first_of(*events: asyncio.Event) -> None:
         waiters = [asyncio.ensure_future(e.wait()) for e in events]
@@ -383,7 +389,7 @@ class World(TickTraffic, WorldOutput):
             visible = self._publish(t)
             t_pub = time.perf_counter() - t0
             wait = self.o.deadline
-            if period is not None:
+            if period is not None:  # real time: the actions are due at the period's end
                 next_tick += period
                 wait = max(0.0, next_tick - time.monotonic())
             if self._pending:
@@ -391,13 +397,18 @@ class World(TickTraffic, WorldOutput):
                     await asyncio.wait_for(self._answered.wait(), timeout=wait)
                 except asyncio.TimeoutError:
                     pass
-            elif period is not None:
-                await asyncio.sleep(wait)
             if self._stop.is_set():
                 break
             t0 = time.perf_counter()
             self._integrate(t, visible)
             self.serial.append((t_pub, self._decode_s, time.perf_counter() - t0))
+            if period is not None:
+                left = next_tick - time.monotonic()
+                if left > 0:  # the next tick starts on the period's boundary, not early
+                    await self._first_of_timeout(self._stop, left)
+                else:  # the world itself overran: restart the clock, never burst
+                    self.stats.overruns += 1
+                    next_tick = time.monotonic()
             rate_ticks += 1
             now = time.monotonic()
             if now - rate_t0 >= 1.0:

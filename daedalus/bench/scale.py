@@ -99,6 +99,7 @@ def bench_scale(robots=(1000,), per_process=(DEFAULT_PER_PROCESS,), ticks: int =
             "latency_ms_max": float(r["latencies"].max() * 1e3) if r["latencies"].size else None,
             "latency_per_robot_ms": _per_robot(r["robot_latencies"]),
             "complete_ticks": r["complete"], "coasted_actions": r["coasted"],
+            "world_overruns": r["overruns"],
             "complete_share": r["complete"] / r["ticks"] if r["ticks"] else None,
             "cpu_per_tick": r["cpu"], "costs": costs[n],
             "wall_s": round(time.monotonic() - t0, 1),

@@ -196,7 +196,7 @@ def summary_of(run_dir: Path, stats, extra: dict | None = None) -> dict:
         "survivors": m.survivors, "damaged_survivors": m.damaged_survivors,
         "joins": stats.joins, "rejoins": stats.rejoins, "deaths": stats.deaths,
         "coasted": stats.coasted, "late_actions": stats.late, "state": stats.state,
-        "complete_ticks": stats.complete,
+        "complete_ticks": stats.complete, "overruns": stats.overruns,
         "stopped_by": (rec.end or {}).get("reason") or None,
         "record_torn": rec.torn, "run_dir": str(run_dir),
         "world_ticks": stats.ticks, "mean_ticks_per_s": round(stats.mean_tick_rate, 1),

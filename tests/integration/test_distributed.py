@@ -185,3 +185,21 @@ def test_a_maxelbot_on_the_emulator_takes_the_place_of_a_simulated_agent(cluster
     moved = pos[-1, 3] - anchor
     assert np.linalg.norm(final) > 1.0, "the emulated robot never moved"
     assert np.linalg.norm(moved - final) < 10.0, (moved, final)
+
+
+def test_real_time_ticks_on_the_period_and_records_who_answered(cluster_factory):
+    """``--rate 20``: the world never ticks faster than the rate (the next tick starts on
+    the period's boundary even when every action is in early), and each recorded tick
+    says which robots' actions arrived in time (flag 64)."""
+    c = cluster_factory(robots=4, scenario="field", max_ticks=40, extra_world=["--rate", "20"])
+    c.start_agents(range(4))
+    summary = c.wait_world(timeout=120)
+    assert summary["world_ticks"] == 40
+    assert summary["mean_ticks_per_s"] <= 20 * 1.02, summary  # never early (a bound, not a timing)
+    rec = c.record()
+    answered = np.array([(_flags(t) & 64) > 0 for t in rec.ticks])
+    joined = np.array([(_flags(t) & JOINED) > 0 for t in rec.ticks])
+    assert not (answered & ~joined).any(), "an action counted for a robot not joined"
+    coasted = int((joined & ~answered).sum())
+    assert coasted == summary["coasted"] and summary["complete_ticks"] == int(
+        (answered == joined).all(axis=1).sum()), summary
