@@ -117,6 +117,12 @@ def _distributed(raw: dict) -> list[str]:
     return lines
 
 
+def _per_robot(row: dict, p: str) -> str:
+    r = row.get("latency_per_robot_ms") or {}
+    med, worst = r.get(f"p50_of_robot_p{p}"), r.get(f"max_of_robot_p{p}")
+    return f"{_num(med, '.1f', ' ms')}, {_num(worst, '.1f', ' ms')}"
+
+
 def _cpu(row: dict, key: str) -> str:
     """The median over rounds of a CPU-per-tick figure (ms)."""
     vals = [c[key] for c in row.get("cpu_per_tick") or [] if c and key in c]
@@ -129,9 +135,13 @@ def _cpu(row: dict, key: str) -> str:
 
 
 def _scale(raw: dict) -> list[str]:
-    lines = ["| robots | processes | ticks | rate | ticks/s | batch engine ticks/s | world serial "
-             "p50 | RSS per robot | latency p50 | p90 | p99 | complete ticks | coasted |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["Latency: from a perception's publication to its action's arrival, over every "
+             "action, then per robot (each robot's own p50 and p99: the median over robots "
+             "and the worst robot).", "",
+             "| robots | processes | ticks | rate | ticks/s | batch engine ticks/s | world serial "
+             "p50 | RSS per robot | latency p50 | p90 | p99 | robot p50 (median, worst) | "
+             "robot p99 (median, worst) | complete ticks | coasted |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for row in raw.get("runs", []):
         lat = row.get("latency_ms") or {}
         p = [_num(lat.get(k, lat.get(int(k))), '.1f', ' ms') for k in ("50", "90", "99")]
@@ -143,39 +153,61 @@ def _scale(raw: dict) -> list[str]:
                      f"{_num(row.get('batch_ticks_per_s'), '.0f')} | "
                      f"{_num(row.get('world_serial_ms_p50'), '.1f', ' ms')} | "
                      f"{_num(row.get('rss_mb_per_robot'), '.2f', ' MB')} | "
-                     f"{p[0]} | {p[1]} | {p[2]} | "
+                     f"{p[0]} | {p[1]} | {p[2]} | {_per_robot(row, '50')} | "
+                     f"{_per_robot(row, '99')} | "
                      f"{_num(row.get('complete_ticks'), 'd')} of "
                      f"{_num(row.get('ticks_done'), 'd')} | "
                      f"{_num(row.get('coasted_actions'), 'd')} |")
     return lines
 
 
-def _costs_rows(costs: dict, live_serial: dict | None, tick_ms) -> list[str]:
+def _live_cpu(row: dict) -> dict:
+    """The run's CPU per tick (bench scale: one dict; bench distributed: one per round,
+    the first round's)."""
+    cpu = row.get("cpu_per_tick")
+    if isinstance(cpu, list):
+        cpu = next((c for c in cpu if c), None)
+    return cpu or {}
+
+
+def _costs_rows(row: dict) -> list[str]:
+    costs = row["costs"]
     w, a = costs.get("world_ms") or {}, costs.get("agent_us_per_robot") or {}
     n = costs.get("robots")
-    live = live_serial or {}
-    agent_ms = (sum(a.values()) * n / 1e3) if a and n else None
-    return [f"| {n} | {_num(costs.get('neighbours_mean'), '.1f')} | "
+    live = row.get("world_serial_ms") or {}
+    rate = row.get("ticks_per_s")
+    procs = row.get("processes", n)
+    hosts = procs is not None and n is not None and procs < n
+    decode = w.get("action_decode_columnar") if hosts else w.get("action_decode")
+    pieces = None
+    if w:
+        pieces = sum(w[k] for k in ("visibility", "perceive", "perception_encode", "physics")
+                     if k in w) + (decode or 0.0)
+    work = (sum(a.values()) * n / 1e3) if a and n else None
+    agents_cpu = _live_cpu(row).get("agents_cpu_ms")
+    return [f"| {n} | {_num(procs, 'd')} | {_num(costs.get('neighbours_mean'), '.1f')} | "
             f"{_num(w.get('visibility'), '.2f')} | {_num(w.get('perceive'), '.2f')} | "
-            f"{_num(w.get('perception_encode'), '.2f')} | {_num(w.get('action_decode'), '.2f')} | "
-            f"{_num(w.get('physics'), '.2f')} | {_num(w.get('serial_total'), '.2f')} | "
+            f"{_num(w.get('perception_encode'), '.2f')} | {_num(decode, '.2f')} | "
+            f"{_num(w.get('physics'), '.2f')} | {_num(pieces, '.2f')} | "
             f"{_num(live.get('total'), '.2f')} | {_num(a.get('perception_decode'), '.1f')} | "
             f"{_num(a.get('mind'), '.1f')} | {_num(a.get('action_encode'), '.1f')} | "
-            f"{_num(agent_ms, '.1f')} | {_num(tick_ms, '.1f')} |"]
+            f"{_num(work, '.1f')} | {_num(agents_cpu, '.1f')} | "
+            f"{_num(1e3 / rate if rate else None, '.1f')} |"]
 
 
 def _costs(raw: dict) -> list[str]:
     """Where the time of a tick goes (bench distributed rows, and bench scale's costs)."""
-    lines = ["| robots | neighbours sensed | visibility | perceive | perception encode | "
-             "action decode | physics | world serial (pieces) | world serial (live, p50) | "
-             "agent decode (us/robot) | mind (us/robot) | encode (us/robot) | all agents' "
-             "CPU per tick | tick (live) |", "|---|---|---|---|---|---|---|---|---|---|---|---|"
-             "---|---|"]
+    lines = ["World pieces and ticks in ms per tick, agent pieces in microseconds per robot; "
+             "the action decode is per-robot messages for one robot per process, columnar "
+             "bundles for hosts.", "",
+             "| robots | processes | neighbours sensed | visibility | perceive | perception "
+             "encode | action decode | physics | world serial (sum of pieces) | world serial "
+             "(live, p50) | agent decode | mind | encode | agents' work per tick (sum of "
+             "pieces) | agents' CPU per tick (live) | tick (live) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for row in raw.get("runs", []):
         if row.get("costs"):
-            rate = row.get("ticks_per_s")
-            lines += _costs_rows(row["costs"], row.get("world_serial_ms"),
-                                 1e3 / rate if rate else None)
+            lines += _costs_rows(row)
     return lines
 
 

@@ -67,6 +67,14 @@ def tick_costs(n: int, scenario_name: str = "corridor", warm: int = 50, repeats:
         repeats)
     ms_wdecode, _ = _best_ms(lambda: [ActionMsg.decode(a, "costs", n, eng.D, sc.robots_vmax)
                                       for a in acts], repeats)
+    # the same actions as hosts of 100 send them (columnar bundles, agents.protocol.bundle)
+    from agents.protocol.bundle import decode_actions, encode_actions
+
+    msgs_a = [ActionMsg("costs", eng.tick, k, c, worthiness=1000.0) for k, c in enumerate(cmds)]
+    bundles = [encode_actions("costs", eng.tick, "h", msgs_a[i:i + 100])
+               for i in range(0, n, 100)]
+    ms_cdecode, _ = _best_ms(lambda: [decode_actions(b, "costs", "h", n, eng.D, sc.robots_vmax)
+                                      for b in bundles], repeats)
     commands = np.array(cmds, np.float64)[None]
     has = np.ones((1, n), bool)
     pos0, vel0 = eng.pos.copy(), eng.vel.copy()
@@ -79,6 +87,7 @@ def tick_costs(n: int, scenario_name: str = "corridor", warm: int = 50, repeats:
     world = {"visibility": ms_vis, "perceive": ms_perceive, "perception_encode": ms_encode,
              "action_decode": ms_wdecode, "physics": ms_apply}
     world["serial_total"] = sum(world.values())
+    world["action_decode_columnar"] = ms_cdecode  # instead of action_decode, for hosts
     return {
         "robots": n, "scenario": scenario_name, "warm_ticks": warm, "repeats": repeats,
         "neighbours_mean": float(np.mean([len(v.robot_id) for v in views])),
