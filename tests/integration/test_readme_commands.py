@@ -32,23 +32,35 @@ README = Path(__file__).resolve().parents[2] / "README.md"
 WORLD_SIZE = ["--robots", "4", "--scenario", "field", "--steps", "1000000"]
 
 
-def readme_commands() -> dict[str, str]:
-    """The by-hand commands of the README's table, keyed by subcommand."""
+def _rows() -> list[list[str]]:
+    """The commands of each row of the README's table (first column)."""
     text = README.read_text()
     section = text.split("## What is here", 1)[1].split("\n## ", 1)[0]
-    found: dict[str, str] = {}
+    rows = []
     for line in section.splitlines():
-        if not line.startswith("| `daedalus"):
-            continue
-        first = re.split(r"(?<!\\)\|", line)[1]
-        cmds = [c.replace("\\|", "|") for c in re.findall(r"`([^`]+)`", first)]
+        if line.startswith("| `daedalus"):
+            first = re.split(r"(?<!\\)\|", line)[1]
+            rows.append([c.replace("\\|", "|") for c in re.findall(r"`([^`]+)`", first)])
+    return rows
+
+
+def readme_commands() -> dict[str, str]:
+    """The by-hand commands of the README's table (its first world row), by subcommand."""
+    found: dict[str, str] = {}
+    for cmds in _rows():
         if any(c.startswith("daedalus world ") for c in cmds):
-            for c in cmds:  # the by-hand row: world, agent, launch
-                found[c.split()[1]] = c
+            for c in cmds:  # the first by-hand row: world, agent, launch
+                found.setdefault(c.split()[1], c)
         elif cmds[0].startswith(("daedalus observe ", "daedalus command ")):
             found[cmds[0].split()[1]] = cmds[0]
     assert set(found) == {"world", "agent", "launch", "observe", "command"}, found
     return found
+
+
+def thousand_robot_commands() -> list[str]:
+    """The README's row with the swarm world and a launch of hosts."""
+    (row,) = [r for r in _rows() if any("--scenario swarm" in c for c in r)]
+    return row
 
 
 def argv(cmd: str, port: int) -> list[str]:
@@ -155,6 +167,25 @@ def test_the_readme_by_hand_run_joins_ticks_and_stops(procs):
         p.communicate(timeout=60)
         assert p.returncode == 0, (p.args, seen.read_text())
     assert "Traceback" not in err
+
+
+@pytest.mark.timeout(600)
+def test_the_readme_thousand_robot_commands_run_as_printed(procs):
+    """The README's thousand-robot row, as printed (placeholders only), plus the
+    world's --max-ticks so that the run ends: every robot joins, every tick answered."""
+    port = free_port()
+    world_cmd, launch_cmd = thousand_robot_commands()
+    world = procs.start(argv(world_cmd, port) + ["--max-ticks", "30", "--json"])
+    wait_until(lambda: port_open(port) or world.poll() is not None, 60, "the world's router")
+    launch = procs.start(argv(launch_cmd, port))
+    out, err = world.communicate(timeout=400)
+    assert world.returncode == 0, err[-3000:]
+    summary = json.loads(out)
+    assert summary["joins"] == 1000 and summary["world_ticks"] == 30, summary
+    assert summary["coasted"] == 0 and summary["invalid_messages"] == 0, summary
+    lout, lerr = launch.communicate(timeout=120)
+    assert launch.returncode == 0, lerr[-3000:]
+    assert "started 1000 agents in 10 processes" in lerr
 
 
 def test_an_agent_of_another_run_fails_in_bounded_time_naming_the_run_there(procs):
