@@ -94,8 +94,8 @@ def _distributed(raw: dict) -> list[str]:
              "agent's Zenoh callback thread (full) or on its asyncio loop (asyncio tick).", "",
              "| agents | ticks | full | asyncio tick | bare (no-op agents) | asyncio echo | "
              "callback echo | full/callback echo | full/asyncio echo | world serial part | "
-             "agent RSS (max) | agents' CPU per tick | world's CPU per tick | the machine's "
-             "(cores x wall) | same robots in hosts |",
+             "agent RSS (max) | agents' CPU per tick (each round) | world's CPU per tick | "
+             "the machine's (cores x wall) | same robots in hosts |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for row in raw.get("runs", []):
         r = row.get("ratios") or {}
@@ -124,14 +124,9 @@ def _per_robot(row: dict, p: str) -> str:
 
 
 def _cpu(row: dict, key: str) -> str:
-    """The median over rounds of a CPU-per-tick figure (ms)."""
+    """A CPU-per-tick figure (ms) of every round, as measured."""
     vals = [c[key] for c in row.get("cpu_per_tick") or [] if c and key in c]
-    if not vals:
-        return NOT_RECORDED
-    vals.sort()
-    return _num(vals[len(vals) // 2] if len(vals) % 2 else sum(vals[len(vals) // 2 - 1:
-                                                                   len(vals) // 2 + 1]) / 2,
-                '.1f', ' ms')
+    return ", ".join(_num(v, '.1f') for v in vals) + " ms" if vals else NOT_RECORDED
 
 
 def _scale(raw: dict) -> list[str]:
@@ -175,36 +170,34 @@ def _costs_rows(row: dict) -> list[str]:
     w, a = costs.get("world_ms") or {}, costs.get("agent_us_per_robot") or {}
     n = costs.get("robots")
     live = row.get("world_serial_ms") or {}
-    rate = row.get("ticks_per_s")
-    procs = row.get("processes", n)
-    hosts = procs is not None and n is not None and procs < n
-    decode = w.get("action_decode_columnar") if hosts else w.get("action_decode")
-    pieces = None
-    if w:
-        pieces = sum(w[k] for k in ("visibility", "perceive", "perception_encode", "physics")
-                     if k in w) + (decode or 0.0)
-    work = (sum(a.values()) * n / 1e3) if a and n else None
-    agents_cpu = _live_cpu(row).get("agents_cpu_ms")
-    return [f"| {n} | {_num(procs, 'd')} | {_num(costs.get('neighbours_mean'), '.1f')} | "
+    cpu = _live_cpu(row)
+    threads = ", ".join(f"{k} {v:.0f}" for k, v in
+                        (cpu.get("agent_threads_us_per_robot") or {}).items()) or NOT_RECORDED
+    return [f"| {n} | {_num(row.get('processes', n), 'd')} | "
+            f"{_num(costs.get('neighbours_mean'), '.1f')} | "
             f"{_num(w.get('visibility'), '.2f')} | {_num(w.get('perceive'), '.2f')} | "
-            f"{_num(w.get('perception_encode'), '.2f')} | {_num(decode, '.2f')} | "
-            f"{_num(w.get('physics'), '.2f')} | {_num(pieces, '.2f')} | "
-            f"{_num(live.get('total'), '.2f')} | {_num(a.get('perception_decode'), '.1f')} | "
-            f"{_num(a.get('mind'), '.1f')} | {_num(a.get('action_encode'), '.1f')} | "
-            f"{_num(work, '.1f')} | {_num(agents_cpu, '.1f')} | "
-            f"{_num(1e3 / rate if rate else None, '.1f')} |"]
+            f"{_num(w.get('perception_encode'), '.2f')} | {_num(w.get('action_decode'), '.2f')} | "
+            f"{_num(w.get('action_decode_columnar'), '.2f')} | {_num(w.get('physics'), '.2f')} | "
+            f"{_num(w.get('serial_total'), '.2f')} | {_num(live.get('total'), '.2f')} | "
+            f"{_num(a.get('perception_decode'), '.1f')} | {_num(a.get('mind'), '.1f')} | "
+            f"{_num(a.get('action_encode'), '.1f')} | {threads} | "
+            f"{_num(cpu.get('agents_cpu_ms'), '.1f')} | {_num(cpu.get('wall_ms'), '.1f')} |"]
 
 
 def _costs(raw: dict) -> list[str]:
     """Where the time of a tick goes (bench distributed rows, and bench scale's costs)."""
-    lines = ["World pieces and ticks in ms per tick, agent pieces in microseconds per robot; "
-             "the action decode is per-robot messages for one robot per process, columnar "
-             "bundles for hosts.", "",
+    lines = ["World pieces in ms per tick (one robot per process sends per-robot action "
+             "messages, a host one columnar bundle: both decodes are timed), agent pieces in "
+             "microseconds per robot; the live columns are the run's own (the world's serial "
+             "part per tick, median; the agent processes' CPU per robot per tick by thread, "
+             "in microseconds; their CPU and the wall time per tick, ms, between a quarter "
+             "and three quarters of the run).", "",
              "| robots | processes | neighbours sensed | visibility | perceive | perception "
-             "encode | action decode | physics | world serial (sum of pieces) | world serial "
-             "(live, p50) | agent decode | mind | encode | agents' work per tick (sum of "
-             "pieces) | agents' CPU per tick (live) | tick (live) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "encode | action decode (per robot) | action decode (columnar) | physics | world "
+             "serial (pieces, per-robot decode) | world serial (live) | agent decode | mind | "
+             "encode | agent CPU per robot (live, by thread) | agents' CPU per tick (live) | "
+             "wall per tick (live) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for row in raw.get("runs", []):
         if row.get("costs"):
             lines += _costs_rows(row)
