@@ -19,16 +19,14 @@ from __future__ import annotations
 
 import asyncio
 import logging
-import os
-import signal
 from pathlib import Path
 
-from agents.discovery import NoWorld, find_run, zenoh_error
+from agents.lifecycle import run_session
 from agents.process import Agent
 from agents.protocol import keys
 from agents.protocol.bundle import decode_bundle, encode_actions
 from agents.protocol.messages import ProtocolError
-from agents.protocol.transport import bridge, liveliness_bridge, zenoh_config
+from agents.protocol.transport import bridge, liveliness_bridge
 
 log = logging.getLogger("daedalus.agent")
 
@@ -69,61 +67,24 @@ class Host:
     def run_sync(self) -> int:
         return asyncio.run(self.run_async())
 
+    @property
+    def label(self) -> str:
+        return f"host {self.name}"
+
     async def run_async(self) -> int:
-        import zenoh
+        return await run_session(self, self._serve, self._cleanup)
 
-        loop = asyncio.get_running_loop()
-        stop = asyncio.Event()
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            try:
-                loop.add_signal_handler(sig, stop.set)
-            except (NotImplementedError, RuntimeError, ValueError):
-                pass
-        watcher = asyncio.ensure_future(self._watch_parent(stop)) if self.parent_pid else None
-        try:
-            cfg = zenoh_config("client", connect=[self.connect], **self.zenoh_kwargs)
-            session = await loop.run_in_executor(None, zenoh.open, cfg)
-        except Exception as exc:
-            self.exit_reason = f"cannot connect to {self.connect}: {zenoh_error(exc)}"
-            return 2
-        try:
-            if self.run is None:
-                stopper = asyncio.ensure_future(stop.wait())
-                try:
-                    self.run = await find_run(session, loop, self.connect, self.join_timeout,
-                                              stopper)
-                except NoWorld as exc:
-                    self.exit_reason = str(exc)
-                    return 2
-                finally:
-                    stopper.cancel()
-                if self.run is None:
-                    self.exit_reason = "signal"
-                    return 0
-                for r in self.robots.values():
-                    r.run = self.run
-            return await self._serve(session, loop, stop)
-        finally:
-            if watcher is not None:
-                watcher.cancel()
-            for r in self.robots.values():
-                r.body.stop()
-                with r._lock:
-                    r._write_checkpoint()
-            await loop.run_in_executor(None, session.close)
-
-    async def _watch_parent(self, stop: asyncio.Event) -> None:
-        while not stop.is_set():
-            if os.getppid() != self.parent_pid:
-                log.warning("host %s: launcher %d is gone; stopping", self.name, self.parent_pid)
-                self.exit_reason = "launcher gone"
-                stop.set()
-                return
-            await asyncio.sleep(0.5)
+    def _cleanup(self) -> None:
+        for r in self.robots.values():
+            if r.run is None:
+                r.run = self.run
+            r._cleanup()
 
     async def _serve(self, session, loop, stop: asyncio.Event) -> int:
         import zenoh
 
+        for r in self.robots.values():  # the run found by the lifecycle, if none was given
+            r.run = self.run
         run, robots = self.run, list(self.robots.values())
         in_callback = all(r.tick_in_callback for r in robots)
         on_bundle = ((lambda sample: self._on_bundle(sample.payload.to_bytes()))

@@ -29,7 +29,6 @@ from __future__ import annotations
 import asyncio
 import logging
 import os
-import signal
 import threading
 import time
 from pathlib import Path
@@ -39,6 +38,7 @@ import numpy as np
 
 from agents.body import Body, SimBody
 from agents.discovery import NoWorld, find_run, live_runs, zenoh_error  # noqa: F401 (API)
+from agents.lifecycle import run_session
 from agents.mind import MindConfig, MindState, initial_state, mind_step
 from agents.mind_config import (  # noqa: F401 (the agent's API)
     mind_config_map,
@@ -59,7 +59,7 @@ from agents.protocol.messages import (
     StatusMsg,
 )
 from agents.protocol.tick import PerceptionView, read_perception
-from agents.protocol.transport import bridge, liveliness_bridge, zenoh_config
+from agents.protocol.transport import bridge, liveliness_bridge
 
 log = logging.getLogger("daedalus.agent")
 CHECKPOINT_EVERY = 50
@@ -109,56 +109,17 @@ class Agent:
     def run_sync(self) -> int:
         return asyncio.run(self.run_async())
 
+    @property
+    def label(self) -> str:
+        return f"agent {self.id}"
+
     async def run_async(self) -> int:
-        import zenoh
+        return await run_session(self, self._serve, self._cleanup)
 
-        loop = asyncio.get_running_loop()
-        stop = asyncio.Event()
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            try:
-                loop.add_signal_handler(sig, stop.set)
-            except (NotImplementedError, RuntimeError, ValueError):  # not the main thread
-                pass
-        if self.parent_pid:
-            asyncio.ensure_future(self._watch_parent(stop))
-        try:
-            cfg = zenoh_config("client", connect=[self.connect], **self.zenoh_kwargs)
-            session = await loop.run_in_executor(None, zenoh.open, cfg)
-        except Exception as exc:  # ZError for unreachable routers, ValueError for a config
-            self.exit_reason = f"cannot connect to {self.connect}: {zenoh_error(exc)}"
-            return 2
-        try:
-            if self.run is None:
-                stopper = asyncio.ensure_future(stop.wait())
-                try:
-                    self.run = await find_run(session, loop, self.connect, self.join_timeout,
-                                              stopper)
-                except NoWorld as exc:
-                    self.exit_reason = str(exc)
-                    return 2
-                finally:
-                    stopper.cancel()
-                if self.run is None:
-                    self.exit_reason = "signal"
-                    return 0
-                log.info("agent %d: the only world on %s runs %r", self.id, self.connect,
-                         self.run)
-            return await self._serve(session, loop, stop)
-        finally:
-            self.body.stop()
-            with self._lock:
-                self._write_checkpoint()
-            await loop.run_in_executor(None, session.close)
-
-    async def _watch_parent(self, stop: asyncio.Event) -> None:
-        """Stop when the launcher that started us is gone (nothing is left running)."""
-        while not stop.is_set():
-            if os.getppid() != self.parent_pid:
-                log.warning("agent %d: launcher %d is gone; stopping", self.id, self.parent_pid)
-                self.exit_reason = "launcher gone"
-                stop.set()
-                return
-            await asyncio.sleep(0.5)
+    def _cleanup(self) -> None:
+        self.body.stop()
+        with self._lock:
+            self._write_checkpoint()
 
     @property
     def tick_in_callback(self) -> bool:

@@ -1,0 +1,80 @@
+"""The life of an agent process around its serving: signals, the launcher watch, the
+session, finding the run, cleanup. Shared by one robot (``agents.process.Agent``) and a
+host of several (``agents.host.Host``).
+
+The owner has ``connect``, ``zenoh_kwargs``, ``run`` (None: the only world's),
+``join_timeout``, ``parent_pid``, ``exit_reason`` and ``label`` (for logs); ``run`` is
+set on it once found, ``exit_reason`` on every exit but a served one.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import os
+import signal
+from collections.abc import Awaitable, Callable
+
+from agents.discovery import NoWorld, find_run, zenoh_error
+from agents.protocol.transport import zenoh_config
+
+log = logging.getLogger("daedalus.agent")
+
+
+async def watch_parent(owner, stop: asyncio.Event) -> None:
+    """Stop when the launcher that started us is gone (nothing is left running)."""
+    while not stop.is_set():
+        if os.getppid() != owner.parent_pid:
+            log.warning("%s: launcher %d is gone; stopping", owner.label, owner.parent_pid)
+            owner.exit_reason = "launcher gone"
+            stop.set()
+            return
+        await asyncio.sleep(0.5)
+
+
+async def run_session(owner, serve: Callable[..., Awaitable[int]],
+                      cleanup: Callable[[], None]) -> int:
+    """Open the owner's session, find its run if it has none, ``await serve(session,
+    loop, stop)``; ``cleanup()`` then close the session. Exit 2 with one line in
+    ``owner.exit_reason`` when the router is unreachable or no single world is there;
+    0 when a signal stops it first."""
+    import zenoh
+
+    loop = asyncio.get_running_loop()
+    stop = asyncio.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        try:
+            loop.add_signal_handler(sig, stop.set)
+        except (NotImplementedError, RuntimeError, ValueError):  # not the main thread
+            pass
+    watcher = asyncio.ensure_future(watch_parent(owner, stop)) if owner.parent_pid else None
+    try:
+        try:
+            cfg = zenoh_config("client", connect=[owner.connect], **owner.zenoh_kwargs)
+            session = await loop.run_in_executor(None, zenoh.open, cfg)
+        except Exception as exc:  # ZError for unreachable routers, ValueError for a config
+            owner.exit_reason = f"cannot connect to {owner.connect}: {zenoh_error(exc)}"
+            return 2
+        try:
+            if owner.run is None:
+                stopper = asyncio.ensure_future(stop.wait())
+                try:
+                    owner.run = await find_run(session, loop, owner.connect,
+                                               owner.join_timeout, stopper)
+                except NoWorld as exc:
+                    owner.exit_reason = str(exc)
+                    return 2
+                finally:
+                    stopper.cancel()
+                if owner.run is None:
+                    owner.exit_reason = "signal"
+                    return 0
+                log.info("%s: the only world on %s runs %r", owner.label, owner.connect,
+                         owner.run)
+            return await serve(session, loop, stop)
+        finally:
+            cleanup()
+            await loop.run_in_executor(None, session.close)
+    finally:
+        if watcher is not None:
+            watcher.cancel()
