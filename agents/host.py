@@ -21,7 +21,7 @@ import asyncio
 import logging
 from pathlib import Path
 
-from agents.lifecycle import run_session
+from agents.lifecycle import TickGate, run_session, undeclare_all
 from agents.process import Agent
 from agents.protocol import keys
 from agents.protocol.bundle import decode_bundle, encode_actions
@@ -63,6 +63,7 @@ class Host:
                        for k in self.ids}
         self.invalid: dict[str, int] = {}
         self.exit_reason = ""
+        self._gate = TickGate()
 
     def run_sync(self) -> int:
         return asyncio.run(self.run_async())
@@ -123,12 +124,17 @@ class Host:
             host_stop.cancel()
             for f in stoppers.values():
                 f.cancel()
-            for d in decls:
-                d.undeclare()
+            self._gate.close()  # no bundle in flight on the callback thread from here on
+            undeclare_all(reversed(decls))
 
     def _on_bundle(self, data: bytes) -> None:
         """Every robot's answer to its perception in the world's bundle, sent back as one
         bundle (robots that do not answer, e.g. paused or not joined yet, are left out)."""
+        with self._gate as open_:
+            if open_:
+                self._answer_bundle(data)
+
+    def _answer_bundle(self, data: bytes) -> None:
         try:
             tick, items, ids = decode_bundle(data, "perceptions", self.run, self.name)
         except ProtocolError as exc:

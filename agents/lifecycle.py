@@ -78,3 +78,44 @@ async def run_session(owner, serve: Callable[..., Awaitable[int]],
     finally:
         if watcher is not None:
             watcher.cancel()
+
+
+class TickGate:
+    """Callback-thread ticks pass one at a time until :meth:`close`; then none.
+
+    Publishers a tick puts on must not be undeclared while a put is in flight (the
+    binding refuses: "Already borrowed", found by the operator abort test), so the loop
+    closes the gate (waiting at most ``timeout`` s for the tick in flight: a BLOCK put is
+    bounded by Zenoh's wait_before_close) before it undeclares anything."""
+
+    def __init__(self) -> None:
+        import threading
+
+        self._lock = threading.Lock()
+        self.closed = False
+
+    def __enter__(self) -> bool:
+        """True if the tick may run."""
+        self._lock.acquire()
+        return not self.closed
+
+    def __exit__(self, *exc) -> None:
+        self._lock.release()
+
+    def close(self, timeout: float = 10.0) -> None:
+        got = self._lock.acquire(timeout=timeout)
+        self.closed = True
+        if got:
+            self._lock.release()
+        else:
+            log.warning("a tick still in flight after %.0f s; undeclaring anyway", timeout)
+
+
+def undeclare_all(items) -> None:
+    """Undeclare every Zenoh entity, each even if another fails (logged, not raised:
+    the process is closing its session next)."""
+    for item in items:
+        try:
+            item.undeclare()
+        except Exception as exc:  # noqa: BLE001 - one failure must not leak the rest
+            log.warning("undeclare %r: %s", item, exc)

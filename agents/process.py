@@ -38,7 +38,7 @@ import numpy as np
 
 from agents.body import Body, SimBody
 from agents.discovery import NoWorld, find_run, live_runs, zenoh_error  # noqa: F401 (API)
-from agents.lifecycle import run_session
+from agents.lifecycle import TickGate, run_session, undeclare_all
 from agents.mind import MindConfig, MindState, initial_state, mind_step
 from agents.mind_config import (  # noqa: F401 (the agent's API)
     mind_config_map,
@@ -86,6 +86,7 @@ class Agent:
         # The tick may run on the perception subscriber's thread while the loop adopts a
         # join reply or writes the checkpoint: both sides hold this lock.
         self._lock = threading.Lock()
+        self.gate = TickGate()  # the tick against the loop's undeclaring at the end
         self.id = agent_id
         self.connect = connect
         self.body = body or SimBody()
@@ -161,8 +162,8 @@ class Agent:
             return await self.supervise(session, loop, stopper)
         finally:
             stopper.cancel()
-            for s in (*shared, perception, pub, *own):
-                s.undeclare()
+            self.gate.close()  # no tick in flight on the callback thread from here on
+            undeclare_all((perception, *shared, pub, *own))
 
     def declare_own(self, session, stop: asyncio.Event) -> list:
         """What is this robot's alone whoever carries its tick traffic: the pose
@@ -310,9 +311,12 @@ class Agent:
 
     # ------------------------------------------------------------------ tick
     def _on_perception(self, data: bytes) -> None:
-        out = self.answer_msg(data)
-        if out is not None:
-            self.send(out)
+        with self.gate as open_:
+            if not open_:
+                return
+            out = self.answer_msg(data)
+            if out is not None:
+                self.send(out)
 
     def send(self, action: ActionMsg) -> None:
         """Publish this robot's action on its own key (a host replaces this: its robots'

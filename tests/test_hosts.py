@@ -109,3 +109,29 @@ def test_launcher_groups(ids, k, want):
 def test_one_robot_per_process_keeps_the_single_agent_command():
     la = Launcher([3, 4], "tcp/127.0.0.1:1", "h")
     assert "--id" in la.command(3) and "--ids" not in la.command(3)
+
+
+def test_the_tick_gate_waits_for_the_tick_in_flight_then_lets_none_through():
+    import threading
+    import time
+
+    from agents.lifecycle import TickGate
+
+    gate, inside, done = TickGate(), threading.Event(), []
+
+    def tick():
+        with gate as open_:
+            assert open_
+            inside.set()
+            time.sleep(0.2)  # a put in flight
+            done.append("tick")
+
+    th = threading.Thread(target=tick)
+    th.start()
+    assert inside.wait(5)
+    gate.close(timeout=5)
+    done.append("closed")  # only after the tick in flight has finished
+    th.join(5)
+    assert done == ["tick", "closed"]
+    with gate as open_:
+        assert not open_
