@@ -30,7 +30,7 @@ import numpy as np
 from agents import params, rng
 from agents.genome import spec_for
 from observer.ea import EAConfig, next_generation, random_population
-from observer.fitness import Weights, evaluate_task
+from observer.fitness import Weights, evaluate_task, get_fitness
 from world import scenario as scenario_mod
 
 CHECKPOINT = "checkpoint.json"
@@ -104,8 +104,10 @@ class Evolution:
     def __init__(self, out: Path, law: str, cfg: EAConfig, seed: int,
                  scenario: str = "field", overrides: dict | None = None,
                  weights: Weights | None = None, command: str = "",
-                 bounds: tuple[np.ndarray, np.ndarray] | None = None):
+                 bounds: tuple[np.ndarray, np.ndarray] | None = None, fitness: str = "thesis"):
         cfg.validate()
+        get_fitness(fitness)  # unknown: FitnessError now, not in a worker later
+        self.fitness = fitness
         self.out = Path(out)
         self.law, self.cfg, self.seed = law, cfg, int(seed)
         self.scenario_name = scenario
@@ -137,7 +139,7 @@ class Evolution:
             "format": FORMAT, "law": self.law, "seed": self.seed, "config": self.cfg.to_dict(),
             "scenario": self.scenario_name, "overrides": self.overrides,
             "weights": self.weights.to_dict(), "command": self.command,
-            "bounds": [self.low.tolist(), self.high.tolist()],
+            "bounds": [self.low.tolist(), self.high.tolist()], "fitness": self.fitness,
             "generation": s.generation, "population": s.population.tolist(),
             "penalty": s.penalty.tolist(), "history": s.history,
             "best": None if s.best is None else s.best.tolist(), "best_penalty": s.best_penalty,
@@ -170,6 +172,7 @@ class Evolution:
             "kind": "evolved", "command": self.command, "seed": self.seed, "law": self.law,
             "scenario": self.scenario_name, "overrides": self.overrides,
             "config": self.cfg.to_dict(), "weights": self.weights.to_dict(),
+            "fitness": self.fitness,
             "bounds": {n: [float(lo), float(hi)] for n, lo, hi in
                        zip(self.spec.names, self.low, self.high)},
             "generations_done": self.state.generation, "best_penalty": self.state.best_penalty,
@@ -195,7 +198,7 @@ class Evolution:
             cfg = EAConfig(**{**doc["config"], "generations": generations})
         ev = cls(out, doc["law"], cfg, doc["seed"], doc["scenario"], doc["overrides"],
                  Weights(**doc["weights"]), doc["command"],
-                 tuple(np.array(b) for b in doc["bounds"]))
+                 tuple(np.array(b) for b in doc["bounds"]), doc.get("fitness", "thesis"))
         ev.state = EvolutionState(
             generation=int(doc["generation"]), population=np.array(doc["population"]),
             penalty=np.array(doc["penalty"]), history=list(doc["history"]),
@@ -215,7 +218,8 @@ class Evolution:
         if todo:
             fresh = genomes[list(todo.values())]
             parts = _chunks(len(fresh), evaluator.workers, len(self.env_seeds))
-            tasks = [(self.scenario, fresh[s], self.env_seeds, self.weights) for s in parts]
+            tasks = [(self.scenario, fresh[s], self.env_seeds, self.weights, self.fitness)
+                     for s in parts]
             results = evaluator.map(evaluate_task, tasks)
             penalty = np.concatenate(results, axis=0).mean(axis=1)
             self.memo.update(zip(todo, penalty.tolist()))

@@ -22,6 +22,7 @@ EA happily traded 25 collided robots out of 40 for a tighter lattice.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -75,7 +76,64 @@ def evaluate(scenario: Scenario, genomes: np.ndarray, env_seeds: list[int],
     return total.reshape(k, n)
 
 
+# ---------------------------------------------------------------- extension point
+# A fitness is ``fn(scenario, genomes (K, G), env_seeds, weights) -> penalties (K, n)``
+# (minimised, one per genome and environment, each depending only on its genome and
+# its environment's seed). ``daedalus evolve --fitness NAME`` and ``Evolution(fitness=)``
+# take a registered name or an importable ``package.module:function``; evolution
+# workers are fresh processes, so a fitness they run must be importable by that path or
+# registered on import of a module named by an entry point (group ``daedalus.fitness``).
+FITNESSES: dict[str, Callable] = {"thesis": evaluate}
+ENTRY_POINTS = "daedalus.fitness"
+
+
+class FitnessError(ValueError):
+    """An unknown or unimportable fitness: one line for the user."""
+
+
+def register_fitness(name: str, fn: Callable) -> Callable:
+    """Register ``fn`` as fitness ``name`` (usable as a decorator's target); returns fn."""
+    if not isinstance(name, str) or not name.isidentifier():
+        raise FitnessError(f"fitness name {name!r}: use a Python identifier")
+    if not callable(fn):
+        raise FitnessError(f"fitness {name!r} is not callable")
+    FITNESSES[name] = fn
+    return fn
+
+
+def get_fitness(name: str) -> Callable:
+    """The fitness called ``name``: registered, ``module:function``, or an entry point."""
+    if name in FITNESSES:
+        return FITNESSES[name]
+    if ":" in name:
+        import importlib
+
+        mod, _, attr = name.partition(":")
+        try:
+            fn = getattr(importlib.import_module(mod), attr)
+        except (ImportError, AttributeError) as exc:
+            raise FitnessError(f"fitness {name!r}: cannot import it ({exc})") from None
+        if not callable(fn):
+            raise FitnessError(f"fitness {name!r} is not callable")
+        return fn
+    from importlib.metadata import entry_points
+
+    for ep in entry_points(group=ENTRY_POINTS):
+        if ep.name == name:
+            return register_fitness(name, ep.load())
+    raise FitnessError(f"unknown fitness {name!r}; known: {', '.join(sorted(FITNESSES))} "
+                       "(or give package.module:function)")
+
+
 def evaluate_task(task: tuple) -> np.ndarray:
-    """Picklable entry point for pools and Dask: ``(scenario, genomes, seeds, weights)``."""
-    scenario, genomes, seeds, weights = task
-    return evaluate(scenario, genomes, seeds, weights, threads=1)
+    """Picklable entry point for pools and Dask: ``(scenario, genomes, seeds, weights)``
+    and optionally the fitness name (default ``thesis``)."""
+    scenario, genomes, seeds, weights, *rest = task
+    fn = get_fitness(rest[0] if rest else "thesis")
+    if fn is evaluate:
+        return evaluate(scenario, genomes, seeds, weights, threads=1)
+    out = np.asarray(fn(scenario, genomes, seeds, weights), dtype=np.float64)
+    if out.shape != (len(genomes), len(seeds)) or not np.isfinite(out).all():
+        raise FitnessError(f"fitness returned shape {out.shape} (expected "
+                           f"{(len(genomes), len(seeds))}) or non-finite values")
+    return out

@@ -55,6 +55,9 @@ def add_parser(sub) -> None:
     p.add_argument("--elite", type=non_negative_int, default=1, help="best kept unchanged")
     p.add_argument("--bounds", help="JSON file {allele: [low, high]} narrowing the thesis bounds")
     p.add_argument("--scenario", default="field", help="training world")
+    p.add_argument("--fitness", default="thesis",
+                   help="the penalty to minimise: thesis (eq 4.2), a registered name, or "
+                        "package.module:function (docs/api.md)")
     p.add_argument("--robots", type=positive_int, help="robots (default: the scenario's, 40)")
     p.add_argument("--obstacles", type=non_negative_int,
                    help="obstacles (default: the scenario's, 90 in the field)")
@@ -94,7 +97,7 @@ def _build(args):
                                   ("world_steps", args.steps)) if v is not None}
         command = "daedalus evolve " + " ".join(shlex.quote(a) for a in sys.argv[2:])
         return Evolution(out, args.law, cfg, args.seed, args.scenario, over, command=command,
-                         bounds=bounds)
+                         bounds=bounds, fitness=args.fitness)
     except (EvolutionError, ValueError) as exc:
         raise UserError(str(exc)) from None
 

@@ -1,0 +1,51 @@
+"""Every script of examples/ runs at a tiny size, and a user's fitness reaches the
+evolution workers by its import path."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLES = sorted((ROOT / "examples").glob("*.py"))
+
+
+def test_there_are_examples():
+    assert len(EXAMPLES) >= 3
+
+
+@pytest.mark.parametrize("script", EXAMPLES, ids=lambda p: p.name)
+def test_example_runs(script):
+    out = subprocess.run([sys.executable, str(script), "--tiny"], capture_output=True,
+                         text=True, timeout=300, cwd=ROOT)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert out.stdout.strip()
+
+
+def _evolve(tmp_path, fitness: str, workers: int):
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "examples")}
+    return subprocess.run(
+        [sys.executable, "-m", "daedalus", "evolve", "--fitness", fitness, "--population", "4",
+         "--generations", "2", "--envs", "1", "--robots", "6", "--steps", "100",
+         "--workers", str(workers), "--out", str(tmp_path / "ev"), "--no-plots", "--json"],
+        capture_output=True, text=True, timeout=300, cwd=ROOT, env=env)
+
+
+def test_a_users_fitness_by_import_path_runs_in_worker_processes(tmp_path):
+    out = _evolve(tmp_path, "custom_fitness:no_lattice", workers=2)
+    assert out.returncode == 0, out.stderr[-3000:]
+    doc = json.loads((tmp_path / "ev" / "checkpoint.json").read_text())
+    assert doc["fitness"] == "custom_fitness:no_lattice"
+    # the penalty is the example's (integers: collisions + 10 per missing robot)
+    assert float(doc["best_penalty"]).is_integer()
+
+
+def test_an_unknown_fitness_is_one_line(tmp_path):
+    out = _evolve(tmp_path, "nope", workers=1)
+    assert out.returncode == 2
+    assert out.stderr.count("\n") == 1 and "unknown fitness 'nope'" in out.stderr
