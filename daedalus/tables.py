@@ -181,6 +181,7 @@ def _costs_rows(row: dict) -> list[str]:
             f"{_num(w.get('serial_total'), '.2f')} | {_num(live.get('total'), '.2f')} | "
             f"{_num(a.get('perception_decode'), '.1f')} | {_num(a.get('mind'), '.1f')} | "
             f"{_num(a.get('action_encode'), '.1f')} | {threads} | "
+            f"{_num(cpu.get('agent_context_switches_per_robot'), '.1f')} | "
             f"{_num(cpu.get('agents_cpu_ms'), '.1f')} | {_num(cpu.get('wall_ms'), '.1f')} |"]
 
 
@@ -190,14 +191,15 @@ def _costs(raw: dict) -> list[str]:
              "messages, a host one columnar bundle: both decodes are timed), agent pieces in "
              "microseconds per robot; the live columns are the run's own (the world's serial "
              "part per tick, median; the agent processes' CPU per robot per tick by thread, "
-             "in microseconds; their CPU and the wall time per tick, ms, between a quarter "
-             "and three quarters of the run).", "",
+             "in microseconds, and its threads' context switches per robot per tick; their "
+             "CPU and the wall time per tick, ms, between a quarter and three quarters of the "
+             "run).", "",
              "| robots | processes | neighbours sensed | visibility | perceive | perception "
              "encode | action decode (per robot) | action decode (columnar) | physics | world "
              "serial (pieces, per-robot decode) | world serial (live) | agent decode | mind | "
-             "encode | agent CPU per robot (live, by thread) | agents' CPU per tick (live) | "
-             "wall per tick (live) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "encode | agent CPU per robot (live, by thread) | wake-ups per robot (live, "
+             "context switches) | agents' CPU per tick (live) | wall per tick (live) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for row in raw.get("runs", []):
         if row.get("costs"):
             lines += _costs_rows(row)

@@ -51,8 +51,10 @@ def _cpu_s(pid: int) -> float | None:
 
 def _threads_cpu_s(pid: int) -> dict[str, float]:
     """CPU seconds of ``pid``'s threads by thread name (Zenoh names its runtime threads
-    rx-0, tx-0, ...; Python threads are "python"), numbers dropped: rx-3 counts as rx."""
-    out: dict[str, float] = {}
+    rx-0, tx-0, ...; Python threads are "python"), numbers dropped: rx-3 counts as rx;
+    and under ``"wakeups"`` the context switches of all its threads (voluntary: a thread
+    went to sleep and was woken; involuntary: it was preempted)."""
+    out: dict[str, float] = {"wakeups": 0.0}
     try:
         tasks = list(Path(f"/proc/{pid}/task").iterdir())
     except OSError:
@@ -61,9 +63,12 @@ def _threads_cpu_s(pid: int) -> dict[str, float]:
         try:
             name = (t / "comm").read_text().strip().split("-")[0]
             f = (t / "stat").read_text().rsplit(")", 1)[1].split()
+            status = (t / "status").read_text().splitlines()
         except (OSError, IndexError):
             continue
         out[name] = out.get(name, 0.0) + (int(f[11]) + int(f[12])) / _TICK_S
+        out["wakeups"] += sum(int(line.split()[1]) for line in status
+                              if line.startswith(("voluntary_ctxt", "nonvoluntary_ctxt")))
     return out
 
 
@@ -86,8 +91,11 @@ def _cpu_per_tick(a, b, robots: int) -> dict | None:
     if ticks <= 0:
         return None
     wall = (b[1] - a[1]) / ticks * 1e3
-    per = {name: (c - a[4].get(name, 0.0)) / ticks / robots * 1e6 for name, c in b[4].items()}
-    return {"ticks": ticks, "agents_cpu_ms": (b[2] - a[2]) / ticks * 1e3,
+    per = {name: (c - a[4].get(name, 0.0)) / ticks / robots * 1e6 for name, c in b[4].items()
+           if name != "wakeups"}
+    wakeups = (b[4].get("wakeups", 0.0) - a[4].get("wakeups", 0.0)) / ticks / robots
+    return {"agent_context_switches_per_robot": wakeups, "ticks": ticks,
+            "agents_cpu_ms": (b[2] - a[2]) / ticks * 1e3,
             "world_cpu_ms": (b[3] - a[3]) / ticks * 1e3, "wall_ms": wall,
             "cores": os.cpu_count(), "machine_cpu_ms": wall * (os.cpu_count() or 1),
             "agent_threads_us_per_robot": {k: v for k, v in sorted(per.items()) if v > 0}}
