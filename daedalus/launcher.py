@@ -130,8 +130,13 @@ class Launcher:
             out = err = open(self.log_dir / f"agent-{k}.log", "ab")
         env = {**agent_env(), "PYTHONUNBUFFERED": "1"}
         env.pop("PYTHONDONTWRITEBYTECODE", None)  # let a hundred starts share cached bytecode
+        # Its own session: a Ctrl-C in the terminal signals the launcher (and a world in
+        # its process), which ends the run; the agents then leave on the world's "ended"
+        # instead of dying under it mid-tick (recorded as deaths). A launcher that is
+        # killed outright still takes them along (--parent-pid).
         proc = await asyncio.create_subprocess_exec(
-            *self.command(k), stdin=asyncio.subprocess.DEVNULL, stdout=out, stderr=err, env=env)
+            *self.command(k), stdin=asyncio.subprocess.DEVNULL, stdout=out, stderr=err, env=env,
+            start_new_session=True)
         if out is not asyncio.subprocess.DEVNULL:
             out.close()
         ap = AgentProc(k, proc, time.monotonic(), ids=list(self.groups.get(k, [k])))
