@@ -113,25 +113,30 @@ def test_one_robot_per_process_keeps_the_single_agent_command():
 
 def test_the_tick_gate_waits_for_the_tick_in_flight_then_lets_none_through():
     import threading
-    import time
 
     from agents.lifecycle import TickGate
 
-    gate, inside, done = TickGate(), threading.Event(), []
+    gate, inside, release, done = TickGate(), threading.Event(), threading.Event(), []
 
     def tick():
         with gate as open_:
             assert open_
             inside.set()
-            time.sleep(0.2)  # a put in flight
+            assert release.wait(10)  # a put in flight until the test lets it finish
             done.append("tick")
 
-    th = threading.Thread(target=tick)
-    th.start()
-    assert inside.wait(5)
-    gate.close(timeout=5)
-    done.append("closed")  # only after the tick in flight has finished
-    th.join(5)
+    def close():
+        gate.close(timeout=10)
+        done.append("closed")
+
+    ticker, closer = threading.Thread(target=tick), threading.Thread(target=close)
+    ticker.start()
+    assert inside.wait(10)
+    closer.start()
+    assert done == []  # close() has not returned while the tick is in flight
+    release.set()
+    ticker.join(10)
+    closer.join(10)
     assert done == ["tick", "closed"]
     with gate as open_:
         assert not open_

@@ -10,6 +10,7 @@ host: a host speaks for its robots and no other.
 
 from __future__ import annotations
 
+import functools
 import logging
 import time
 
@@ -20,6 +21,19 @@ from agents.protocol.messages import ActionMsg, PoseMsg, ProtocolError
 MAX_MISSED = 3  # deadlines an agent may miss in a row before ticks stop waiting for it
 
 log = logging.getLogger("daedalus.world")
+
+
+def _decode_time(handler):
+    """Add the handler's time to the tick's action-decode share of the serial part."""
+    @functools.wraps(handler)
+    def timed(self, key: str, data: bytes) -> None:
+        t0 = time.perf_counter()
+        try:
+            handler(self, key, data)
+        finally:
+            self._decode_s += time.perf_counter() - t0
+
+    return timed
 
 
 class TickTraffic:
@@ -64,14 +78,8 @@ class TickTraffic:
             self._host_pub(name).put(encode_bundle(
                 "perceptions", self.run, t, name, [by_id[k] for k in members], members))
 
+    @_decode_time
     def _on_host_action(self, key: str, data: bytes) -> None:
-        t0 = time.perf_counter()
-        try:
-            self._on_host_action_timed(key, data)
-        finally:
-            self._decode_s += time.perf_counter() - t0
-
-    def _on_host_action_timed(self, key: str, data: bytes) -> None:
         name = keys.host_of(key)
         if name is None:
             self._count("host action key")
@@ -101,14 +109,8 @@ class TickTraffic:
             pub.undeclare()
         self.host_pubs.clear()
 
+    @_decode_time
     def _on_action(self, key: str, data: bytes) -> None:
-        t0 = time.perf_counter()
-        try:
-            self._on_action_timed(key, data)
-        finally:
-            self._decode_s += time.perf_counter() - t0
-
-    def _on_action_timed(self, key: str, data: bytes) -> None:
         k = keys.agent_id_of(key)
         try:
             a = ActionMsg.decode(data, self.run, self.N, self.D, self.o.scenario.robots_vmax)

@@ -66,7 +66,7 @@ def test_100_agents_beside_a_flood_to_a_slow_observer(cluster_factory):  # noqa:
 
     def slow(sample) -> None:
         seen[0] += 1
-        time.sleep(0.05)
+        time.sleep(0.05)  # the observer's slowness itself (the load), not a wait
 
     sub = observer.declare_subscriber(f"daedalus/{c.run}/telemetry/**", slow)
     pub = flooder.declare_publisher(f"daedalus/{c.run}/telemetry/flood",
