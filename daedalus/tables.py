@@ -72,13 +72,21 @@ def _engine(raw: dict) -> list[str]:
              f"| kernel, first {win} steps | {envs} envs x {n} robots x {win} steps | "
              f"{_num(raw.get('window_robot_steps_per_s'), ',.0f')} |",
              f"| reference (numpy perceive, mind step, body) | {envs} envs x {n} robots x "
-             f"{win} steps | {_num(raw.get('reference_robot_steps_per_s'), ',.0f')} |",
-             "",
+             f"{win} steps | {_num(raw.get('reference_robot_steps_per_s'), ',.0f')} |"]
+    rooms = raw.get("rooms")
+    if rooms:  # artifacts older than the walls have no rooms row
+        lines.append(f"| kernel, rooms world ({rooms.get('walls')} walls, "
+                     f"{rooms.get('obstacles')} obstacles, occlusion) | {envs} envs x "
+                     f"{rooms.get('robots')} robots x {steps} steps | "
+                     f"{_num(rooms.get('robot_steps_per_s'), ',.0f')} |")
+    lines += ["",
              f"Kernel / reference on the same window: "
              f"{_num(raw.get('ratio'), '.0f', 'x')}; identical positions: "
              f"{_yes(raw.get('reference_identical'))}; every timed window live (all "
              f"environments advancing, robots moving on the last step): "
-             f"{_yes(raw.get('live'))}.", "",
+             f"{_yes(raw.get('live'))}."
+             + (f" Rooms / field robot-steps/s: {_num(raw.get('rooms_vs_field'), '.2f', 'x')}."
+                if rooms else ""), "",
              "| robots | obstacles | steps | steps/s | robot-steps/s | cost per robot-step "
              f"vs {n} robots |", "|---|---|---|---|---|---|"]
     for row in raw.get("scale", []):

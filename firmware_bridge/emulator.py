@@ -2,7 +2,14 @@
 
 Clients connect with the real pyserial path (``pty:<path>``). The emulator answers both
 boards (Pong board 3): a differential-drive kinematic robot driven by SetPower / Stop,
-a motor watchdog, odometry, and GP2D12 readings ray-cast against circular obstacles.
+a motor watchdog, odometry, and GP2D12 readings ray-cast against circular obstacles
+and walls.
+
+Obstacles are circles ``(x, y, r)``. A wall is a row ``(x1, y1, x2, y2, thickness)``: the
+solid capsule of all points within ``thickness / 2`` of the segment (x1, y1)-(x2, y2) (a
+zero-length segment is a disc). A sensor reads the nearer of the two along its ray. The
+emulator has no collision model: the robot drives through obstacles and walls alike
+(a sensor whose origin is inside one reads distance 0).
 
 Units: cm, s, rad (heading counter-clockwise from +x), % power. The robot's sensors sit
 on its front arc (``body_radius_cm`` from the centre, at each sensor's angle) and look
@@ -14,7 +21,8 @@ on the same clock: no SetPower / Stop for ``watchdog_ms`` -> motors off.
 
 Run standalone (real time, prints the pty path, Ctrl-C stops)::
 
-    python -m firmware_bridge.emulator --obstacles "60,0,10;100,40,15" --noise 2
+    python -m firmware_bridge.emulator --obstacles "60,0,10;100,40,15" \\
+        --walls "0,-30,120,-30,4;120,-30,120,30,4" --noise 2
 """
 
 from __future__ import annotations
@@ -48,6 +56,20 @@ SUBSTEP_S = 0.01  # integration / watchdog resolution, s
 FRAME_GAP_S = 0.05  # a partial frame older than this is dropped as truncated
 
 
+def _ray_circles(origins: np.ndarray, dirs: np.ndarray, centres: np.ndarray,
+                 radii: np.ndarray) -> np.ndarray:
+    """``(S, L)`` distance along each unit ray to each circle (inf: miss, 0: inside)."""
+    rel = origins[:, None, :] - centres[None, :, :]  # (S, L, 2)
+    b = np.einsum("sd,sld->sl", dirs, rel)
+    c = np.einsum("sld,sld->sl", rel, rel) - radii[None, :] ** 2
+    disc = b * b - c
+    root = np.sqrt(np.where(disc >= 0, disc, 0.0))
+    t = -b - root  # nearer intersection
+    t = np.where(disc >= 0, t, np.inf)
+    t = np.where(t < 0, np.where(-b + root >= 0, 0.0, np.inf), t)  # behind, or inside
+    return np.where(c <= 0, 0.0, t)  # origin inside the circle
+
+
 def ray_distances(origins: np.ndarray, dirs: np.ndarray, obstacles: np.ndarray) -> np.ndarray:
     """Distance (cm) along each ray ``(S, 2)`` to the nearest circle ``(L, 3) = x, y, r``.
 
@@ -55,22 +77,56 @@ def ray_distances(origins: np.ndarray, dirs: np.ndarray, obstacles: np.ndarray) 
     """
     if len(obstacles) == 0:
         return np.full(len(origins), np.inf)
-    rel = origins[:, None, :] - obstacles[None, :, :2]  # (S, L, 2)
-    b = np.einsum("sd,sld->sl", dirs, rel)
-    c = np.einsum("sld,sld->sl", rel, rel) - obstacles[None, :, 2] ** 2
-    disc = b * b - c
-    root = np.sqrt(np.where(disc >= 0, disc, 0.0))
-    t = -b - root  # nearer intersection
-    t = np.where(disc >= 0, t, np.inf)
-    t = np.where(t < 0, np.where(-b + root >= 0, 0.0, np.inf), t)  # behind, or inside
-    t = np.where(c <= 0, 0.0, t)  # origin inside the circle
-    return t.min(axis=1)
+    return _ray_circles(origins, dirs, obstacles[:, :2], obstacles[:, 2]).min(axis=1)
+
+
+def ray_capsule_distances(origins: np.ndarray, dirs: np.ndarray,
+                          walls: np.ndarray) -> np.ndarray:
+    """Distance (cm) along each unit ray ``(S, 2)`` to the nearest wall capsule.
+
+    walls: ``(W, 5) = x1, y1, x2, y2, thickness``; the capsule is every point within
+    ``thickness / 2`` of the segment. ``inf`` where a ray hits nothing; 0 where its origin
+    is inside a capsule. The hit is the nearest of the ray against the two end discs and
+    the two sides (the axis offset by +-thickness/2 along its normal); a zero-length
+    segment is just its disc, and a ray parallel to the sides can only hit the discs.
+    """
+    origins = np.asarray(origins, dtype=np.float64).reshape(-1, 2)
+    dirs = np.asarray(dirs, dtype=np.float64).reshape(-1, 2)
+    walls = np.asarray(walls, dtype=np.float64).reshape(-1, 5)
+    if len(walls) == 0:
+        return np.full(len(origins), np.inf)
+    a, b, r = walls[:, 0:2], walls[:, 2:4], walls[:, 4] / 2.0
+    seg = b - a  # (W, 2)
+    length = np.hypot(seg[:, 0], seg[:, 1])
+    has_sides = length > 1e-12
+    u = seg / np.where(has_sides, length, 1.0)[:, None]  # axis (0 for a point)
+    n = np.stack([-u[:, 1], u[:, 0]], axis=1)  # normal
+    rel = origins[:, None, :] - a[None, :, :]  # (S, W, 2)
+    pu = np.einsum("swd,wd->sw", rel, u)  # origin along the axis
+    pn = np.einsum("swd,wd->sw", rel, n)  # origin across it
+    du, dn = dirs @ u.T, dirs @ n.T  # (S, W)
+    best = np.minimum(_ray_circles(origins, dirs, a, r), _ray_circles(origins, dirs, b, r))
+    moving = has_sides[None, :] & (dn != 0.0)  # dn == 0: parallel to the sides
+    safe_dn = np.where(moving, dn, 1.0)
+    for side in (r, -r):
+        t = (side[None, :] - pn) / safe_dn
+        along = pu + t * du
+        hit = moving & (t >= 0.0) & (along >= 0.0) & (along <= length[None, :])
+        best = np.minimum(best, np.where(hit, t, np.inf))
+    # inside: the origin within r of the segment (closest point clamped to the ends)
+    frac = np.clip(pu / np.where(has_sides, length, 1.0)[None, :], 0.0, 1.0)
+    frac = np.where(has_sides[None, :], frac, 0.0)
+    off = rel - frac[:, :, None] * seg[None, :, :]
+    inside = np.einsum("swd,swd->sw", off, off) <= (r * r)[None, :]
+    return np.where(inside, 0.0, best).min(axis=1)
 
 
 class Emulator:
     """Motor board + OAM on a pty. See the module docstring.
 
-    obstacles: iterable of ``(x, y, r)`` cm. pose: ``(x, y, heading)`` cm, cm, rad.
+    obstacles: iterable of ``(x, y, r)`` cm. walls: iterable of
+    ``(x1, y1, x2, y2, thickness)`` cm (capsules; see :func:`ray_capsule_distances`).
+    pose: ``(x, y, heading)`` cm, cm, rad.
     noise: std of Gaussian noise added to raw readings, A/D counts (0: exact).
     watchdog_ms: motors off after this long without SetPower / Stop (sim time).
     """
@@ -79,8 +135,12 @@ class Emulator:
                  watchdog_ms: int = 500, *, wheel_base_cm: float = 20.0,
                  max_wheel_speed_cm_s: float = 50.0, ticks_per_cm: float = 10.0,
                  body_radius_cm: float = 10.0, sensor_angles=SENSOR_ANGLES_RAD,
-                 report_pose: bool = True, realtime: bool = False, seed: int = 0):
+                 report_pose: bool = True, realtime: bool = False, seed: int = 0,
+                 walls=()):
         self.obstacles = np.asarray(list(obstacles), dtype=np.float64).reshape(-1, 3)
+        self.walls = np.asarray(list(walls), dtype=np.float64).reshape(-1, 5)
+        if (self.walls[:, 4] < 0).any():
+            raise ValueError("wall thickness must be >= 0")
         self.noise = float(noise)
         self.watchdog_s = watchdog_ms / 1000.0
         self.wheel_base = wheel_base_cm
@@ -145,13 +205,14 @@ class Emulator:
         self.t += h
 
     def sensor_distances(self) -> np.ndarray:
-        """``(4,)`` cm from each sensor to the nearest obstacle along its ray (inf: none)."""
+        """``(4,)`` cm from each sensor to the nearest obstacle or wall on its ray (inf: none)."""
         with self._lock:
             x, y, th = self._pose
         ang = th + self.sensor_angles
         dirs = np.stack([np.cos(ang), np.sin(ang)], axis=1)
         origins = np.array([x, y]) + self.body_radius * dirs
-        return ray_distances(origins, dirs, self.obstacles)
+        return np.minimum(ray_distances(origins, dirs, self.obstacles),
+                          ray_capsule_distances(origins, dirs, self.walls))
 
     def read_raw(self) -> np.ndarray:
         """``(4,)`` raw A/D readings as the OAM would report them now."""
@@ -251,12 +312,30 @@ class Emulator:
                 frame = frame[os.write(self._master, frame):]
 
 
-def parse_obstacles(text: str) -> list[tuple[float, float, float]]:
-    """``"x,y,r;x,y,r"`` (cm) -> list of circles."""
+def _parse_rows(text: str, width: int, what: str) -> list[tuple[float, ...]]:
     out = []
     for part in filter(None, (p.strip() for p in text.split(";"))):
-        x, y, r = (float(v) for v in part.split(","))
-        out.append((x, y, r))
+        try:
+            row = tuple(float(v) for v in part.split(","))
+        except ValueError:
+            row = ()
+        if len(row) != width or not all(map(math.isfinite, row)):
+            raise ValueError(f"bad {what} {part!r}: expected {width} comma-separated numbers")
+        out.append(row)
+    return out
+
+
+def parse_obstacles(text: str) -> list[tuple[float, float, float]]:
+    """``"x,y,r;x,y,r"`` (cm) -> list of circles. ValueError names a malformed entry."""
+    return _parse_rows(text, 3, "obstacle (x,y,r)")
+
+
+def parse_walls(text: str) -> list[tuple[float, float, float, float, float]]:
+    """``"x1,y1,x2,y2,t;..."`` (cm) -> list of walls. ValueError names a malformed entry."""
+    out = _parse_rows(text, 5, "wall (x1,y1,x2,y2,thickness)")
+    for row in out:
+        if row[4] < 0:
+            raise ValueError(f"bad wall {','.join(f'{v:g}' for v in row)!r}: thickness < 0")
     return out
 
 
@@ -264,15 +343,26 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m firmware_bridge.emulator",
                                  description="Maxelbot motor board + OAM emulator on a pty")
     ap.add_argument("--obstacles", default="", help='circles "x,y,r;x,y,r" in cm')
+    ap.add_argument("--walls", default="",
+                    help='capsule walls "x1,y1,x2,y2,thickness;..." in cm')
     ap.add_argument("--pose", default="0,0,0", help="start x,y (cm), heading (rad)")
     ap.add_argument("--noise", type=float, default=0.0, help="raw-reading noise std, counts")
     ap.add_argument("--watchdog-ms", type=int, default=500)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--print-every", type=float, default=0.0, help="print the pose every S s")
     args = ap.parse_args(argv)
-    emu = Emulator(parse_obstacles(args.obstacles),
-                   tuple(float(v) for v in args.pose.split(",")), args.noise,
-                   args.watchdog_ms, realtime=True, seed=args.seed)
+    try:
+        obstacles, walls = parse_obstacles(args.obstacles), parse_walls(args.walls)
+    except ValueError as e:
+        ap.error(str(e))
+    try:
+        pose = tuple(float(v) for v in args.pose.split(","))
+        if len(pose) != 3:
+            raise ValueError
+    except ValueError:
+        ap.error(f"bad --pose {args.pose!r}: expected x,y,heading")
+    emu = Emulator(obstacles, pose, args.noise, args.watchdog_ms, realtime=True,
+                   seed=args.seed, walls=walls)
     print(emu.start(), flush=True)
     try:
         while True:

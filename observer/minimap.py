@@ -292,6 +292,10 @@ def minimap(info: WorldInfo, frame: Frame, width: int, height: int, links: bool 
         seen = (ox_ + radii * scale >= 0) & (ox_ - radii * scale < cv.dot_width)
         cv.circles(ox_[seen], oy_[seen], np.maximum(radii[seen] * scale, 0.0), STYLE_OBSTACLE)
 
+    for x1_, y1_, x2_, y2_ in np.asarray(getattr(info, "walls", np.zeros((0, 4)))):
+        (ax_, bx_), (ay_, by_) = to_dots(np.array([[x1_, y1_], [x2_, y2_]]))
+        cv.line(ax_, ay_, bx_, by_, STYLE_OBSTACLE)
+
     xy = positions_xy(info, frame)
     states = robot_states(info, frame)
     rx, ry = to_dots(xy)

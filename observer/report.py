@@ -176,6 +176,8 @@ def _draw_world(ax, run: Run, view) -> None:
     ax.add_collection(PatchCollection([Circle(c, r) for c, r in zip(ob[keep], rad[keep])],
                                       facecolor=OBSTACLE, edgecolor="#808080", lw=0.3,
                                       zorder=1))
+    ax.add_collection(PatchCollection(_wall_patches(info.walls, info.wall_radius),
+                                      facecolor="#505050", edgecolor="none", zorder=1))
     h = max(run.goal_size, 0.008 * (x1 - x0)) / 2.0  # true size, but never a speck
     for k in range(1, info.stages):
         if x0 < k * info.extent[0] < x1:
@@ -186,6 +188,19 @@ def _draw_world(ax, run: Run, view) -> None:
             ax.add_patch(Circle(g, info.goal_radius, fill=False, ec="#1f77b4", ls="--", lw=0.9,
                                 zorder=2))
     ax.set(xlim=(x0, x1), ylim=(y0, y1), aspect="equal", xlabel="x (units)", ylabel="y (units)")
+
+
+def _wall_patches(walls: np.ndarray, half: np.ndarray) -> list:
+    """Each wall at its true thickness: a rectangle along its axis and two round ends."""
+    from matplotlib.patches import Circle, Polygon
+
+    out = []
+    for (x1, y1, x2, y2), h in zip(walls, half):
+        d = np.array([x2 - x1, y2 - y1])
+        n = np.array([-d[1], d[0]]) / max(float(np.hypot(*d)), 1e-12) * h
+        a, b = np.array([x1, y1]), np.array([x2, y2])
+        out += [Polygon([a + n, b + n, b - n, a - n]), Circle(a, h), Circle(b, h)]
+    return out
 
 
 def _links(pos: np.ndarray, active: np.ndarray, dist: float) -> np.ndarray:

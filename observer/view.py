@@ -34,6 +34,8 @@ class WorldInfo:
     desired: float  # R
     sensor_range: float  # units
     goal_radius: float  # units
+    walls: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))  # (W, 4) x1 y1 x2 y2
+    wall_radius: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (W,) half thickness
 
 
 @dataclass
@@ -86,7 +88,9 @@ def info_from_header(h: dict) -> WorldInfo:
         obstacles=np.frombuffer(h["obstacles"], "<f8").reshape(-1, dim),
         radii=np.frombuffer(h["radii"], "<f8"),
         goals=np.frombuffer(h["goals"], "<f8").reshape(-1, dim),
-        desired=float(r), sensor_range=float(rng) * float(r), goal_radius=float(reach) * float(r))
+        desired=float(r), sensor_range=float(rng) * float(r), goal_radius=float(reach) * float(r),
+        walls=np.frombuffer(h.get("walls") or b"", "<f8").reshape(-1, 4),
+        wall_radius=np.frombuffer(h.get("wall_radius") or b"", "<f8"))
 
 
 def _u8(raw, n):

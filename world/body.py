@@ -14,6 +14,7 @@ import numpy as np
 from agents import rng
 from agents.mind import norm
 from world.kernels import P_ACTUATION, SQRT3
+from world.medium import segment_distance
 
 
 @dataclass(frozen=True)
@@ -55,16 +56,20 @@ def move(cfg: BodyConfig, pos, vel, command, has_command, seed, ids, tick):
     return new, v
 
 
-def contacts(cfg: BodyConfig, pos, obstacles, radii, goal):
+def contacts(cfg: BodyConfig, pos, obstacles, radii, goal, walls=None, wall_half=None):
     """``(inside, at_goal)`` for positions ``(N, D)``.
 
     inside: the robot centre is closer than ``Ro + robot_radius`` to an obstacle centre
-    (obstacles ``(M, D)``, radii ``(M,)``); at_goal: within ``reach`` of ``goal (N, D)``.
+    (obstacles ``(M, D)``, radii ``(M,)``) or than ``half + robot_radius`` to a wall's
+    axis (walls ``(W, 4)``, wall_half ``(W,)``); at_goal: within ``reach`` of ``goal (N, D)``.
     """
     if len(radii):
         d = norm(obstacles[None, :, :] - pos[:, None, :])
         inside = np.any(d < radii[None, :] + cfg.robot_radius, axis=1)
     else:
         inside = np.zeros(len(pos), bool)
+    if walls is not None and len(walls):
+        d = segment_distance(walls[None, :, 0:2], walls[None, :, 2:4], pos[:, None, :])
+        inside = inside | np.any(d < wall_half[None, :] + cfg.robot_radius, axis=1)
     at_goal = norm(goal - pos) <= cfg.reach
     return inside, at_goal

@@ -105,6 +105,8 @@ class BatchEngine:
         self.B, self.N, self.D = b, n, d
         self.obstacles = np.stack([lay.obstacles for lay in self.layouts])  # (B, M, D)
         self.radii = np.stack([lay.radii for lay in self.layouts])  # (B, M)
+        self.walls = np.stack([lay.walls for lay in self.layouts])  # (B, W, 4)
+        self.wall_half = np.stack([lay.wall_radius for lay in self.layouts])  # (B, W)
         self.goals = np.stack([lay.goals for lay in self.layouts])  # (B, S, D)
         self.spin = np.stack([lay.spin for lay in self.layouts])  # (B, N)
         rmax = self.radii.max() if self.radii.size else 0.0
@@ -208,7 +210,8 @@ class BatchEngine:
                 new_pos[e][external[e]] = external_pos[e][external[e]]
                 new_vel[e][external[e]] = external_vel[e][external[e]]
             inside[e], at_goal[e] = contacts(self.body, new_pos[e], self.obstacles[e],
-                                             self.radii[e], goal[e])
+                                             self.radii[e], goal[e], self.walls[e],
+                                             self.wall_half[e])
             # the grid twin of metrics_core.connectivity_stats (O(N k), equal: tests)
             dist_nbrs[e], lcc[e] = connectivity(self.pos[e], self.active[e], 1.5 * self.sc.R)
         hit = inside & ~self.inside
@@ -271,6 +274,7 @@ class BatchEngine:
         kernels.fused_step(
             self.pos, self.vel, self.active, goal, self._genomes, self.spin, self.inside,
             self.seeds, self.tick, self.obstacles, self.radii, cells, items, meta,
+            self.walls, self.wall_half,
             self.cfg.law, self.cfg.formation == SQUARE, sc.R, sc.sensor_range, 1.5 * sc.R,
             sc.obstacles_occlusion, sc.obstacle_margin, sc.obstacles_safety_zone, sc.robots_vmax,
             sc.robots_dt, sc.robots_mass, sc.robots_radius, sc.goal_radius, sc.world_walls,
@@ -289,5 +293,6 @@ class BatchEngine:
             sensor_range=sc.sensor_range, obstacle_margin=sc.obstacle_margin,
             occlusion=sc.obstacles_occlusion, noise=sc.noise_sensor, seed=int(self.seeds[e]),
             tick=self.tick, hit=self.hit[e], damaged=self.damaged[e], at_goal=self.at_goal[e],
-            stage=self.stage[e], active=self.active[e],
+            stage=self.stage[e], active=self.active[e], walls=self.walls[e],
+            wall_half=self.wall_half[e],
         )

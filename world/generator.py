@@ -15,12 +15,16 @@ Decisions (docs/worlds.md):
 - Placed obstacles (``[obstacles] placed``, docs/culdesac.md) follow the random ones,
   with their own radii, in the stage whose x range holds their centre; they draw no
   random numbers and have no keep-out.
+- Walls (``[walls] segments`` and ``map``, 2D): the same in every layout, drawn after
+  the random numbers; the start cluster must clear every wall (else ScenarioError) and a
+  goal drawn within a wall (its square reaching into the wall's thickness) is drawn
+  again, up to 100 times (worlds without walls draw exactly as before).
 - Spins (square lattices): robot id parity.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -35,7 +39,8 @@ class Layout:
     start: ``(N, D)`` initial robot positions; spin: ``(N,)`` int8;
     goals: ``(S, D)`` goal centres per stage; stage_low/stage_high: ``(S, D)`` box of
     each stage; obstacles: ``(M_total, D)`` centres; radii: ``(M_total,)``;
-    obstacle_stage: ``(M_total,)`` stage index of each obstacle.
+    obstacle_stage: ``(M_total,)`` stage index of each obstacle; walls: ``(W, 4)`` axis
+    segments ``x1, y1, x2, y2``; wall_radius: ``(W,)`` half thicknesses (units).
     """
 
     start: np.ndarray
@@ -46,6 +51,27 @@ class Layout:
     obstacles: np.ndarray
     radii: np.ndarray
     obstacle_stage: np.ndarray
+    walls: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
+    wall_radius: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+
+def drawn_walls(sc: Scenario) -> np.ndarray:
+    """``(W, 5)`` the scenario's walls ``x1, y1, x2, y2, thickness``: segments, then map."""
+    rows = np.array(sc.walls_segments, dtype=np.float64).reshape(-1, 5)
+    if sc.walls_map:
+        from world.maps import walls_from_png
+
+        rows = np.concatenate([rows, walls_from_png(sc.walls_map, sc.walls_map_scale,
+                                                    sc.walls_map_threshold,
+                                                    source=f"{sc.source}: [walls] map")])
+    return rows
+
+
+def _wall_distance(walls: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """``(W,)`` distance from ``point (2,)`` to each wall's axis."""
+    from world.medium import segment_distance
+
+    return segment_distance(walls[:, 0:2], walls[:, 2:4], point[None, :])
 
 
 def start_centre(sc: Scenario) -> np.ndarray:
@@ -72,16 +98,33 @@ def generate(sc: Scenario, seed: int) -> Layout:
     start = centre + _ball(gen, sc.robots_count, dim, start_r)
     spin = (np.arange(sc.robots_count) % 2).astype(np.int8)
 
+    walls = drawn_walls(sc)
+    half = walls[:, 4] / 2.0
+    if len(walls):
+        gap = _wall_distance(walls, centre) - half - start_r - sc.robots_radius
+        if (gap < 0).any():
+            w = int(np.argmin(gap))
+            raise ScenarioError(f"{sc.source}: the start cluster (centre {centre.tolist()}, "
+                                f"radius {start_r:g}) overlaps wall {w} "
+                                f"{walls[w].tolist()}; move the wall or the start")
     low = np.zeros((stages, dim))
     low[:, 0] = np.arange(stages) * extent[0]
     high = low + extent
     goals = np.zeros((stages, dim))
-    for k in range(stages):
-        frac = np.concatenate([[gen.uniform(0.8, 0.95)], gen.uniform(0.1, 0.9, size=dim - 1)])
-        goals[k] = low[k] + frac * extent
-
     ro = sc.obstacles_radius
     goal_extent = sc.goal_size / 2.0 * np.sqrt(dim)
+    for k in range(stages):
+        for _attempt in range(100):
+            frac = np.concatenate([[gen.uniform(0.8, 0.95)],
+                                   gen.uniform(0.1, 0.9, size=dim - 1)])
+            goals[k] = low[k] + frac * extent
+            if not len(walls) or (_wall_distance(walls, goals[k]) >= half + goal_extent).all():
+                break
+        else:
+            raise ScenarioError(f"{sc.source}: the goal of stage {k} falls inside a wall in "
+                                f"100 draws (x in [0.8, 0.95], y in [0.1, 0.9] of the stage); "
+                                f"clear that region of walls")
+
     obstacles, stage_of = [], []
     for k in range(stages):
         keep = [(goals[k], goal_extent)]
@@ -122,4 +165,6 @@ def generate(sc: Scenario, seed: int) -> Layout:
         obstacles=obs,
         radii=radii,
         obstacle_stage=obstacle_stage,
+        walls=walls[:, :4].copy(),
+        wall_radius=half,
     )

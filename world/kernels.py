@@ -24,6 +24,14 @@ import math
 import numba as nb
 import numpy as np
 
+from world.kernel_geometry import (
+    _blocked,
+    _cell_of,
+    box_far,
+    nearest_on_segment,
+    point_segment_distance,
+    walls_block,
+)
 from world.kernel_grids import (  # noqa: F401  (obstacle_grids: part of this API)
     _find,
     _homogeneous,
@@ -32,93 +40,15 @@ from world.kernel_grids import (  # noqa: F401  (obstacle_grids: part of this AP
     grid_shape,
     obstacle_grids,
 )
+from world.kernel_laws import (  # noqa: F401  (key, uniform1: part of this API)
+    goal_robot,
+    key,
+    obstacle_robot,
+    robot_robot,
+    uniform1,
+)
 
 BRUTE_FORCE_MAX = 64
-
-_M1 = np.uint64(0xBF58476D1CE4E5B9)
-_M2 = np.uint64(0x94D049BB133111EB)
-_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
-_TO_UNIT = 1.0 / 9007199254740992.0
-
-
-# ----------------------------------------------------------------------------- rng
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def _mix(z):
-    z = (z ^ (z >> np.uint64(30))) * _M1
-    z = (z ^ (z >> np.uint64(27))) * _M2
-    return z ^ (z >> np.uint64(31))
-
-
-@nb.njit(cache=True, error_model="numpy")
-def key(seed, robot, tick, purpose, extra):
-    """Bit-identical to ``agents.rng.key`` for non-negative int64 inputs."""
-    z = _mix(np.uint64(seed) * _GOLDEN + np.uint64(purpose))
-    z = _mix(z + np.uint64(robot) * _GOLDEN)
-    z = _mix(z + np.uint64(tick) * _GOLDEN)
-    z = _mix(z + np.uint64(extra) * _GOLDEN)
-    return z
-
-
-@nb.njit(cache=True, error_model="numpy")
-def uniform1(k, i):
-    """The i-th uniform (1-based) of key k, as ``agents.rng.uniform``."""
-    z = _mix(k + np.uint64(i) * _GOLDEN)
-    return np.float64(z >> np.uint64(11)) * _TO_UNIT
-
-
-# ----------------------------------------------------------------------------- laws
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def pair_magnitude(law, g, base, r, desired):
-    """Scalar twin of ``agents.laws.pair_magnitude``; g: genome row ``(G,)``."""
-    if law == 1:
-        eps = g[base]
-        c = g[base + 1]
-        d = g[base + 2]
-        fmax = g[base + 3]
-        inv = 1.0 / r
-        q = desired * inv
-        q2 = q * q
-        q6 = q2 * q2 * q2
-        q12 = q6 * q6
-        f = 24.0 * eps * (2.0 * d * q12 - c * q6) * inv
-    else:
-        big_g = g[base]
-        p = g[base + 1]
-        fmax = g[base + 2]
-        mag = big_g / math.pow(r, p)
-        f = mag if r < desired else -mag
-    return min(max(f, -fmax), fmax)
-
-
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def robot_robot(law, g, r, desired):
-    f = pair_magnitude(law, g, 0, r, desired)
-    if law != 1 and not (r <= 1.5 * desired):
-        f = 0.0
-    return f
-
-
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def obstacle_robot(law, g, r, sense, inner):
-    block = 4 if law == 1 else 3
-    f = pair_magnitude(law, g, block, r, sense)
-    f = max(f, 0.0)
-    if r < inner:
-        f = g[2 * block - 1]
-    return f
-
-
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def goal_robot(law, g, r, desired, model=0):
-    """Twin of ``agents.laws.goal_robot``: 0 particle, 1 constant, 2 true distance."""
-    block = 4 if law == 1 else 3
-    if model == 1:
-        return -g[3 * block - 1]
-    if model == 2:
-        return pair_magnitude(law, g, 2 * block, r, desired)
-    r_eff = min(r, 1.5 * desired)
-    return pair_magnitude(law, g, 2 * block, r_eff, desired)
-
 
 # ----------------------------------------------------------------------------- step
 SQRT3 = math.sqrt(3.0)
@@ -134,51 +64,10 @@ def _noise_factor(seed, robot, tick, purpose, extra, sigma):
     return 1.0 + sigma * SQRT3 * (2.0 * u - 1.0)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def _cell_of(x, x0, cell, nx):
-    return min(max(int((x - x0) / cell), 0), nx - 1)
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _blocked(pos, lo, hi, obs, rad, ocells, oitems, ox0, oy0, ocell, onx, ony, scan, dim):
-    """True if an obstacle blocks the segment pos[lo] -> pos[hi] (lo < hi).
-
-    Scans ``scan`` cells around pos[lo]: every obstacle within the pair's reach.
-    """
-    cx = _cell_of(pos[lo, 0], ox0, ocell, onx)
-    cy = _cell_of(pos[lo, 1], oy0, ocell, ony)
-    for gy in range(max(cy - scan, 0), min(cy + scan + 1, ony)):
-        for gx in range(max(cx - scan, 0), min(cx + scan + 1, onx)):
-            c = gy * onx + gx
-            for s in range(ocells[c], ocells[c + 1]):
-                m = oitems[s]
-                den = 0.0
-                num = 0.0
-                for k in range(dim):
-                    ab = pos[hi, k] - pos[lo, k]
-                    ca = obs[m, k] - pos[lo, k]
-                    if k == 0:
-                        den = ab * ab
-                        num = ca * ab
-                    else:
-                        den = den + ab * ab
-                        num = num + ca * ab
-                q = num / den if den > 0.0 else 0.0
-                q = min(max(q, 0.0), 1.0)
-                d2 = 0.0
-                for k in range(dim):
-                    ab = pos[hi, k] - pos[lo, k]
-                    e = (pos[lo, k] + q * ab) - obs[m, k]
-                    d2 = e * e if k == 0 else d2 + e * e
-                if math.sqrt(d2) < rad[m]:
-                    return True
-    return False
-
-
 @nb.njit(cache=True, parallel=True, error_model="numpy")
 def fused_step(
     pos, vel, active, goal, genomes, spin, was_inside, seeds, tick,
-    obs, rad, ocells, oitems, ometa,
+    obs, rad, ocells, oitems, ometa, wseg, whalf,
     law, square, desired, sensor_range, conn_range, occlusion,
     margin, safety, vmax, dt, mass, robot_radius, reach,
     walls, wall_low, wall_high, noise_sensor, noise_act,
@@ -192,7 +81,9 @@ def fused_step(
     ``(B, N)`` bool (inside an obstacle after the previous move); seeds ``(B,)`` int64;
     obs ``(B, M, D)``, rad ``(B, M)``; ocells/oitems/ometa: static obstacle grids
     (:func:`obstacle_grids`) whose cell is >= max(radius + margin, radius + robot_radius +
-    vmax dt); wall_low/high ``(D,)`` (y, z kept inside when walls).
+    vmax dt); wseg ``(B, W, 4)`` drawn walls (2D: ax, ay, bx, by) with half thicknesses
+    whalf ``(B, W)``, sensed and hit as obstacles ``M + w`` (``world.medium``);
+    wall_low/high ``(D,)`` (y, z kept inside when walls).
     Outputs (written): out_pos/out_vel ``(B, N, D)``; out_inside/out_hit/out_at_goal
     ``(B, N)``; out_dist_nbrs ``(B, N)`` robots within conn_range (active pairs);
     out_lcc ``(B,)`` largest connected component of active robots; out_vis_count
@@ -205,6 +96,8 @@ def fused_step(
     reach_cell = max(sensor_range, conn_range)
     pre2 = reach_cell * reach_cell * _PREFILTER
     noisy = noise_sensor > 0.0
+    nobs = obs.shape[1]
+    nwall = wseg.shape[1]
     for b in nb.prange(nb_env):
         p = pos[b]
         seed = seeds[b]
@@ -336,8 +229,11 @@ def fused_step(
                             parent[max(ri, rj)] = min(ri, rj)
                 if not (r <= sensor_range):
                     continue
-                if occlusion and _blocked(p, min(i, j), max(i, j), obs[b], rad[b], occ, oit,
-                                          ox0, oy0, ocell, onx, ony, oscan, dim):
+                if occlusion and (
+                        _blocked(p, min(i, j), max(i, j), obs[b], rad[b], occ, oit, ox0, oy0,
+                                 ocell, onx, ony, oscan, dim)
+                        or (nwall > 0 and walls_block(p, min(i, j), max(i, j), wseg[b],
+                                                      whalf[b]))):
                     continue
                 if nvis < kout:
                     out_vis_ids[b, i, nvis] = j
@@ -409,6 +305,34 @@ def fused_step(
                     f0 = f0 - s * e0
                     f1 = f1 - s * e1
                     f2 = f2 - s * e2
+            # walls: obstacles M + w of radius half at the nearest axis point
+            for w in range(nwall):
+                ax = wseg[b, w, 0]
+                ay = wseg[b, w, 1]
+                bx = wseg[b, w, 2]
+                by = wseg[b, w, 3]
+                sense = whalf[b, w] + margin
+                if box_far(p[i, 0], p[i, 1], ax, ay, bx, by, sense):
+                    continue
+                cx, cy = nearest_on_segment(ax, ay, bx, by, p[i, 0], p[i, 1])
+                e0 = cx - p[i, 0]
+                e1 = cy - p[i, 1]
+                r2 = e0 * e0 + e1 * e1
+                if r2 > sense * sense * _PREFILTER:
+                    continue
+                rn = math.sqrt(r2)
+                if not (rn <= sense):
+                    continue
+                if noisy:
+                    fac = _noise_factor(seed, i, tick, P_SENSOR_OBSTACLE, nobs + w, noise_sensor)
+                    e0 = e0 * fac
+                    e1 = e1 * fac
+                    rn = math.sqrt(e0 * e0 + e1 * e1)
+                if rn > 0.0:
+                    inner = whalf[b, w] + 10.0 if safety else 0.0
+                    s = obstacle_robot(law, g, rn, sense, inner) * (1.0 / rn)
+                    f0 = f0 - s * e0
+                    f1 = f1 - s * e1
             # goal
             e0 = goal[b, i, 0] - p[i, 0]
             e1 = goal[b, i, 1] - p[i, 1]
@@ -502,6 +426,16 @@ def fused_step(
                     continue  # sqrt(r2) > reach_m for sure
                 if math.sqrt(r2) < reach_m:
                     inside = True
+            for w in range(nwall):
+                reach_w = whalf[b, w] + robot_radius
+                ax = wseg[b, w, 0]
+                ay = wseg[b, w, 1]
+                bx = wseg[b, w, 2]
+                by = wseg[b, w, 3]
+                if inside or box_far(q0, q1, ax, ay, bx, by, reach_w):
+                    continue
+                if point_segment_distance(ax, ay, bx, by, q0, q1) < reach_w:
+                    inside = True
             out_inside[b, i] = inside
             out_hit[b, i] = inside and not was_inside[b, i]
             e0 = goal[b, i, 0] - q0
@@ -524,12 +458,13 @@ def fused_step(
 
 
 @nb.njit(cache=True, error_model="numpy")
-def visibility(pos, obs, rad, ocells, oitems, ometa, rng, occlusion):
+def visibility(pos, obs, rad, ocells, oitems, ometa, rng, occlusion, wseg, whalf):
     """Who perceives whom in one environment: ``(N, N)`` bool, as ``world.medium``.
 
     pos ``(N, D)``; obs ``(M, D)``; rad ``(M,)``; the static grid of
     :func:`obstacle_grids` for this environment (``ocells (C+1,)``, ``oitems (M,)``,
-    ``ometa (6,)``). Pairs are tested once (i < j) and mirrored.
+    ``ometa (6,)``); walls ``wseg (W, 4)``, ``whalf (W,)``. Pairs are tested once
+    (i < j) and mirrored.
     """
     n, dim = pos.shape
     vis = np.zeros((n, n), np.bool_)
@@ -548,8 +483,10 @@ def visibility(pos, obs, rad, ocells, oitems, ometa, rng, occlusion):
                 r2 = e * e if k == 0 else r2 + e * e
             if r2 > pre2 or not (math.sqrt(r2) <= rng):
                 continue
-            if occlusion and _blocked(pos, i, j, obs, rad, ocells, oitems, ox0, oy0, ocell,
-                                      onx, ony, oscan, dim):
+            if occlusion and (
+                    _blocked(pos, i, j, obs, rad, ocells, oitems, ox0, oy0, ocell, onx, ony,
+                             oscan, dim)
+                    or (wseg.shape[0] > 0 and walls_block(pos, i, j, wseg, whalf))):
                 continue
             vis[i, j] = True
             vis[j, i] = True
@@ -557,16 +494,18 @@ def visibility(pos, obs, rad, ocells, oitems, ometa, rng, occlusion):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def visibility_batch(pos, obs, rad, ocells, oitems, ometa, rng, occlusion, live):
+def visibility_batch(pos, obs, rad, ocells, oitems, ometa, rng, occlusion, live, wseg,
+                     whalf):
     """:func:`visibility` for B environments in one call: ``(B, N, N)`` bool.
 
     pos ``(B, N, D)``; obs ``(B, M, D)``; rad ``(B, M)``; the stacked grids of
-    :func:`obstacle_grids`; live ``(B,)``: environments to compute (others all False).
+    :func:`obstacle_grids`; live ``(B,)``: environments to compute (others all False);
+    walls ``wseg (B, W, 4)``, ``whalf (B, W)``.
     """
     b, n, _ = pos.shape
     out = np.zeros((b, n, n), np.bool_)
     for e in range(b):
         if live[e]:
             out[e] = visibility(pos[e], obs[e], rad[e], ocells[e], oitems[e], ometa[e], rng,
-                                occlusion)
+                                occlusion, wseg[e], whalf[e])
     return out

@@ -9,6 +9,15 @@ One pure, vectorized definition used for sensing and for radio:
 - a robot senses an obstacle whose centre is within ``radius + margin``;
 - the goal is perceived at any distance.
 
+Walls (2D) follow the same definition: a wall is the capsule of the points within
+``half`` (half its thickness) of its axis segment, as an obstacle is the disc of the
+points within ``r`` of its centre. It blocks a line of sight when the sight segment
+passes strictly closer than ``half`` to its axis (the segment-segment distance; a
+zero-length wall is exactly a disc). A robot perceives a wall as an obstacle of radius
+``half`` centred at the axis point nearest to it (:func:`wall_points`), so the mind, the
+wire format and the obstacle-robot law need nothing new: the distance to that virtual
+centre is the distance to the wall's axis.
+
 Visibility is symmetric by construction: the segment is always taken from the robot
 with the lower index to the one with the higher index, so rounding cannot make A see
 B while B does not see A.
@@ -36,31 +45,71 @@ def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return s
 
 
-def segment_distance(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """Distance from points ``c`` to segments ``ab``; arrays ``(..., D)`` broadcast.
+def nearest_on_segment(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """The point of segment ``ab`` nearest to each point ``c``: ``(..., D)``, broadcast.
 
-    ``q = clamp(((c - a) . (b - a)) / |b - a|^2, 0, 1)``, then ``|a + q (b - a) - c|``.
-    A degenerate segment (a == b) gives ``|a - c|``.
+    ``a + q (b - a)`` with ``q = clamp(((c - a) . (b - a)) / |b - a|^2, 0, 1)``; a
+    degenerate segment (a == b) gives ``a``.
     """
     ab = b - a
     den = _dot(ab, ab)
     num = _dot(c - a, ab)
     q = np.where(den > 0.0, num / np.where(den > 0.0, den, 1.0), 0.0)
     q = np.minimum(np.maximum(q, 0.0), 1.0)
-    closest = a + q[..., None] * ab
-    return _norm(closest - c)
+    return a + q[..., None] * ab
 
 
-def line_of_sight(a: np.ndarray, b: np.ndarray, centres: np.ndarray, radii: np.ndarray):
-    """True where no obstacle blocks segment ``ab``.
+def segment_distance(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Distance from points ``c`` to segments ``ab``; arrays ``(..., D)`` broadcast."""
+    return _norm(nearest_on_segment(a, b, c) - c)
+
+
+def _side(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    return np.sign(u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0])
+
+
+def wall_blocks(p: np.ndarray, q: np.ndarray, wa: np.ndarray, wb: np.ndarray,
+                half: np.ndarray) -> np.ndarray:
+    """True where the wall ``(wa, wb, half)`` blocks the sight segment ``pq`` (2D).
+
+    p, q, wa, wb: ``(..., 2)`` broadcast; half: ``(...)`` half thickness. Blocked when
+    the two segments cross, or when the nearest of the four endpoint-to-segment
+    distances (their distance when they do not cross) is below ``half``.
+    """
+    cross = ((_side(wb - wa, p - wa) * _side(wb - wa, q - wa) < 0)
+             & (_side(q - p, wa - p) * _side(q - p, wb - p) < 0))
+    d = np.minimum(np.minimum(segment_distance(wa, wb, p), segment_distance(wa, wb, q)),
+                   np.minimum(segment_distance(p, q, wa), segment_distance(p, q, wb)))
+    return cross | (d < half)
+
+
+def wall_points(pos: np.ndarray, walls: np.ndarray) -> np.ndarray:
+    """Each robot's nearest point of each wall axis: ``(..., N, W, 2)``.
+
+    pos: ``(..., N, 2)``; walls: ``(..., W, 4)`` rows ``ax, ay, bx, by``.
+    """
+    a = walls[..., None, :, 0:2]
+    b = walls[..., None, :, 2:4]
+    return nearest_on_segment(a, b, pos[..., :, None, :])
+
+
+def line_of_sight(a: np.ndarray, b: np.ndarray, centres: np.ndarray, radii: np.ndarray,
+                  walls: np.ndarray | None = None, half: np.ndarray | None = None):
+    """True where no obstacle and no wall blocks segment ``ab``.
 
     a, b: ``(..., D)``; centres: ``(..., M, D)``; radii: ``(..., M)`` (a radius of 0 never
-    blocks). Returns ``(...)`` bool.
+    blocks); walls: ``(..., W, 4)`` with half thicknesses ``(..., W)`` (2D). Returns
+    ``(...)`` bool.
     """
-    if centres.shape[-2] == 0:
-        return np.ones(np.broadcast_shapes(a.shape[:-1], b.shape[:-1]), bool)
-    d = segment_distance(a[..., None, :], b[..., None, :], centres)
-    return ~np.any(d < radii, axis=-1)
+    clear = np.ones(np.broadcast_shapes(a.shape[:-1], b.shape[:-1]), bool)
+    if centres.shape[-2] > 0:
+        d = segment_distance(a[..., None, :], b[..., None, :], centres)
+        clear = clear & ~np.any(d < radii, axis=-1)
+    if walls is not None and walls.shape[-2] > 0:
+        hit = wall_blocks(a[..., None, :], b[..., None, :], walls[..., 0:2], walls[..., 2:4],
+                          half)
+        clear = clear & ~np.any(hit, axis=-1)
+    return clear
 
 
 def robot_visibility(
@@ -69,11 +118,14 @@ def robot_visibility(
     obstacles: np.ndarray | None = None,
     radii: np.ndarray | None = None,
     occlusion: bool = False,
+    walls: np.ndarray | None = None,
+    wall_half: np.ndarray | None = None,
 ) -> np.ndarray:
     """Who perceives whom: ``(B, N, N)`` bool, symmetric, False on the diagonal.
 
     pos: ``(B, N, D)`` robot positions; rng: range in units; obstacles: ``(B, M, D)``;
-    radii: ``(B, M)``; occlusion: apply obstructed perception.
+    radii: ``(B, M)``; occlusion: apply obstructed perception (by obstacles and walls);
+    walls: ``(B, W, 4)``, wall_half ``(B, W)`` (2D only).
     """
     pos = np.asarray(pos, dtype=np.float64)
     b, n, _ = pos.shape
@@ -86,16 +138,30 @@ def robot_visibility(
     upper = np.triu(np.ones((n, n), bool), 1)
     vis = np.where(upper, vis, np.swapaxes(vis, 1, 2))
     vis[:, idx, idx] = False
-    if occlusion and obstacles is not None and obstacles.shape[1] > 0:
+    has_obs = obstacles is not None and obstacles.shape[1] > 0
+    has_walls = walls is not None and walls.shape[1] > 0
+    if occlusion and (has_obs or has_walls):
         ii, jj = np.nonzero(upper)
         a = pos[:, ii, :]  # (B, P, D) lower-index end
         bb = pos[:, jj, :]
-        clear = line_of_sight(a, bb, obstacles[:, None, :, :], radii[:, None, :])  # (B, P)
+        cen = obstacles[:, None, :, :] if has_obs else np.zeros((b, 1, 0, pos.shape[2]))
+        rad = radii[:, None, :] if has_obs else np.zeros((b, 1, 0))
+        clear = line_of_sight(a, bb, cen, rad, walls[:, None] if has_walls else None,
+                              wall_half[:, None] if has_walls else None)  # (B, P)
         block = np.zeros((b, n, n), bool)
         block[:, ii, jj] = ~clear
         block[:, jj, ii] = ~clear
         vis &= ~block
     return vis
+
+
+def sensed(pos: np.ndarray, centres: np.ndarray, radii: np.ndarray, margin: float):
+    """Which of its own obstacle list each robot senses: ``(..., N, K)`` bool.
+
+    pos: ``(..., N, D)``; centres: ``(..., N, K, D)`` per robot (obstacles, then the
+    :func:`wall_points`); radii ``(..., K)``; sensed within radius + margin.
+    """
+    return _norm(centres - pos[..., :, None, :]) <= (radii[..., None, :] + margin)
 
 
 def obstacle_visibility(

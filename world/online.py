@@ -94,7 +94,8 @@ class OnlineEngine:
         e, sc = self.eng, self.sc
         cells, items, meta = e.ogrid
         return kernels.visibility_batch(e.pos, e.obstacles, e.radii, cells, items, meta,
-                                        sc.radio_range, sc.obstacles_occlusion, ~e.done)
+                                        sc.radio_range, sc.obstacles_occlusion, ~e.done,
+                                        e.walls, e.wall_half)
 
     @property
     def done(self) -> np.ndarray:

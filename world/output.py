@@ -60,6 +60,7 @@ class WorldOutput:
             "t": "header", "v": 1, "daedalus": __version__, "run": self.run,
             "scenario": sc.to_dict(), "seed": int(eng.seeds[0]), "n": self.N, "dim": self.D,
             "obstacles": f8(lay.obstacles), "radii": f8(lay.radii), "goals": f8(lay.goals),
+            "walls": f8(lay.walls), "wall_radius": f8(lay.wall_radius),
             "start": f8(lay.start), "rules": f8(self.rules), "created": time.time(),
             "pid": os.getpid(), "mode": "bare" if self.o.bare else "lockstep" if not self.o.rate
             else f"realtime {self.o.rate:g} Hz",

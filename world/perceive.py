@@ -52,18 +52,30 @@ def perceive(
     stage: np.ndarray,
     active: np.ndarray,
     visible: np.ndarray | None = None,
+    walls: np.ndarray | None = None,
+    wall_half: np.ndarray | None = None,
 ) -> Perception:
     """Perception of the N robots of one environment.
 
     pos, vel, goal: ``(N, D)``; spin ``(N,)``; obstacles ``(M, D)``, radii ``(M,)``;
-    flags ``(N,)``. ``visible`` (``(N, N)``) may be passed when already computed.
-    Robot ids are the indices 0..N-1.
+    flags ``(N,)``; walls ``(W, 4)`` with half thicknesses ``(W,)`` (2D). ``visible``
+    (``(N, N)``) may be passed when already computed. Robot ids are the indices 0..N-1.
+    A wall is perceived as obstacle ``M + w`` of radius ``half`` centred at its axis point
+    nearest to the robot (``world.medium``), after the M obstacles.
     """
     n = len(pos)
+    has_walls = walls is not None and len(walls) > 0
     if visible is None:
         visible = medium.robot_visibility(
-            pos[None], sensor_range, obstacles[None], radii[None], occlusion
+            pos[None], sensor_range, obstacles[None], radii[None], occlusion,
+            walls[None] if has_walls else None, wall_half[None] if has_walls else None,
         )[0]
+    if has_walls:  # per-robot obstacle lists: the M obstacles, then the W virtual ones
+        centres = np.concatenate([np.broadcast_to(obstacles, (n,) + obstacles.shape),
+                                  medium.wall_points(pos, walls)], axis=1)  # (N, M+W, D)
+        radii = np.concatenate([radii, wall_half])
+    else:
+        centres = np.broadcast_to(obstacles, (n,) + obstacles.shape)
     ids, _ = _pad_lists(visible)
     valid = ids >= 0
     safe = np.where(valid, ids, 0)
@@ -73,15 +85,15 @@ def perceive(
     rel = np.where(valid[..., None], rel, 0.0)
 
     if len(radii):
-        seen = medium.obstacle_visibility(pos[None], obstacles[None], radii[None],
-                                          obstacle_margin)[0]
+        seen = medium.sensed(pos, centres, radii, obstacle_margin)
     else:
         seen = np.zeros((n, 0), bool)
     oids, _ = _pad_lists(seen)
     ovalid = oids >= 0
     osafe = np.where(ovalid, oids, 0)
-    orel = ((obstacles[osafe] if len(radii) else np.zeros(osafe.shape + (pos.shape[1],)))
-            - pos[:, None, :])
+    picked = (np.take_along_axis(centres, osafe[..., None], axis=1) if len(radii)
+              else np.zeros(osafe.shape + (pos.shape[1],)))
+    orel = picked - pos[:, None, :]
     orel = orel * np.asarray(_noise(noise, seed, observer, tick, P_SENSOR_OBSTACLE,
                                     osafe))[..., None]
     orel = np.where(ovalid[..., None], orel, 0.0)

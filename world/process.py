@@ -448,10 +448,11 @@ class World(TickTraffic, WorldOutput):
         cells, items, meta = eng.ogrid
         pos = eng.pos[0]
         vis = kernels.visibility(pos, eng.obstacles[0], eng.radii[0], cells[0], items[0], meta[0],
-                                 sc.sensor_range, sc.obstacles_occlusion)
+                                 sc.sensor_range, sc.obstacles_occlusion, eng.walls[0],
+                                 eng.wall_half[0])
         radio = vis if sc.radio_range == sc.sensor_range else kernels.visibility(
             pos, eng.obstacles[0], eng.radii[0], cells[0], items[0], meta[0], sc.radio_range,
-            sc.obstacles_occlusion)
+            sc.obstacles_occlusion, eng.walls[0], eng.wall_half[0])
         p = _with_visible(eng, vis)
         flags = (p.hit * FLAG_HIT | p.damaged * FLAG_DAMAGED | p.at_goal * FLAG_AT_GOAL
                  | p.active * FLAG_ACTIVE).astype(int)
@@ -550,5 +551,6 @@ def _with_visible(eng: BatchEngine, vis: np.ndarray):
         eng.radii[0], sensor_range=sc.sensor_range, obstacle_margin=sc.obstacle_margin,
         occlusion=sc.obstacles_occlusion, noise=sc.noise_sensor, seed=int(eng.seeds[0]),
         tick=eng.tick, hit=eng.hit[0], damaged=eng.damaged[0], at_goal=eng.at_goal[0],
-        stage=eng.stage[0], active=eng.active[0], visible=vis,
+        stage=eng.stage[0], active=eng.active[0], visible=vis, walls=eng.walls[0],
+        wall_half=eng.wall_half[0],
     )

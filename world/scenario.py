@@ -88,6 +88,16 @@ KNOBS: tuple[Knob, ...] = (
          help="parameter set: 'default' (shipped for the law) or a JSON file"),
     Knob("medium", "radio_range", float, 0.0, 0.0, 19.9,
          help="message range x R (0: the sensor range); line of sight as perception"),
+    Knob("walls", "segments", tuple, (),
+         help="walls drawn by hand (2D): a list of [x1, y1, x2, y2, thickness] entries; a "
+              "wall is every point within thickness/2 of its segment, sensed, hit and (with "
+              "occlusion) blocking sight and radio as an obstacle does; docs/worlds.md"),
+    Knob("walls", "map", str, "",
+         help="a PNG occupancy picture (dark = wall) turned into walls, beside the segments; "
+              "a path relative to the scenario file; origin at its bottom-left corner"),
+    Knob("walls", "map_scale", float, 1.0, 1e-6, 1e6, help="world units per map pixel"),
+    Knob("walls", "map_threshold", float, 0.5, 0.001, 1.0,
+         help="a map pixel is wall when its luminance (0 black .. 1 white) is below this"),
 )
 # fmt: on
 
@@ -134,6 +144,10 @@ class Scenario:
     controller_rules: str
     medium_radio_range: float
     obstacles_placed: tuple = ()  # ((x, y[, z], r), ...), validated by from_dict
+    walls_segments: tuple = ()  # ((x1, y1, x2, y2, thickness), ...)
+    walls_map: str = ""
+    walls_map_scale: float = 1.0
+    walls_map_threshold: float = 0.5
 
     # Derived quantities, in world units.
     @property
@@ -168,10 +182,11 @@ class Scenario:
         out: dict[str, dict[str, Any]] = {}
         for k in KNOBS:
             value = getattr(self, f"{k.section}_{k.key}")
-            if k.kind is tuple:
-                if value == k.default:  # absent when unset: older dicts stay as they were
+            if (k.kind is tuple or k.section == "walls") and value == k.default:
+                if k.section != "walls":  # absent when unset: older dicts stay as they were
                     out.setdefault(k.section, {})
-                    continue
+                continue
+            if k.kind is tuple:
                 value = [list(v) for v in value]
             out.setdefault(k.section, {})[k.key] = value
         return out
@@ -183,7 +198,7 @@ class Scenario:
             section, _, key = name.partition("_")
             if f"{section}.{key}" not in _BY_NAME:
                 raise ScenarioError(f"{self.source}: unknown setting {name!r}")
-            data[section][key] = value
+            data.setdefault(section, {})[key] = value
         return from_dict(data, self.source)
 
 
@@ -205,7 +220,9 @@ def _check(source: str, knob: Knob, value: Any) -> Any:
     elif knob.kind is str and not isinstance(value, str):
         raise ScenarioError(f"{where} must be a string, got {value!r}")
     elif knob.kind is tuple:
-        return _placed(where, value)
+        if knob.key == "segments":
+            return _entries(where, value, (5,), "[x1, y1, x2, y2, thickness]", "thickness")
+        return _entries(where, value, (3, 4), "[x, y, r]", "r", " (or [x, y, z, r] in 3D)")
     if knob.choices is not None and value not in knob.choices:
         allowed = ", ".join(repr(c) for c in knob.choices)
         raise ScenarioError(f"{where} = {value!r} is not allowed; choose one of {allowed}")
@@ -214,19 +231,21 @@ def _check(source: str, knob: Knob, value: Any) -> Any:
     return value
 
 
-def _placed(where: str, value: Any) -> tuple:
-    """``[[x, y, r], ...]`` (or ``[x, y, z, r]``) as a tuple of float tuples; the length of
-    each entry against the dimension is checked by :func:`from_dict`."""
+def _entries(where: str, value: Any, lengths: tuple, form: str, last: str,
+             alt: str = "") -> tuple:
+    """A list of number lists (``[[x, y, r], ...]``, walls' ``[x1, y1, x2, y2, t]``) as a
+    tuple of float tuples whose last value (a radius or thickness) is in [0.1, 1e4]; the
+    length of placed obstacles against the dimension is checked by :func:`from_dict`."""
     if not isinstance(value, (list, tuple)):
-        raise ScenarioError(f"{where} must be a list of [x, y, r] entries, got {value!r}")
+        raise ScenarioError(f"{where} must be a list of {form} entries, got {value!r}")
     out = []
     for i, entry in enumerate(value):
-        ok = isinstance(entry, (list, tuple)) and len(entry) in (3, 4) and all(
+        ok = isinstance(entry, (list, tuple)) and len(entry) in lengths and all(
             isinstance(v, (int, float)) and not isinstance(v, bool) and v == v
             and abs(v) != float("inf") for v in entry)
         if not ok or not 0.1 <= entry[-1] <= 1e4:
-            raise ScenarioError(f"{where}: entry {i} {entry!r} must be [x, y, r] (or "
-                                f"[x, y, z, r] in 3D) of finite numbers with r in [0.1, 1e4]")
+            raise ScenarioError(f"{where}: entry {i} {entry!r} must be {form}{alt} of finite "
+                                f"numbers with {last} in [0.1, 1e4]")
         out.append(tuple(float(v) for v in entry))
     return tuple(out)
 
@@ -259,6 +278,14 @@ def from_dict(data: dict[str, Any], source: str = "<scenario>") -> Scenario:
             form = "[x, y, r]" if scenario.world_dimension == 2 else "[x, y, z, r]"
             raise ScenarioError(f"{source}: [obstacles] placed: entry {i} {list(entry)!r} "
                                 f"must be {form} in {scenario.world_dimension}D")
+    if (scenario.walls_segments or scenario.walls_map) and scenario.world_dimension != 2:
+        raise ScenarioError(f"{source}: [walls] are 2D only (the world has dimension "
+                            f"{scenario.world_dimension})")
+    if scenario.walls_map:
+        from world.maps import walls_from_png  # a bad file is caught here, before a run
+
+        walls_from_png(scenario.walls_map, scenario.walls_map_scale,
+                       scenario.walls_map_threshold, source=f"{source}: [walls] map")
     if scenario.world_kind == "field" and scenario.world_stages != 1:
         raise ScenarioError(f"{source}: [world] stages must be 1 for a field "
                             f"(got {scenario.world_stages})")
@@ -289,5 +316,13 @@ def load(name_or_path: str, **overrides: Any) -> Scenario:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{source}: not valid TOML ({exc})") from None
+    walls = data.get("walls")
+    if isinstance(walls, dict) and isinstance(walls.get("map"), str) and walls["map"]:
+        # a map is relative to its scenario file (a built-in's: world/scenarios)
+        base = path.parent if source == str(path) else Path(str(resources.files("world")))
+        map_path = Path(walls["map"])
+        if not map_path.is_absolute():
+            map_path = (base / map_path) if source == str(path) else base / "scenarios" / map_path
+        walls["map"] = str(map_path)
     scenario = from_dict(data, source)
     return scenario.with_overrides(**overrides) if overrides else scenario

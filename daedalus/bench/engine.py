@@ -4,6 +4,9 @@
   kernel on one thread, and in the same run the reference path (``world.perceive`` +
   ``agents.mind.mind_step`` + ``world.body``, plain numpy) over the same environments
   and the same first steps; the ratio compares the two on that common window;
+- rooms world (60 robots, 40 walls, 60 obstacles, obstructed perception, LJ): the
+  kernel on the same environments and steps, as robot-steps/s beside the field's
+  (``rooms_vs_field``; each rooms repeat runs right after a field repeat);
 - scale: 1,000 and 10,000 robots with 100 obstacles, robots on a jittered hexagonal
   lattice at spacing R in a world sized for them (constant density), one thread.
 
@@ -92,8 +95,14 @@ def bench_engine(envs: int = 20, steps: int = 2000, ref_steps: int = 100,
     report(f"timing: {timing}")
 
     # Kernel: the first ref_steps (the window the reference is compared on), then the rest.
-    kernel_rep = []
+    rooms = scenario.load("rooms", world_steps=steps)
+    _engine(rooms, 1, rules).step()  # compile the walled path too
+    kernel_rep, rooms_rep = [], []
     for r in range(repeats):
+        eng = _engine(rooms, envs, rules)
+        _, c = _live_window(eng, steps)
+        rooms_rep.append(c)
+        report(f"rooms repeat {r + 1}: {c['seconds']:.3f} s; {_fmt_live(c)}")
         eng = _engine(sc, envs, rules)
         tw, cw = _live_window(eng, ref_steps)
         rest, cr = (_live_window(eng, steps - ref_steps) if steps > ref_steps
@@ -109,6 +118,12 @@ def bench_engine(envs: int = 20, steps: int = 2000, ref_steps: int = 100,
     window_rate = envs * n * ref_steps / t_window
     report(f"kernel: {envs} envs x {n} robots x {steps} steps in {t_full:.2f} s (best of "
            f"{repeats}) = {full_rate / 1e6:.2f} M robot-steps/s")
+    t_rooms = min(c["seconds"] for c in rooms_rep)
+    rooms_rate = envs * rooms.robots_count * steps / t_rooms
+    report(f"rooms: {envs} envs x {rooms.robots_count} robots x {steps} steps, "
+           f"{len(rooms.walls_segments)} walls, {rooms.obstacles_count} obstacles in "
+           f"{t_rooms:.2f} s = {rooms_rate / 1e6:.2f} M robot-steps/s, "
+           f"{rooms_rate / full_rate:.2f}x the field's")
 
     ref_rep = []
     ref = None
@@ -140,6 +155,11 @@ def bench_engine(envs: int = 20, steps: int = 2000, ref_steps: int = 100,
         "reference_identical": same,
         "kernel_repeats": kernel_rep,
         "reference_repeats": ref_rep,
+        "rooms": {"robots": rooms.robots_count, "walls": len(rooms.walls_segments),
+                  "obstacles": rooms.obstacles_count, "occlusion": rooms.obstacles_occlusion,
+                  "robot_steps_per_s": rooms_rate, "repeats": rooms_rep,
+                  "live": all(c["live"] for c in rooms_rep)},
+        "rooms_vs_field": rooms_rate / full_rate,
         "scale": [],
     }
     per_robot_40 = 1.0 / full_rate
@@ -159,7 +179,7 @@ def bench_engine(envs: int = 20, steps: int = 2000, ref_steps: int = 100,
                f"{rate / 1e6:.2f} M robot-steps/s, cost per robot-step "
                f"{(1.0 / rate) / per_robot_40:.2f}x that at 40 robots (best of {repeats})")
     out["live"] = bool(all(k["live"] for k in kernel_rep) and all(c["live"] for c in ref_rep)
-                       and all(s["live"] for s in out["scale"]))
+                       and all(s["live"] for s in out["scale"]) and out["rooms"]["live"])
     report(f"every timed window live: {out['live']}")
     return out
 

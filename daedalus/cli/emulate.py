@@ -2,10 +2,11 @@
 
 Serves the board protocol (docs/maxelbot.md) on a pseudo-terminal, so an agent uses
 the real pyserial path: ``daedalus agent --id 7 --body maxelbot --port pty:/dev/pts/N``.
-The emulated IR sensors see the scenario's obstacles (this seed's layout), placed
+The emulated IR sensors see the scenario's obstacles and walls (this seed's layout), placed
 relative to where the robot starts (``--at``, default: robot ``--robot``'s start
 position), because the body's odometry starts there, heading along +x, as the world
-assumes when it anchors a hardware body.
+assumes when it anchors a hardware body. World units become cm by ``/ --scale``; a
+wall's thickness is twice its layout ``wall_radius``.
 """
 
 from __future__ import annotations
@@ -32,6 +33,24 @@ def add_parser(sub) -> None:
     p.set_defaults(func=main)
 
 
+def layout_geometry(lay, at, scale: float) -> tuple[list[tuple], list[tuple]]:
+    """The layout's obstacles ``(x, y, r)`` and walls ``(x1, y1, x2, y2, thickness)`` in cm,
+    relative to ``at`` (world units); ``scale`` world units per cm. Layouts without walls
+    (``lay.walls`` absent or None) give none."""
+    at = np.asarray(at, dtype=np.float64)[:2]
+    obs = [((o[0] - at[0]) / scale, (o[1] - at[1]) / scale, r / scale)
+           for o, r in zip(lay.obstacles, lay.radii)]
+    walls = getattr(lay, "walls", None)
+    if walls is None or len(walls) == 0:
+        return obs, []
+    walls = np.asarray(walls, dtype=np.float64).reshape(-1, 4)
+    radius = getattr(lay, "wall_radius", None)
+    radius = np.broadcast_to(np.asarray(0.0 if radius is None else radius, dtype=np.float64),
+                             (len(walls),))
+    rel = (walls - np.tile(at, 2)) / scale
+    return obs, [(*(float(v) for v in w), float(2.0 * r / scale)) for w, r in zip(rel, radius)]
+
+
 def main(args) -> int:
     from daedalus.cli.main import UserError
     from firmware_bridge.emulator import Emulator
@@ -54,17 +73,17 @@ def main(args) -> int:
             raise UserError(f"--at {args.at!r}: expected x,y") from None
     else:
         at = lay.start[args.robot, :2]
-    obs = [((o[0] - at[0]) / args.scale, (o[1] - at[1]) / args.scale, r / args.scale)
-           for o, r in zip(lay.obstacles, lay.radii)]
+    obs, walls = layout_geometry(lay, at, args.scale)
     emu = Emulator(obs, (0.0, 0.0, 0.0), args.noise, args.watchdog_ms, realtime=True,
-                   seed=args.seed)
-    path = emu.start()
-    print(f"{path}\nmaxelbot boards on {path} ({len(obs)} obstacles of {sc.world_name} seed "
-          f"{args.seed}, robot {args.robot} at {at.round(1).tolist()}); connect with: "
-          f"daedalus agent --id {args.robot} --body maxelbot --port pty:{path}", flush=True)
+                   seed=args.seed, walls=walls)
     done = threading.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: done.set())
+    for sig in (signal.SIGINT, signal.SIGTERM):  # before the path is printed: a client
+        signal.signal(sig, lambda *_: done.set())  # may stop us as soon as it reads it
+    path = emu.start()
+    print(f"{path}\nmaxelbot boards on {path} ({len(obs)} obstacles, {len(walls)} walls of "
+          f"{sc.world_name} seed {args.seed}, robot {args.robot} at "
+          f"{at.round(1).tolist()}); connect with: "
+          f"daedalus agent --id {args.robot} --body maxelbot --port pty:{path}", flush=True)
     try:
         while not done.wait(1.0):
             pass

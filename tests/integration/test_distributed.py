@@ -56,14 +56,25 @@ def test_hosts_and_both_tick_threads_equal_the_batch_engine(cluster_factory):
         assert p.wait(timeout=20) == 0
 
 
-def _equals_the_batch_engine(c, ticks: int, robots: int, seed: int) -> None:
+def test_a_walled_world_equals_the_batch_engine(cluster_factory):
+    """The rooms world (40 walls, occlusion) with 12 agent processes: walls are sensed,
+    hit and block sight in the world process exactly as in the batch engine."""
+    c = cluster_factory(robots=12, seed=5, max_ticks=150, scenario="rooms")
+    c.start_agents(range(12))
+    _equals_the_batch_engine(c, 150, 12, 5, "rooms")
+    walls = np.frombuffer(c.record().header["walls"]).reshape(-1, 4)
+    assert walls.shape == (40, 4)
+
+
+def _equals_the_batch_engine(c, ticks: int, robots: int, seed: int,
+                             name: str = "corridor") -> None:
     summary = c.wait_world(timeout=240)
     assert summary["world_ticks"] == ticks and summary["coasted"] == 0
     assert summary["invalid_messages"] == 0
     rec = c.record()
     assert rec.end is not None and not rec.torn
     got = rec.positions()
-    sc = scenario.load("corridor", robots_count=robots)
+    sc = scenario.load(name, robots_count=robots)
     eng = BatchEngine(sc, env_seeds(seed, 1), params.load("lj"), mode="kernel")
     assert np.array_equal(eng.obstacles[0], np.frombuffer(rec.header["obstacles"]).reshape(-1, 2))
     for t in range(ticks):

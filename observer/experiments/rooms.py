@@ -1,0 +1,175 @@
+"""DAEDALUS in rooms (issue 15, thesis §9.3): offline rules, DAEDALUS, DAEDALUS + gas.
+
+The ``rooms`` scenario (docs/worlds.md): 60 robots start in the bottom-left room of a
+5 x 2 grid of rooms joined by doors off the straight line to the goal, which lies in
+the last column. Each curve runs on the same environments (paired seeds):
+
+- ``offline rules``: the shipped rules, no learner (Fig 7.2's NO DAEDALUS);
+- ``DAEDALUS``: Fig 7.2's DAEDALUS 5% ("receive": stuck robots ask neighbours for
+  rules) with the learner's defaults (docs/physics.md, "Readings of the text");
+- ``DAEDALUS + gas``: the same with the gas-like escape of §9.3 (a robot stuck alone
+  turns gas for a while).
+
+Measured per run: *survivors*, the robots at the goal (within its radius) when the
+field's time ends; *rooms*, how many robots ever entered each room (a room is the
+``room x room`` square holding the robot's centre, numbered ``row * columns + column``
+from the bottom-left); *time to goal*, the first tick a robot was at the goal (the
+run's first arrival, and the mean over the robots that arrived); *collided*, robots
+that touched an obstacle or a wall. Curves are compared to ``offline rules`` by the
+paired difference over seeds with its standard error (sd / sqrt(runs)).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from observer.experiments.online import Curve
+
+CURVES = (
+    Curve("offline rules"),
+    Curve("DAEDALUS", "receive", 0.05),
+    Curve("DAEDALUS + gas", "receive", 0.05, switches=("gas",)),
+)
+BASELINE = "offline rules"
+ROOM = 400.0  # side of a room of the rooms scenario, units
+
+
+def setup(curve: Curve, scenario_name: str, steps: int | None, robots: int | None):
+    """``(scenario, OnlineSetup)``: as Fig 7.2's curves, in ``scenario_name``."""
+    from agents import params
+    from world import scenario
+    from world.online import OnlineSetup
+
+    over = {}
+    if steps:
+        over["world_steps"] = steps
+    if robots:
+        over["robots_count"] = robots
+    sc = scenario.load(scenario_name, **over)
+    base = params.load(sc.controller_law, curve.rules)
+    init = 0.01 if curve.learner != "none" else 0.0
+    return sc, OnlineSetup(base, curve.learner_config(), curve.scheme, init)
+
+
+def room_index(pos: np.ndarray, sc, room: float = ROOM) -> np.ndarray:
+    """``(...)`` room number of positions ``(..., 2)``: ``row * columns + column``."""
+    cols = max(1, int(round(sc.world_width / room)))
+    rows = max(1, int(round(sc.world_height / room)))
+    c = np.clip(np.floor(pos[..., 0] / room), 0, cols - 1).astype(np.int64)
+    r = np.clip(np.floor(pos[..., 1] / room), 0, rows - 1).astype(np.int64)
+    return r * cols + c
+
+
+def run_curve(task: tuple) -> dict:
+    """``task = (curve, seeds, steps, robots, scenario_name, keep_every)``: one curve on
+    those environments (picklable). ``keep_every`` > 0 also returns the positions of
+    every ``keep_every``-th tick (``(T, B, N, 2)``) for pictures."""
+    import numba
+
+    from world.online import OnlineEngine
+
+    curve, seeds, steps, robots, name, keep_every = task
+    numba.set_num_threads(1)
+    t0 = time.monotonic()
+    sc, st = setup(curve, name, steps, robots)
+    oe = OnlineEngine(sc, seeds, st)
+    b, n = oe.B, oe.N
+    n_rooms = room_index(np.array([sc.world_width, sc.world_height]) - 1e-9, sc) + 1
+    entered = np.zeros((b, n, int(n_rooms)), bool)
+    first = np.full((b, n), -1, np.int64)
+    collided = np.zeros((b, n), bool)
+    kept = []
+    ix = np.arange(b)[:, None], np.arange(n)[None, :]
+    entered[(*ix, room_index(oe.eng.pos, sc))] = True
+    while not oe.done.all():
+        live = ~oe.done
+        res = oe.step()
+        pos = oe.eng.pos
+        entered[(*ix, room_index(pos, sc))] |= live[:, None]
+        arrive = res.at_goal & (first < 0) & live[:, None]
+        first[arrive] = res.tick
+        collided |= res.inside & live[:, None]
+        if keep_every and res.tick % keep_every == 0:
+            kept.append(pos[..., :2].copy())
+    survivors = np.array([int((oe.eng.at_goal[e] & oe.eng.active[e]).sum()) for e in range(b)])
+    arrived = first >= 0
+    with np.errstate(invalid="ignore"):
+        mean_t = np.where(arrived.any(axis=1),
+                          np.where(arrived, first, 0).sum(axis=1) / np.maximum(
+                              arrived.sum(axis=1), 1), np.nan)
+    first_t = np.where(arrived.any(axis=1), np.where(arrived, first, np.iinfo(np.int64).max)
+                       .min(axis=1), -1)
+    return {"label": curve.label, "survivors": survivors, "rooms": entered.sum(axis=1),
+            "first_arrival": first_t, "mean_arrival": mean_t,
+            "collided": collided.sum(axis=1), "robots": n, "steps": sc.world_steps,
+            "seconds": time.monotonic() - t0,
+            "positions": np.stack(kept) if kept else None}
+
+
+def _mean_se(x: np.ndarray) -> tuple[float | None, float | None]:
+    x = np.asarray(x, np.float64)
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return None, None
+    se = float(x.std(ddof=1) / np.sqrt(x.size)) if x.size > 1 else None
+    return float(x.mean()), se
+
+
+def summarise(parts: list[dict]) -> dict:
+    """One curve's row from its chunks: means with standard errors, runs in seed order."""
+    cat = {k: np.concatenate([p[k] for p in parts]) for k in
+           ("survivors", "rooms", "first_arrival", "mean_arrival", "collided")}
+    runs = int(cat["survivors"].shape[0])
+    s, s_se = _mean_se(cat["survivors"])
+    first = np.where(cat["first_arrival"] >= 0, cat["first_arrival"], np.nan).astype(float)
+    f, f_se = _mean_se(first)
+    m, m_se = _mean_se(cat["mean_arrival"])
+    c, c_se = _mean_se(cat["collided"])
+    rooms = cat["rooms"].astype(np.float64)
+    room_se = (rooms.std(axis=0, ddof=1) / np.sqrt(runs)) if runs > 1 else np.full(
+        rooms.shape[1], np.nan)
+    return {
+        "label": parts[0]["label"], "runs": runs, "robots": parts[0]["robots"],
+        "steps": parts[0]["steps"], "survivors": s, "se": s_se,
+        "rooms_entered": rooms.mean(axis=0).tolist(),
+        "rooms_se": [None if not np.isfinite(v) else float(v) for v in room_se],
+        "first_arrival": f, "first_arrival_se": f_se,
+        "runs_with_arrival": int(np.isfinite(first).sum()),
+        "mean_arrival": m, "mean_arrival_se": m_se, "collided": c, "collided_se": c_se,
+        "survivors_runs": cat["survivors"].tolist(),
+        "seconds": round(sum(p["seconds"] for p in parts), 1),
+    }
+
+
+def add_paired(rows: list[dict]) -> list[dict]:
+    """Each curve's survivors minus the baseline's on the same seeds, with its SE."""
+    base = next((r for r in rows if r["label"] == BASELINE), None)
+    for r in rows:
+        if base is None or r is base:
+            continue
+        d = np.asarray(r["survivors_runs"], float) - np.asarray(base["survivors_runs"], float)
+        se = float(d.std(ddof=1) / np.sqrt(d.size)) if d.size > 1 else None
+        r.update(paired_difference=float(d.mean()), paired_se=se, baseline=BASELINE,
+                 better_runs=int((d > 0).sum()), worse_runs=int((d < 0).sum()))
+    return rows
+
+
+def run_rooms(runs: int, seed: int, evaluator, steps: int | None = None,
+              robots: int | None = None, scenario_name: str = "rooms", progress=None,
+              curves=CURVES) -> list[dict]:
+    """Every curve on the same ``runs`` seeds; rows as :func:`summarise` + paired."""
+    from observer.batch import env_seeds
+
+    seeds = env_seeds(seed, runs)
+    chunk = max(1, int(np.ceil(runs / max(1, evaluator.workers))))
+    chunks = [seeds[i:i + chunk] for i in range(0, runs, chunk)]
+    tasks = [(c, ch, steps, robots, scenario_name, 0) for c in curves for ch in chunks]
+    results = evaluator.map(run_curve, tasks)
+    rows = []
+    for i in range(len(curves)):
+        rows.append(summarise(results[i * len(chunks):(i + 1) * len(chunks)]))
+        if progress:
+            progress(rows[-1])
+    return add_paired(rows)

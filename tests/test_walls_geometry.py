@@ -1,0 +1,93 @@
+"""Property tests (hypothesis) for walls: segment geometry, occlusion, kernel twins."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from world import kernel_geometry as kg
+from world import kernels, medium
+
+coord = st.floats(-500.0, 500.0, allow_nan=False, allow_infinity=False)
+point = st.tuples(coord, coord)
+half = st.floats(0.05, 60.0)
+
+
+@settings(max_examples=400, deadline=None)
+@given(point, point, point, point, half)
+def test_kernel_wall_blocking_equals_the_medium(p, q, a, b, h):
+    want = bool(medium.wall_blocks(np.array(p), np.array(q), np.array(a), np.array(b),
+                                   np.array(h)))
+    assert kg.wall_blocks(*p, *q, *a, *b, h) == want
+
+
+@settings(max_examples=400, deadline=None)
+@given(point, point, point)
+def test_kernel_nearest_point_equals_the_medium(a, b, c):
+    want = medium.nearest_on_segment(np.array(a), np.array(b), np.array(c))
+    got = kg.nearest_on_segment(*a, *b, *c)
+    assert got == (want[0], want[1])  # bit for bit
+    d = kg.point_segment_distance(*a, *b, *c)
+    assert d == float(medium.segment_distance(np.array(a), np.array(b), np.array(c)))
+
+
+@settings(max_examples=300, deadline=None)
+@given(point, point, point, point, half, st.floats(0.0, 1.0))
+def test_a_wall_blocks_every_sight_line_that_passes_through_it(p, q, a, b, h, t):
+    """Sound: a point of the sight line inside the capsule means blocked; a clear line
+    keeps every sampled point outside the wall's thickness."""
+    p, q, a, b = map(np.array, (p, q, a, b))
+    blocked = bool(medium.wall_blocks(p, q, a, b, np.array(h)))
+    x = p + t * (q - p)
+    if float(medium.segment_distance(a, b, x)) < h * (1 - 1e-9):
+        assert blocked
+    if not blocked:
+        samples = p + np.linspace(0.0, 1.0, 101)[:, None] * (q - p)
+        assert (medium.segment_distance(a[None], b[None], samples) >= h * (1 - 1e-9)).all()
+
+
+@settings(max_examples=300, deadline=None)
+@given(point, point, point, half)
+def test_a_zero_length_wall_is_a_disc(p, q, c, h):
+    p, q, c = map(np.array, (p, q, c))
+    wall = bool(medium.wall_blocks(p, q, c, c, np.array(h)))
+    disc = not bool(medium.line_of_sight(p, q, c[None], np.array([h])))
+    assert wall == disc
+
+
+@st.composite
+def walled_scene(draw):
+    n = draw(st.integers(2, 9))
+    w = draw(st.integers(1, 5))
+    pos = np.array(draw(st.lists(point, min_size=n, max_size=n)), dtype=np.float64)
+    walls = np.array(draw(st.lists(st.tuples(coord, coord, coord, coord), min_size=w,
+                                   max_size=w)), dtype=np.float64)
+    halves = np.array(draw(st.lists(half, min_size=w, max_size=w)), dtype=np.float64)
+    return pos, walls, halves, draw(st.floats(10.0, 600.0))
+
+
+@settings(max_examples=200, deadline=None)
+@given(walled_scene())
+def test_kernel_visibility_with_walls_equals_the_medium(scene):
+    pos, walls, halves, rng = scene
+    want = medium.robot_visibility(pos[None], rng, None, None, True, walls[None],
+                                   halves[None])[0]
+    assert np.array_equal(want, want.T) and not want.diagonal().any()
+    obs, rad = np.zeros((0, 2)), np.zeros(0)
+    cells, items, meta = kernels.obstacle_grids(obs[None], rad[None], 100.0, rng)
+    got = kernels.visibility(pos, obs, rad, cells[0], items[0], meta[0], rng, True, walls,
+                             halves)
+    assert np.array_equal(got, want)
+
+
+@settings(max_examples=200, deadline=None)
+@given(walled_scene(), point, point, half)
+def test_a_wall_never_adds_visibility(scene, a, b, h):
+    pos, walls, halves, rng = scene
+    before = medium.robot_visibility(pos[None], rng, None, None, True, walls[None],
+                                     halves[None])[0]
+    walls2 = np.vstack([walls, np.array([*a, *b])])
+    after = medium.robot_visibility(pos[None], rng, None, None, True, walls2[None],
+                                    np.append(halves, h)[None])[0]
+    assert not (after & ~before).any()
