@@ -7,6 +7,9 @@ friction ``fr``.
 
 - Newtonian (10 alleles): per block ``[G, p, fmax]`` then ``fr``.
 - Lennard-Jones (13 alleles): per block ``[eps, c, d, fmax]`` then ``fr``.
+
+A law of your own (``agents.law_registry``) has the same layout with its own block;
+its id is 2 or more and :func:`spec_for` finds it in the registry.
 """
 
 from __future__ import annotations
@@ -80,7 +83,9 @@ class GenomeSpec:
         return self.check(np.array([values[n] for n in self.names], dtype=np.float64))
 
 
-def _spec(law: int, per_block: list[tuple[str, float, float]]) -> GenomeSpec:
+def block_spec(law: int, per_block: list[tuple[str, float, float]]) -> GenomeSpec:
+    """The spec of three blocks of ``per_block`` ``(name, low, high)`` alleles, suffixed
+    ``_r``, ``_o``, ``_g``, then ``fr`` in [0, 1]."""
     names, low, high = [], [], []
     for suffix in ("r", "o", "g"):
         for name, lo, hi in per_block:
@@ -93,8 +98,8 @@ def _spec(law: int, per_block: list[tuple[str, float, float]]) -> GenomeSpec:
     return GenomeSpec(law, tuple(names), np.array(low), np.array(high), len(per_block))
 
 
-NEWTONIAN_SPEC = _spec(NEWTONIAN, [("G", 100.0, 5000.0), ("p", 0.1, 2.0), ("fmax", 1.0, 5.0)])
-LJ_SPEC = _spec(
+NEWTONIAN_SPEC = block_spec(NEWTONIAN, [("G", 100.0, 5000.0), ("p", 0.1, 2.0), ("fmax", 1.0, 5.0)])
+LJ_SPEC = block_spec(
     LENNARD_JONES,
     [("eps", 1.0, 20.0), ("c", 1.0, 10.0), ("d", 1.0, 10.0), ("fmax", 1.0, 5.0)],
 )
@@ -103,16 +108,38 @@ MAX_GENES = LJ_SPEC.size  # kernels store genomes padded to this width
 
 
 def spec_for(law: int | str) -> GenomeSpec:
-    """The genome spec for a law id or name (``"lj"``, ``"newtonian"``)."""
+    """The genome spec for a law id or name (``"lj"``, ``"newtonian"``, or a law of
+    ``agents.law_registry``: a registered name, ``module:attr``, an id >= 2)."""
     if isinstance(law, str):
         if law not in LAW_NAMES:
-            raise ValueError(f"unknown law {law!r}; choose one of {sorted(LAW_NAMES)}")
+            from agents.law_registry import get_law
+
+            return get_law(law).spec
         law = LAW_NAMES[law]
-    return SPECS[law]
+    if law in SPECS:
+        return SPECS[law]
+    from agents.law_registry import law_by_id
+
+    return law_by_id(law).spec
 
 
 def law_name(law: int) -> str:
-    return {v: k for k, v in LAW_NAMES.items()}[law]
+    """The name of a law id (a user law's: the string another process resolves)."""
+    names = {v: k for k, v in LAW_NAMES.items()}
+    if law in names:
+        return names[law]
+    from agents.law_registry import law_key
+
+    return law_key(law)
+
+
+def law_id(name: str) -> int:
+    """The (process-local) id of a law name: 0, 1 built in, >= 2 from the registry."""
+    if name in LAW_NAMES:
+        return LAW_NAMES[name]
+    from agents.law_registry import get_law
+
+    return get_law(name).id
 
 
 def pad(genomes: np.ndarray) -> np.ndarray:

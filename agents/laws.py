@@ -25,6 +25,10 @@ Decisions (see docs/physics.md):
   collapsing onto it; ``constant``: a pull of magnitude ``fmax_g`` at any distance, no
   desired distance (the thesis' text, lines 610, 668, 723, 793, 834, 1460 of the seed);
   ``true-distance``: the goal law at the true distance r, no cap.
+
+A law of your own (id >= 2, ``agents.law_registry``) supplies its pair magnitude; the
+rest (obstacles repel only, the safety zone, the goal models) applies to it unchanged,
+with the last allele of each block as its fmax. The Newtonian cut-off is Newtonian's.
 """
 
 from __future__ import annotations
@@ -33,7 +37,7 @@ import math
 
 import numpy as np
 
-from agents.genome import LENNARD_JONES
+from agents.genome import LENNARD_JONES, NEWTONIAN, spec_for
 
 NEWTONIAN_CUTOFF = 1.5  # Newtonian force is zero beyond 1.5 x desired distance
 GOAL_APPARENT_RANGE = 1.5  # goal perceived at most 1.5 R away (the particle model)
@@ -63,6 +67,8 @@ def pair_magnitude(
     """
     g = np.asarray(genome, dtype=np.float64)
     r = np.asarray(r, dtype=np.float64)
+    if law != LENNARD_JONES and law != NEWTONIAN:
+        return _user_pair(law, g, base, r, desired)
     if law == LENNARD_JONES:
         eps, c, d, fmax = g[..., base], g[..., base + 1], g[..., base + 2], g[..., base + 3]
         inv = 1.0 / r
@@ -78,10 +84,31 @@ def pair_magnitude(
     return np.minimum(np.maximum(f, -fmax), fmax)
 
 
+def _user_pair(law: int, g: np.ndarray, base: int, r: np.ndarray, desired) -> np.ndarray:
+    """A registered law's magnitude, its genome size and output shape checked."""
+    from agents.law_registry import law_by_id
+
+    user = law_by_id(law)
+    if g.shape[-1:] != (user.spec.size,):
+        raise ValueError(f"law {user.name!r}: genome must have {user.spec.size} alleles, "
+                         f"got shape {g.shape}")
+    f = np.asarray(user.pair_magnitude(g, base, r, np.asarray(desired, np.float64)),
+                   dtype=np.float64)
+    want = np.broadcast_shapes(g.shape[:-1], r.shape, np.shape(desired))
+    if f.shape != want:
+        raise ValueError(f"law {user.name!r}: pair_magnitude returned shape {f.shape}, "
+                         f"expected {want}")
+    return f
+
+
+def _block(law: int) -> int:
+    return 4 if law == LENNARD_JONES else 3 if law == NEWTONIAN else spec_for(law).block
+
+
 def robot_robot(law: int, genome, r, desired):
     """Robot-robot magnitude (block 0); Newtonian zero beyond 1.5 x desired."""
     f = pair_magnitude(law, genome, 0, r, desired)
-    if law != LENNARD_JONES:
+    if law == NEWTONIAN:
         f = np.where(r <= NEWTONIAN_CUTOFF * desired, f, 0.0)
     return f
 
@@ -92,7 +119,7 @@ def obstacle_robot(law: int, genome, r, sense_range, safety_inner):
     r: distance to the obstacle centre; sense_range: the desired distance (Ro + 20 or
     Ro + 25); safety_inner: 0 without the safety zone, else Ro + 10 (20 for Ro = 10).
     """
-    spec_block = 3 if law != LENNARD_JONES else 4
+    spec_block = _block(law)
     f = pair_magnitude(law, genome, spec_block, r, sense_range)
     f = np.maximum(f, 0.0)
     fmax = np.asarray(genome, dtype=np.float64)[..., 2 * spec_block - 1]
@@ -105,7 +132,7 @@ def goal_robot(law: int, genome, r, desired, model: int = GOAL_PARTICLE):
     particle: the law at ``min(r, 1.5 desired)``; constant: ``-fmax_g`` (attractive) at
     every r, broadcast to r's shape; true-distance: the law at r.
     """
-    block = 3 if law != LENNARD_JONES else 4
+    block = _block(law)
     if model == GOAL_CONSTANT:
         fmax = np.asarray(genome, dtype=np.float64)[..., 3 * block - 1]
         return -np.broadcast_to(fmax, np.broadcast_shapes(np.shape(fmax), np.shape(r)))

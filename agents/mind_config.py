@@ -44,7 +44,7 @@ def mind_config_of(mind: dict) -> MindConfig:
 
             learner = LearnerConfig.from_dict(learner)
         return MindConfig(
-            law=int(mind["law"]), desired=float(mind["desired"]),
+            law=_law(mind), desired=float(mind["desired"]),
             formation=int(mind["formation"]), vmax=float(mind["vmax"]), dt=float(mind["dt"]),
             mass=float(mind["mass"]), obstacle_margin=float(mind["obstacle_margin"]),
             safety_zone=bool(mind["safety_zone"]), learner=learner,
@@ -52,6 +52,35 @@ def mind_config_of(mind: dict) -> MindConfig:
         )
     except (KeyError, TypeError, ValueError) as exc:
         raise ProtocolError(f"bad mind config ({exc})") from None
+
+
+ALLOW_ENV = "DAEDALUS_LAWS"
+
+
+def allowed_imports() -> set[str]:
+    """The ``module:attr`` laws this agent may import when a world names them: the
+    comma-separated list in ``$DAEDALUS_LAWS`` (docs/security.md)."""
+    import os
+
+    return {v.strip() for v in os.environ.get(ALLOW_ENV, "").split(",") if v.strip()}
+
+
+def _law(mind: dict) -> int:
+    """This process's law id: a user law crosses by ``law_name`` (its id is process-local)
+    and is resolved here (agents.law_registry). A ``module:attr`` name would import code
+    a network peer chose, so it is imported only when this agent's owner allows it in
+    ``$DAEDALUS_LAWS``; laws registered in this process or installed as entry points
+    (group ``daedalus.laws``) need no allowing."""
+    name = mind.get("law_name")
+    if name is None or name in ("lj", "newtonian"):
+        return int(mind["law"])
+    from agents.law_registry import get_law, is_known
+
+    name = str(name)
+    if ":" in name and not is_known(name) and name not in allowed_imports():
+        raise ProtocolError(f"the world names law {name!r}, code this agent would import; "
+                            f"allow it with {ALLOW_ENV}={name}")
+    return get_law(name).id
 
 
 def _goal_model(value) -> int:
@@ -63,8 +92,11 @@ def _goal_model(value) -> int:
 
 def mind_config_map(cfg: MindConfig) -> dict:
     """The inverse of :func:`mind_config_of` (the world sends this)."""
+    from agents.genome import law_name
+
     return {
-        "law": cfg.law, "desired": cfg.desired, "formation": cfg.formation, "vmax": cfg.vmax,
+        "law": cfg.law, "law_name": law_name(cfg.law), "desired": cfg.desired,
+        "formation": cfg.formation, "vmax": cfg.vmax,
         "dt": cfg.dt, "mass": cfg.mass, "obstacle_margin": cfg.obstacle_margin,
         "safety_zone": cfg.safety_zone, "goal_model": cfg.goal_model,
         "learner": None if cfg.learner is None else cfg.learner.to_dict(),

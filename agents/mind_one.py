@@ -14,12 +14,16 @@ import math
 
 import numpy as np
 
-from agents.genome import LENNARD_JONES
+from agents.genome import LENNARD_JONES, NEWTONIAN, spec_for
 
 SQRT2 = math.sqrt(2.0)
 
 
 def _pair(law: int, g: list, base: int, r: float, desired: float) -> float:
+    if law != LENNARD_JONES and law != NEWTONIAN:  # a registered law (agents.law_registry)
+        from agents.laws import pair_magnitude
+
+        return float(pair_magnitude(law, np.array(g), base, np.float64(r), np.float64(desired)))
     if law == LENNARD_JONES:
         eps, c, d, fmax = g[base], g[base + 1], g[base + 2], g[base + 3]
         inv = 1.0 / r
@@ -61,8 +65,8 @@ def control_lists(cfg, g: list, spin: int, vel: list, goal: list, robot_rel: lis
     An agent process calls this straight from the validated message
     (``agents.protocol.tick.PerceptionView``): no numpy on the tick path."""
     law = cfg.law
-    lj = law == LENNARD_JONES
-    block = 4 if lj else 3
+    newtonian = law == NEWTONIAN
+    block = 4 if law == LENNARD_JONES else 3 if newtonian else spec_for(law).block
     dim = len(vel)
     force = [0.0] * dim
     # robots, ascending id (empty slots add +0.0, exactly as the vectorized sum does)
@@ -78,7 +82,7 @@ def control_lists(cfg, g: list, spin: int, vel: list, goal: list, robot_rel: lis
         f = 0.0
         if ok:
             f = _pair(law, g, 0, rs, desired)
-            if not lj and not (rs <= 1.5 * desired):
+            if newtonian and not (rs <= 1.5 * desired):
                 f = 0.0
         s = f * (1.0 / rs)
         for c in range(dim):

@@ -2,7 +2,8 @@
 
 A file holds ``{"law": "lj" | "newtonian", "params": {allele: value}, "provenance": {...}}``.
 ``default`` resolves to the evolved set of the law when one is shipped
-(``<law>-evolved.json``), else to the hand-set one (``<law>-handset.json``).
+(``<law>-evolved.json``), else to the hand-set one (``<law>-handset.json``); for a law
+of your own (``agents.law_registry``) to its ``default_rules``.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from agents.genome import spec_for
+from agents.genome import LAW_NAMES, spec_for
 
 
 class RulesError(ValueError):
@@ -54,6 +55,13 @@ def read(path: Path) -> dict:
 
 def load(law: str, name: str = "default") -> np.ndarray:
     """The genome ``(G,)`` for ``law`` named ``name`` (``default``, a shipped name or a path)."""
+    if name == "default" and law not in LAW_NAMES:
+        from agents.law_registry import get_law
+
+        user = get_law(law)
+        if user.default_rules is None:
+            raise RulesError(f"law {law!r} has no default_rules; give a parameter file")
+        return user.default_rules.copy()
     path = resolve(law, name)
     doc = read(path)
     if doc["law"] != law:

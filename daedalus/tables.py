@@ -237,6 +237,25 @@ DOC_BLOCKS = [
           "50,100,250,500 --ticks 300 --artifact docs/artifacts/bench-scale.json", _costs),
 ]
 DOCS = ROOT / "docs" / "distributed.md"
+
+
+def _rooms(raw: dict) -> list[str]:
+    """The rooms experiment's table (the same text as the rooms.md it wrote)."""
+    from daedalus.cli.experiment_rooms import markdown, title
+
+    rows = raw.get("curves") or []
+    if not rows:
+        return [f"The artifact has no curves ({NOT_RECORDED})."]
+    return markdown(rows, title(raw)).rstrip("\n").splitlines()
+
+
+# Blocks of docs/results.md (the artifact's own directory is cited beside it)
+RESULTS_BLOCKS = [
+    Block("rooms", "experiment-rooms.json", "daedalus experiment rooms --runs 100 --workers 2 "
+          "--pictures --out docs/artifacts/experiment-rooms --artifact "
+          "docs/artifacts/experiment-rooms.json", _rooms),
+]
+RESULTS = ROOT / "docs" / "results.md"
 EVOLVED = [("lj", "lj-evolved.json"), ("newtonian", "newtonian-evolved.json")]
 
 
@@ -340,6 +359,12 @@ def generate_docs(directory: Path | None = None) -> dict[str, str]:
     """The blocks of docs/distributed.md, by name."""
     directory = artifacts.DIR if directory is None else Path(directory)
     return {b.name: "\n".join(_bench_block(b, directory)) for b in DOC_BLOCKS}
+
+
+def generate_results(directory: Path | None = None) -> dict[str, str]:
+    """The blocks of docs/results.md, by name."""
+    directory = artifacts.DIR if directory is None else Path(directory)
+    return {b.name: "\n".join(_bench_block(b, directory)) for b in RESULTS_BLOCKS}
 
 
 def _pattern(name: str) -> re.Pattern:

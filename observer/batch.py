@@ -22,7 +22,7 @@ def run_envs(
     rules: np.ndarray,
     seeds: list[int],
     *,
-    mode: str = "kernel",
+    mode: str | None = None,
     progress: Callable[[int], None] | None = None,
     keep_series: bool = True,
 ) -> list[RunMetrics]:
@@ -50,7 +50,7 @@ def run_batch(
     seed: int,
     *,
     batch: int = 50,
-    mode: str = "kernel",
+    mode: str | None = None,
     progress: Callable[[int], None] | None = None,
 ) -> list[RunMetrics]:
     """``runs`` environments in chunks of ``batch``; seeds from :func:`env_seeds`."""

@@ -17,7 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agents.genome import LAW_NAMES, pad, spec_for
+from agents.genome import law_id, pad, spec_for
+from agents.law_registry import get_law
 from agents.laws import GOAL_MODELS
 from agents.mind import FORMATIONS, SQUARE, MindConfig, MindState, initial_state, mind_step
 from world import kernels, stages
@@ -53,7 +54,7 @@ class StepResult:
 
 def mind_config(sc: Scenario, learner=None) -> MindConfig:
     return MindConfig(
-        law=LAW_NAMES[sc.controller_law],
+        law=law_id(sc.controller_law),
         desired=sc.R,
         formation=FORMATIONS[sc.robots_formation],
         vmax=sc.robots_vmax,
@@ -86,16 +87,22 @@ class BatchEngine:
 
     seeds: one seed per environment; rules: ``(G,)`` for every robot, or ``(B, N, G)``;
     minds: optional per-environment :class:`MindState` list (overrides rules; needed
-    for learners); mode: ``"kernel"`` or ``"reference"``; visible_k: how many visible
-    robot ids per robot the kernel reports in ``vis_ids`` (message routing; 0 = none).
+    for learners); mode: ``"kernel"`` or ``"reference"``, or None (the default): the
+    kernel when the scenario's law has one (the built-ins), else the reference path (a
+    law of ``agents.law_registry``); visible_k: how many visible robot ids per robot the
+    kernel reports in ``vis_ids`` (message routing; 0 = none).
     """
 
     def __init__(self, scenario: Scenario, seeds, rules=None, *, minds=None, learner=None,
-                 mode: str = "kernel", visible_k: int | None = None):
-        if mode not in ("kernel", "reference"):
+                 mode: str | None = None, visible_k: int | None = None):
+        if mode not in (None, "kernel", "reference"):
             raise ValueError(f"mode must be 'kernel' or 'reference', got {mode!r}")
+        kernel = get_law(scenario.controller_law).kernel is not None
+        if mode == "kernel" and not kernel:
+            raise ValueError(f"law {scenario.controller_law!r} has no compiled kernel; "
+                             "use mode='reference' (or leave mode unset)")
         self.sc = scenario
-        self.mode = mode
+        self.mode = mode if mode is not None else "kernel" if kernel else "reference"
         self.seeds = np.array([int(s) for s in seeds], dtype=np.int64)
         self.cfg = mind_config(scenario, learner)
         self.body = body_config(scenario)

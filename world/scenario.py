@@ -83,7 +83,9 @@ KNOBS: tuple[Knob, ...] = (
          help="relative std of perceived distances (uniform, zero mean)"),
     Knob("noise", "actuation", float, 0.0, 0.0, 1.0,
          help="std of velocity noise as a fraction of vmax (uniform, zero mean)"),
-    Knob("controller", "law", str, "lj", choices=("lj", "newtonian"), help="force law"),
+    Knob("controller", "law", str, "lj", choices=("lj", "newtonian"),
+         help="force law: a built-in, or a law of your own by its registered name or "
+              "package.module:attr (docs/api.md)"),
     Knob("controller", "rules", str, "default",
          help="parameter set: 'default' (shipped for the law) or a JSON file"),
     Knob("medium", "radio_range", float, 0.0, 0.0, 19.9,
@@ -223,11 +225,24 @@ def _check(source: str, knob: Knob, value: Any) -> Any:
         if knob.key == "segments":
             return _entries(where, value, (5,), "[x1, y1, x2, y2, thickness]", "thickness")
         return _entries(where, value, (3, 4), "[x, y, r]", "r", " (or [x, y, z, r] in 3D)")
+    if knob.section == "controller" and knob.key == "law" and value not in knob.choices:
+        return _user_law(where, value)
     if knob.choices is not None and value not in knob.choices:
         allowed = ", ".join(repr(c) for c in knob.choices)
         raise ScenarioError(f"{where} = {value!r} is not allowed; choose one of {allowed}")
     if knob.low is not None and not (knob.low <= value <= knob.high):
         raise ScenarioError(f"{where} = {value!r} is out of range [{knob.low:g}, {knob.high:g}]")
+    return value
+
+
+def _user_law(where: str, value: str) -> str:
+    """A law of ``agents.law_registry`` (registered name or ``module:attr``), kept by name."""
+    from agents.law_registry import LawError, get_law
+
+    try:
+        get_law(value)
+    except LawError as exc:
+        raise ScenarioError(f"{where}: {exc}") from None
     return value
 
 

@@ -113,11 +113,17 @@ def _pack_state(state: dict | None):
     return out
 
 
+def genome_size_ok(size: int) -> bool:
+    """A genome's size on the wire: three blocks then fr (4, 7, 10 or 13 alleles: the
+    built-ins' 10 and 13, and a registered law's of up to four alleles a block)."""
+    return 4 <= size <= MAX_GENES and (size - 1) % 3 == 0
+
+
 def _check_state(m) -> dict:
     if not isinstance(m, dict):
         raise ProtocolError("bad state")
     rules = _arr(m, "rules", "<f8", max_count=MAX_GENES)
-    if rules.size not in (10, 13):
+    if not genome_size_ok(rules.size):
         raise ProtocolError("bad state rules")
     return {"rules": rules, "worthiness": _num(m, "worthiness", -1e9, 1e9),
             "mutation_rate": _num(m, "mutation_rate", 0.0, 1.0),
@@ -166,7 +172,7 @@ class JoinReply:
         if not isinstance(mind, dict):
             raise ProtocolError("bad mind")
         rules = _arr(m, "rules", "<f8", max_count=MAX_GENES)
-        if rules.size not in (10, 13):
+        if not genome_size_ok(rules.size):
             raise ProtocolError("bad rules")
         return cls(
             accepted=True, run=_str(m, "run"), id=_int(m, "id", 0, MAX_ID),

@@ -24,8 +24,9 @@ def add_parser(sub) -> None:
                    help="run seed, runs derive theirs from it (default: the scenario's [world] "
                         "seed; --seed wins)")
     p.add_argument("--batch", type=positive_int, default=50, help="environments per engine batch")
-    p.add_argument("--mode", choices=["kernel", "reference"], default="kernel",
-                   help="compiled kernel or the plain numpy reference path")
+    p.add_argument("--mode", choices=["kernel", "reference"], default=None,
+                   help="compiled kernel or the plain numpy reference path (default: the "
+                        "kernel when the law has one)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(func=main)
 

@@ -51,11 +51,17 @@ def add_parser(sub) -> None:
     off.add_argument("--json", action="store_true", help="print the file list as JSON")
     add_artifact_option(off)
     off.set_defaults(func=main_offline)
-    from daedalus.cli import experiment_culdesac, experiment_maxelbot, experiment_online
+    from daedalus.cli import (
+        experiment_culdesac,
+        experiment_maxelbot,
+        experiment_online,
+        experiment_rooms,
+    )
 
     experiment_online.add_parser(kinds)
     experiment_maxelbot.add_parser(kinds)
     experiment_culdesac.add_parser(kinds)
+    experiment_rooms.add_parser(kinds)
 
 
 def main_offline(args) -> int:

@@ -28,6 +28,8 @@ def main(args) -> int:
                 lambda: tables.generate(args.artifacts))
     if args.readme is None:  # the project's own docs: docs/distributed.md's blocks too
         code = max(code, _one(args, tables.DOCS, lambda: tables.generate_docs(args.artifacts)))
+        code = max(code, _one(args, tables.RESULTS,
+                              lambda: tables.generate_results(args.artifacts)))
     return code
 
 

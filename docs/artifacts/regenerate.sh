@@ -39,3 +39,5 @@ daedalus bench scale --robots 100 --per-process 1 --scenario corridor --rate 10 
 daedalus bench scale --robots 1000 --rate 10 --ticks 300 --artifact docs/artifacts/bench-realtime-1000.json
 daedalus readings --docs docs/results.md --artifact docs/artifacts/readings.json
 daedalus tables
+# rooms joined by doors (issue 15, docs/results.md section 6)
+daedalus experiment rooms --runs 100 --workers 2 --pictures --out docs/artifacts/experiment-rooms --artifact docs/artifacts/experiment-rooms.json

@@ -11,12 +11,17 @@ the last column. Each curve runs on the same environments (paired seeds):
   turns gas for a while).
 
 Measured per run: *survivors*, the robots at the goal (within its radius) when the
-field's time ends; *rooms*, how many robots ever entered each room (a room is the
-``room x room`` square holding the robot's centre, numbered ``row * columns + column``
-from the bottom-left); *time to goal*, the first tick a robot was at the goal (the
-run's first arrival, and the mean over the robots that arrived); *collided*, robots
-that touched an obstacle or a wall. Curves are compared to ``offline rules`` by the
-paired difference over seeds with its standard error (sd / sqrt(runs)).
+field's time ends, and the *clean* ones among them, that never touched a wall or an
+obstacle (walls, like the thesis' obstacles, are not solid: a robot pushed through one
+is counted as collided, "damaged", and goes on); *rooms*, how many robots ever entered
+each room (a room is the ``room x room`` square holding the robot's centre, numbered
+``row * columns + column`` from the bottom-left); *time to goal*, the first tick a robot
+was at the goal (the run's first arrival, and the mean over the robots that arrived);
+*collided*, robots that touched an obstacle or a wall; *crossings*, each time a robot
+changed rooms, whether its step passed through a door or through a wall (the path came
+within the wall's half thickness of its axis): wall following, measured. Curves are compared to
+``offline rules`` by the paired difference over seeds with its standard error
+(sd / sqrt(runs)).
 """
 
 from __future__ import annotations
@@ -82,18 +87,33 @@ def run_curve(task: tuple) -> dict:
     collided = np.zeros((b, n), bool)
     kept = []
     ix = np.arange(b)[:, None], np.arange(n)[None, :]
-    entered[(*ix, room_index(oe.eng.pos, sc))] = True
+    room = room_index(oe.eng.pos, sc)
+    entered[(*ix, room)] = True
+    by_door = np.zeros(b, np.int64)
+    by_wall = np.zeros(b, np.int64)
+    walls, half = oe.eng.walls, oe.eng.wall_half  # (B, W, 4), (B, W)
     while not oe.done.all():
         live = ~oe.done
+        old = oe.eng.pos[..., :2].copy()
         res = oe.step()
         pos = oe.eng.pos
-        entered[(*ix, room_index(pos, sc))] |= live[:, None]
+        new_room = room_index(pos, sc)
+        moved = (new_room != room) & live[:, None]
+        if moved.any():
+            e, i = np.nonzero(moved)
+            through = _through_wall(old[e, i], pos[e, i, :2], walls[e], half[e])
+            np.add.at(by_wall, e[through], 1)
+            np.add.at(by_door, e[~through], 1)
+        room = new_room
+        entered[(*ix, room)] |= live[:, None]
         arrive = res.at_goal & (first < 0) & live[:, None]
         first[arrive] = res.tick
         collided |= res.inside & live[:, None]
         if keep_every and res.tick % keep_every == 0:
             kept.append(pos[..., :2].copy())
-    survivors = np.array([int((oe.eng.at_goal[e] & oe.eng.active[e]).sum()) for e in range(b)])
+    at_end = oe.eng.at_goal & oe.eng.active  # (B, N)
+    survivors = at_end.sum(axis=1)
+    clean = (at_end & ~collided).sum(axis=1)  # arrived without touching a wall or obstacle
     arrived = first >= 0
     with np.errstate(invalid="ignore"):
         mean_t = np.where(arrived.any(axis=1),
@@ -101,11 +121,26 @@ def run_curve(task: tuple) -> dict:
                               arrived.sum(axis=1), 1), np.nan)
     first_t = np.where(arrived.any(axis=1), np.where(arrived, first, np.iinfo(np.int64).max)
                        .min(axis=1), -1)
-    return {"label": curve.label, "survivors": survivors, "rooms": entered.sum(axis=1),
+    return {"label": curve.label, "survivors": survivors, "clean": clean,
+            "by_door": by_door, "by_wall": by_wall,
+            "rooms": entered.sum(axis=1),
             "first_arrival": first_t, "mean_arrival": mean_t,
             "collided": collided.sum(axis=1), "robots": n, "steps": sc.world_steps,
             "seconds": time.monotonic() - t0,
             "positions": np.stack(kept) if kept else None}
+
+
+def _through_wall(a: np.ndarray, b: np.ndarray, walls: np.ndarray,
+                  half: np.ndarray) -> np.ndarray:
+    """``(K,)`` True where the step a -> b (``(K, 2)``) passed through a wall: the path
+    came within a wall's half thickness of its axis (``world.medium.wall_blocks``) with
+    walls ``(K, W, 4)``, half ``(K, W)``; else the robot changed rooms by a door."""
+    from world.medium import wall_blocks
+
+    if walls.shape[1] == 0:
+        return np.zeros(len(a), bool)
+    hit = wall_blocks(a[:, None, :], b[:, None, :], walls[..., 0:2], walls[..., 2:4], half)
+    return hit.any(axis=1)
 
 
 def _mean_se(x: np.ndarray) -> tuple[float | None, float | None]:
@@ -120,25 +155,35 @@ def _mean_se(x: np.ndarray) -> tuple[float | None, float | None]:
 def summarise(parts: list[dict]) -> dict:
     """One curve's row from its chunks: means with standard errors, runs in seed order."""
     cat = {k: np.concatenate([p[k] for p in parts]) for k in
-           ("survivors", "rooms", "first_arrival", "mean_arrival", "collided")}
+           ("survivors", "clean", "rooms", "first_arrival", "mean_arrival", "collided",
+            "by_door", "by_wall")}
     runs = int(cat["survivors"].shape[0])
     s, s_se = _mean_se(cat["survivors"])
     first = np.where(cat["first_arrival"] >= 0, cat["first_arrival"], np.nan).astype(float)
     f, f_se = _mean_se(first)
     m, m_se = _mean_se(cat["mean_arrival"])
     c, c_se = _mean_se(cat["collided"])
+    k, k_se = _mean_se(cat["clean"])
+    door, door_se = _mean_se(cat["by_door"])
+    wall, wall_se = _mean_se(cat["by_wall"])
+    total = cat["by_door"].sum() + cat["by_wall"].sum()
     rooms = cat["rooms"].astype(np.float64)
     room_se = (rooms.std(axis=0, ddof=1) / np.sqrt(runs)) if runs > 1 else np.full(
         rooms.shape[1], np.nan)
     return {
         "label": parts[0]["label"], "runs": runs, "robots": parts[0]["robots"],
         "steps": parts[0]["steps"], "survivors": s, "se": s_se,
+        "clean_survivors": k, "clean_survivors_se": k_se,
+        "door_crossings": door, "door_crossings_se": door_se,
+        "wall_crossings": wall, "wall_crossings_se": wall_se,
+        "door_share_pct": float(100.0 * cat["by_door"].sum() / total) if total else None,
         "rooms_entered": rooms.mean(axis=0).tolist(),
         "rooms_se": [None if not np.isfinite(v) else float(v) for v in room_se],
         "first_arrival": f, "first_arrival_se": f_se,
         "runs_with_arrival": int(np.isfinite(first).sum()),
         "mean_arrival": m, "mean_arrival_se": m_se, "collided": c, "collided_se": c_se,
         "survivors_runs": cat["survivors"].tolist(),
+        "clean_runs": cat["clean"].tolist(),
         "seconds": round(sum(p["seconds"] for p in parts), 1),
     }
 
@@ -151,8 +196,11 @@ def add_paired(rows: list[dict]) -> list[dict]:
             continue
         d = np.asarray(r["survivors_runs"], float) - np.asarray(base["survivors_runs"], float)
         se = float(d.std(ddof=1) / np.sqrt(d.size)) if d.size > 1 else None
+        dc = np.asarray(r["clean_runs"], float) - np.asarray(base["clean_runs"], float)
+        se_c = float(dc.std(ddof=1) / np.sqrt(dc.size)) if dc.size > 1 else None
         r.update(paired_difference=float(d.mean()), paired_se=se, baseline=BASELINE,
-                 better_runs=int((d > 0).sum()), worse_runs=int((d < 0).sum()))
+                 better_runs=int((d > 0).sum()), worse_runs=int((d < 0).sum()),
+                 paired_clean_difference=float(dc.mean()), paired_clean_se=se_c)
     return rows
 
 

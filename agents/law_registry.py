@@ -1,0 +1,179 @@
+"""Force laws by name: the built-in two and laws of your own (the extension point).
+
+A :class:`ForceLaw` is a name, the alleles of one interaction block, and a plain-numpy
+pair magnitude. Its genome has today's layout (``agents.genome``): three blocks
+(robot-robot, obstacle-robot, goal-robot, alleles suffixed ``_r``, ``_o``, ``_g``) then
+the friction ``fr`` in [0, 1]. **The last allele of a block is that block's fmax**: the
+obstacle safety zone and the ``constant`` goal model read it.
+
+``get_law(name)`` resolves, in order: a built-in (``lj``, ``newtonian``), a registered
+name, an importable ``package.module:attr`` (a ForceLaw, registered on first use), an
+entry point of the group ``daedalus.laws`` (its object is a ForceLaw).
+
+Ids: the built-ins are ``genome.NEWTONIAN = 0`` and ``genome.LENNARD_JONES = 1``; a user
+law gets the next id from 2 up when it is first registered, and keeps it if registered
+again under the same name. **The id is process-local**; what scenario files, parameter
+files and run records hold is the NAME (``[controller] law``), and what crosses to an
+agent process is :func:`law_key` (an agent process re-resolves it with ``get_law``, so a
+user law reaches agents only by ``module:attr`` or an entry point, like a fitness).
+
+Only the built-ins have a compiled kernel (``kernel=None`` for user laws): the batch
+engine runs a user law on its reference path.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from agents.genome import LAW_NAMES, LENNARD_JONES, NEWTONIAN, SPECS, GenomeSpec, block_spec
+
+ENTRY_POINTS = "daedalus.laws"
+FIRST_USER_ID = 2
+
+
+class LawError(ValueError):
+    """An unknown, unimportable or malformed force law: one line for the user."""
+
+
+@dataclass(frozen=True)
+class ForceLaw:
+    """One force law.
+
+    name: a Python identifier; alleles: one block's ``(name, low, high)`` triples, the
+    last one the block's fmax; pair_magnitude: ``fn(genome (..., G), base, r (...),
+    desired (...)) -> (...)``, the signed magnitude (positive = repulsive) of the block
+    whose first allele is ``genome[..., base]``, clamped to ``±fmax`` of that block, r > 0
+    and desired in world units, plain numpy (broadcasting over the leading axes);
+    default_rules: the genome ``(G,)`` that ``rules = "default"`` means (None: a rules
+    file must be given); kernel: None (user laws have no compiled kernel).
+    ``id`` and ``spec`` are filled in by :func:`register_law`.
+    """
+
+    name: str
+    alleles: tuple
+    pair_magnitude: Callable
+    default_rules: np.ndarray | None = field(default=None, compare=False)
+    kernel: object | None = None
+    id: int = -1
+    spec: GenomeSpec | None = field(default=None, compare=False)
+
+
+def _builtin(law_id: int) -> ForceLaw:
+    from agents import laws  # laws imports this module lazily
+
+    spec = SPECS[law_id]
+    alleles = tuple((n[:-2], float(lo), float(hi)) for n, lo, hi in
+                    zip(spec.names[:spec.block], spec.low, spec.high))
+    name = {v: k for k, v in LAW_NAMES.items()}[law_id]
+    return ForceLaw(name, alleles, lambda g, b, r, d: laws.pair_magnitude(law_id, g, b, r, d),
+                    kernel="world.kernels", id=law_id, spec=spec)
+
+
+LAWS: dict[str, ForceLaw] = {}  # user laws by name
+_BY_ID: dict[int, ForceLaw] = {}
+_KEYS: dict[int, str] = {}  # id -> the string another process resolves it by
+_BUILTIN = {NEWTONIAN: None, LENNARD_JONES: None}
+
+
+def register_law(law: ForceLaw) -> ForceLaw:
+    """Register a user law; returns it with its ``id`` and ``spec`` filled in."""
+    if not isinstance(law, ForceLaw):
+        raise LawError(f"a force law is a ForceLaw, got {type(law).__name__}")
+    name = law.name
+    if not isinstance(name, str) or not name.isidentifier():
+        raise LawError(f"law name {name!r}: use a Python identifier")
+    if name in LAW_NAMES:
+        raise LawError(f"law name {name!r} is built in; choose another")
+    if not callable(law.pair_magnitude):
+        raise LawError(f"law {name!r}: pair_magnitude is not callable")
+    try:
+        alleles = tuple((str(a), float(lo), float(hi)) for a, lo, hi in law.alleles)
+    except (TypeError, ValueError):
+        raise LawError(f"law {name!r}: alleles must be (name, low, high) triples") from None
+    if not alleles or any(not (lo <= hi) for _, lo, hi in alleles):
+        raise LawError(f"law {name!r}: give at least one allele, each with low <= high")
+    old = LAWS.get(name)
+    law_id = old.id if old is not None else FIRST_USER_ID + len(LAWS)
+    spec = block_spec(law_id, list(alleles))
+    rules = law.default_rules
+    if rules is not None:
+        try:
+            rules = spec.check(rules).copy()
+        except ValueError as exc:
+            raise LawError(f"law {name!r}: default_rules: {exc}") from None
+    law = replace(law, alleles=alleles, default_rules=rules, id=law_id, spec=spec)
+    LAWS[name] = _BY_ID[law_id] = law
+    _KEYS.setdefault(law_id, name)
+    return law
+
+
+def get_law(name: str | int) -> ForceLaw:
+    """The law called ``name`` (or with that process-local id); :class:`LawError` if none."""
+    if isinstance(name, (int, np.integer)) and not isinstance(name, bool):
+        return law_by_id(int(name))
+    if not isinstance(name, str):
+        raise LawError(f"a law is given by name, got {name!r}")
+    if name in LAW_NAMES:
+        return law_by_id(LAW_NAMES[name])
+    if name in LAWS:
+        return LAWS[name]
+    if ":" in name:
+        import importlib
+
+        mod, _, attr = name.partition(":")
+        try:
+            obj = getattr(importlib.import_module(mod), attr)
+        except (ImportError, AttributeError, ValueError) as exc:
+            raise LawError(f"law {name!r}: cannot import it ({exc})") from None
+        if not isinstance(obj, ForceLaw):
+            raise LawError(f"law {name!r} is a {type(obj).__name__}, not a ForceLaw")
+        known = LAWS.get(obj.name)
+        law = known if known is not None and known.pair_magnitude is obj.pair_magnitude \
+            else register_law(obj)
+        _KEYS[law.id] = name  # another process imports it the same way
+        return law
+    from importlib.metadata import entry_points
+
+    for ep in entry_points(group=ENTRY_POINTS):
+        if ep.name == name:
+            obj = ep.load()
+            if not isinstance(obj, ForceLaw) or obj.name != name:
+                raise LawError(f"entry point {name!r} ({ENTRY_POINTS}) is not ForceLaw {name!r}")
+            return register_law(obj)
+    known = ", ".join(sorted(LAW_NAMES) + sorted(LAWS))
+    raise LawError(f"unknown law {name!r}; known: {known} (or give package.module:attr)")
+
+
+def law_by_id(law_id: int) -> ForceLaw:
+    """The law with a process-local id (0, 1 built in; 2 and up registered here)."""
+    if law_id in _BUILTIN:
+        if _BUILTIN[law_id] is None:
+            _BUILTIN[law_id] = _builtin(law_id)
+        return _BUILTIN[law_id]
+    if law_id not in _BY_ID:
+        raise LawError(f"no force law has id {law_id} in this process (ids are "
+                       "process-local; resolve the law by name)")
+    return _BY_ID[law_id]
+
+
+def law_key(law_id: int) -> str:
+    """The string another process resolves this law by: its name, or the
+    ``module:attr`` it was imported from."""
+    if law_id in _BUILTIN:
+        return law_by_id(law_id).name
+    law_by_id(law_id)
+    return _KEYS[law_id]
+
+
+def is_known(name: str) -> bool:
+    """Whether this process already knows a law by this name or import path (nothing
+    would be imported to resolve it)."""
+    return name in LAW_NAMES or name in LAWS or name in _KEYS.values()
+
+
+def has_kernel(law: str | int) -> bool:
+    """Whether the batch engine has a compiled kernel for this law."""
+    return get_law(law).kernel is not None

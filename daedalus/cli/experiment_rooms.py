@@ -1,0 +1,156 @@
+"""``daedalus experiment rooms``: DAEDALUS in rooms joined by doors (issue 15, §9.3).
+
+Offline rules vs DAEDALUS vs DAEDALUS + gas in the ``rooms`` scenario, on paired seeds
+(:mod:`observer.experiments.rooms`). Writes ``rooms.md`` (survivors, rooms entered,
+time to goal, each with its standard error, and the paired differences), ``rooms.csv``
+and, with ``--pictures``, one run per curve drawn (``rooms-runs.png``) into ``--out``.
+"""
+
+from __future__ import annotations
+
+import csv
+import sys
+import time
+from pathlib import Path
+
+from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
+from daedalus.cli.common import positive_int, print_json
+
+
+def add_parser(kinds) -> None:
+    ro = kinds.add_parser("rooms", help="DAEDALUS in rooms joined by doors: offline rules vs "
+                          "DAEDALUS vs DAEDALUS + gas, paired seeds")
+    ro.add_argument("--runs", type=positive_int, help="runs per curve (default 100; quick 4)")
+    ro.add_argument("--steps", type=positive_int,
+                    help="steps allowed (default: the scenario's, 3000; quick 300)")
+    ro.add_argument("--robots", type=positive_int, help="robots (default: the scenario's, 60)")
+    ro.add_argument("--seed", type=int, default=1, help="seed of the environments (default 1)")
+    ro.add_argument("--scenario", default="rooms",
+                    help="a built-in name or a .toml file with [walls] (default rooms)")
+    ro.add_argument("--workers", type=positive_int, help="local processes (default: all cores)")
+    ro.add_argument("--quick", action="store_true",
+                    help="small version for tests: 4 runs of 300 steps")
+    ro.add_argument("--pictures", action="store_true",
+                    help="also draw the first seed's run of every curve (rooms-runs.png)")
+    ro.add_argument("--out", type=Path,
+                    help="output directory (default runs/experiment-rooms-TIME)")
+    ro.add_argument("--json", action="store_true", help="print the results as JSON")
+    add_artifact_option(ro)
+    ro.set_defaults(func=main)
+
+
+def _fmt(x, se=None, spec=".1f") -> str:
+    if x is None:
+        return "–"
+    return f"{x:{spec}}" + (f" ± {se:{spec.lstrip('+')}}" if se is not None else "")
+
+
+def title(result: dict) -> str:
+    """The table's title from a result (or an artifact's raw part)."""
+    walls = (f", {result['walls']} walls, {result['obstacles']} obstacles"
+             if "walls" in result else "")
+    return (f"Rooms ({result.get('scenario')}: {result.get('robots')} robots{walls}, "
+            f"{result.get('steps')} steps; {result.get('runs')} paired runs from seed "
+            f"{result.get('seed')})")
+
+
+def markdown(rows: list[dict], title: str) -> str:
+    n_rooms = len(rows[0]["rooms_entered"]) if rows else 0
+    lines = [f"### {title}", "",
+             "| curve | survivors (of robots) | vs offline rules (paired) | better / worse runs "
+             "| clean survivors (never collided) | clean, vs offline rules (paired) "
+             "| first at goal (tick) | mean time to goal (tick) | collided |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        paired = (_fmt(r.get("paired_difference"), r.get("paired_se"), "+.2f")
+                  if "paired_difference" in r else "–")
+        paired_c = (_fmt(r.get("paired_clean_difference"), r.get("paired_clean_se"), "+.2f")
+                    if "paired_clean_difference" in r else "–")
+        bw = f"{r['better_runs']} / {r['worse_runs']}" if "better_runs" in r else "–"
+        lines.append(f"| {r['label']} | {_fmt(r['survivors'], r['se'], '.2f')} "
+                     f"(of {r['robots']}) | {paired} | {bw} | "
+                     f"{_fmt(r.get('clean_survivors'), r.get('clean_survivors_se'), '.2f')} | "
+                     f"{paired_c} | "
+                     f"{_fmt(r['first_arrival'], r['first_arrival_se'], '.0f')} "
+                     f"({r['runs_with_arrival']} of {r['runs']} runs) | "
+                     f"{_fmt(r['mean_arrival'], r['mean_arrival_se'], '.0f')} | "
+                     f"{_fmt(r['collided'], r['collided_se'])} |")
+    lines += ["", "Room changes per run (mean ± SE): by a door, or through a wall (the step "
+              "passed within a wall's half thickness of its axis: a collision):", "",
+              "| curve | by a door | through a wall | share by doors |", "|---|---|---|---|"]
+    for r in rows:
+        share = r.get("door_share_pct")
+        lines.append(f"| {r['label']} | {_fmt(r.get('door_crossings'), r.get('door_crossings_se'))}"
+                     f" | {_fmt(r.get('wall_crossings'), r.get('wall_crossings_se'))} | "
+                     f"{'–' if share is None else f'{share:.1f}%'} |")
+    lines += ["", "Robots that ever entered each room (mean over runs ± SE; room = "
+              "row x columns + column from the bottom-left, 400 x 400):", "",
+              "| curve | " + " | ".join(f"room {k}" for k in range(n_rooms)) + " |",
+              "|---|" + "---|" * n_rooms]
+    for r in rows:
+        cells = [_fmt(m, s) for m, s in zip(r["rooms_entered"], r["rooms_se"])]
+        lines.append(f"| {r['label']} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def main(args) -> int:
+    from daedalus.cli.main import UserError
+    from observer.evaluators import make_evaluator
+    from observer.experiments.rooms import CURVES, run_rooms, setup
+    from world.scenario import ScenarioError
+
+    runs = args.runs or (4 if args.quick else 100)
+    steps = args.steps or (300 if args.quick else None)
+    try:
+        sc, _ = setup(CURVES[0], args.scenario, steps, args.robots)
+        from world.generator import generate
+
+        generate(sc, args.seed)  # an impossible start or goal: one line, before the pool
+    except ScenarioError as exc:
+        raise UserError(str(exc)) from None
+    if not sc.walls_segments and not sc.walls_map:
+        raise UserError(f"{sc.source}: the rooms experiment needs a world with [walls]")
+    out = args.out or Path("runs") / f"experiment-rooms-{time.strftime('%Y%m%d-%H%M%S')}"
+    out.mkdir(parents=True, exist_ok=True)
+    evaluator = make_evaluator(args.workers)
+    print(f"rooms: {len(CURVES)} curves x {runs} runs x {sc.world_steps} steps, "
+          f"{sc.robots_count} robots ({evaluator.workers} worker(s)) ...", file=sys.stderr,
+          flush=True)
+    t0 = time.monotonic()
+
+    def progress(row: dict) -> None:
+        print(f"  {row['label']}: survivors {_fmt(row['survivors'], row['se'], '.2f')}, "
+              f"{row['seconds']:.0f} s", file=sys.stderr, flush=True)
+
+    try:
+        rows = run_rooms(runs, args.seed, evaluator, steps, args.robots, args.scenario, progress)
+    finally:
+        evaluator.close()
+    files = []
+    if args.pictures:
+        from observer.experiments.rooms_plots import plot_runs
+
+        print("  drawing one run per curve ...", file=sys.stderr, flush=True)
+        files.append(str(plot_runs(CURVES, args.seed, out / "rooms-runs.png", steps,
+                                   args.robots, args.scenario)))
+    wall = time.monotonic() - t0
+    result = {"out": str(out), "runs": runs, "seed": args.seed, "scenario": args.scenario,
+              "steps": sc.world_steps, "robots": sc.robots_count,
+              "walls": len(sc.walls_segments), "obstacles": sc.obstacles_count,
+              "seconds": round(wall, 1), "files": files, "curves": rows}
+    md = out / "rooms.md"
+    md.write_text(markdown(rows, title(result)), encoding="utf-8")
+    with open(out / "rooms.csv", "w", newline="", encoding="utf-8") as f:
+        w = csv.writer(f)
+        w.writerow(["curve", "seed_index", "survivors"])
+        for r in rows:
+            for k, s in enumerate(r["survivors_runs"]):
+                w.writerow([r["label"], k, s])
+    files += [str(md), str(out / "rooms.csv")]
+    write_artifact(args, "experiment-rooms", {**result, "workers": evaluator.workers,
+                                              "quick": bool(args.quick)})
+    if args.json:
+        print_json(result)
+    else:
+        print(f"{len(rows)} curves in {wall:.0f} s; table in {md}")
+    return 0
