@@ -79,14 +79,25 @@ def _engine(raw: dict) -> list[str]:
                      f"{rooms.get('obstacles')} obstacles, occlusion) | {envs} envs x "
                      f"{rooms.get('robots')} robots x {steps} steps | "
                      f"{_num(rooms.get('robot_steps_per_s'), ',.0f')} |")
+    for v in raw.get("rooms_variants", []):
+        lines.append(f"| kernel, the rooms world, {v.get('label')} | {envs} envs x "
+                     f"{rooms.get('robots') if rooms else NOT_RECORDED} robots x {steps} steps | "
+                     f"{_num(v.get('robot_steps_per_s'), ',.0f')} "
+                     f"({_num(v.get('vs_field'), '.2f', 'x')} the field's run beside it) |")
+    rooms40 = raw.get("rooms40")
+    if rooms40:
+        lines.append(f"| kernel, the same rooms world with {rooms40.get('robots')} robots | "
+                     f"{envs} envs x {rooms40.get('robots')} robots x {steps} steps | "
+                     f"{_num(rooms40.get('robot_steps_per_s'), ',.0f')} |")
     lines += ["",
              f"Kernel / reference on the same window: "
              f"{_num(raw.get('ratio'), '.0f', 'x')}; identical positions: "
              f"{_yes(raw.get('reference_identical'))}; every timed window live (all "
              f"environments advancing, robots moving on the last step): "
              f"{_yes(raw.get('live'))}."
-             + (f" Rooms / field robot-steps/s: {_num(raw.get('rooms_vs_field'), '.2f', 'x')}."
-                if rooms else ""), "",
+             + (f" Rooms / field robot-steps/s: {_num(raw.get('rooms_vs_field'), '.2f', 'x')}"
+                + (f" ({_num(raw.get('rooms40_vs_field'), '.2f', 'x')} with the field's robot "
+                   "count)" if rooms40 else "") + "." if rooms else ""), "",
              "| robots | obstacles | steps | steps/s | robot-steps/s | cost per robot-step "
              f"vs {n} robots |", "|---|---|---|---|---|---|"]
     for row in raw.get("scale", []):

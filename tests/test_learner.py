@@ -90,7 +90,8 @@ def _distributed_without_processes(sc, seed, setup, ticks):
         p = eng.perception(0)
         radio_vis = kernels.visibility(eng.pos[0], eng.obstacles[0], eng.radii[0], cells[0],
                                        items[0], meta[0], sc.radio_range, sc.obstacles_occlusion,
-                                       eng.walls[0], eng.wall_half[0])
+                                       eng.walls[0], eng.wall_half[0],
+                                       *(g[0] for g in eng.wgrid))
         commands = np.zeros((1, n, eng.D))
         outboxes = {}
         for k in range(n):

@@ -53,7 +53,7 @@ def _state(name, over, ticks=60):
     cells, items, meta = eng.ogrid
     vis = kernels.visibility(eng.pos[0], eng.obstacles[0], eng.radii[0], cells[0], items[0],
                              meta[0], sc.sensor_range, sc.obstacles_occlusion, eng.walls[0],
-                             eng.wall_half[0])
+                             eng.wall_half[0], *(g[0] for g in eng.wgrid))
     p = _with_visible(eng, vis)
     flags = (p.hit * FLAG_HIT | p.damaged * FLAG_DAMAGED | p.at_goal * FLAG_AT_GOAL
              | p.active * FLAG_ACTIVE).astype(int)

@@ -76,9 +76,11 @@ def test_kernel_visibility_with_walls_equals_the_medium(scene):
     assert np.array_equal(want, want.T) and not want.diagonal().any()
     obs, rad = np.zeros((0, 2)), np.zeros(0)
     cells, items, meta = kernels.obstacle_grids(obs[None], rad[None], 100.0, rng)
-    got = kernels.visibility(pos, obs, rad, cells[0], items[0], meta[0], rng, True, walls,
-                             halves)
-    assert np.array_equal(got, want)
+    for cell, reach in ((37.0, rng), (500.0, rng), (20.0, rng / 2)):  # grid, and brute
+        wg = kernels.wall_grids(walls[None], halves[None], cell, reach)
+        got = kernels.visibility(pos, obs, rad, cells[0], items[0], meta[0], rng, True,
+                                 walls, halves, *(g[0] for g in wg))
+        assert np.array_equal(got, want)
 
 
 @settings(max_examples=200, deadline=None)
@@ -91,3 +93,21 @@ def test_a_wall_never_adds_visibility(scene, a, b, h):
     after = medium.robot_visibility(pos[None], rng, None, None, True, walls2[None],
                                     np.append(halves, h)[None])[0]
     assert not (after & ~before).any()
+
+
+@settings(max_examples=200, deadline=None)
+@given(walled_scene(), st.floats(5.0, 300.0), st.floats(1.0, 200.0))
+def test_a_cell_lists_every_wall_within_reach(scene, cell, reach):
+    """The wall grid is sound: every wall whose capsule comes within ``reach`` of a
+    point is in the list of the point's cell, and each list is ascending."""
+    pos, walls, halves, _ = scene
+    cells, items, meta = kernels.wall_grids(walls[None], halves[None], cell, reach)
+    x0, y0, c, nx, ny, _ = meta[0]
+    for p in pos:
+        gx = min(max(int((p[0] - x0) / c), 0), int(nx) - 1)
+        gy = min(max(int((p[1] - y0) / c), 0), int(ny) - 1)
+        k = gy * int(nx) + gx
+        listed = items[0, cells[0, k]:cells[0, k + 1]].tolist()
+        assert listed == sorted(listed)
+        d = medium.segment_distance(walls[:, 0:2], walls[:, 2:4], p[None, :]) - halves
+        assert set(np.nonzero(d <= reach)[0].tolist()) <= set(listed)

@@ -122,6 +122,12 @@ class BatchEngine:
         cell = max(rmax + scenario.obstacle_margin, rmax + scenario.robots_radius + travel, 1.0)
         self.ogrid = kernels.obstacle_grids(self.obstacles, self.radii, cell,
                                             scenario.sensor_range + rmax)
+        # walls: one list per cell of every wall within reach of sensing, of a collision
+        # after a move, and of a line of sight (perception or radio) from that cell
+        reach = max(scenario.obstacle_margin, scenario.robots_radius + travel,
+                    scenario.sensor_range, scenario.radio_range)
+        self.wgrid = kernels.wall_grids(self.walls, self.wall_half, scenario.sensor_range,
+                                        reach)
         self.visible_k = 0 if visible_k is None else visible_k
         if minds is None:
             if rules is None:
@@ -281,7 +287,7 @@ class BatchEngine:
         kernels.fused_step(
             self.pos, self.vel, self.active, goal, self._genomes, self.spin, self.inside,
             self.seeds, self.tick, self.obstacles, self.radii, cells, items, meta,
-            self.walls, self.wall_half,
+            self.walls, self.wall_half, *self.wgrid,
             self.cfg.law, self.cfg.formation == SQUARE, sc.R, sc.sensor_range, 1.5 * sc.R,
             sc.obstacles_occlusion, sc.obstacle_margin, sc.obstacles_safety_zone, sc.robots_vmax,
             sc.robots_dt, sc.robots_mass, sc.robots_radius, sc.goal_radius, sc.world_walls,

@@ -93,20 +93,21 @@ def obstacle_grids(obs: np.ndarray, rad: np.ndarray, cell: float, occlusion_reac
     obs: ``(B, M, D)``; rad: ``(B, M)``; cell: >= the reach of sensing and collisions
     (``max radius + margin``), so they scan 3 x 3 cells; occlusion_reach: sensor range +
     max radius, scanned as ``ceil(reach / cell)`` cells around a robot.
-    Returns ``(cells (B, C+1) int64, items (B, M) int64, meta (B, 6) float64)`` with meta
-    ``[x0, y0, cell, nx, ny, occlusion_scan]``; C is the largest cell count.
+    Returns ``(cells (B, C+1) int64, items (B, M) int64, meta (B, 7) float64)`` with meta
+    ``[x0, y0, cell, nx, ny, occlusion_scan, max radius]``; C is the largest cell count.
     """
     b, m = rad.shape
     metas, starts, items = [], [], np.zeros((b, max(m, 1)), np.int64)
     for e in range(b):
         if m == 0:
-            metas.append((0.0, 0.0, cell, 1, 1, 1))
+            metas.append((0.0, 0.0, cell, 1, 1, 1, 0.0))
             starts.append(np.zeros(2, np.int64))
             continue
         x0, y0, c, nx, ny = grid_shape(obs[e], m, cell)
         start = np.empty(nx * ny + 1, np.int64)
         build_grid(obs[e], m, c, x0, y0, nx, ny, start, items[e])
-        metas.append((x0, y0, c, nx, ny, max(1, int(np.ceil(occlusion_reach / c)))))
+        metas.append((x0, y0, c, nx, ny, max(1, int(np.ceil(occlusion_reach / c))),
+                      float(rad[e].max())))
         starts.append(start)
     width = max(len(s) for s in starts)
     cells = np.zeros((b, width), np.int64)

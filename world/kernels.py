@@ -24,13 +24,14 @@ import math
 import numba as nb
 import numpy as np
 
-from world.kernel_geometry import (
+from world.kernel_geometry import (  # noqa: F401  (wall_grids: part of this API)
     _blocked,
     _cell_of,
     box_far,
     nearest_on_segment,
     point_segment_distance,
-    walls_block,
+    wall_blocks,
+    wall_grids,
 )
 from world.kernel_grids import (  # noqa: F401  (obstacle_grids: part of this API)
     _find,
@@ -64,10 +65,73 @@ def _noise_factor(seed, robot, tick, purpose, extra, sigma):
     return 1.0 + sigma * SQRT3 * (2.0 * u - 1.0)
 
 
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _wall_candidates(px, py, nwall, wcells, witems, wmeta, wgrid, wbuf):
+    """Fill ``wbuf`` with the walls to test for a robot at p, ascending; their count."""
+    if not wgrid:
+        for w in range(nwall):
+            wbuf[w] = w
+        return nwall
+    c = (_cell_of(py, wmeta[1], wmeta[2], int(wmeta[4])) * int(wmeta[3])
+         + _cell_of(px, wmeta[0], wmeta[2], int(wmeta[3])))
+    cnt = 0
+    for s in range(wcells[c], wcells[c + 1]):
+        wbuf[cnt] = witems[s]
+        cnt += 1
+    return cnt
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _near_walls(p, n, wseg, whalf, wcells, witems, wmeta, wgrid, reach, cnt, items):
+    """Each robot's walls within ``reach`` beyond their thickness, ascending:
+    ``cnt (N,)``, ``items (N, K)``. A wall that can block a sight line from robot i of at
+    most ``reach``, be sensed by it or hit after its move lies within that reach of it."""
+    nwall = wseg.shape[0]
+    buf = np.empty(max(nwall, 1), np.int64)
+    for i in range(n):
+        c = _wall_candidates(p[i, 0], p[i, 1], nwall, wcells, witems, wmeta, wgrid, buf)
+        k = 0
+        for t in range(c):
+            w = buf[t]
+            lim = (reach + whalf[w]) * (1.0 + 1e-9) + 1e-6
+            if box_far(p[i, 0], p[i, 1], wseg[w, 0], wseg[w, 1], wseg[w, 2], wseg[w, 3], lim):
+                continue
+            cx, cy = nearest_on_segment(wseg[w, 0], wseg[w, 1], wseg[w, 2], wseg[w, 3],
+                                        p[i, 0], p[i, 1])
+            ex = cx - p[i, 0]
+            ey = cy - p[i, 1]
+            if ex * ex + ey * ey <= lim * lim * (1.0 + 1e-9):  # a superset: no sqrt needed
+                items[i, k] = w
+                k += 1
+        cnt[i] = k
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _near_width(wcells, nwall, wgrid):
+    """Room for one robot's near list: its cell's list is at most the longest one."""
+    if not wgrid:
+        return max(nwall, 1)
+    k = 1
+    for c in range(wcells.shape[0] - 1):
+        k = max(k, wcells[c + 1] - wcells[c])
+    return k
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _walls_between(pos, lo, hi, wseg, whalf, cnt, items):
+    """True if a wall of pos[lo]'s near list blocks the sight line lo -> hi."""
+    for t in range(cnt[lo]):
+        w = items[lo, t]
+        if wall_blocks(pos[lo, 0], pos[lo, 1], pos[hi, 0], pos[hi, 1], wseg[w, 0],
+                       wseg[w, 1], wseg[w, 2], wseg[w, 3], whalf[w]):
+            return True
+    return False
+
+
 @nb.njit(cache=True, parallel=True, error_model="numpy")
 def fused_step(
     pos, vel, active, goal, genomes, spin, was_inside, seeds, tick,
-    obs, rad, ocells, oitems, ometa, wseg, whalf,
+    obs, rad, ocells, oitems, ometa, wseg, whalf, wcells, witems, wmeta,
     law, square, desired, sensor_range, conn_range, occlusion,
     margin, safety, vmax, dt, mass, robot_radius, reach,
     walls, wall_low, wall_high, noise_sensor, noise_act,
@@ -82,7 +146,9 @@ def fused_step(
     obs ``(B, M, D)``, rad ``(B, M)``; ocells/oitems/ometa: static obstacle grids
     (:func:`obstacle_grids`) whose cell is >= max(radius + margin, radius + robot_radius +
     vmax dt); wseg ``(B, W, 4)`` drawn walls (2D: ax, ay, bx, by) with half thicknesses
-    whalf ``(B, W)``, sensed and hit as obstacles ``M + w`` (``world.medium``);
+    whalf ``(B, W)``, sensed and hit as obstacles ``M + w`` (``world.medium``), found
+    through the static cell lists of :func:`wall_grids` (``wcells/witems/wmeta``; all
+    walls are scanned where its reach is short of this step's);
     wall_low/high ``(D,)`` (y, z kept inside when walls).
     Outputs (written): out_pos/out_vel ``(B, N, D)``; out_inside/out_hit/out_at_goal
     ``(B, N)``; out_dist_nbrs ``(B, N)`` robots within conn_range (active pairs);
@@ -130,7 +196,15 @@ def fused_step(
         ocell = ometa[b, 2]
         onx = int(ometa[b, 3])
         ony = int(ometa[b, 4])
-        oscan = int(ometa[b, 5])
+        # the wall lists of the robot's cell hold every wall within reach, if the grid
+        # was built for at least this step's reach (else every wall is scanned)
+        wreach = max(sensor_range, margin, robot_radius + vmax * dt)
+        wgrid = wmeta[b, 5] >= wreach
+        wcnt_all = np.zeros(n, np.int64)
+        wnear = np.empty((n, _near_width(wcells[b], nwall, wgrid)), np.int64)
+        if nwall > 0:
+            _near_walls(p, n, wseg[b], whalf[b], wcells[b], witems[b], wmeta[b], wgrid, wreach,
+                        wcnt_all, wnear)
         occ = ocells[b]
         oit = oitems[b]
         # Pair cache: with one genome for the whole swarm and no sensor noise, the pair
@@ -230,10 +304,10 @@ def fused_step(
                 if not (r <= sensor_range):
                     continue
                 if occlusion and (
-                        _blocked(p, min(i, j), max(i, j), obs[b], rad[b], occ, oit, ox0, oy0,
-                                 ocell, onx, ony, oscan, dim)
-                        or (nwall > 0 and walls_block(p, min(i, j), max(i, j), wseg[b],
-                                                      whalf[b]))):
+                        _blocked(p, min(i, j), max(i, j), obs[b], rad[b], occ, oit, ometa[b],
+                                 dim)
+                        or (nwall > 0 and _walls_between(p, min(i, j), max(i, j), wseg[b],
+                                                         whalf[b], wcnt_all, wnear))):
                     continue
                 if nvis < kout:
                     out_vis_ids[b, i, nvis] = j
@@ -306,7 +380,9 @@ def fused_step(
                     f1 = f1 - s * e1
                     f2 = f2 - s * e2
             # walls: obstacles M + w of radius half at the nearest axis point
-            for w in range(nwall):
+            wcnt = wcnt_all[i]
+            for t in range(wcnt):
+                w = wnear[i, t]
                 ax = wseg[b, w, 0]
                 ay = wseg[b, w, 1]
                 bx = wseg[b, w, 2]
@@ -426,7 +502,8 @@ def fused_step(
                     continue  # sqrt(r2) > reach_m for sure
                 if math.sqrt(r2) < reach_m:
                     inside = True
-            for w in range(nwall):
+            for t in range(wcnt):
+                w = wnear[i, t]
                 reach_w = whalf[b, w] + robot_radius
                 ax = wseg[b, w, 0]
                 ay = wseg[b, w, 1]
@@ -458,23 +535,25 @@ def fused_step(
 
 
 @nb.njit(cache=True, error_model="numpy")
-def visibility(pos, obs, rad, ocells, oitems, ometa, rng, occlusion, wseg, whalf):
+def visibility(pos, obs, rad, ocells, oitems, ometa, rng, occlusion, wseg, whalf, wcells,
+               witems, wmeta):
     """Who perceives whom in one environment: ``(N, N)`` bool, as ``world.medium``.
 
     pos ``(N, D)``; obs ``(M, D)``; rad ``(M,)``; the static grid of
     :func:`obstacle_grids` for this environment (``ocells (C+1,)``, ``oitems (M,)``,
-    ``ometa (6,)``); walls ``wseg (W, 4)``, ``whalf (W,)``. Pairs are tested once
+    ``ometa (7,)``); walls ``wseg (W, 4)``, ``whalf (W,)`` with this environment's
+    :func:`wall_grids` (``wcells, witems, wmeta``). Pairs are tested once
     (i < j) and mirrored.
     """
     n, dim = pos.shape
     vis = np.zeros((n, n), np.bool_)
     pre2 = rng * rng * _PREFILTER
-    ox0 = ometa[0]
-    oy0 = ometa[1]
-    ocell = ometa[2]
-    onx = int(ometa[3])
-    ony = int(ometa[4])
-    oscan = int(ometa[5])
+    nwall = wseg.shape[0]
+    wcnt = np.zeros(n, np.int64)
+    wgrid = wmeta[5] >= rng
+    wnear = np.empty((n, _near_width(wcells, nwall, wgrid)), np.int64)
+    if occlusion and nwall > 0:
+        _near_walls(pos, n, wseg, whalf, wcells, witems, wmeta, wgrid, rng, wcnt, wnear)
     for i in range(n):
         for j in range(i + 1, n):
             r2 = 0.0
@@ -484,9 +563,8 @@ def visibility(pos, obs, rad, ocells, oitems, ometa, rng, occlusion, wseg, whalf
             if r2 > pre2 or not (math.sqrt(r2) <= rng):
                 continue
             if occlusion and (
-                    _blocked(pos, i, j, obs, rad, ocells, oitems, ox0, oy0, ocell, onx, ony,
-                             oscan, dim)
-                    or (wseg.shape[0] > 0 and walls_block(pos, i, j, wseg, whalf))):
+                    _blocked(pos, i, j, obs, rad, ocells, oitems, ometa, dim)
+                    or (nwall > 0 and _walls_between(pos, i, j, wseg, whalf, wcnt, wnear))):
                 continue
             vis[i, j] = True
             vis[j, i] = True
@@ -495,17 +573,17 @@ def visibility(pos, obs, rad, ocells, oitems, ometa, rng, occlusion, wseg, whalf
 
 @nb.njit(cache=True, error_model="numpy")
 def visibility_batch(pos, obs, rad, ocells, oitems, ometa, rng, occlusion, live, wseg,
-                     whalf):
+                     whalf, wcells, witems, wmeta):
     """:func:`visibility` for B environments in one call: ``(B, N, N)`` bool.
 
     pos ``(B, N, D)``; obs ``(B, M, D)``; rad ``(B, M)``; the stacked grids of
     :func:`obstacle_grids`; live ``(B,)``: environments to compute (others all False);
-    walls ``wseg (B, W, 4)``, ``whalf (B, W)``.
+    walls ``wseg (B, W, 4)``, ``whalf (B, W)`` and their stacked :func:`wall_grids`.
     """
     b, n, _ = pos.shape
     out = np.zeros((b, n, n), np.bool_)
     for e in range(b):
         if live[e]:
             out[e] = visibility(pos[e], obs[e], rad[e], ocells[e], oitems[e], ometa[e], rng,
-                                occlusion, wseg[e], whalf[e])
+                                occlusion, wseg[e], whalf[e], wcells[e], witems[e], wmeta[e])
     return out

@@ -449,10 +449,10 @@ class World(TickTraffic, WorldOutput):
         pos = eng.pos[0]
         vis = kernels.visibility(pos, eng.obstacles[0], eng.radii[0], cells[0], items[0], meta[0],
                                  sc.sensor_range, sc.obstacles_occlusion, eng.walls[0],
-                                 eng.wall_half[0])
+                                 eng.wall_half[0], *(g[0] for g in eng.wgrid))
         radio = vis if sc.radio_range == sc.sensor_range else kernels.visibility(
             pos, eng.obstacles[0], eng.radii[0], cells[0], items[0], meta[0], sc.radio_range,
-            sc.obstacles_occlusion, eng.walls[0], eng.wall_half[0])
+            sc.obstacles_occlusion, eng.walls[0], eng.wall_half[0], *(g[0] for g in eng.wgrid))
         p = _with_visible(eng, vis)
         flags = (p.hit * FLAG_HIT | p.damaged * FLAG_DAMAGED | p.at_goal * FLAG_AT_GOAL
                  | p.active * FLAG_ACTIVE).astype(int)

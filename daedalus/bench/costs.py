@@ -48,7 +48,8 @@ def tick_costs(n: int, scenario_name: str = "corridor", warm: int = 50, repeats:
     pos = eng.pos[0]
     ms_vis, vis = _best_ms(lambda: kernels.visibility(
         pos, eng.obstacles[0], eng.radii[0], cells[0], items[0], meta[0], sc.sensor_range,
-        sc.obstacles_occlusion, eng.walls[0], eng.wall_half[0]), repeats)
+        sc.obstacles_occlusion, eng.walls[0], eng.wall_half[0], *(g[0] for g in eng.wgrid)),
+        repeats)
     ms_perceive, p = _best_ms(lambda: _with_visible(eng, vis), repeats)
     flags = (p.hit * FLAG_HIT | p.damaged * FLAG_DAMAGED | p.at_goal * FLAG_AT_GOAL
              | p.active * FLAG_ACTIVE).astype(int)

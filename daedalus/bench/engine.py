@@ -6,7 +6,9 @@
   and the same first steps; the ratio compares the two on that common window;
 - rooms world (60 robots, 40 walls, 60 obstacles, obstructed perception, LJ): the
   kernel on the same environments and steps, as robot-steps/s beside the field's
-  (``rooms_vs_field``; each rooms repeat runs right after a field repeat);
+  (``rooms_vs_field``; each rooms repeat runs right before a field repeat); and the
+  same world with the field's 40 robots (``rooms40_vs_field``): a robot's cost grows
+  with the swarm it senses, so this row separates the walls' cost from the swarm's;
 - scale: 1,000 and 10,000 robots with 100 obstacles, robots on a jittered hexagonal
   lattice at spacing R in a world sized for them (constant density), one thread.
 
@@ -96,13 +98,15 @@ def bench_engine(envs: int = 20, steps: int = 2000, ref_steps: int = 100,
 
     # Kernel: the first ref_steps (the window the reference is compared on), then the rest.
     rooms = scenario.load("rooms", world_steps=steps)
+    rooms40 = rooms.with_overrides(robots_count=n)
     _engine(rooms, 1, rules).step()  # compile the walled path too
-    kernel_rep, rooms_rep = [], []
+    kernel_rep, rooms_rep, rooms40_rep = [], [], []
     for r in range(repeats):
-        eng = _engine(rooms, envs, rules)
-        _, c = _live_window(eng, steps)
-        rooms_rep.append(c)
-        report(f"rooms repeat {r + 1}: {c['seconds']:.3f} s; {_fmt_live(c)}")
+        for world, reps, label in ((rooms, rooms_rep, "rooms"), (rooms40, rooms40_rep,
+                                                                 f"rooms {n} robots")):
+            _, c = _live_window(_engine(world, envs, rules), steps)
+            reps.append(c)
+            report(f"{label} repeat {r + 1}: {c['seconds']:.3f} s; {_fmt_live(c)}")
         eng = _engine(sc, envs, rules)
         tw, cw = _live_window(eng, ref_steps)
         rest, cr = (_live_window(eng, steps - ref_steps) if steps > ref_steps
@@ -124,6 +128,28 @@ def bench_engine(envs: int = 20, steps: int = 2000, ref_steps: int = 100,
            f"{len(rooms.walls_segments)} walls, {rooms.obstacles_count} obstacles in "
            f"{t_rooms:.2f} s = {rooms_rate / 1e6:.2f} M robot-steps/s, "
            f"{rooms_rate / full_rate:.2f}x the field's")
+    rooms40_rate = envs * n * steps / min(c["seconds"] for c in rooms40_rep)
+    report(f"rooms with {n} robots: {rooms40_rate / 1e6:.2f} M robot-steps/s, "
+           f"{rooms40_rate / full_rate:.2f}x the field's")
+    # where the rooms' time goes: the same world without one of its parts each
+    variants = []
+    for label, over in (("no occlusion", {"obstacles_occlusion": False}),
+                        ("no walls", {"walls_segments": ()}),
+                        ("no obstacles", {"obstacles_count": 0}),
+                        ("no walls, no obstacles", {"walls_segments": (),
+                                                    "obstacles_count": 0})):
+        world = rooms.with_overrides(**over)
+        reps, field_s = [], []
+        for _ in range(repeats):  # beside a field run each, as the machine drifts
+            field_s.append(_live_window(_engine(sc, envs, rules), steps)[0])
+            reps.append(_live_window(_engine(world, envs, rules), steps)[1])
+        rate = envs * world.robots_count * steps / min(c["seconds"] for c in reps)
+        beside = envs * n * steps / min(field_s)
+        variants.append({"label": label, "robot_steps_per_s": rate,
+                         "field_robot_steps_per_s": beside, "vs_field": rate / beside,
+                         "repeats": reps, "live": all(c["live"] for c in reps)})
+        report(f"rooms, {label}: {rate / 1e6:.2f} M robot-steps/s, {rate / beside:.2f}x "
+               f"the field's beside it ({beside / 1e6:.2f} M)")
 
     ref_rep = []
     ref = None
@@ -160,6 +186,10 @@ def bench_engine(envs: int = 20, steps: int = 2000, ref_steps: int = 100,
                   "robot_steps_per_s": rooms_rate, "repeats": rooms_rep,
                   "live": all(c["live"] for c in rooms_rep)},
         "rooms_vs_field": rooms_rate / full_rate,
+        "rooms40": {"robots": n, "robot_steps_per_s": rooms40_rate, "repeats": rooms40_rep,
+                    "live": all(c["live"] for c in rooms40_rep)},
+        "rooms40_vs_field": rooms40_rate / full_rate,
+        "rooms_variants": variants,
         "scale": [],
     }
     per_robot_40 = 1.0 / full_rate
@@ -179,7 +209,8 @@ def bench_engine(envs: int = 20, steps: int = 2000, ref_steps: int = 100,
                f"{rate / 1e6:.2f} M robot-steps/s, cost per robot-step "
                f"{(1.0 / rate) / per_robot_40:.2f}x that at 40 robots (best of {repeats})")
     out["live"] = bool(all(k["live"] for k in kernel_rep) and all(c["live"] for c in ref_rep)
-                       and all(s["live"] for s in out["scale"]) and out["rooms"]["live"])
+                       and all(s["live"] for s in out["scale"]) and out["rooms"]["live"]
+                       and out["rooms40"]["live"] and all(v["live"] for v in variants))
     report(f"every timed window live: {out['live']}")
     return out
 
