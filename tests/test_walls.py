@@ -127,3 +127,13 @@ def test_kernel_equals_reference_in_rooms(over):
             assert np.array_equal(getattr(a, field), getattr(b, field)), field
         hits += int(a.hit.sum())
     assert fast.walls.shape[1] == 40
+
+
+@pytest.mark.parametrize("content", [b"not a png at all", b""])
+def test_cli_exits_2_with_one_line_for_a_bad_map(tmp_path, content):
+    (tmp_path / "floor.png").write_bytes(content)
+    path = write(tmp_path, "[walls]\nmap = \"floor.png\"\nmap_scale = 10.0\n")
+    proc = subprocess.run([sys.executable, "-m", "daedalus", "batch", "--scenario", path,
+                           "--runs", "1"], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert proc.stderr.strip().count("\n") == 0 and "floor.png" in proc.stderr
