@@ -82,10 +82,12 @@ def _wall_candidates(px, py, nwall, wcells, witems, wmeta, wgrid, wbuf):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _near_walls(p, n, wseg, whalf, wcells, witems, wmeta, wgrid, reach, cnt, items):
+def _near_walls(p, n, wseg, whalf, wcells, witems, wmeta, wgrid, reach, cnt, items, near):
     """Each robot's walls within ``reach`` beyond their thickness, ascending:
-    ``cnt (N,)``, ``items (N, K)``. A wall that can block a sight line from robot i of at
-    most ``reach``, be sensed by it or hit after its move lies within that reach of it."""
+    ``cnt (N,)``, ``items (N, K)``, and the nearest axis point of each, ``near (N, K, 2)``
+    (``world.medium.wall_points``' expressions: the sensing reuses them as they are). A
+    wall that can block a sight line from robot i of at most ``reach``, be sensed by it
+    or hit after its move lies within that reach of it."""
     nwall = wseg.shape[0]
     buf = np.empty(max(nwall, 1), np.int64)
     for i in range(n):
@@ -102,6 +104,8 @@ def _near_walls(p, n, wseg, whalf, wcells, witems, wmeta, wgrid, reach, cnt, ite
             ey = cy - p[i, 1]
             if ex * ex + ey * ey <= lim * lim * (1.0 + 1e-9):  # a superset: no sqrt needed
                 items[i, k] = w
+                near[i, k, 0] = cx
+                near[i, k, 1] = cy
                 k += 1
         cnt[i] = k
 
@@ -201,12 +205,21 @@ def fused_step(
         wreach = max(sensor_range, margin, robot_radius + vmax * dt)
         wgrid = wmeta[b, 5] >= wreach
         wcnt_all = np.zeros(n, np.int64)
-        wnear = np.empty((n, _near_width(wcells[b], nwall, wgrid)), np.int64)
+        wk = _near_width(wcells[b], nwall, wgrid)
+        wnear = np.empty((n, wk), np.int64)
+        wpoint = np.empty((n, wk, 2))
         if nwall > 0:
             _near_walls(p, n, wseg[b], whalf[b], wcells[b], witems[b], wmeta[b], wgrid, wreach,
-                        wcnt_all, wnear)
+                        wcnt_all, wnear, wpoint)
+        # a step moves a robot at most this far: walls beyond reach + travel cannot be hit
+        travel = vmax * dt * (1.0 + 1e-9) + 1e-9
         occ = ocells[b]
         oit = oitems[b]
+        obs_b = obs[b]  # views made once per environment, not once per pair
+        rad_b = rad[b]
+        meta_b = ometa[b]
+        wseg_b = wseg[b]
+        whalf_b = whalf[b]
         # Pair cache: with one genome for the whole swarm and no sensor noise, the pair
         # (j, i) has the same distance, line of sight and force magnitude as (i, j)
         # (a - b == -(b - a) exactly), so the second visit reuses the first one's sqrt,
@@ -304,10 +317,10 @@ def fused_step(
                 if not (r <= sensor_range):
                     continue
                 if occlusion and (
-                        _blocked(p, min(i, j), max(i, j), obs[b], rad[b], occ, oit, ometa[b],
-                                 dim)
-                        or (nwall > 0 and _walls_between(p, min(i, j), max(i, j), wseg[b],
-                                                         whalf[b], wcnt_all, wnear))):
+                        (nobs > 0 and _blocked(p, min(i, j), max(i, j), obs_b, rad_b, occ, oit,
+                                               meta_b, dim))
+                        or (nwall > 0 and _walls_between(p, min(i, j), max(i, j), wseg_b,
+                                                         whalf_b, wcnt_all, wnear))):
                     continue
                 if nvis < kout:
                     out_vis_ids[b, i, nvis] = j
@@ -383,16 +396,9 @@ def fused_step(
             wcnt = wcnt_all[i]
             for t in range(wcnt):
                 w = wnear[i, t]
-                ax = wseg[b, w, 0]
-                ay = wseg[b, w, 1]
-                bx = wseg[b, w, 2]
-                by = wseg[b, w, 3]
                 sense = whalf[b, w] + margin
-                if box_far(p[i, 0], p[i, 1], ax, ay, bx, by, sense):
-                    continue
-                cx, cy = nearest_on_segment(ax, ay, bx, by, p[i, 0], p[i, 1])
-                e0 = cx - p[i, 0]
-                e1 = cy - p[i, 1]
+                e0 = wpoint[i, t, 0] - p[i, 0]  # the nearest axis point, from the near list
+                e1 = wpoint[i, t, 1] - p[i, 1]
                 r2 = e0 * e0 + e1 * e1
                 if r2 > sense * sense * _PREFILTER:
                     continue
@@ -505,12 +511,15 @@ def fused_step(
             for t in range(wcnt):
                 w = wnear[i, t]
                 reach_w = whalf[b, w] + robot_radius
+                e0 = wpoint[i, t, 0] - p[i, 0]
+                e1 = wpoint[i, t, 1] - p[i, 1]
+                far_w = (reach_w + travel) * (1.0 + 1e-9) + 1e-9
+                if inside or e0 * e0 + e1 * e1 > far_w * far_w:
+                    continue  # farther than reach + one step's travel before the move
                 ax = wseg[b, w, 0]
                 ay = wseg[b, w, 1]
                 bx = wseg[b, w, 2]
                 by = wseg[b, w, 3]
-                if inside or box_far(q0, q1, ax, ay, bx, by, reach_w):
-                    continue
                 if point_segment_distance(ax, ay, bx, by, q0, q1) < reach_w:
                     inside = True
             out_inside[b, i] = inside
@@ -553,7 +562,8 @@ def visibility(pos, obs, rad, ocells, oitems, ometa, rng, occlusion, wseg, whalf
     wgrid = wmeta[5] >= rng
     wnear = np.empty((n, _near_width(wcells, nwall, wgrid)), np.int64)
     if occlusion and nwall > 0:
-        _near_walls(pos, n, wseg, whalf, wcells, witems, wmeta, wgrid, rng, wcnt, wnear)
+        _near_walls(pos, n, wseg, whalf, wcells, witems, wmeta, wgrid, rng, wcnt, wnear,
+                    np.empty((n, wnear.shape[1], 2)))
     for i in range(n):
         for j in range(i + 1, n):
             r2 = 0.0
