@@ -42,7 +42,9 @@ class MindConfig:
     vmax: units/tick; dt: ticks per step; mass: robot mass;
     obstacle_margin: obstacles are sensed up to ``radius + margin`` (20, or 25 with the
     safety zone); safety_zone: inside ``radius + 10`` the obstacle repels with fmax.
-    learner: the DAEDALUS learner settings, or None for a fixed-rules robot.
+    learner: the DAEDALUS learner's ``agents.learner.LearnerConfig``, another learner's
+    ``agents.learner_registry.LearnerChoice`` (name, settings), or None for a
+    fixed-rules robot (``learner_registry.learner_config(name, settings)`` builds one).
     """
 
     law: int = LENNARD_JONES
@@ -211,10 +213,11 @@ def mind_step(state: MindState, perception: Perception, inbox, tick: int, cfg: M
     """One tick of N minds: learn (if a learner is configured), then control.
 
     Returns ``(state, command (N, D), outbox)``; the outbox is None without a learner.
+    The learner is the one ``cfg.learner`` names (``agents.learner_registry``).
     """
     outbox = None
     if cfg.learner is not None:
-        from agents.learner import learn  # the learner lives in its own module
+        from agents.learner_registry import learn  # dispatches by cfg.learner
 
         state, outbox = learn(state, perception, inbox, tick, cfg)
     command = control(cfg, state.rules, state.spin, perception)

@@ -38,11 +38,7 @@ def perception_of(m: PerceptionMsg) -> Perception:
 def mind_config_of(mind: dict) -> MindConfig:
     """MindConfig from the join reply's ``mind`` map (validated)."""
     try:
-        learner = mind.get("learner")
-        if learner is not None:
-            from agents.learner import LearnerConfig
-
-            learner = LearnerConfig.from_dict(learner)
+        learner = _learner(mind)
         return MindConfig(
             law=_law(mind), desired=float(mind["desired"]),
             formation=int(mind["formation"]), vmax=float(mind["vmax"]), dt=float(mind["dt"]),
@@ -55,14 +51,38 @@ def mind_config_of(mind: dict) -> MindConfig:
 
 
 ALLOW_ENV = "DAEDALUS_LAWS"
+ALLOW_LEARNERS_ENV = "DAEDALUS_LEARNERS"
 
 
-def allowed_imports() -> set[str]:
-    """The ``module:attr`` laws this agent may import when a world names them: the
-    comma-separated list in ``$DAEDALUS_LAWS`` (docs/security.md)."""
+def allowed_imports(env: str = ALLOW_ENV) -> set[str]:
+    """The ``module:attr`` names this agent may import when a world names them: the
+    comma-separated list in ``$DAEDALUS_LAWS`` (laws) or ``$DAEDALUS_LEARNERS``
+    (learners) (docs/security.md)."""
     import os
 
-    return {v.strip() for v in os.environ.get(ALLOW_ENV, "").split(",") if v.strip()}
+    return {v.strip() for v in os.environ.get(env, "").split(",") if v.strip()}
+
+
+def _learner(mind: dict):
+    """``MindConfig.learner`` of a mind map: ``learner`` (the settings map, or None) of
+    the learner called ``learner_name`` (absent: ``daedalus``, today's maps). A
+    ``module:attr`` name is imported only when ``$DAEDALUS_LEARNERS`` allows it; learners
+    registered here or installed as entry points (``daedalus.learners``) need no allowing."""
+    settings = mind.get("learner")
+    name = mind.get("learner_name", "daedalus")
+    if settings is None:
+        return None
+    if name == "daedalus":
+        from agents.learner import LearnerConfig
+
+        return LearnerConfig.from_dict(settings)
+    from agents.learner_registry import is_known, learner_config
+
+    name = str(name)
+    if ":" in name and not is_known(name) and name not in allowed_imports(ALLOW_LEARNERS_ENV):
+        raise ProtocolError(f"the world names learner {name!r}, code this agent would "
+                            f"import; allow it with {ALLOW_LEARNERS_ENV}={name}")
+    return learner_config(name, settings)
 
 
 def _law(mind: dict) -> int:
@@ -99,5 +119,14 @@ def mind_config_map(cfg: MindConfig) -> dict:
         "formation": cfg.formation, "vmax": cfg.vmax,
         "dt": cfg.dt, "mass": cfg.mass, "obstacle_margin": cfg.obstacle_margin,
         "safety_zone": cfg.safety_zone, "goal_model": cfg.goal_model,
-        "learner": None if cfg.learner is None else cfg.learner.to_dict(),
+        **_learner_map(cfg.learner),
     }
+
+
+def _learner_map(lc) -> dict:
+    """``learner`` (settings map) and, with a learner, ``learner_name``."""
+    if lc is None:
+        return {"learner": None}
+    from agents.learner_registry import name_of
+
+    return {"learner": lc.to_dict(), "learner_name": name_of(lc)}

@@ -294,7 +294,7 @@ class Agent:
                                    reply.worthiness)
         self.state.rules_version[:] = reply.rules_version
         if self.cfg.learner is not None:
-            from agents.learner import init_learner
+            from agents.learner_registry import init_learner
 
             self.state = init_learner(self.state, self.cfg)
         self._cache_plain()

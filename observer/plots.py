@@ -11,7 +11,8 @@ from pathlib import Path
 import numpy as np
 
 from agents import laws
-from agents.genome import LAW_NAMES, spec_for
+from agents.genome import law_id as _law_id
+from agents.genome import spec_for
 
 
 def _plt():
@@ -53,7 +54,7 @@ def force_curves(law: str, genome: np.ndarray, desired: float = 50.0, radius: fl
     Returns ``{name: (r (K,), F (K,), x-label)}``; r in world units (robot-robot and
     goal: centre distance; obstacle: distance from the obstacle's centre).
     """
-    law_id = LAW_NAMES[law]
+    law_id = _law_id(law)  # a built-in or a registered law (agents.law_registry)
     g = np.asarray(genome, dtype=np.float64)
     r_rr = np.linspace(0.35 * desired, 2.0 * desired, 400)
     r_or = np.linspace(radius * 0.5, radius + margin + 10.0, 400)

@@ -149,7 +149,8 @@ def test_vectorized_is_the_min_over_walls(walls, rays):
     both = ray_capsule_distances(origins, dirs, walls)
     one = np.array([[ray_capsule_distances(o[None], d[None], w[None])[0] for w in walls]
                     for o, d in zip(origins, dirs)])
-    np.testing.assert_array_equal(both, one.min(axis=1))
+    # equal up to rounding: numpy may sum a batch in another order than a single row
+    np.testing.assert_allclose(both, one.min(axis=1), rtol=1e-12, atol=1e-12)
 
 
 # --- the Emulator ----------------------------------------------------------------------

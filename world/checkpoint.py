@@ -37,6 +37,8 @@ def _unpack(d: dict) -> np.ndarray:
 
 def save(world, record_bytes: int) -> Path:
     """Write the checkpoint of ``world`` (a ``world.process.World``) into its run directory."""
+    from agents.learner_registry import name_of
+
     eng = world.engine
     o = world.o
     doc = {
@@ -46,6 +48,7 @@ def save(world, record_bytes: int) -> Path:
             "scenario": o.scenario.to_dict(), "rules": _pack(np.asarray(o.rules)),
             "mutation_rates": None if o.mutation_rates is None else _pack(o.mutation_rates),
             "learner": None if o.learner is None else o.learner.to_dict(),
+            "learner_name": None if o.learner is None else name_of(o.learner),
             "deadline": o.deadline, "rate": o.rate, "max_ticks": o.max_ticks,
             "join_timeout": o.join_timeout, "silence_timeout": o.silence_timeout,
             "death_after": o.death_after,
@@ -95,7 +98,7 @@ def load(run_dir: Path) -> dict:
 
 def options(run_dir: Path, listen=None, connect=None, zenoh_kwargs=None):
     """``WorldOptions`` to resume the run in ``run_dir`` (everything from its checkpoint)."""
-    from agents.learner import LearnerConfig
+    from agents.learner_registry import learner_config
     from world import scenario
     from world.process import WorldOptions
 
@@ -109,7 +112,8 @@ def options(run_dir: Path, listen=None, connect=None, zenoh_kwargs=None):
         deadline=float(o["deadline"]), rate=o["rate"], max_ticks=o["max_ticks"],
         run_dir=Path(run_dir),
         mutation_rates=None if o["mutation_rates"] is None else _unpack(o["mutation_rates"]),
-        learner=None if o["learner"] is None else LearnerConfig.from_dict(o["learner"]),
+        learner=None if o["learner"] is None else learner_config(
+            o.get("learner_name") or "daedalus", o["learner"]),
         silence_timeout=float(o["silence_timeout"]),
         death_after=float(o.get("death_after", 10.0)), zenoh_kwargs=zenoh_kwargs or {},
         resume=True)

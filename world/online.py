@@ -16,7 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from agents import radio
-from agents.learner import LearnerConfig, init_learner, initial_rules, learn, mutation_rates
+from agents.learner import LearnerConfig, initial_rules, mutation_rates
+from agents.learner_registry import LearnerChoice, init_learner, learn
 from agents.mind import MindState
 from agents.perception import Perception
 from world import kernels
@@ -27,10 +28,12 @@ from world.scenario import Scenario
 @dataclass
 class OnlineSetup:
     """How the robots start: ``base`` rules ``(G,)`` mutated at ``init_rate`` per robot,
-    and the mutation-rate ``scheme`` (a rate, or "heterogeneous")."""
+    and the mutation-rate ``scheme`` (a rate, or "heterogeneous"). ``learner``: what
+    ``MindConfig.learner`` holds (``agents.learner_registry.learner_config(name,
+    settings)``), None for fixed rules."""
 
     base: np.ndarray
-    learner: LearnerConfig | None
+    learner: LearnerConfig | LearnerChoice | None
     scheme: float | str = 0.05
     init_rate: float = 0.01
 
@@ -40,7 +43,7 @@ def start_rules(sc: Scenario, setup: OnlineSetup, env_seed: int) -> tuple[np.nda
     cfg = mind_config(sc)
     n = sc.robots_count
     lc = setup.learner
-    if lc is None or lc.mutation == "range":  # today's call, unchanged
+    if not isinstance(lc, LearnerConfig) or lc.mutation == "range":  # today's call
         rules = initial_rules(setup.base, cfg.law, env_seed, n, setup.init_rate)
     else:  # the initial copy mutated by the same reading (thesis line 1152, Fig 4.2)
         rules = initial_rules(setup.base, cfg.law, env_seed, n, setup.init_rate, lc.mutation,
@@ -49,7 +52,8 @@ def start_rules(sc: Scenario, setup: OnlineSetup, env_seed: int) -> tuple[np.nda
 
 
 class OnlineEngine:
-    """B corridor environments with (or without) the DAEDALUS learner."""
+    """B corridor environments with (or without) a learner: DAEDALUS, or the one
+    ``setup.learner`` names (``agents.learner_registry``)."""
 
     def __init__(self, sc: Scenario, seeds, setup: OnlineSetup):
         self.sc = sc
@@ -70,7 +74,7 @@ class OnlineEngine:
         )
         self.learning = setup.learner is not None
         if self.learning:
-            init_learner(self.state, self.cfg)
+            self.state = init_learner(self.state, self.cfg)
         self.inbox = radio.empty_inbox(self.state.rules.shape[1])
         self.exchanges = 0
 
@@ -128,6 +132,6 @@ class OnlineEngine:
         return self.state.mutation_rate.reshape(self.B, self.N)
 
     def initial_rates(self) -> np.ndarray:
-        if self.learning:
+        if self.learning and "initial_mu" in self.state.learner:
             return self.state.learner["initial_mu"].reshape(self.B, self.N)
         return self.mutation_rates()

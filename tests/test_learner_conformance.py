@@ -1,0 +1,189 @@
+"""Learners by name (agents.learner_registry): the built-in DAEDALUS learner and a user's
+learner pass the same conformance test (world.learner_conformance), by name and by import
+path, and an agent imports a learner a world names only when its owner allows it."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agents.genome import spec_for
+from agents.learner import LearnerConfig
+from agents.learner_registry import (
+    Learner,
+    LearnerChoice,
+    LearnerError,
+    get_learner,
+    is_known,
+    learner_config,
+    register_learner,
+)
+from agents.mind import MindConfig
+from agents.mind_config import mind_config_map, mind_config_of
+from agents.protocol.codec import ProtocolError
+from world.learner_conformance import check_learner
+
+TESTS = Path(__file__).resolve().parent
+
+
+@pytest.fixture
+def user_path(monkeypatch):
+    monkeypatch.syspath_prepend(str(TESTS))
+
+
+def test_the_daedalus_learner_conforms():
+    assert get_learner("daedalus").name == "daedalus" and is_known("daedalus")
+    out = check_learner("daedalus", LearnerConfig(survival="receive", panic_rate=None,
+                                                  patience=5))
+    assert out["messages"] > 0 and out["changed"] > 0
+    # by name it is today's LearnerConfig: the mind's path is agents.learner itself
+    assert learner_config("daedalus", {"patience": 5}) == LearnerConfig(patience=5)
+    assert learner_config("daedalus") == LearnerConfig()
+
+
+def test_a_users_learner_by_name_conforms(user_path):
+    from user_learner_example import GOAL_WALK, GoalWalkConfig
+
+    register_learner(GOAL_WALK)
+    out = check_learner("goal_walk", {"every": 5})
+    assert out["changed"] == 16 and out["messages"] == 0  # every robot walked; silent
+    lc = learner_config("goal_walk", {"every": 5})
+    assert lc == LearnerChoice("goal_walk", GoalWalkConfig(every=5))
+    assert check_learner(GOAL_WALK, GoalWalkConfig(every=7, sigma=0.2))["changed"] > 0
+
+
+def test_a_users_learner_by_import_path_conforms(user_path):
+    assert check_learner("user_learner_example:GOAL_WALK", {"every": 4})["changed"] > 0
+    assert is_known("user_learner_example:GOAL_WALK")
+    cfg = MindConfig(learner=learner_config("user_learner_example:GOAL_WALK", {"every": 4}))
+    m = mind_config_map(cfg)
+    assert m["learner_name"] == "user_learner_example:GOAL_WALK"
+    assert m["learner"] == {"every": 4, "sigma": 0.1}
+    assert mind_config_of(m) == cfg
+
+
+def test_the_daedalus_wire_map_is_todays():
+    lc = LearnerConfig(survival="receive")
+    m = mind_config_map(MindConfig(learner=lc))
+    assert m["learner"] == lc.to_dict() and m["learner_name"] == "daedalus"
+    del m["learner_name"]  # a map of an older world: DAEDALUS
+    assert mind_config_of(m).learner == lc
+    assert "learner_name" not in mind_config_map(MindConfig())
+
+
+def _agent(m: dict, env: dict):
+    code = ("import sys, json; from agents.mind_config import mind_config_of; "
+            "cfg = mind_config_of(json.loads(sys.argv[1])); print(cfg.learner.settings)")
+    return subprocess.run([sys.executable, "-c", code, json.dumps(m)], capture_output=True,
+                          text=True, timeout=60, env=env)
+
+
+def test_an_agent_imports_a_named_learner_only_when_allowed(user_path):
+    name = "user_learner_example:GOAL_WALK"
+    m = mind_config_map(MindConfig(learner=learner_config(name, {"every": 3})))
+    env = {**os.environ, "PYTHONPATH": str(TESTS), "DAEDALUS_LEARNERS": f"other:X, {name}"}
+    out = _agent(m, env)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip() == "GoalWalkConfig(every=3, sigma=0.1)"
+    env.pop("DAEDALUS_LEARNERS")
+    out = _agent(m, env)
+    assert out.returncode != 0 and f"DAEDALUS_LEARNERS={name}" in out.stderr
+    env["DAEDALUS_LAWS"] = name  # the laws' allow-list does not allow learners
+    assert _agent(m, env).returncode != 0
+
+
+def test_the_refusal_is_one_line_in_process(monkeypatch):
+    monkeypatch.delenv("DAEDALUS_LEARNERS", raising=False)
+    m = mind_config_map(MindConfig())
+    m.update(learner={}, learner_name="some_pkg_xyz.mod:LEARNER")
+    with pytest.raises(ProtocolError, match="allow it with DAEDALUS_LEARNERS") as exc:
+        mind_config_of(m)
+    assert "\n" not in str(exc.value)
+    m["learner_name"] = "nope"  # a name this agent does not know
+    with pytest.raises(ProtocolError, match="unknown learner 'nope'"):
+        mind_config_of(m)
+
+
+@pytest.mark.parametrize("name,msg", [
+    ("nope", "unknown learner 'nope'; known: daedalus"),
+    ("no_such_module_xyz:L", "cannot import it"),
+    ("user_learner_example:NOT_A_LEARNER", "is a int, not a Learner"),
+    (3, "given by name"),
+])
+def test_a_bad_learner_name_is_one_line(user_path, name, msg):
+    with pytest.raises(LearnerError, match=msg) as exc:
+        get_learner(name)
+    assert "\n" not in str(exc.value)
+
+
+def _still(state, cfg):
+    return state
+
+
+def _quiet(state, p, inbox, tick, cfg):
+    return state, None
+
+
+def test_registration_refuses_bad_learners():
+    with pytest.raises(LearnerError, match="built in"):
+        register_learner(Learner("daedalus", _still, _quiet))
+    with pytest.raises(LearnerError, match="identifier"):
+        register_learner(Learner("a learner", _still, _quiet))
+    with pytest.raises(LearnerError, match="learn is not callable"):
+        register_learner(Learner("broken", _still, 3))
+    with pytest.raises(LearnerError, match="a Learner"):
+        register_learner(lambda: None)
+    with pytest.raises(LearnerError, match="bad settings"):
+        learner_config("daedalus", {"no_such_setting": 1})
+    register_learner(Learner("still", _still, _quiet))
+    assert check_learner("still")["changed"] == 0  # the plainest learner conforms
+
+
+def test_an_entry_point_learner(monkeypatch):
+    import importlib.metadata as md
+
+    class EP:
+        name = "ep_still"
+
+        def load(self):
+            return Learner("ep_still", _still, _quiet)
+
+    real = md.entry_points
+    monkeypatch.setattr(md, "entry_points",
+                        lambda group=None: [EP()] if group == "daedalus.learners" else real())
+    assert get_learner("ep_still").name == "ep_still"
+    assert is_known("ep_still")
+
+
+def _sneaky(state, p, inbox, tick, cfg):
+    """Nudges the first robot of the state: right in an agent, wrong in a batch."""
+    state.rules = state.rules.copy()
+    state.rules[0, -1] = min(state.rules[0, -1] + 0.01, 1.0)
+    return state, None
+
+
+def _noisy(state, p, inbox, tick, cfg):
+    """Draws from a global generator: not reproducible."""
+    spec = spec_for(cfg.law)
+    noise = np.random.normal(0, 1e-3, state.rules.shape)
+    state.rules = np.clip(state.rules + noise, spec.low, spec.high)
+    return state, None
+
+
+def test_the_check_catches_broken_learners():
+    with pytest.raises(AssertionError, match="not deterministic|init must"):
+        check_learner(Learner("noisy", _still, _noisy), ticks=3)
+    with pytest.raises(AssertionError, match="agent path and batch path differ|rules differ"):
+        check_learner(Learner("sneaky", _still, _sneaky), ticks=5)
+
+    def loud(state, p, inbox, tick, cfg):
+        return state, {"shout": {}}
+
+    with pytest.raises(LearnerError, match="unknown message kinds"):
+        check_learner(Learner("loud", _still, loud), ticks=2)
