@@ -187,3 +187,52 @@ def test_the_check_catches_broken_learners():
 
     with pytest.raises(LearnerError, match="unknown message kinds"):
         check_learner(Learner("loud", _still, loud), ticks=2)
+
+
+@pytest.mark.integration
+def test_agent_processes_run_a_users_learner_by_import_path(monkeypatch, tmp_path):
+    """A real world and agent processes (two hosts of three): the agents import the
+    learner the world names (allowed by their owner) and every pose equals the batch
+    online engine's, tick by tick, while the rules walk."""
+    import asyncio
+
+    from agents import params
+    from agents.protocol.transport import free_port
+    from daedalus.launcher import Launcher
+    from world import scenario
+    from world.online import OnlineEngine, OnlineSetup, start_rules
+    from world.process import World, WorldOptions
+    from world.record import read
+
+    monkeypatch.syspath_prepend(str(TESTS))
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(TESTS), os.environ.get(
+        "PYTHONPATH", "")]).rstrip(os.pathsep))
+    monkeypatch.setenv("DAEDALUS_LEARNERS", "user_learner_example:GOAL_WALK")
+    sc = scenario.load("corridor", robots_count=6, world_steps=200)
+    lc = learner_config("user_learner_example:GOAL_WALK", {"every": 5, "sigma": 0.3})
+    setup = OnlineSetup(params.load("lj"), lc, 0.05, 0.01)
+    seed, ticks = 4, 40
+    rules, rates = start_rules(sc, setup, seed)
+
+    async def main() -> int:
+        listen = f"tcp/127.0.0.1:{free_port()}"
+        world = World(WorldOptions(scenario=sc, run="learner", seed=seed, listen=listen,
+                                   expected=6, rules=rules, mutation_rates=rates, learner=lc,
+                                   max_ticks=ticks, run_dir=tmp_path / "run", join_timeout=60))
+        task = asyncio.ensure_future(world.run_async())
+        await asyncio.wait_for(world.ready.wait(), 30)
+        agents = Launcher(list(range(6)), listen, "learner", per_process=3,
+                          log_dir=tmp_path / "logs")
+        await agents.start()
+        stats = await asyncio.wait_for(task, 120)
+        await agents.wait(30)
+        return stats.coasted
+
+    assert asyncio.run(main()) == 0
+    pos = read(tmp_path / "run").positions()
+    assert len(pos) == ticks
+    oe = OnlineEngine(sc, [seed], setup)
+    for t in range(ticks):
+        oe.step()
+        assert np.array_equal(pos[t], oe.eng.pos[0]), f"pose differs at tick {t + 1}"
+    assert not np.array_equal(oe.state.rules, rules), "nothing walked: the test proves nothing"
