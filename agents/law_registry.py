@@ -29,6 +29,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from agents.genome import LAW_NAMES, LENNARD_JONES, NEWTONIAN, SPECS, GenomeSpec, block_spec
+from agents.plugins import entry_point, import_path
 
 ENTRY_POINTS = "daedalus.laws"
 FIRST_USER_ID = 2
@@ -121,13 +122,7 @@ def get_law(name: str | int) -> ForceLaw:
     if name in LAWS:
         return LAWS[name]
     if ":" in name:
-        import importlib
-
-        mod, _, attr = name.partition(":")
-        try:
-            obj = getattr(importlib.import_module(mod), attr)
-        except (ImportError, AttributeError, ValueError) as exc:
-            raise LawError(f"law {name!r}: cannot import it ({exc})") from None
+        obj = import_path(name, "law", LawError)
         if not isinstance(obj, ForceLaw):
             raise LawError(f"law {name!r} is a {type(obj).__name__}, not a ForceLaw")
         known = LAWS.get(obj.name)
@@ -135,14 +130,11 @@ def get_law(name: str | int) -> ForceLaw:
             else register_law(obj)
         _KEYS[law.id] = name  # another process imports it the same way
         return law
-    from importlib.metadata import entry_points
-
-    for ep in entry_points(group=ENTRY_POINTS):
-        if ep.name == name:
-            obj = ep.load()
-            if not isinstance(obj, ForceLaw) or obj.name != name:
-                raise LawError(f"entry point {name!r} ({ENTRY_POINTS}) is not ForceLaw {name!r}")
-            return register_law(obj)
+    obj = entry_point(ENTRY_POINTS, name)
+    if obj is not None:
+        if not isinstance(obj, ForceLaw) or obj.name != name:
+            raise LawError(f"entry point {name!r} ({ENTRY_POINTS}) is not ForceLaw {name!r}")
+        return register_law(obj)
     known = ", ".join(sorted(LAW_NAMES) + sorted(LAWS))
     raise LawError(f"unknown law {name!r}; known: {known} (or give package.module:attr)")
 

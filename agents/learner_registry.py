@@ -54,6 +54,7 @@ from agents.genome import spec_for
 from agents.learner import LearnerConfig
 from agents.learner import init_learner as _daedalus_init
 from agents.learner import learn as _daedalus_learn
+from agents.plugins import entry_point, import_path
 
 BUILTIN = "daedalus"
 ENTRY_POINTS = "daedalus.learners"
@@ -159,26 +160,17 @@ def get_learner(name: str) -> Learner:
     if name in _IMPORTED:
         return _IMPORTED[name]
     if ":" in name:
-        import importlib
-
-        mod, _, attr = name.partition(":")
-        try:
-            obj = getattr(importlib.import_module(mod), attr)
-        except (ImportError, AttributeError, ValueError) as exc:
-            raise LearnerError(f"learner {name!r}: cannot import it ({exc})") from None
+        obj = import_path(name, "learner", LearnerError)
         if not isinstance(obj, Learner):
             raise LearnerError(f"learner {name!r} is a {type(obj).__name__}, not a Learner")
         _IMPORTED[name] = register_learner(obj)
         return obj
-    from importlib.metadata import entry_points
-
-    for ep in entry_points(group=ENTRY_POINTS):
-        if ep.name == name:
-            obj = ep.load()
-            if not isinstance(obj, Learner) or obj.name != name:
-                raise LearnerError(f"entry point {name!r} ({ENTRY_POINTS}) is not "
-                                   f"Learner {name!r}")
-            return register_learner(obj)
+    obj = entry_point(ENTRY_POINTS, name)
+    if obj is not None:
+        if not isinstance(obj, Learner) or obj.name != name:
+            raise LearnerError(f"entry point {name!r} ({ENTRY_POINTS}) is not "
+                               f"Learner {name!r}")
+        return register_learner(obj)
     known = ", ".join([BUILTIN] + sorted(LEARNERS))
     raise LearnerError(f"unknown learner {name!r}; known: {known} "
                        "(or give package.module:attr)")

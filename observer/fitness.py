@@ -27,6 +27,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from agents.plugins import entry_point, import_path
 from observer.metrics import TIME_TO_GOAL_FRACTION
 from world.engine import BatchEngine
 from world.scenario import Scenario
@@ -106,21 +107,13 @@ def get_fitness(name: str) -> Callable:
     if name in FITNESSES:
         return FITNESSES[name]
     if ":" in name:
-        import importlib
-
-        mod, _, attr = name.partition(":")
-        try:
-            fn = getattr(importlib.import_module(mod), attr)
-        except (ImportError, AttributeError) as exc:
-            raise FitnessError(f"fitness {name!r}: cannot import it ({exc})") from None
+        fn = import_path(name, "fitness", FitnessError)
         if not callable(fn):
             raise FitnessError(f"fitness {name!r} is not callable")
         return fn
-    from importlib.metadata import entry_points
-
-    for ep in entry_points(group=ENTRY_POINTS):
-        if ep.name == name:
-            return register_fitness(name, ep.load())
+    fn = entry_point(ENTRY_POINTS, name)
+    if fn is not None:
+        return register_fitness(name, fn)
     raise FitnessError(f"unknown fitness {name!r}; known: {', '.join(sorted(FITNESSES))} "
                        "(or give package.module:function)")
 
