@@ -280,3 +280,16 @@ def test_hundred_robot_corridor(width):
     assert max(len(line) for line in out.splitlines()) <= width
     out = text_of(dashboard.render(info, fr, width=90, view="all"), width=width)
     assert max(len(line) for line in out.splitlines()) <= min(90, width)
+
+
+def test_minimap_draws_walls():
+    """A wall across the stage in view is drawn (obstacle style) where nothing else is."""
+    from dataclasses import replace
+
+    bare = replace(world(m=0), obstacles=np.zeros((0, 2)), radii=np.zeros(0))
+    walled = replace(bare, walls=np.array([[W + 100.0, 50.0, W + 100.0, H - 50.0]]),
+                     wall_radius=np.array([5.0]))
+    plain = minimap.minimap(bare, frame(n=0), 50, 12)
+    drawn = minimap.minimap(walled, frame(n=0), 50, 12)
+    assert minimap.STYLE_OBSTACLE not in {str(s.style) for s in plain.spans}
+    assert minimap.STYLE_OBSTACLE in {str(s.style) for s in drawn.spans}
