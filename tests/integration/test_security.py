@@ -495,12 +495,21 @@ def test_host_router_linked_to_the_world_router_over_mutual_tls(pki, tmp_path, s
     own, fake = (_publisher(stack, a1, keys.action(RUN, k)) for k in (1, 2))
     _wait_matching(own, 20.0)
     _wait_matching(fake, 20.0)
-    fake.put(b"impostor via host")
-    own.put(b"own via host")
+    # Matching is known at the host router before the route through the world's router
+    # may carry a put (a busy machine shows it): the pair is sent again until the marker
+    # arrives; each impostor put still precedes its marker on the same session.
+    for _ in range(int(ARRIVE)):
+        fake.put(b"impostor via host")
+        own.put(b"own via host")
+        if actions.wait_for(b"own via host", 1.0):
+            break
     assert_dropped(actions, b"impostor via host", b"own via host", "agent-1 via the host router")
     p1 = _publisher(stack, world, keys.perception(RUN, 1))
     _wait_matching(p1, 20.0)
-    p1.put(b"perception via host")
+    for _ in range(int(ARRIVE)):
+        p1.put(b"perception via host")
+        if perception.wait_for(b"perception via host", 1.0):
+            break
     assert perception.wait_for(b"perception via host", ARRIVE)
     assert [r.ok.payload.to_bytes() for r in a1.get(keys.join(RUN, 1), timeout=5.0)
             if r.ok is not None] == [b"welcome"]
