@@ -236,3 +236,30 @@ def test_agent_processes_run_a_users_learner_by_import_path(monkeypatch, tmp_pat
         oe.step()
         assert np.array_equal(pos[t], oe.eng.pos[0]), f"pose differs at tick {t + 1}"
     assert not np.array_equal(oe.state.rules, rules), "nothing walked: the test proves nothing"
+
+
+@pytest.mark.integration
+def test_daedalus_run_takes_a_users_learner_by_import_path(tmp_path):
+    """``daedalus run --learner-plugin module:attr``: the agents it starts may import the
+    learner its user named, the run ends with nobody coasting; bad uses are one line."""
+    env = {**os.environ, "PYTHONPATH": str(TESTS)}
+    env.pop("DAEDALUS_LEARNERS", None)
+    base = [sys.executable, "-m", "daedalus", "run", "--scenario", "corridor-small",
+            "--agents", "6", "--max-ticks", "30", "--no-dashboard"]
+    out = subprocess.run([*base, "--learner-plugin", "user_learner_example:GOAL_WALK",
+                          "--learner-settings", '{"every": 5}', "--json", "--run-dir",
+                          str(tmp_path / "run")], capture_output=True, text=True,
+                         timeout=180, env=env)
+    assert out.returncode == 0, out.stderr[-2000:]
+    summary = json.loads(out.stdout)
+    assert summary["world_ticks"] == 30 and summary["coasted"] == 0
+    assert summary["deaths"] == 0
+    for extra, needle in ((["--learner-plugin", "nope:x"], "cannot import"),
+                          (["--learner-plugin", "daedalus", "--gas"], "--gas"),
+                          (["--learner-settings", "{}"], "needs --learner-plugin"),
+                          (["--learner-plugin", "user_learner_example:GOAL_WALK",
+                            "--learner-settings", "[1]"], "JSON object")):
+        bad = subprocess.run([*base, *extra], capture_output=True, text=True, timeout=60,
+                             env=env)
+        assert bad.returncode == 2 and needle in bad.stderr, (extra, bad.stderr)
+        assert bad.stderr.strip().count("\n") == 0 and "Traceback" not in bad.stderr

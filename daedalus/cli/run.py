@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import os
 import sys
 import time
 
@@ -61,6 +62,10 @@ async def _run(opts, args, run_dir) -> dict:
     await asyncio.wait({task, ready}, return_when=asyncio.FIRST_COMPLETED)
     if task.done():
         task.result()  # the world failed to start: raise its error
+    plugin = getattr(args, "learner_plugin", None)
+    if plugin and ":" in plugin:  # its user named this code: the agents started here may use it
+        allowed = [v for v in os.environ.get("DAEDALUS_LEARNERS", "").split(",") if v]
+        os.environ["DAEDALUS_LEARNERS"] = ",".join(dict.fromkeys([*allowed, plugin]))
     la = Launcher(list(range(opts.scenario.robots_count)), opts.listen, world.run,
                   log_dir=run_dir / "agents")
     await la.start()

@@ -47,6 +47,43 @@ def add_learner_options(p: argparse.ArgumentParser, default: str = "none") -> No
     g.add_argument("--left-behind-cost", type=float, default=None,
                    help="worthiness lost per neighbour left behind while moving toward the "
                         "goal (thesis 1140; default 1, the unit of the stuck cost; 0: off)")
+    g.add_argument("--learner-plugin", metavar="NAME",
+                   help="a learner of your own instead of DAEDALUS: a registered name, an "
+                        "entry point (group daedalus.learners) or package.module:attr "
+                        "(docs/api.md); agents import a module:attr only if DAEDALUS_LEARNERS "
+                        "lists it (daedalus run allows it for the agents it starts)")
+    g.add_argument("--learner-settings", metavar="JSON", default=None,
+                   help="the settings of --learner-plugin as a JSON object, e.g. "
+                        "'{\"every\": 5}'")
+
+
+# DAEDALUS's own options: they mean nothing to a learner of a user's
+_DAEDALUS_ONLY = ("extended", "warn", "credit", "gas", "patience", "mutation_reading",
+                  "allele_sigma", "mutate_received", "left_behind_cost")
+
+
+def _plugin_learner(args):
+    """The ``MindConfig.learner`` of ``--learner-plugin`` (UserError, one line, if bad)."""
+    import json
+
+    from agents.learner_registry import LearnerError, learner_config
+    from daedalus.cli.main import UserError
+
+    given = [f"--{o.replace('_', '-')}" for o in _DAEDALUS_ONLY
+             if getattr(args, o, None) not in (None, False)]
+    if given:
+        raise UserError(f"--learner-plugin replaces DAEDALUS; {', '.join(given)} "
+                        "belong to DAEDALUS: drop them")
+    try:
+        settings = json.loads(args.learner_settings) if args.learner_settings else {}
+    except ValueError as exc:
+        raise UserError(f"--learner-settings: not JSON ({exc})") from None
+    if not isinstance(settings, dict):
+        raise UserError("--learner-settings: a JSON object of settings, e.g. '{\"every\": 5}'")
+    try:
+        return learner_config(args.learner_plugin, settings)
+    except (LearnerError, ValueError, TypeError) as exc:
+        raise UserError(f"--learner-plugin {args.learner_plugin}: {exc}") from None
 
 
 def learner_setup(args, sc):
@@ -69,7 +106,12 @@ def learner_setup(args, sc):
         raise UserError(f"--init-rate {args.init_rate}: must be in [0, 1]")
     kind = args.learner
     lc = None
-    if kind != "none":
+    if getattr(args, "learner_plugin", None):
+        lc = _plugin_learner(args)
+        kind = "plugin"
+    elif getattr(args, "learner_settings", None):
+        raise UserError("--learner-settings needs --learner-plugin")
+    elif kind != "none":
         extra = {name: getattr(args, opt) for name, opt in (
             ("patience", "patience"), ("mutation", "mutation_reading"),
             ("allele_sigma", "allele_sigma"), ("left_behind_cost", "left_behind_cost"))
