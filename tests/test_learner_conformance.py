@@ -263,3 +263,28 @@ def test_daedalus_run_takes_a_users_learner_by_import_path(tmp_path):
                              env=env)
         assert bad.returncode == 2 and needle in bad.stderr, (extra, bad.stderr)
         assert bad.stderr.strip().count("\n") == 0 and "Traceback" not in bad.stderr
+
+
+def test_experiment_online_runs_a_users_learner_on_the_learning_curves(tmp_path):
+    """``--learner-plugin`` puts a user's learner (in pool workers, by import path) on
+    every learning curve; fixed-rule curves stay; the row names the learner."""
+    env = {**os.environ, "PYTHONPATH": str(TESTS)}
+    base = [sys.executable, "-m", "daedalus", "experiment", "online", "--figure", "7.2",
+            "--quick", "--workers", "2", "--out", str(tmp_path / "o")]
+    out = subprocess.run([*base, "--learner-plugin", "user_learner_example:GOAL_WALK",
+                          "--learner-settings", '{"every": 5}', "--json"],
+                         capture_output=True, text=True, timeout=300, env=env)
+    assert out.returncode == 0, out.stderr[-2000:]
+    rows = json.loads(out.stdout)["curves"]["7.2"]
+    learners = {r["label"]: r["learner"] for r in rows}
+    assert learners["DAEDALUS small/large 5%"] == "user_learner_example:GOAL_WALK"
+    assert learners["NO DAEDALUS small/large"] == "none"
+    assert "paired_difference" in next(r for r in rows if r["label"].startswith("DAEDALUS"))
+    for extra, needle in ((["--learner-plugin", "nope:x"], "cannot import"),
+                          (["--learner-plugin", "user_learner_example:GOAL_WALK",
+                            "--learner-set", "patience=5"], "belong to DAEDALUS"),
+                          (["--learner-settings", "{}"], "needs --learner-plugin")):
+        bad = subprocess.run([*base, *extra], capture_output=True, text=True, timeout=120,
+                             env=env)
+        assert bad.returncode == 2 and needle in bad.stderr, (extra, bad.stderr)
+        assert "Traceback" not in bad.stderr

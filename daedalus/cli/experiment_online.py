@@ -60,6 +60,13 @@ def add_parser(kinds) -> None:
                          "their own keep it), e.g. lj-evolved-particle")
     on.add_argument("--only-paired", action="store_true",
                     help="run only the curves of the figure's paired comparisons (sweeps)")
+    on.add_argument("--learner-plugin", metavar="NAME", default="",
+                    help="a learner of your own on every learning curve instead of DAEDALUS "
+                         "(a registered name, an entry point or package.module:attr; "
+                         "docs/api.md); the curves keep their labels, each row names its "
+                         "learner")
+    on.add_argument("--learner-settings", metavar="JSON", default=None,
+                    help="the settings of --learner-plugin, a JSON object")
     add_artifact_option(on)
     on.set_defaults(func=main)
 
@@ -90,6 +97,22 @@ def learner_settings(pairs: list[str], option: str = "--learner-set",
     return out
 
 
+def _plugin_settings(args) -> dict:
+    from daedalus.cli.main import UserError
+
+    if args.learner_settings is None:
+        return {}
+    if not args.learner_plugin:
+        raise UserError("--learner-settings needs --learner-plugin")
+    try:
+        settings = json.loads(args.learner_settings)
+    except ValueError as exc:
+        raise UserError(f"--learner-settings: not JSON ({exc})") from None
+    if not isinstance(settings, dict):
+        raise UserError("--learner-settings: a JSON object of settings")
+    return settings
+
+
 def main(args) -> int:
     from daedalus.cli.main import UserError
     from observer.evaluators import SerialEvaluator, make_evaluator
@@ -105,18 +128,22 @@ def main(args) -> int:
 
     options = learner_settings(args.learner_set)
     overrides = learner_settings(args.scenario_set, "--scenario-set", "goal_model=particle")
-    if args.distributed and (options or overrides or args.rules or args.only_paired):
-        raise UserError("--learner-set, --scenario-set, --rules and --only-paired run on the "
-                        "batch engine: drop --distributed")
+    if args.distributed and (options or overrides or args.rules or args.only_paired
+                             or args.learner_plugin):
+        raise UserError("--learner-set, --scenario-set, --rules, --only-paired and "
+                        "--learner-plugin run on the batch engine: drop --distributed")
+    plugin_settings = _plugin_settings(args)
     from observer.experiments.online import curve_setup, figure_curves
 
     n_curves = {}
     for fig in figures:  # fail now, in one line, not inside a worker
         try:
-            curves = figure_curves(fig, options, args.only_paired, overrides, args.rules)
+            curves = figure_curves(fig, options, args.only_paired, overrides, args.rules,
+                                   args.learner_plugin, plugin_settings)
             n_curves[fig] = len(curves)
-        except (TypeError, ValueError) as exc:
-            raise UserError(f"--learner-set: {exc}") from None
+        except (TypeError, ValueError) as exc:  # LearnerError is a ValueError
+            which = "--learner-plugin" if args.learner_plugin else "--learner-set"
+            raise UserError(f"{which}: {exc}") from None
         for c in curves:
             try:
                 curve_setup(c, steps, robots)  # the scenario knobs and the rules, checked
@@ -149,7 +176,8 @@ def main(args) -> int:
             else:
                 rows = run_figure(fig, runs, args.seed, evaluator, steps, robots,
                                   learner_options=options, only_paired=args.only_paired,
-                                  overrides=overrides, rules=args.rules)
+                                  overrides=overrides, rules=args.rules,
+                                  plugin=args.learner_plugin, plugin_settings=plugin_settings)
             results[fig] = rows
             md.append(rep.figure_markdown(fig, rows))
             md.append(f"({time.monotonic() - t1:.0f} s)\n")
@@ -165,8 +193,8 @@ def main(args) -> int:
     (out / "online.md").write_text("\n".join(md), encoding="utf-8")
     files = [rep.write_csv(results, out / "online.csv"), out / "online.md", *files]
     (out / "online.json").write_text(json.dumps(results, indent=1), encoding="utf-8")
-    keep = ("label", "runs", "survivors", "survivors_std", "surviving_pct", "colliding_pct",
-            "paired", "paired_difference", "paired_se")
+    keep = ("label", "learner", "runs", "survivors", "survivors_std", "surviving_pct",
+            "colliding_pct", "paired", "paired_difference", "paired_se")
     curves = {fig: [{k: r[k] for k in keep if k in r} for r in rows]
               for fig, rows in results.items()}
     result = {"out": str(out), "figures": list(results), "seconds": round(wall, 1),

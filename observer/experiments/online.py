@@ -29,10 +29,19 @@ class Curve:
     # LearnerConfig fields beyond the curve's kind (patience, mutation, allele_sigma,
     # mutate_received, left_behind_cost, ...); empty: today's defaults
     learner_options: dict = field(default_factory=dict)
+    # a learner of the user's (agents.learner_registry) in place of DAEDALUS on this
+    # learning curve, with its settings; "": DAEDALUS
+    plugin: str = ""
+    plugin_settings: dict = field(default_factory=dict)
 
-    def learner_config(self) -> LearnerConfig | None:
+    def learner_config(self):
+        """What ``MindConfig.learner`` holds for this curve (None: fixed rules)."""
         if self.learner == "none":
             return None
+        if self.plugin:
+            from agents.learner_registry import learner_config
+
+            return learner_config(self.plugin, self.plugin_settings)
         return LearnerConfig(
             copy_obstacle=self.learner == "obstacle",
             survival={"obstacle": "none", "mutate": "mutate", "receive": "receive"}[self.learner],
@@ -120,9 +129,14 @@ def run_curve(task: tuple) -> dict:
     for k, r in enumerate(runs):
         surv[k, :len(r.survivors)] = r.survivors[:stages]
         dmg[k, :len(r.damaged_survivors)] = r.damaged_survivors[:stages]
-    return {"label": curve.label, "survivors": surv, "damaged": dmg, "by_rate": by_rate,
+    return {"label": curve.label, "learner": _learner_name(curve), "survivors": surv,
+            "damaged": dmg, "by_rate": by_rate,
             "by_group": by_group, "exchanges": oe.exchanges, "robots": oe.N,
             "seconds": time.monotonic() - t0, "ticks": oe.eng.tick}
+
+
+def _learner_name(curve: Curve) -> str:
+    return "none" if curve.learner == "none" else (curve.plugin or "daedalus")
 
 
 def merge(parts: list[dict]) -> dict:
@@ -141,7 +155,8 @@ def summarise(res: dict) -> dict:
     with np.errstate(invalid="ignore", divide="ignore"):
         ratio = np.where(s > 0, 100.0 * d / np.where(s > 0, s, 1), np.nan)
     return {
-        "label": res["label"], "runs": int(s.shape[0]), "robots": res["robots"],
+        "label": res["label"], "learner": res.get("learner", "daedalus"),
+        "runs": int(s.shape[0]), "robots": res["robots"],
         "survivors": s.mean(axis=0).tolist(), "survivors_std": s.std(axis=0).tolist(),
         "surviving_pct": (100.0 * s.mean(axis=0) / res["robots"]).tolist(),
         "colliding_pct": [float(np.nanmean(ratio[:, g])) if np.isfinite(ratio[:, g]).any()
@@ -189,12 +204,15 @@ def add_paired(figure: str, rows: list[dict]) -> list[dict]:
 
 def figure_curves(figure: str, learner_options: dict | None = None,
                   only_paired: bool = False, overrides: dict | None = None,
-                  rules: str | None = None) -> list[Curve]:
+                  rules: str | None = None, plugin: str = "",
+                  plugin_settings: dict | None = None) -> list[Curve]:
     """The curves of ``figure``; ``learner_options`` (LearnerConfig fields) set on every
     learning curve; ``only_paired``: just the curves of the figure's paired comparisons
     (a sensitivity sweep needs no controls); ``overrides`` (scenario knobs, e.g.
     ``goal_model``) on every curve; ``rules`` replaces the default parameter set (curves
-    with a set of their own keep it). Bad options raise ``ValueError``."""
+    with a set of their own keep it); ``plugin``: a learner of the user's on every
+    learning curve instead of DAEDALUS (labels stay, so the figure's pairs still
+    compare; each row's ``learner`` names it). Bad options raise ``ValueError``."""
     from dataclasses import replace
 
     curves = FIGURES[figure]
@@ -205,6 +223,14 @@ def figure_curves(figure: str, learner_options: dict | None = None,
     if only_paired:
         keep = {label for pair in PAIRS.get(figure, []) for label in pair}
         curves = [c for c in curves if c.label in keep]
+    if plugin:
+        if learner_options:
+            raise ValueError("learner options belong to DAEDALUS; a plugin takes its own "
+                             "settings")
+        curves = [replace(c, plugin=plugin, plugin_settings=dict(plugin_settings or {}))
+                  if c.learner != "none" else c for c in curves]
+        for c in curves:
+            c.learner_config()  # resolve and validate now, in this process
     if learner_options:
         curves = [replace(c, learner_options={**c.learner_options, **learner_options})
                   if c.learner != "none" else c for c in curves]
@@ -216,14 +242,16 @@ def figure_curves(figure: str, learner_options: dict | None = None,
 def run_figure(figure: str, runs: int, seed: int, evaluator, steps: int | None = None,
                robots: int | None = None, progress=None, learner_options: dict | None = None,
                only_paired: bool = False, overrides: dict | None = None,
-               rules: str | None = None) -> list[dict]:
+               rules: str | None = None, plugin: str = "",
+               plugin_settings: dict | None = None) -> list[dict]:
     """Every curve of one figure (see :func:`figure_curves`) on the same ``runs`` seeds."""
     from observer.batch import env_seeds
 
     seeds = env_seeds(seed, runs)
     chunk = max(1, int(np.ceil(runs / max(1, evaluator.workers))))
     chunks = [seeds[i:i + chunk] for i in range(0, runs, chunk)]
-    curves = figure_curves(figure, learner_options, only_paired, overrides, rules)
+    curves = figure_curves(figure, learner_options, only_paired, overrides, rules, plugin,
+                           plugin_settings)
     tasks = [(c, ch, steps, robots) for c in curves for ch in chunks]
     results = evaluator.map(run_curve, tasks)
     out = []
