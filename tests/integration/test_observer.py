@@ -45,7 +45,11 @@ def test_observer_killed_and_restarted_while_the_run_completes(cluster_factory):
 
 
 def test_operator_pause_resume_abort_reach_world_and_agents(cluster_factory):  # noqa: F811
-    c = cluster_factory(robots=4, max_ticks=100000)
+    # a field that cannot end by itself before the abort: four robots are done with the
+    # corridor in about 4,300 ticks (seed 3), a few seconds, less than three commands can
+    # take on a loaded machine (CI once saw "ended" instead of "aborted")
+    c = cluster_factory(robots=4, max_ticks=100000, scenario="field",
+                        extra_world=["--steps", "1000000"])
     c.start_agents(range(4))
     wait_until(lambda: c.ticks() >= 10, 120, "10 ticks")
     for verb in ("pause", "resume"):
