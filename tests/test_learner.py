@@ -75,7 +75,6 @@ def _slice(p: Perception, k: int) -> Perception:
 def _distributed_without_processes(sc, seed, setup, ticks):
     """The world process's tick, in memory: per-robot minds (N = 1), message maps routed
     by ``world.medium.route`` -- exactly what agents and the world exchange."""
-    from world import kernels
 
     rules, rates = start_rules(sc, setup, seed)
     eng = BatchEngine(sc, [seed], rules[None], mode="reference")
@@ -84,14 +83,10 @@ def _distributed_without_processes(sc, seed, setup, ticks):
     minds = [init_learner(initial_state(np.array([k]), seed, rules[k:k + 1],
                                         eng.spin[0, k:k + 1], rates[k]), cfg) for k in range(n)]
     inbox: dict[int, list[dict]] = {}
-    cells, items, meta = eng.ogrid
     out = []
     for t in range(ticks):
         p = eng.perception(0)
-        radio_vis = kernels.visibility(eng.pos[0], eng.obstacles[0], eng.radii[0], cells[0],
-                                       items[0], meta[0], sc.radio_range, sc.obstacles_occlusion,
-                                       eng.walls[0], eng.wall_half[0],
-                                       *(g[0] for g in eng.wgrid))
+        radio_vis = eng.visibility(0, sc.radio_range)
         commands = np.zeros((1, n, eng.D))
         outboxes = {}
         for k in range(n):

@@ -24,7 +24,7 @@ from agents.protocol.messages import (
     ProtocolError,
 )
 from agents.protocol.tick import encode_perceptions, read_perception
-from world import kernels, scenario
+from world import scenario
 from world.engine import BatchEngine
 from world.process import _with_visible
 
@@ -50,10 +50,7 @@ def _state(name, over, ticks=60):
     eng = BatchEngine(sc, [7], params.load(sc.controller_law, rules), mode="reference")
     for _ in range(ticks):
         eng.step()
-    cells, items, meta = eng.ogrid
-    vis = kernels.visibility(eng.pos[0], eng.obstacles[0], eng.radii[0], cells[0], items[0],
-                             meta[0], sc.sensor_range, sc.obstacles_occlusion, eng.walls[0],
-                             eng.wall_half[0], *(g[0] for g in eng.wgrid))
+    vis = eng.visibility(0, sc.sensor_range)
     p = _with_visible(eng, vis)
     flags = (p.hit * FLAG_HIT | p.damaged * FLAG_DAMAGED | p.at_goal * FLAG_AT_GOAL
              | p.active * FLAG_ACTIVE).astype(int)

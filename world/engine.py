@@ -297,6 +297,16 @@ class BatchEngine:
         )
         return out_pos, out_vel, out_inside, out_hit, out_at_goal, out_dist, out_lcc
 
+    def visibility(self, e: int, rng: float) -> np.ndarray:
+        """``(N, N)`` who perceives whom in environment ``e`` at range ``rng`` (units), at
+        the current positions: ``world.kernels.visibility`` with this engine's obstacle
+        and wall grids (the world's perception and radio, and the online driver's)."""
+        cells, items, meta = self.ogrid
+        return kernels.visibility(self.pos[e], self.obstacles[e], self.radii[e], cells[e],
+                                  items[e], meta[e], rng, self.sc.obstacles_occlusion,
+                                  self.walls[e], self.wall_half[e],
+                                  *(g[e] for g in self.wgrid))
+
     def perception(self, e: int, goal: np.ndarray | None = None):
         """The reference perception of environment ``e`` at the current tick."""
         sc = self.sc

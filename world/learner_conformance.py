@@ -45,7 +45,7 @@ from agents.mind import MindState, initial_state, mind_step
 from agents.mind_config import mind_config_map, mind_config_of
 from agents.perception import Perception
 from agents.protocol.tick import ActionMsg
-from world import kernels, medium, scenario
+from world import medium, scenario
 from world.engine import BatchEngine
 from world.online import OnlineEngine, OnlineSetup, start_rules
 
@@ -120,13 +120,10 @@ def _agents_path(sc, seed: int, setup: OnlineSetup, cfg, ticks: int):
                                         eng.spin[0, k:k + 1], rates[k]), wire)
              for k in range(n)]
     inbox: dict[int, list[dict]] = {}
-    cells, items, meta = eng.ogrid
     poses = []
     for t in range(ticks):
         p = eng.perception(0)
-        vis = kernels.visibility(eng.pos[0], eng.obstacles[0], eng.radii[0], cells[0],
-                                 items[0], meta[0], sc.radio_range, sc.obstacles_occlusion,
-                                 eng.walls[0], eng.wall_half[0], *(g[0] for g in eng.wgrid))
+        vis = eng.visibility(0, sc.radio_range)
         commands = np.zeros((1, n, eng.D))
         outboxes = {}
         for k in range(n):

@@ -48,7 +48,7 @@ from agents.protocol.transport import (
     size_router_runtime,
     zenoh_config,
 )
-from world import kernels, medium
+from world import medium
 from world.engine import BatchEngine
 from world.options import WorldOptions, WorldStats
 from world.output import WorldOutput
@@ -445,14 +445,8 @@ class World(TickTraffic, WorldOutput):
             self._send(t, ids, msgs)
             return None
         eng, sc = self.engine, self.o.scenario
-        cells, items, meta = eng.ogrid
-        pos = eng.pos[0]
-        vis = kernels.visibility(pos, eng.obstacles[0], eng.radii[0], cells[0], items[0], meta[0],
-                                 sc.sensor_range, sc.obstacles_occlusion, eng.walls[0],
-                                 eng.wall_half[0], *(g[0] for g in eng.wgrid))
-        radio = vis if sc.radio_range == sc.sensor_range else kernels.visibility(
-            pos, eng.obstacles[0], eng.radii[0], cells[0], items[0], meta[0], sc.radio_range,
-            sc.obstacles_occlusion, eng.walls[0], eng.wall_half[0], *(g[0] for g in eng.wgrid))
+        vis = eng.visibility(0, sc.sensor_range)
+        radio = vis if sc.radio_range == sc.sensor_range else eng.visibility(0, sc.radio_range)
         p = _with_visible(eng, vis)
         flags = (p.hit * FLAG_HIT | p.damaged * FLAG_DAMAGED | p.at_goal * FLAG_AT_GOAL
                  | p.active * FLAG_ACTIVE).astype(int)

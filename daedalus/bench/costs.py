@@ -33,7 +33,7 @@ def tick_costs(n: int, scenario_name: str = "corridor", warm: int = 50, repeats:
     from agents.protocol.messages import FLAG_ACTIVE, FLAG_AT_GOAL, FLAG_DAMAGED, FLAG_HIT
     from agents.protocol.tick import ActionMsg, encode_perceptions, read_perception
     from observer.batch import env_seeds
-    from world import kernels, scenario
+    from world import scenario
     from world.process import World, WorldOptions, _with_visible
 
     sc = scenario.load(scenario_name, robots_count=n)
@@ -44,12 +44,7 @@ def tick_costs(n: int, scenario_name: str = "corridor", warm: int = 50, repeats:
     eng = w.engine
     for _ in range(warm):
         eng.step()
-    cells, items, meta = eng.ogrid
-    pos = eng.pos[0]
-    ms_vis, vis = _best_ms(lambda: kernels.visibility(
-        pos, eng.obstacles[0], eng.radii[0], cells[0], items[0], meta[0], sc.sensor_range,
-        sc.obstacles_occlusion, eng.walls[0], eng.wall_half[0], *(g[0] for g in eng.wgrid)),
-        repeats)
+    ms_vis, vis = _best_ms(lambda: eng.visibility(0, sc.sensor_range), repeats)
     ms_perceive, p = _best_ms(lambda: _with_visible(eng, vis), repeats)
     flags = (p.hit * FLAG_HIT | p.damaged * FLAG_DAMAGED | p.at_goal * FLAG_AT_GOAL
              | p.active * FLAG_ACTIVE).astype(int)
