@@ -24,6 +24,7 @@ from agents.mind import FORMATIONS, SQUARE, MindConfig, MindState, initial_state
 from world import kernels, stages
 from world.body import BodyConfig, contacts, move
 from world.generator import Layout, generate
+from world.kernel_sight import SIGHT_CAP_R, sight_cache, sight_cache_fits
 from world.perceive import perceive
 from world.scenario import Scenario
 
@@ -129,6 +130,7 @@ class BatchEngine:
         self.wgrid = kernels.wall_grids(self.walls, self.wall_half, scenario.sensor_range,
                                         reach)
         self.visible_k = 0 if visible_k is None else visible_k
+        self.sight_cap = SIGHT_CAP_R * scenario.R  # units (world.kernel_sight)
         if minds is None:
             if rules is None:
                 raise ValueError("give rules or minds")
@@ -160,6 +162,7 @@ class BatchEngine:
             self.done = np.zeros(b, bool)
             self.tick = 0
             self._spare = None
+            self._sight = None
         self._goal_cache = None
         self._genomes = None
         for e in idx:
@@ -283,6 +286,9 @@ class BatchEngine:
         out_lcc = np.empty(b, np.int64)
         self.vis_count = np.empty((b, n), np.int32)
         self.vis_ids = np.empty((b, n, self.visible_k), np.int64)
+        if self._sight is None:  # line-of-sight certificates (world.kernel_sight)
+            self._sight = sight_cache(b, n, d, sc.obstacles_occlusion
+                                      and sight_cache_fits(b, n))
         cells, items, meta = self.ogrid
         kernels.fused_step(
             self.pos, self.vel, self.active, goal, self._genomes, self.spin, self.inside,
@@ -293,7 +299,7 @@ class BatchEngine:
             sc.robots_dt, sc.robots_mass, sc.robots_radius, sc.goal_radius, sc.world_walls,
             self.body.wall_low, self.body.wall_high, sc.noise_sensor, sc.noise_actuation,
             out_pos, out_vel, out_inside, out_hit, out_at_goal, out_dist, out_lcc,
-            self.vis_count, self.vis_ids, self.cfg.goal_model,
+            self.vis_count, self.vis_ids, *self._sight, self.sight_cap, self.cfg.goal_model,
         )
         return out_pos, out_vel, out_inside, out_hit, out_at_goal, out_dist, out_lcc
 

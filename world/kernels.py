@@ -41,6 +41,7 @@ from world.kernel_grids import (  # noqa: F401  (obstacle_grids: part of this AP
     grid_shape,
     obstacle_grids,
 )
+from world.kernel_sight import _walls_between, sight_blocked
 from world.kernel_laws import (  # noqa: F401  (key, uniform1: part of this API)
     goal_robot,
     key,
@@ -121,17 +122,6 @@ def _near_width(wcells, nwall, wgrid):
     return k
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def _walls_between(pos, lo, hi, wseg, whalf, cnt, items):
-    """True if a wall of pos[lo]'s near list blocks the sight line lo -> hi."""
-    for t in range(cnt[lo]):
-        w = items[lo, t]
-        if wall_blocks(pos[lo, 0], pos[lo, 1], pos[hi, 0], pos[hi, 1], wseg[w, 0],
-                       wseg[w, 1], wseg[w, 2], wseg[w, 3], whalf[w]):
-            return True
-    return False
-
-
 @nb.njit(cache=True, parallel=True, error_model="numpy")
 def fused_step(
     pos, vel, active, goal, genomes, spin, was_inside, seeds, tick,
@@ -140,7 +130,8 @@ def fused_step(
     margin, safety, vmax, dt, mass, robot_radius, reach,
     walls, wall_low, wall_high, noise_sensor, noise_act,
     out_pos, out_vel, out_inside, out_hit, out_at_goal, out_dist_nbrs, out_lcc,
-    out_vis_count, out_vis_ids, goal_model=0,
+    out_vis_count, out_vis_ids, sight_state, sight_margin2, sight_at, sight_cap,
+    goal_model=0,
 ):
     """One step of B environments; see the module docstring.
 
@@ -158,6 +149,8 @@ def fused_step(
     ``(B, N)``; out_dist_nbrs ``(B, N)`` robots within conn_range (active pairs);
     out_lcc ``(B,)`` largest connected component of active robots; out_vis_count
     ``(B, N)`` and out_vis_ids ``(B, N, K)`` visible robots (ids ascending, first K).
+    sight_*: the line-of-sight certificates of ``world.kernel_sight`` (``sight_cache``;
+    used when occlusion is on and ``sight_state`` is ``(B, N, N)``), updated.
     goal_model: 0 particle (default), 1 constant pull, 2 true distance (``agents.laws``).
     """
     nb_env, n, dim = pos.shape
@@ -211,6 +204,10 @@ def fused_step(
         if nwall > 0:
             _near_walls(p, n, wseg[b], whalf[b], wcells[b], witems[b], wmeta[b], wgrid, wreach,
                         wcnt_all, wnear, wpoint)
+        certify = occlusion and sight_state.shape[1] == n
+        sst = sight_state[b]
+        sm2 = sight_margin2[b]
+        sat = sight_at[b]
         # a step moves a robot at most this far: walls beyond reach + travel cannot be hit
         travel = vmax * dt * (1.0 + 1e-9) + 1e-9
         occ = ocells[b]
@@ -238,7 +235,6 @@ def fused_step(
             cnt = 0
             brute = n <= BRUTE_FORCE_MAX
             if brute:
-                cnt = n - 1  # every other robot, ascending: j = t, skipping i
                 xi = px[i]
                 yi = py[i]
                 for j in range(n):
@@ -250,6 +246,11 @@ def fused_step(
                     for j in range(n):
                         dz = pz[j] - zi
                         d2[j] = d2[j] + dz * dz
+                # the others within reach, ascending, without a branch per robot (far
+                # pairs stay out of reach from j too: the squares are equal)
+                for j in range(n):
+                    buf[cnt] = j
+                    cnt += (j != i) & (not (d2[j] > pre2))
             else:
                 cx = _cell_of(p[i, 0], x0, cell, nx)
                 cy = _cell_of(p[i, 1], y0, cell, ny)
@@ -268,9 +269,7 @@ def fused_step(
             nvis = 0
             ndist = 0
             for t in range(cnt):
-                j = (t + (t >= i)) if brute else buf[t]
-                if brute and d2[j] > pre2:
-                    continue  # out of reach (seen from j too: the squares are equal)
+                j = buf[t]
                 e0 = p[j, 0] - p[i, 0]
                 e1 = p[j, 1] - p[i, 1]
                 e2 = 0.0
@@ -317,10 +316,12 @@ def fused_step(
                 if not (r <= sensor_range):
                     continue
                 if occlusion and (
+                        sight_blocked(p, min(i, j), max(i, j), obs_b, rad_b, occ, oit, meta_b,
+                                      wseg_b, whalf_b, wcnt_all, wnear, wreach, sst, sm2, sat, sight_cap) if certify else (
                         (nobs > 0 and _blocked(p, min(i, j), max(i, j), obs_b, rad_b, occ, oit,
                                                meta_b, dim))
                         or (nwall > 0 and _walls_between(p, min(i, j), max(i, j), wseg_b,
-                                                         whalf_b, wcnt_all, wnear))):
+                                                         whalf_b, wcnt_all, wnear)))):
                     continue
                 if nvis < kout:
                     out_vis_ids[b, i, nvis] = j

@@ -1,0 +1,251 @@
+"""Lines of sight with certificates (numba): a pair's answer is reused while neither
+robot has moved far enough from where it was tested to change it.
+
+The answer of a sight test (does an obstacle or a wall block the segment between two
+robots?) is a distance compared with a radius. Moving the ends of a segment by ``d_lo``
+and ``d_hi`` moves each of its points by at most ``max(d_lo, d_hi)`` (the point at
+``t`` by ``(1 - t) d_lo + t d_hi``), so its distance to any disc or wall changes by at
+most that much. A test that finds the answer ``margin`` units from flipping therefore
+stands while both robots stay within ``margin`` of where they were when it was made.
+A pair's certificate stores those two positions and ``margin**2``; checking it costs
+two squared distances. Sound by construction:
+
+- the decisions use ``world.medium``'s expressions unchanged (``_blocked`` and
+  ``wall_blocks`` of ``world.kernel_geometry`` decide; this module only measures how
+  far each decision is from flipping), and the margin is cut by a slack (1e-6 plus
+  1e-9 of the coordinates' size) that covers every rounding of the computed distances,
+  so a certified answer is the answer the reference computes;
+- positions are compared as the kernel sees them, so resets, stage rules and any
+  position set from outside count as moves; a non-finite position never matches.
+
+A clear segment's margin looks at most ``cap`` units beyond the nearest blocker:
+obstacles are scanned within their radius plus the cap; walls from both robots' near
+lists (a wall in neither is at least ``wreach - L/2`` from the segment, L its length).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from world.kernel_geometry import _cell_of, point_segment_distance, wall_blocks
+
+# How far beyond the nearest blocker a clear certificate looks, in units of the
+# desired distance R: a speed setting only (answers are exact at any cap); chosen by
+# `daedalus bench engine`'s rooms rows (docs/performance.md).
+SIGHT_CAP_R = 0.4
+_SLACK_REL, _SLACK_ABS = 1e-9, 1e-6
+
+
+def sight_cache(b: int, n: int, d: int, enabled: bool):
+    """Empty certificates for B environments of N robots in D dimensions:
+    ``(state (B, N, N) int8, margin2 (B, N, N), at (B, N, N, 2 D))``; ``state`` 0 none,
+    1 clear, 2 blocked; ``at[lo, hi]`` the two positions tested. Disabled (occlusion
+    off, or too many pairs): arrays of one pair, never read."""
+    if not enabled:
+        return np.zeros((b, 1, 1), np.int8), np.zeros((b, 1, 1)), np.zeros((b, 1, 1, 2 * d))
+    return np.zeros((b, n, n), np.int8), np.zeros((b, n, n)), np.zeros((b, n, n, 2 * d))
+
+
+def sight_cache_fits(b: int, n: int) -> bool:
+    """Dense pair arrays only while they stay small (41 bytes a pair in 2D)."""
+    return b * n * n <= 1024 * 1024
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _obstacle_sight(pos, lo, hi, obs, rad, ocells, oitems, ometa, dim, cap):
+    """``(blocked, margin)``: blocked exactly as ``_blocked``; margin a lower bound of
+    how far the segment is from changing that answer (at most ``cap``)."""
+    reach = (ometa[6] + cap) * (1.0 + _SLACK_REL) + _SLACK_ABS
+    onx = int(ometa[3])
+    ony = int(ometa[4])
+    x_lo = min(pos[lo, 0], pos[hi, 0])
+    x_hi = max(pos[lo, 0], pos[hi, 0])
+    y_lo = min(pos[lo, 1], pos[hi, 1])
+    y_hi = max(pos[lo, 1], pos[hi, 1])
+    inv = 1.0 / ometa[2]  # one division, not four (the slack of reach covers rounding)
+    gx0 = min(max(int((x_lo - reach - ometa[0]) * inv), 0), onx - 1)
+    gx1 = min(max(int((x_hi + reach - ometa[0]) * inv), 0), onx - 1)
+    gy0 = min(max(int((y_lo - reach - ometa[1]) * inv), 0), ony - 1)
+    gy1 = min(max(int((y_hi + reach - ometa[1]) * inv), 0), ony - 1)
+    margin = cap
+    for gy in range(gy0, gy1 + 1):
+        for gx in range(gx0, gx1 + 1):
+            c = gy * onx + gx
+            for s in range(ocells[c], ocells[c + 1]):
+                m = oitems[s]
+                if dim == 2:  # _blocked's expressions, unrolled
+                    lim = (rad[m] + cap) * (1.0 + _SLACK_REL) + _SLACK_ABS
+                    if (obs[m, 0] < x_lo - lim or obs[m, 0] > x_hi + lim
+                            or obs[m, 1] < y_lo - lim or obs[m, 1] > y_hi + lim):
+                        continue  # at least cap beyond its radius
+                    abx = pos[hi, 0] - pos[lo, 0]
+                    aby = pos[hi, 1] - pos[lo, 1]
+                    den = abx * abx + aby * aby
+                    num = (obs[m, 0] - pos[lo, 0]) * abx + (obs[m, 1] - pos[lo, 1]) * aby
+                    q = num / den if den > 0.0 else 0.0
+                    q = min(max(q, 0.0), 1.0)
+                    ex = (pos[lo, 0] + q * abx) - obs[m, 0]
+                    ey = (pos[lo, 1] + q * aby) - obs[m, 1]
+                    dist = math.sqrt(ex * ex + ey * ey)
+                else:
+                    den = 0.0
+                    num = 0.0
+                    for k in range(dim):
+                        ab = pos[hi, k] - pos[lo, k]
+                        ca = obs[m, k] - pos[lo, k]
+                        if k == 0:
+                            den = ab * ab
+                            num = ca * ab
+                        else:
+                            den = den + ab * ab
+                            num = num + ca * ab
+                    q = num / den if den > 0.0 else 0.0
+                    q = min(max(q, 0.0), 1.0)
+                    d2 = 0.0
+                    for k in range(dim):
+                        ab = pos[hi, k] - pos[lo, k]
+                        e = (pos[lo, k] + q * ab) - obs[m, k]
+                        d2 = e * e if k == 0 else d2 + e * e
+                    dist = math.sqrt(d2)
+                if dist < rad[m]:
+                    return True, rad[m] - dist
+                margin = min(margin, dist - rad[m])
+    return False, margin
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _crossing_distance(px, py, qx, qy, ax, ay, bx, by, c1, c2):
+    """Segment-segment distance of pq and ab: 0 when they cross, else the least of the
+    four end-to-segment distances (``wall_blocks``' expressions); c1, c2 the cross
+    products of p and q against ab."""
+    c3 = (qx - px) * (ay - py) - (qy - py) * (ax - px)
+    c4 = (qx - px) * (by - py) - (qy - py) * (bx - px)
+    if c1 * c2 < 0.0 and c3 * c4 < 0.0:
+        return 0.0
+    d = point_segment_distance(ax, ay, bx, by, px, py)
+    d = min(d, point_segment_distance(ax, ay, bx, by, qx, qy))
+    d = min(d, point_segment_distance(px, py, qx, qy, ax, ay))
+    return min(d, point_segment_distance(px, py, qx, qy, bx, by))
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def wall_clearance(px, py, qx, qy, ax, ay, bx, by):
+    """A lower bound of the distance between segments pq and ab: the gap between their
+    boxes, the distance of pq from ab's line when both ends lie beyond it on one side,
+    else the distance itself."""
+    gap = max(min(ax, bx) - max(px, qx), min(px, qx) - max(ax, bx),
+              min(ay, by) - max(py, qy), min(py, qy) - max(ay, by), 0.0)
+    abx = bx - ax
+    aby = by - ay
+    c1 = abx * (py - ay) - aby * (px - ax)
+    c2 = abx * (qy - ay) - aby * (qx - ax)
+    ab2 = abx * abx + aby * aby
+    if ab2 > 0.0 and ((c1 > 0.0 and c2 > 0.0) or (c1 < 0.0 and c2 < 0.0)):
+        return max(gap, min(abs(c1), abs(c2)) / math.sqrt(ab2))
+    return max(gap, _crossing_distance(px, py, qx, qy, ax, ay, bx, by, c1, c2))
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _wall_sight(pos, lo, hi, wseg, whalf, cnt, items, cap):
+    """``(blocked, margin)``: blocked exactly as ``wall_blocks`` over pos[lo]'s near
+    list (which holds every wall that can block); a clear margin over both lists.
+
+    A wall whose clearance (a lower bound of its distance) is beyond its thickness by
+    more than any rounding cannot block (``wall_blocks`` would say False): only the
+    others are decided by ``wall_blocks``.
+    """
+    px, py, qx, qy = pos[lo, 0], pos[lo, 1], pos[hi, 0], pos[hi, 1]
+    margin = cap
+    for t in range(cnt[lo]):
+        w = items[lo, t]
+        ax, ay, bx, by = wseg[w, 0], wseg[w, 1], wseg[w, 2], wseg[w, 3]
+        clear = wall_clearance(px, py, qx, qy, ax, ay, bx, by) - whalf[w]
+        if clear <= _SLACK_REL * whalf[w] + _SLACK_ABS and wall_blocks(
+                px, py, qx, qy, ax, ay, bx, by, whalf[w]):
+            abx = bx - ax
+            aby = by - ay
+            c1 = abx * (py - ay) - aby * (px - ax)
+            c2 = abx * (qy - ay) - aby * (qx - ax)
+            return True, whalf[w] - _crossing_distance(px, py, qx, qy, ax, ay, bx, by, c1, c2)
+        margin = min(margin, clear)
+    s = 0  # both lists ascend: walk lo's beside hi's and skip the walls already seen
+    for t in range(cnt[hi]):
+        w = items[hi, t]
+        while s < cnt[lo] and items[lo, s] < w:
+            s += 1
+        if s < cnt[lo] and items[lo, s] == w:
+            continue
+        margin = min(margin, wall_clearance(px, py, qx, qy, wseg[w, 0], wseg[w, 1],
+                                            wseg[w, 2], wseg[w, 3]) - whalf[w])
+    return False, margin
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def sight_blocked(pos, lo, hi, obs, rad, ocells, oitems, ometa, wseg, whalf, cnt, items,
+                  wreach, state, margin2, at, cap):
+    """True if an obstacle or a wall blocks the sight line pos[lo] -> pos[hi] (lo < hi),
+    from the pair's certificate when it holds; else tested and certified anew.
+
+    obs ``(M, D)``, rad ``(M,)`` with their static grid; walls ``wseg (W, 4)``,
+    ``whalf (W,)`` with each robot's near list (``cnt (N,)``, ``items (N, K)``, built
+    for ``wreach`` units beyond a wall's thickness); state, margin2 ``(N, N)``, at
+    ``(N, N, 2 D)`` (``sight_cache``).
+    """
+    dim = pos.shape[1]
+    st = state[lo, hi]
+    if st != 0:
+        d_lo = 0.0
+        d_hi = 0.0
+        for k in range(dim):
+            e = pos[lo, k] - at[lo, hi, k]
+            d_lo = d_lo + e * e
+            e = pos[hi, k] - at[lo, hi, dim + k]
+            d_hi = d_hi + e * e
+        if d_lo <= margin2[lo, hi] and d_hi <= margin2[lo, hi]:
+            return st == 2
+    return _sight_test(pos, lo, hi, obs, rad, ocells, oitems, ometa, wseg, whalf, cnt, items,
+                       wreach, state, margin2, at, cap)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _sight_test(pos, lo, hi, obs, rad, ocells, oitems, ometa, wseg, whalf, cnt, items,
+                wreach, state, margin2, at, cap):
+    """The test behind :func:`sight_blocked`: decide, measure the margin, certify."""
+    dim = pos.shape[1]
+    blocked = False
+    margin = cap
+    if obs.shape[0] > 0:
+        blocked, margin = _obstacle_sight(pos, lo, hi, obs, rad, ocells, oitems, ometa,
+                                          dim, cap)
+    if not blocked and wseg.shape[0] > 0:
+        length = math.sqrt((pos[hi, 0] - pos[lo, 0]) ** 2 + (pos[hi, 1] - pos[lo, 1]) ** 2)
+        wcap = min(cap, wreach - 0.5 * length)
+        blocked, wm = _wall_sight(pos, lo, hi, wseg, whalf, cnt, items, wcap)
+        margin = wm if blocked else min(margin, wm)
+    size = 0.0
+    for k in range(dim):
+        size = size + abs(pos[lo, k]) + abs(pos[hi, k])
+    margin = margin - (_SLACK_ABS + _SLACK_REL * size)
+    if margin > 0.0:  # also False for a NaN margin
+        state[lo, hi] = 2 if blocked else 1
+        margin2[lo, hi] = margin * margin
+        for k in range(dim):
+            at[lo, hi, k] = pos[lo, k]
+            at[lo, hi, dim + k] = pos[hi, k]
+    else:
+        state[lo, hi] = 0
+    return blocked
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _walls_between(pos, lo, hi, wseg, whalf, cnt, items):
+    """True if a wall of pos[lo]'s near list blocks the sight line lo -> hi."""
+    for t in range(cnt[lo]):
+        w = items[lo, t]
+        if wall_blocks(pos[lo, 0], pos[lo, 1], pos[hi, 0], pos[hi, 1], wseg[w, 0],
+                       wseg[w, 1], wseg[w, 2], wseg[w, 3], whalf[w]):
+            return True
+    return False
