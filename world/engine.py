@@ -129,6 +129,9 @@ class BatchEngine:
                     scenario.sensor_range, scenario.radio_range)
         self.wgrid = kernels.wall_grids(self.walls, self.wall_half, scenario.sensor_range,
                                         reach)
+        # and a short one for sensing and collisions (fewer walls for each robot to test)
+        near = max(scenario.obstacle_margin, scenario.robots_radius + travel)
+        self.wgrid_near = kernels.wall_grids(self.walls, self.wall_half, near, near)
         self.visible_k = 0 if visible_k is None else visible_k
         self.sight_cap = SIGHT_CAP_R * scenario.R  # units (world.kernel_sight)
         if minds is None:
@@ -293,7 +296,7 @@ class BatchEngine:
         kernels.fused_step(
             self.pos, self.vel, self.active, goal, self._genomes, self.spin, self.inside,
             self.seeds, self.tick, self.obstacles, self.radii, cells, items, meta,
-            self.walls, self.wall_half, *self.wgrid,
+            self.walls, self.wall_half, *self.wgrid, *self.wgrid_near,
             self.cfg.law, self.cfg.formation == SQUARE, sc.R, sc.sensor_range, 1.5 * sc.R,
             sc.obstacles_occlusion, sc.obstacle_margin, sc.obstacles_safety_zone, sc.robots_vmax,
             sc.robots_dt, sc.robots_mass, sc.robots_radius, sc.goal_radius, sc.world_walls,

@@ -30,7 +30,7 @@ import math
 import numba as nb
 import numpy as np
 
-from world.kernel_geometry import _cell_of, point_segment_distance, wall_blocks
+from world.kernel_geometry import point_segment_distance, wall_blocks
 
 # How far beyond the nearest blocker a clear certificate looks, in units of the
 # desired distance R: a speed setting only (answers are exact at any cap); chosen by
@@ -149,9 +149,17 @@ def wall_clearance(px, py, qx, qy, ax, ay, bx, by):
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
+def _gap(px, py, qx, qy, ax, ay, bx, by):
+    """The gap between the boxes of segments pq and ab (<= 0 when they overlap)."""
+    return max(min(ax, bx) - max(px, qx), min(px, qx) - max(ax, bx),
+               min(ay, by) - max(py, qy), min(py, qy) - max(ay, by))
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def _wall_sight(pos, lo, hi, wseg, whalf, cnt, items, cap):
-    """``(blocked, margin)``: blocked exactly as ``wall_blocks`` over pos[lo]'s near
-    list (which holds every wall that can block); a clear margin over both lists.
+    """``(blocked, margin)`` of the walls: blocked exactly as ``wall_blocks`` over
+    pos[lo]'s near list (which holds every wall that can block); a clear margin over the
+    near lists of both ends.
 
     A wall whose clearance (a lower bound of its distance) is beyond its thickness by
     more than any rounding cannot block (``wall_blocks`` would say False): only the
@@ -162,6 +170,9 @@ def _wall_sight(pos, lo, hi, wseg, whalf, cnt, items, cap):
     for t in range(cnt[lo]):
         w = items[lo, t]
         ax, ay, bx, by = wseg[w, 0], wseg[w, 1], wseg[w, 2], wseg[w, 3]
+        gap = _gap(px, py, qx, qy, ax, ay, bx, by) - whalf[w]
+        if gap >= margin and gap > _SLACK_REL * whalf[w] + _SLACK_ABS:
+            continue  # its box alone keeps it clear and beyond the margin
         clear = wall_clearance(px, py, qx, qy, ax, ay, bx, by) - whalf[w]
         if clear <= _SLACK_REL * whalf[w] + _SLACK_ABS and wall_blocks(
                 px, py, qx, qy, ax, ay, bx, by, whalf[w]):
@@ -178,8 +189,9 @@ def _wall_sight(pos, lo, hi, wseg, whalf, cnt, items, cap):
             s += 1
         if s < cnt[lo] and items[lo, s] == w:
             continue
-        margin = min(margin, wall_clearance(px, py, qx, qy, wseg[w, 0], wseg[w, 1],
-                                            wseg[w, 2], wseg[w, 3]) - whalf[w])
+        ax, ay, bx, by = wseg[w, 0], wseg[w, 1], wseg[w, 2], wseg[w, 3]
+        if _gap(px, py, qx, qy, ax, ay, bx, by) - whalf[w] < margin:
+            margin = min(margin, wall_clearance(px, py, qx, qy, ax, ay, bx, by) - whalf[w])
     return False, margin
 
 
@@ -191,8 +203,8 @@ def sight_blocked(pos, lo, hi, obs, rad, ocells, oitems, ometa, wseg, whalf, cnt
 
     obs ``(M, D)``, rad ``(M,)`` with their static grid; walls ``wseg (W, 4)``,
     ``whalf (W,)`` with each robot's near list (``cnt (N,)``, ``items (N, K)``, built
-    for ``wreach`` units beyond a wall's thickness); state, margin2 ``(N, N)``, at
-    ``(N, N, 2 D)`` (``sight_cache``).
+    for ``wreach`` >= the segment's length beyond a wall's thickness); state, margin2
+    ``(N, N)``, at ``(N, N, 2 D)`` (``sight_cache``).
     """
     dim = pos.shape[1]
     st = state[lo, hi]
@@ -222,7 +234,7 @@ def _sight_test(pos, lo, hi, obs, rad, ocells, oitems, ometa, wseg, whalf, cnt, 
                                           dim, cap)
     if not blocked and wseg.shape[0] > 0:
         length = math.sqrt((pos[hi, 0] - pos[lo, 0]) ** 2 + (pos[hi, 1] - pos[lo, 1]) ** 2)
-        wcap = min(cap, wreach - 0.5 * length)
+        wcap = min(cap, wreach - 0.5 * length)  # a wall in neither list is that far
         blocked, wm = _wall_sight(pos, lo, hi, wseg, whalf, cnt, items, wcap)
         margin = wm if blocked else min(margin, wm)
     size = 0.0

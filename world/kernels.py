@@ -41,7 +41,6 @@ from world.kernel_grids import (  # noqa: F401  (obstacle_grids: part of this AP
     grid_shape,
     obstacle_grids,
 )
-from world.kernel_sight import _walls_between, sight_blocked
 from world.kernel_laws import (  # noqa: F401  (key, uniform1: part of this API)
     goal_robot,
     key,
@@ -49,6 +48,8 @@ from world.kernel_laws import (  # noqa: F401  (key, uniform1: part of this API)
     robot_robot,
     uniform1,
 )
+from world.kernel_sight import _walls_between, sight_blocked
+from world.kernel_walls import _near_walls, _near_width
 
 BRUTE_FORCE_MAX = 64
 
@@ -66,67 +67,11 @@ def _noise_factor(seed, robot, tick, purpose, extra, sigma):
     return 1.0 + sigma * SQRT3 * (2.0 * u - 1.0)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def _wall_candidates(px, py, nwall, wcells, witems, wmeta, wgrid, wbuf):
-    """Fill ``wbuf`` with the walls to test for a robot at p, ascending; their count."""
-    if not wgrid:
-        for w in range(nwall):
-            wbuf[w] = w
-        return nwall
-    c = (_cell_of(py, wmeta[1], wmeta[2], int(wmeta[4])) * int(wmeta[3])
-         + _cell_of(px, wmeta[0], wmeta[2], int(wmeta[3])))
-    cnt = 0
-    for s in range(wcells[c], wcells[c + 1]):
-        wbuf[cnt] = witems[s]
-        cnt += 1
-    return cnt
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _near_walls(p, n, wseg, whalf, wcells, witems, wmeta, wgrid, reach, cnt, items, near):
-    """Each robot's walls within ``reach`` beyond their thickness, ascending:
-    ``cnt (N,)``, ``items (N, K)``, and the nearest axis point of each, ``near (N, K, 2)``
-    (``world.medium.wall_points``' expressions: the sensing reuses them as they are). A
-    wall that can block a sight line from robot i of at most ``reach``, be sensed by it
-    or hit after its move lies within that reach of it."""
-    nwall = wseg.shape[0]
-    buf = np.empty(max(nwall, 1), np.int64)
-    for i in range(n):
-        c = _wall_candidates(p[i, 0], p[i, 1], nwall, wcells, witems, wmeta, wgrid, buf)
-        k = 0
-        for t in range(c):
-            w = buf[t]
-            lim = (reach + whalf[w]) * (1.0 + 1e-9) + 1e-6
-            if box_far(p[i, 0], p[i, 1], wseg[w, 0], wseg[w, 1], wseg[w, 2], wseg[w, 3], lim):
-                continue
-            cx, cy = nearest_on_segment(wseg[w, 0], wseg[w, 1], wseg[w, 2], wseg[w, 3],
-                                        p[i, 0], p[i, 1])
-            ex = cx - p[i, 0]
-            ey = cy - p[i, 1]
-            if ex * ex + ey * ey <= lim * lim * (1.0 + 1e-9):  # a superset: no sqrt needed
-                items[i, k] = w
-                near[i, k, 0] = cx
-                near[i, k, 1] = cy
-                k += 1
-        cnt[i] = k
-
-
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def _near_width(wcells, nwall, wgrid):
-    """Room for one robot's near list: its cell's list is at most the longest one."""
-    if not wgrid:
-        return max(nwall, 1)
-    k = 1
-    for c in range(wcells.shape[0] - 1):
-        k = max(k, wcells[c + 1] - wcells[c])
-    return k
-
-
 @nb.njit(cache=True, parallel=True, error_model="numpy")
 def fused_step(
     pos, vel, active, goal, genomes, spin, was_inside, seeds, tick,
-    obs, rad, ocells, oitems, ometa, wseg, whalf, wcells, witems, wmeta,
-    law, square, desired, sensor_range, conn_range, occlusion,
+    obs, rad, ocells, oitems, ometa, wseg, whalf, wcells, witems, wmeta, ncells, nitems,
+    nmeta, law, square, desired, sensor_range, conn_range, occlusion,
     margin, safety, vmax, dt, mass, robot_radius, reach,
     walls, wall_low, wall_high, noise_sensor, noise_act,
     out_pos, out_vel, out_inside, out_hit, out_at_goal, out_dist_nbrs, out_lcc,
@@ -142,8 +87,9 @@ def fused_step(
     (:func:`obstacle_grids`) whose cell is >= max(radius + margin, radius + robot_radius +
     vmax dt); wseg ``(B, W, 4)`` drawn walls (2D: ax, ay, bx, by) with half thicknesses
     whalf ``(B, W)``, sensed and hit as obstacles ``M + w`` (``world.medium``), found
-    through the static cell lists of :func:`wall_grids` (``wcells/witems/wmeta``; all
-    walls are scanned where its reach is short of this step's);
+    through two static cell lists of :func:`wall_grids`: ``wcells/witems/wmeta`` built
+    for lines of sight (expand >= the sensor range), ``ncells/nitems/nmeta`` for sensing
+    and collisions (expand >= max(margin, robot_radius + vmax dt));
     wall_low/high ``(D,)`` (y, z kept inside when walls).
     Outputs (written): out_pos/out_vel ``(B, N, D)``; out_inside/out_hit/out_at_goal
     ``(B, N)``; out_dist_nbrs ``(B, N)`` robots within conn_range (active pairs);
@@ -193,18 +139,24 @@ def fused_step(
         ocell = ometa[b, 2]
         onx = int(ometa[b, 3])
         ony = int(ometa[b, 4])
-        # the wall lists of the robot's cell hold every wall within reach, if the grid
-        # was built for at least this step's reach (else every wall is scanned)
-        wreach = max(sensor_range, margin, robot_radius + vmax * dt)
-        wgrid = wmeta[b, 5] >= wreach
+        # Walls: each robot's near list holds every wall within reach of its sensing, of
+        # a collision after its move and, with occlusion, of a line of sight; found in
+        # the cell lists of the short grid (``ncells``) or, with occlusion, the long one
+        # (``wcells``). A grid built for less than that reach is not used: all walls are.
+        certify = occlusion and sight_state.shape[1] == n
+        wreach = max(margin, robot_radius + vmax * dt)
+        gcells, gitems, gmeta = ncells[b], nitems[b], nmeta[b]
+        if occlusion:
+            wreach = max(wreach, sensor_range)
+            gcells, gitems, gmeta = wcells[b], witems[b], wmeta[b]
+        wgrid = gmeta[5] >= wreach
         wcnt_all = np.zeros(n, np.int64)
-        wk = _near_width(wcells[b], nwall, wgrid)
+        wk = _near_width(gcells, nwall, wgrid)
         wnear = np.empty((n, wk), np.int64)
         wpoint = np.empty((n, wk, 2))
         if nwall > 0:
-            _near_walls(p, n, wseg[b], whalf[b], wcells[b], witems[b], wmeta[b], wgrid, wreach,
+            _near_walls(p, n, wseg[b], whalf[b], gcells, gitems, gmeta, wgrid, wreach,
                         wcnt_all, wnear, wpoint)
-        certify = occlusion and sight_state.shape[1] == n
         sst = sight_state[b]
         sm2 = sight_margin2[b]
         sat = sight_at[b]
@@ -317,7 +269,8 @@ def fused_step(
                     continue
                 if occlusion and (
                         sight_blocked(p, min(i, j), max(i, j), obs_b, rad_b, occ, oit, meta_b,
-                                      wseg_b, whalf_b, wcnt_all, wnear, wreach, sst, sm2, sat, sight_cap) if certify else (
+                                      wseg_b, whalf_b, wcnt_all, wnear, wreach, sst, sm2,
+                                      sat, sight_cap) if certify else (
                         (nobs > 0 and _blocked(p, min(i, j), max(i, j), obs_b, rad_b, occ, oit,
                                                meta_b, dim))
                         or (nwall > 0 and _walls_between(p, min(i, j), max(i, j), wseg_b,
