@@ -143,8 +143,9 @@ def law_id(name: str) -> int:
 
 
 def pad(genomes: np.ndarray) -> np.ndarray:
-    """Pad genomes ``(..., G)`` with zeros to ``(..., MAX_GENES)`` for the kernels."""
+    """Pad genomes ``(..., G)`` with zeros to ``(..., max(G, MAX_GENES))`` for the
+    kernels (a user law's genome may be longer than the built-ins')."""
     g = np.asarray(genomes, dtype=np.float64)
-    out = np.zeros(g.shape[:-1] + (MAX_GENES,))
+    out = np.zeros(g.shape[:-1] + (max(MAX_GENES, g.shape[-1]),))
     out[..., : g.shape[-1]] = g
     return out

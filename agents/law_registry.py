@@ -17,8 +17,10 @@ files and run records hold is the NAME (``[controller] law``), and what crosses 
 agent process is :func:`law_key` (an agent process re-resolves it with ``get_law``, so a
 user law reaches agents only by ``module:attr`` or an entry point, like a fitness).
 
-Only the built-ins have a compiled kernel (``kernel=None`` for user laws): the batch
-engine runs a user law on its reference path.
+A user law runs in the batch engine on its reference path (plain numpy), or, if it
+gives ``kernel`` (a numba ``@njit`` scalar twin of its magnitude), in the compiled
+batch kernel built for it by ``world.kernel_factory``; agent processes always run the
+reference path.
 """
 
 from __future__ import annotations
@@ -49,7 +51,10 @@ class ForceLaw:
     whose first allele is ``genome[..., base]``, clamped to ``±fmax`` of that block, r > 0
     and desired in world units, plain numpy (broadcasting over the leading axes);
     default_rules: the genome ``(G,)`` that ``rules = "default"`` means (None: a rules
-    file must be given); kernel: None (user laws have no compiled kernel).
+    file must be given); kernel: None (the batch engine runs the reference path), or a
+    numba ``@njit`` function ``(g (G,), base, r, desired) -> float``: the scalar twin of
+    pair_magnitude, the same expressions in the same order so the compiled batch kernel
+    equals the reference bit for bit (``world.law_conformance`` checks it).
     ``id`` and ``spec`` are filled in by :func:`register_law`.
     """
 
@@ -90,6 +95,10 @@ def register_law(law: ForceLaw) -> ForceLaw:
         raise LawError(f"law name {name!r} is built in; choose another")
     if not callable(law.pair_magnitude):
         raise LawError(f"law {name!r}: pair_magnitude is not callable")
+    if law.kernel is not None:  # a numba dispatcher (checked without importing numba)
+        if not (callable(law.kernel) and hasattr(law.kernel, "py_func")):
+            raise LawError(f"law {name!r}: kernel must be a numba @njit function "
+                           f"(g, base, r, desired) -> float, got {type(law.kernel).__name__}")
     try:
         alleles = tuple((str(a), float(lo), float(hi)) for a, lo, hi in law.alleles)
     except (TypeError, ValueError):

@@ -192,3 +192,28 @@ def test_agent_processes_run_a_users_law_by_import_path(user_path, monkeypatch, 
         eng.step()
         assert np.array_equal(pos[t], eng.pos[0]), f"pose differs at tick {t + 1}"
     assert np.linalg.norm(pos[-1] - start, axis=-1).min() > 0  # every robot moved
+
+
+def test_a_users_law_with_a_compiled_kernel_runs_compiled_and_conforms(monkeypatch):
+    """examples/custom_law.py's spring with its @njit twin: the engine takes the kernel
+    built for it (world.kernel_factory), and the conformance test holds it equal to the
+    reference bit for bit. The first run on a machine compiles (about a minute)."""
+    from dataclasses import replace
+
+    monkeypatch.syspath_prepend(str(TESTS.parent / "examples"))
+    from custom_law import SPRING, spring_kernel
+
+    law = register_law(replace(SPRING, kernel=spring_kernel))
+    sc = scenario.load("field", controller_law="spring", robots_count=6, obstacles_count=5,
+                       world_steps=5)
+    eng = BatchEngine(sc, [1], law.default_rules)
+    assert eng.mode == "kernel" and eng._fused_step is not None
+    assert check_law(law)["moved"] > 0
+    register_law(replace(SPRING, kernel=None))  # leave the plain law registered
+
+
+def test_a_kernel_must_be_a_compiled_function():
+    from dataclasses import replace
+
+    with pytest.raises(LawError, match="numba @njit"):
+        register_law(replace(SOFT, name="soft_kernel", kernel=lambda g, b, r, d: 0.0))

@@ -24,6 +24,7 @@ from agents.mind import FORMATIONS, SQUARE, MindConfig, MindState, initial_state
 from world import kernels, stages
 from world.body import BodyConfig, contacts, move
 from world.generator import Layout, generate
+from world.kernel_factory import fused_step_for
 from world.kernel_sight import SIGHT_CAP_R, sight_cache, sight_cache_fits
 from world.perceive import perceive
 from world.scenario import Scenario
@@ -98,12 +99,15 @@ class BatchEngine:
                  mode: str | None = None, visible_k: int | None = None):
         if mode not in (None, "kernel", "reference"):
             raise ValueError(f"mode must be 'kernel' or 'reference', got {mode!r}")
-        kernel = get_law(scenario.controller_law).kernel is not None
+        law = get_law(scenario.controller_law)
+        kernel = law.kernel is not None
         if mode == "kernel" and not kernel:
             raise ValueError(f"law {scenario.controller_law!r} has no compiled kernel; "
                              "use mode='reference' (or leave mode unset)")
         self.sc = scenario
         self.mode = mode if mode is not None else "kernel" if kernel else "reference"
+        # the built-ins' step, or the one compiled for a user law's magnitude
+        self._fused_step = fused_step_for(law) if self.mode == "kernel" else None
         self.seeds = np.array([int(s) for s in seeds], dtype=np.int64)
         self.cfg = mind_config(scenario, learner)
         self.body = body_config(scenario)
@@ -293,7 +297,7 @@ class BatchEngine:
             self._sight = sight_cache(b, n, d, sc.obstacles_occlusion
                                       and sight_cache_fits(b, n))
         cells, items, meta = self.ogrid
-        kernels.fused_step(
+        self._fused_step(
             self.pos, self.vel, self.active, goal, self._genomes, self.spin, self.inside,
             self.seeds, self.tick, self.obstacles, self.radii, cells, items, meta,
             self.walls, self.wall_half, *self.wgrid, *self.wgrid_near,

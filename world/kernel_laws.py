@@ -68,16 +68,23 @@ def pair_magnitude(law, g, base, r, desired):
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
+def law_block(law):
+    """Alleles per interaction block: 4 Lennard-Jones, 3 Newtonian (a user law's kernel,
+    built by ``world.kernel_factory``, has its own)."""
+    return 4 if law == 1 else 3
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def robot_robot(law, g, r, desired):
     f = pair_magnitude(law, g, 0, r, desired)
-    if law != 1 and not (r <= 1.5 * desired):
+    if law == 0 and not (r <= 1.5 * desired):  # the Newtonian cut-off
         f = 0.0
     return f
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def obstacle_robot(law, g, r, sense, inner):
-    block = 4 if law == 1 else 3
+    block = law_block(law)
     f = pair_magnitude(law, g, block, r, sense)
     f = max(f, 0.0)
     if r < inner:
@@ -88,7 +95,7 @@ def obstacle_robot(law, g, r, sense, inner):
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def goal_robot(law, g, r, desired, model=0):
     """Twin of ``agents.laws.goal_robot``: 0 particle, 1 constant, 2 true distance."""
-    block = 4 if law == 1 else 3
+    block = law_block(law)
     if model == 1:
         return -g[3 * block - 1]
     if model == 2:

@@ -44,6 +44,7 @@ from world.kernel_grids import (  # noqa: F401  (obstacle_grids: part of this AP
 from world.kernel_laws import (  # noqa: F401  (key, uniform1: part of this API)
     goal_robot,
     key,
+    law_block,
     obstacle_robot,
     robot_robot,
     uniform1,
@@ -101,7 +102,7 @@ def fused_step(
     """
     nb_env, n, dim = pos.shape
     kout = out_vis_ids.shape[2]
-    fri = 12 if law == 1 else 9
+    fri = 3 * law_block(law)  # the friction allele follows the three blocks
     reach_cell = max(sensor_range, conn_range)
     pre2 = reach_cell * reach_cell * _PREFILTER
     noisy = noise_sensor > 0.0

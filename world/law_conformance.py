@@ -87,7 +87,7 @@ def check_law(law: ForceLaw | str, steps: int = 25, robots: int = 8) -> dict:
     seeds = [3, 11]
     _refuses(lambda: BatchEngine(sc, seeds, np.ones(spec.size + 1)), "a genome of wrong size")
     _refuses(lambda: BatchEngine(sc, seeds, spec.high + 1.0), "a genome out of bounds")
-    if law.kernel is None:  # a user law's magnitude is checked on the way in
+    if law.kernel != "world.kernels":  # a user law's magnitude is checked on the way in
         _refuses(lambda: laws.pair_magnitude(law.id, np.ones(spec.size + 1), 0, np.ones(2),
                                              np.ones(2)), "pair_magnitude on a wrong-size genome")
 
