@@ -63,6 +63,18 @@ def allowed_imports(env: str = ALLOW_ENV) -> set[str]:
     return {v.strip() for v in os.environ.get(env, "").split(",") if v.strip()}
 
 
+def allow_for_children(name: str, env: str = ALLOW_LEARNERS_ENV) -> None:
+    """Add a ``module:attr`` name to ``$env`` of this process, so the agent processes it
+    starts may import it: its user named this code on this machine (a registered name or
+    an entry point needs no allowing and is left out)."""
+    import os
+
+    if ":" not in name:
+        return
+    allowed = [v for v in os.environ.get(env, "").split(",") if v]
+    os.environ[env] = ",".join(dict.fromkeys([*allowed, name]))
+
+
 def _learner(mind: dict):
     """``MindConfig.learner`` of a mind map: ``learner`` (the settings map, or None) of
     the learner called ``learner_name`` (absent: ``daedalus``, today's maps). A

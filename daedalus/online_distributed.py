@@ -56,12 +56,15 @@ def run_curve_distributed(task: tuple) -> dict:
     ``ticks`` is the longest run's tick count from its world's stats, as ``run_curve``'s
     is the batch engine's lockstep tick (its environments run until the last is done);
     ``ticks_per_run`` has every run's."""
-    from observer.experiments.online import curve_setup
+    from agents.mind_config import allow_for_children
+    from observer.experiments.online import _learner_name, curve_setup
     from observer.metrics import from_record
     from world.online import start_rules
     from world.record import read
 
     curve, seeds, steps, robots = task
+    if curve.plugin:  # the user named this learner: the agent processes started here may use it
+        allow_for_children(curve.plugin)
     sc, setup = curve_setup(curve, steps, robots)
     stages, rates = sc.world_stages, list(HETEROGENEOUS_RATES)
     surv = np.zeros((len(seeds), stages))
@@ -91,19 +94,22 @@ def run_curve_distributed(task: tuple) -> dict:
                 for j, r in enumerate(rates):
                     by_rate[k, s + 1, j] = int((arrived & np.isclose(mu, r)).sum())
                     by_group[k, s + 1, j] = int((arrived & np.isclose(start, r)).sum())
-    return {"label": curve.label, "survivors": surv, "damaged": dmg, "by_rate": by_rate,
+    return {"label": curve.label, "learner": _learner_name(curve), "survivors": surv,
+            "damaged": dmg, "by_rate": by_rate,
             "by_group": by_group, "exchanges": exchanges, "robots": sc.robots_count,
             "seconds": time.monotonic() - t0, "ticks": max(ticks, default=0),
             "ticks_per_run": ticks}
 
 
 def run_figure_distributed(figure: str, runs: int, seed: int, steps: int | None = None,
-                           robots: int | None = None) -> list[dict]:
-    """``run_figure`` through processes: every curve of the figure on the same ``runs``
+                           robots: int | None = None, curves=None) -> list[dict]:
+    """``run_figure`` through processes: every curve of the figure (or ``curves``, from
+    ``figure_curves``: learner options, a user's learner, ...) on the same ``runs``
     environment seeds, one run after another; the rows ``summarise`` makes."""
     from observer.batch import env_seeds
     from observer.experiments.online import FIGURES, add_paired, summarise
 
     seeds = env_seeds(seed, runs)
+    curves = FIGURES[figure] if curves is None else curves
     return add_paired(figure, [summarise(run_curve_distributed((c, seeds, steps, robots)))
-                               for c in FIGURES[figure]])
+                               for c in curves])

@@ -288,3 +288,29 @@ def test_experiment_online_runs_a_users_learner_on_the_learning_curves(tmp_path)
                              env=env)
         assert bad.returncode == 2 and needle in bad.stderr, (extra, bad.stderr)
         assert "Traceback" not in bad.stderr
+
+
+@pytest.mark.integration
+@pytest.mark.parametrize("learner, extra", [
+    ("user_learner_example:GOAL_WALK", ["--learner-plugin", "user_learner_example:GOAL_WALK",
+                                        "--learner-settings", '{"every": 5}']),
+    ("daedalus", ["--learner-set", "patience=5", "--scenario-set", "goal_model=particle"])])
+def test_experiment_online_distributed_runs_the_curves_options(tmp_path, learner, extra):
+    """``--distributed`` with a user's learner (the agent processes it starts may import
+    it) or with learner and scenario settings: the row names its learner, and the
+    survivors equal the batch engine's on the same seeds."""
+    env = {**os.environ, "PYTHONPATH": str(TESTS)}
+    env.pop("DAEDALUS_LEARNERS", None)
+    size = ["--figure", "6.3", "--runs", "1", "--robots", "3", "--steps", "400", *extra,
+            "--json"]
+    rows = {}
+    for how in (["--distributed"], ["--workers", "1"]):
+        out = subprocess.run([sys.executable, "-m", "daedalus", "experiment", "online", *how,
+                              "--out", str(tmp_path / how[0].strip("-")), *size],
+                             capture_output=True, text=True, timeout=600, env=env)
+        assert out.returncode == 0, out.stderr[-2000:]
+        rows[how[0]] = json.loads(out.stdout)["curves"]["6.3"]
+    dist, batch = rows["--distributed"], rows["--workers"]
+    assert [r["learner"] for r in dist] == [learner]
+    assert [r["survivors"] for r in dist] == [r["survivors"] for r in batch]
+    assert dist[0]["survivors"][0] > 0, "nobody reached the first goal: the check proves little"

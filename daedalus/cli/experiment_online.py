@@ -128,10 +128,6 @@ def main(args) -> int:
 
     options = learner_settings(args.learner_set)
     overrides = learner_settings(args.scenario_set, "--scenario-set", "goal_model=particle")
-    if args.distributed and (options or overrides or args.rules or args.only_paired
-                             or args.learner_plugin):
-        raise UserError("--learner-set, --scenario-set, --rules, --only-paired and "
-                        "--learner-plugin run on the batch engine: drop --distributed")
     plugin_settings = _plugin_settings(args)
     from observer.experiments.online import curve_setup, figure_curves
 
@@ -172,7 +168,9 @@ def main(args) -> int:
             elif args.distributed:
                 from daedalus.online_distributed import run_figure_distributed
 
-                rows = run_figure_distributed(fig, runs, args.seed, steps, robots)
+                curves = figure_curves(fig, options, args.only_paired, overrides, args.rules,
+                                       args.learner_plugin, plugin_settings)
+                rows = run_figure_distributed(fig, runs, args.seed, steps, robots, curves)
             else:
                 rows = run_figure(fig, runs, args.seed, evaluator, steps, robots,
                                   learner_options=options, only_paired=args.only_paired,

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import asyncio
 import json
-import os
 import sys
 import time
 
@@ -63,9 +62,10 @@ async def _run(opts, args, run_dir) -> dict:
     if task.done():
         task.result()  # the world failed to start: raise its error
     plugin = getattr(args, "learner_plugin", None)
-    if plugin and ":" in plugin:  # its user named this code: the agents started here may use it
-        allowed = [v for v in os.environ.get("DAEDALUS_LEARNERS", "").split(",") if v]
-        os.environ["DAEDALUS_LEARNERS"] = ",".join(dict.fromkeys([*allowed, plugin]))
+    if plugin:  # its user named this code: the agents started here may use it
+        from agents.mind_config import allow_for_children
+
+        allow_for_children(plugin)
     la = Launcher(list(range(opts.scenario.robots_count)), opts.listen, world.run,
                   log_dir=run_dir / "agents")
     await la.start()
