@@ -16,7 +16,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from agents import params
-from world import engine as engine_module
 from world import kernel_sight, kernels, medium, scenario
 from world.engine import BatchEngine
 from world.kernel_walls import _near_walls, _near_width
@@ -80,13 +79,14 @@ def test_a_certified_answer_holds_wherever_the_ends_stay_within_the_margin(
     assert _test(moved, scene, cache, cap) == want  # and through the certified path
 
 
-def _pair(monkeypatch, sc, seeds, steps, poke=None):
+def _pair(sc, seeds, steps, poke=None):
     """Positions of the same run with and without certificates, every 25 steps."""
     rules = params.load("lj")
     out = []
     for on in (True, False):
-        monkeypatch.setattr(engine_module, "sight_cache_fits", lambda b, n, on=on: on)
         e = BatchEngine(sc, seeds, rules)
+        if not on:
+            e.disable_sight_certificates()
         trace = []
         for t in range(steps):
             if poke is not None:
@@ -99,19 +99,19 @@ def _pair(monkeypatch, sc, seeds, steps, poke=None):
     return out
 
 
-def test_certificates_change_nothing_in_the_rooms_world(monkeypatch):
+def test_certificates_change_nothing_in_the_rooms_world():
     sc = scenario.load("rooms", world_steps=400, robots_count=30)
-    with_, without = _pair(monkeypatch, sc, [3, 4], 400)
+    with_, without = _pair(sc, [3, 4], 400)
     assert np.array_equal(with_, without)
 
 
-def test_certificates_change_nothing_with_sensor_noise(monkeypatch):
+def test_certificates_change_nothing_with_sensor_noise():
     sc = scenario.load("rooms", world_steps=300, robots_count=24, noise_sensor=0.1)
-    with_, without = _pair(monkeypatch, sc, [5], 300)
+    with_, without = _pair(sc, [5], 300)
     assert np.array_equal(with_, without)
 
 
-def test_positions_set_from_outside_count_as_moves(monkeypatch):
+def test_positions_set_from_outside_count_as_moves():
     """A robot carried off by hand, and an environment reset mid-run."""
     def poke(e, t):
         if t == 120:
@@ -120,5 +120,5 @@ def test_positions_set_from_outside_count_as_moves(monkeypatch):
             e.reset(1)
 
     sc = scenario.load("rooms", world_steps=300, robots_count=24)
-    with_, without = _pair(monkeypatch, sc, [6, 7], 300, poke)
+    with_, without = _pair(sc, [6, 7], 300, poke)
     assert np.array_equal(with_, without)

@@ -138,6 +138,7 @@ class BatchEngine:
         self.wgrid_near = kernels.wall_grids(self.walls, self.wall_half, near, near)
         self.visible_k = 0 if visible_k is None else visible_k
         self.sight_cap = SIGHT_CAP_R * scenario.R  # units (world.kernel_sight)
+        self._certify = True
         if minds is None:
             if rules is None:
                 raise ValueError("give rules or minds")
@@ -294,7 +295,7 @@ class BatchEngine:
         self.vis_count = np.empty((b, n), np.int32)
         self.vis_ids = np.empty((b, n, self.visible_k), np.int64)
         if self._sight is None:  # line-of-sight certificates (world.kernel_sight)
-            self._sight = sight_cache(b, n, d, sc.obstacles_occlusion
+            self._sight = sight_cache(b, n, d, self._certify and sc.obstacles_occlusion
                                       and sight_cache_fits(b, n))
         cells, items, meta = self.ogrid
         self._fused_step(
@@ -309,6 +310,12 @@ class BatchEngine:
             self.vis_count, self.vis_ids, *self._sight, self.sight_cap, self.cfg.goal_model,
         )
         return out_pos, out_vel, out_inside, out_hit, out_at_goal, out_dist, out_lcc
+
+    def disable_sight_certificates(self) -> None:
+        """Test every line of sight anew each step (``world.kernel_sight``; the same
+        answers, slower: for benchmarks and tests of the certificates)."""
+        self._certify = False
+        self._sight = None
 
     def visibility(self, e: int, rng: float) -> np.ndarray:
         """``(N, N)`` who perceives whom in environment ``e`` at range ``rng`` (units), at

@@ -9,6 +9,8 @@
   (``rooms_vs_field``; each rooms repeat runs right before a field repeat); and the
   same world with the field's 40 robots (``rooms40_vs_field``): a robot's cost grows
   with the swarm it senses, so this row separates the walls' cost from the swarm's;
+  then, each beside a field run, the rooms without line-of-sight certificates (the
+  same trajectories: what they save), without occlusion, walls or obstacles;
 - scale: 1,000 and 10,000 robots with 100 obstacles, robots on a jittered hexagonal
   lattice at spacing R in a world sized for them (constant density), one thread.
 
@@ -132,17 +134,23 @@ def bench_engine(envs: int = 20, steps: int = 2000, ref_steps: int = 100,
     report(f"rooms with {n} robots: {rooms40_rate / 1e6:.2f} M robot-steps/s, "
            f"{rooms40_rate / full_rate:.2f}x the field's")
     # where the rooms' time goes: the same world without one of its parts each
+    # (the first: the same run without line-of-sight certificates, world.kernel_sight:
+    # the same trajectories bit for bit, so it measures what the certificates save)
     variants = []
-    for label, over in (("no occlusion", {"obstacles_occlusion": False}),
+    for label, over in (("no sight certificates", None),
+                        ("no occlusion", {"obstacles_occlusion": False}),
                         ("no walls", {"walls_segments": ()}),
                         ("no obstacles", {"obstacles_count": 0}),
                         ("no walls, no obstacles", {"walls_segments": (),
                                                     "obstacles_count": 0})):
-        world = rooms.with_overrides(**over)
+        world = rooms.with_overrides(**over) if over is not None else rooms
         reps, field_s = [], []
         for _ in range(repeats):  # beside a field run each, as the machine drifts
             field_s.append(_live_window(_engine(sc, envs, rules), steps)[0])
-            reps.append(_live_window(_engine(world, envs, rules), steps)[1])
+            eng = _engine(world, envs, rules)
+            if over is None:
+                eng.disable_sight_certificates()
+            reps.append(_live_window(eng, steps)[1])
         rate = envs * world.robots_count * steps / min(c["seconds"] for c in reps)
         beside = envs * n * steps / min(field_s)
         variants.append({"label": label, "robot_steps_per_s": rate,
