@@ -33,8 +33,8 @@ import numpy as np
 from world.kernel_geometry import point_segment_distance, wall_blocks
 
 # How far beyond the nearest blocker a clear certificate looks, in units of the
-# desired distance R: a speed setting only (answers are exact at any cap); chosen by
-# `daedalus bench engine`'s rooms rows (docs/performance.md).
+# desired distance R: a speed setting only (answers are exact at any cap). Timed on the
+# rooms world at 0.2, 0.4 and 1.0 R: the same within this machine's noise (docs/worlds.md).
 SIGHT_CAP_R = 0.4
 _SLACK_REL, _SLACK_ABS = 1e-9, 1e-6
 

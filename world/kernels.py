@@ -12,7 +12,8 @@ environment; each robot scans the 3 x 3 cells around it (x, y; z is checked by
 distance). Swarms of at most ``BRUTE_FORCE_MAX`` robots skip the robot grid and take
 every squared distance in one contiguous pass, which LLVM vectorizes. With one genome
 for the whole swarm and no sensor noise (offline evolution), a pair's distance, line of
-sight and force magnitude are computed once and reused from the other side.
+sight and force magnitude are computed once and reused from the other side. Lines of
+sight are reused across steps while their certificate holds (``world.kernel_sight``).
 
 No fastmath: contraction into FMA would change the last bit.
 """
