@@ -23,6 +23,41 @@ def _cell_of(x, x0, cell, nx):
     return min(max(int((x - x0) / cell), 0), nx - 1)
 
 
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def centre_distance(pos, lo, hi, obs, m, dim):
+    """Distance from obstacle centre obs[m] to the segment pos[lo] -> pos[hi], in
+    ``world.medium.segment_distance``'s expressions (unrolled in 2D)."""
+    if dim == 2:
+        abx = pos[hi, 0] - pos[lo, 0]
+        aby = pos[hi, 1] - pos[lo, 1]
+        den = abx * abx + aby * aby
+        num = (obs[m, 0] - pos[lo, 0]) * abx + (obs[m, 1] - pos[lo, 1]) * aby
+        q = num / den if den > 0.0 else 0.0
+        q = min(max(q, 0.0), 1.0)
+        ex = (pos[lo, 0] + q * abx) - obs[m, 0]
+        ey = (pos[lo, 1] + q * aby) - obs[m, 1]
+        return math.sqrt(ex * ex + ey * ey)
+    den = 0.0
+    num = 0.0
+    for k in range(dim):
+        ab = pos[hi, k] - pos[lo, k]
+        ca = obs[m, k] - pos[lo, k]
+        if k == 0:
+            den = ab * ab
+            num = ca * ab
+        else:
+            den = den + ab * ab
+            num = num + ca * ab
+    q = num / den if den > 0.0 else 0.0
+    q = min(max(q, 0.0), 1.0)
+    d2 = 0.0
+    for k in range(dim):
+        ab = pos[hi, k] - pos[lo, k]
+        e = (pos[lo, k] + q * ab) - obs[m, k]
+        d2 = e * e if k == 0 else d2 + e * e
+    return math.sqrt(d2)
+
+
 @nb.njit(cache=True, error_model="numpy")
 def _blocked(pos, lo, hi, obs, rad, ocells, oitems, ometa, dim):
     """True if an obstacle blocks the segment pos[lo] -> pos[hi] (lo < hi): the distance
@@ -51,41 +86,12 @@ def _blocked(pos, lo, hi, obs, rad, ocells, oitems, ometa, dim):
             c = gy * onx + gx
             for s in range(ocells[c], ocells[c + 1]):
                 m = oitems[s]
-                if dim == 2:  # the same expressions, unrolled
+                if dim == 2:
                     lim = rad[m] * (1.0 + _SLACK_REL) + _SLACK_ABS
                     if (obs[m, 0] < x_lo - lim or obs[m, 0] > x_hi + lim
                             or obs[m, 1] < y_lo - lim or obs[m, 1] > y_hi + lim):
                         continue  # farther than its radius from the segment's box
-                    abx = pos[hi, 0] - pos[lo, 0]
-                    aby = pos[hi, 1] - pos[lo, 1]
-                    den = abx * abx + aby * aby
-                    num = (obs[m, 0] - pos[lo, 0]) * abx + (obs[m, 1] - pos[lo, 1]) * aby
-                    q = num / den if den > 0.0 else 0.0
-                    q = min(max(q, 0.0), 1.0)
-                    ex = (pos[lo, 0] + q * abx) - obs[m, 0]
-                    ey = (pos[lo, 1] + q * aby) - obs[m, 1]
-                    if math.sqrt(ex * ex + ey * ey) < rad[m]:
-                        return True
-                    continue
-                den = 0.0
-                num = 0.0
-                for k in range(dim):
-                    ab = pos[hi, k] - pos[lo, k]
-                    ca = obs[m, k] - pos[lo, k]
-                    if k == 0:
-                        den = ab * ab
-                        num = ca * ab
-                    else:
-                        den = den + ab * ab
-                        num = num + ca * ab
-                q = num / den if den > 0.0 else 0.0
-                q = min(max(q, 0.0), 1.0)
-                d2 = 0.0
-                for k in range(dim):
-                    ab = pos[hi, k] - pos[lo, k]
-                    e = (pos[lo, k] + q * ab) - obs[m, k]
-                    d2 = e * e if k == 0 else d2 + e * e
-                if math.sqrt(d2) < rad[m]:
+                if centre_distance(pos, lo, hi, obs, m, dim) < rad[m]:
                     return True
     return False
 

@@ -30,7 +30,7 @@ import math
 import numba as nb
 import numpy as np
 
-from world.kernel_geometry import point_segment_distance, wall_blocks
+from world.kernel_geometry import centre_distance, point_segment_distance, wall_blocks
 
 # How far beyond the nearest blocker a clear certificate looks, in units of the
 # desired distance R: a speed setting only (answers are exact at any cap). Timed on the
@@ -76,40 +76,12 @@ def _obstacle_sight(pos, lo, hi, obs, rad, ocells, oitems, ometa, dim, cap):
             c = gy * onx + gx
             for s in range(ocells[c], ocells[c + 1]):
                 m = oitems[s]
-                if dim == 2:  # _blocked's expressions, unrolled
+                if dim == 2:
                     lim = (rad[m] + cap) * (1.0 + _SLACK_REL) + _SLACK_ABS
                     if (obs[m, 0] < x_lo - lim or obs[m, 0] > x_hi + lim
                             or obs[m, 1] < y_lo - lim or obs[m, 1] > y_hi + lim):
                         continue  # at least cap beyond its radius
-                    abx = pos[hi, 0] - pos[lo, 0]
-                    aby = pos[hi, 1] - pos[lo, 1]
-                    den = abx * abx + aby * aby
-                    num = (obs[m, 0] - pos[lo, 0]) * abx + (obs[m, 1] - pos[lo, 1]) * aby
-                    q = num / den if den > 0.0 else 0.0
-                    q = min(max(q, 0.0), 1.0)
-                    ex = (pos[lo, 0] + q * abx) - obs[m, 0]
-                    ey = (pos[lo, 1] + q * aby) - obs[m, 1]
-                    dist = math.sqrt(ex * ex + ey * ey)
-                else:
-                    den = 0.0
-                    num = 0.0
-                    for k in range(dim):
-                        ab = pos[hi, k] - pos[lo, k]
-                        ca = obs[m, k] - pos[lo, k]
-                        if k == 0:
-                            den = ab * ab
-                            num = ca * ab
-                        else:
-                            den = den + ab * ab
-                            num = num + ca * ab
-                    q = num / den if den > 0.0 else 0.0
-                    q = min(max(q, 0.0), 1.0)
-                    d2 = 0.0
-                    for k in range(dim):
-                        ab = pos[hi, k] - pos[lo, k]
-                        e = (pos[lo, k] + q * ab) - obs[m, k]
-                        d2 = e * e if k == 0 else d2 + e * e
-                    dist = math.sqrt(d2)
+                dist = centre_distance(pos, lo, hi, obs, m, dim)
                 if dist < rad[m]:
                     return True, rad[m] - dist
                 margin = min(margin, dist - rad[m])
