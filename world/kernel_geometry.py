@@ -58,6 +58,24 @@ def centre_distance(pos, lo, hi, obs, m, dim):
     return math.sqrt(d2)
 
 
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def segment_cells(pos, lo, hi, reach, ometa):
+    """The box of segment pos[lo] -> pos[hi] (``x_lo, x_hi, y_lo, y_hi``) and the cells
+    of the grid of ``ometa`` (``obstacle_grids``) within ``reach`` of it (``gx0, gx1,
+    gy0, gy1``, inclusive)."""
+    x_lo = min(pos[lo, 0], pos[hi, 0])
+    x_hi = max(pos[lo, 0], pos[hi, 0])
+    y_lo = min(pos[lo, 1], pos[hi, 1])
+    y_hi = max(pos[lo, 1], pos[hi, 1])
+    onx = int(ometa[3])
+    ony = int(ometa[4])
+    return (x_lo, x_hi, y_lo, y_hi,
+            _cell_of(x_lo - reach, ometa[0], ometa[2], onx),
+            _cell_of(x_hi + reach, ometa[0], ometa[2], onx),
+            _cell_of(y_lo - reach, ometa[1], ometa[2], ony),
+            _cell_of(y_hi + reach, ometa[1], ometa[2], ony))
+
+
 @nb.njit(cache=True, error_model="numpy")
 def _blocked(pos, lo, hi, obs, rad, ocells, oitems, ometa, dim):
     """True if an obstacle blocks the segment pos[lo] -> pos[hi] (lo < hi): the distance
@@ -68,19 +86,8 @@ def _blocked(pos, lo, hi, obs, rad, ocells, oitems, ometa, dim):
     can block it.
     """
     reach = ometa[6] * (1.0 + _SLACK_REL) + _SLACK_ABS
-    ox0 = ometa[0]
-    oy0 = ometa[1]
-    ocell = ometa[2]
+    x_lo, x_hi, y_lo, y_hi, gx0, gx1, gy0, gy1 = segment_cells(pos, lo, hi, reach, ometa)
     onx = int(ometa[3])
-    ony = int(ometa[4])
-    x_lo = min(pos[lo, 0], pos[hi, 0])
-    x_hi = max(pos[lo, 0], pos[hi, 0])
-    y_lo = min(pos[lo, 1], pos[hi, 1])
-    y_hi = max(pos[lo, 1], pos[hi, 1])
-    gx0 = _cell_of(x_lo - reach, ox0, ocell, onx)
-    gx1 = _cell_of(x_hi + reach, ox0, ocell, onx)
-    gy0 = _cell_of(y_lo - reach, oy0, ocell, ony)
-    gy1 = _cell_of(y_hi + reach, oy0, ocell, ony)
     for gy in range(gy0, gy1 + 1):
         for gx in range(gx0, gx1 + 1):
             c = gy * onx + gx

@@ -30,7 +30,12 @@ import math
 import numba as nb
 import numpy as np
 
-from world.kernel_geometry import centre_distance, point_segment_distance, wall_blocks
+from world.kernel_geometry import (
+    centre_distance,
+    point_segment_distance,
+    segment_cells,
+    wall_blocks,
+)
 
 # How far beyond the nearest blocker a clear certificate looks, in units of the
 # desired distance R: a speed setting only (answers are exact at any cap). Timed on the
@@ -59,17 +64,8 @@ def _obstacle_sight(pos, lo, hi, obs, rad, ocells, oitems, ometa, dim, cap):
     """``(blocked, margin)``: blocked exactly as ``_blocked``; margin a lower bound of
     how far the segment is from changing that answer (at most ``cap``)."""
     reach = (ometa[6] + cap) * (1.0 + _SLACK_REL) + _SLACK_ABS
+    x_lo, x_hi, y_lo, y_hi, gx0, gx1, gy0, gy1 = segment_cells(pos, lo, hi, reach, ometa)
     onx = int(ometa[3])
-    ony = int(ometa[4])
-    x_lo = min(pos[lo, 0], pos[hi, 0])
-    x_hi = max(pos[lo, 0], pos[hi, 0])
-    y_lo = min(pos[lo, 1], pos[hi, 1])
-    y_hi = max(pos[lo, 1], pos[hi, 1])
-    inv = 1.0 / ometa[2]  # one division, not four (the slack of reach covers rounding)
-    gx0 = min(max(int((x_lo - reach - ometa[0]) * inv), 0), onx - 1)
-    gx1 = min(max(int((x_hi + reach - ometa[0]) * inv), 0), onx - 1)
-    gy0 = min(max(int((y_lo - reach - ometa[1]) * inv), 0), ony - 1)
-    gy1 = min(max(int((y_hi + reach - ometa[1]) * inv), 0), ony - 1)
     margin = cap
     for gy in range(gy0, gy1 + 1):
         for gx in range(gx0, gx1 + 1):
