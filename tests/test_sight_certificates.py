@@ -122,3 +122,18 @@ def test_positions_set_from_outside_count_as_moves():
     sc = scenario.load("rooms", world_steps=300, robots_count=24)
     with_, without = _pair(sc, [6, 7], 300, poke)
     assert np.array_equal(with_, without)
+
+
+def test_the_worlds_visibility_with_certificates_is_the_same():
+    """``BatchEngine.visibility`` (the world's perception and radio) at every tick of a
+    rooms run, at two ranges through one set of certificates, against a fresh test."""
+    sc = scenario.load("rooms", world_steps=200, robots_count=30)
+    rules = params.load("lj")
+    e, plain = BatchEngine(sc, [8], rules), BatchEngine(sc, [8], rules)
+    plain.disable_sight_certificates()
+    for _ in range(200):
+        for rng in (sc.sensor_range, 2 * sc.sensor_range):
+            plain.pos = e.pos
+            assert np.array_equal(e.visibility(0, rng), plain.visibility(0, rng))
+        e.step()
+    assert (e.visibility_sight()[0] > 0).any()  # certificates were made and kept

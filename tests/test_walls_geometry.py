@@ -8,6 +8,7 @@ from hypothesis import strategies as st
 
 from world import kernel_geometry as kg
 from world import kernels, medium
+from world.kernel_sight import sight_cache
 
 coord = st.floats(-500.0, 500.0, allow_nan=False, allow_infinity=False)
 point = st.tuples(coord, coord)
@@ -79,8 +80,14 @@ def test_kernel_visibility_with_walls_equals_the_medium(scene):
     for cell, reach in ((37.0, rng), (500.0, rng), (20.0, rng / 2)):  # grid, and brute
         wg = kernels.wall_grids(walls[None], halves[None], cell, reach)
         got = kernels.visibility(pos, obs, rad, cells[0], items[0], meta[0], rng, True,
-                                 walls, halves, *(g[0] for g in wg))
+                                 walls, halves, *(g[0] for g in wg),
+                                 *(c[0] for c in sight_cache(1, 1, 2, False)), 20.0)
         assert np.array_equal(got, want)
+        cache = [c[0] for c in sight_cache(1, len(pos), 2, True)]
+        for _ in range(2):  # with certificates: made, then reused at the same positions
+            got = kernels.visibility(pos, obs, rad, cells[0], items[0], meta[0], rng, True,
+                                     walls, halves, *(g[0] for g in wg), *cache, 20.0)
+            assert np.array_equal(got, want)
 
 
 @settings(max_examples=200, deadline=None)

@@ -171,6 +171,7 @@ class BatchEngine:
             self.tick = 0
             self._spare = None
             self._sight = None
+            self._vis_sight = None
         self._goal_cache = None
         self._genomes = None
         for e in idx:
@@ -316,6 +317,7 @@ class BatchEngine:
         answers, slower: for benchmarks and tests of the certificates)."""
         self._certify = False
         self._sight = None
+        self._vis_sight = None
 
     def visibility(self, e: int, rng: float) -> np.ndarray:
         """``(N, N)`` who perceives whom in environment ``e`` at range ``rng`` (units), at
@@ -325,7 +327,17 @@ class BatchEngine:
         return kernels.visibility(self.pos[e], self.obstacles[e], self.radii[e], cells[e],
                                   items[e], meta[e], rng, self.sc.obstacles_occlusion,
                                   self.walls[e], self.wall_half[e],
-                                  *(g[e] for g in self.wgrid))
+                                  *(g[e] for g in self.wgrid),
+                                  *(c[e] for c in self.visibility_sight()), self.sight_cap)
+
+    def visibility_sight(self):
+        """The line-of-sight certificates of :meth:`visibility` (``world.kernel_sight``;
+        their own, as a world's visibility runs at other positions than a step's)."""
+        if self._vis_sight is None:
+            self._vis_sight = sight_cache(self.B, self.N, self.D, self._certify
+                                          and self.sc.obstacles_occlusion
+                                          and sight_cache_fits(self.B, self.N))
+        return self._vis_sight
 
     def perception(self, e: int, goal: np.ndarray | None = None):
         """The reference perception of environment ``e`` at the current tick."""

@@ -501,19 +501,22 @@ def fused_step(
 
 @nb.njit(cache=True, error_model="numpy")
 def visibility(pos, obs, rad, ocells, oitems, ometa, rng, occlusion, wseg, whalf, wcells,
-               witems, wmeta):
+               witems, wmeta, sight_state, sight_margin2, sight_at, sight_cap):
     """Who perceives whom in one environment: ``(N, N)`` bool, as ``world.medium``.
 
     pos ``(N, D)``; obs ``(M, D)``; rad ``(M,)``; the static grid of
     :func:`obstacle_grids` for this environment (``ocells (C+1,)``, ``oitems (M,)``,
     ``ometa (7,)``); walls ``wseg (W, 4)``, ``whalf (W,)`` with this environment's
-    :func:`wall_grids` (``wcells, witems, wmeta``). Pairs are tested once
-    (i < j) and mirrored.
+    :func:`wall_grids` (``wcells, witems, wmeta``); sight_*: the line-of-sight
+    certificates of ``world.kernel_sight`` for this environment (used when ``sight_state``
+    is ``(N, N)``; a certificate is geometry, so one set serves every range). Pairs are
+    tested once (i < j) and mirrored.
     """
     n, dim = pos.shape
     vis = np.zeros((n, n), np.bool_)
     pre2 = rng * rng * _PREFILTER
     nwall = wseg.shape[0]
+    certify = occlusion and sight_state.shape[0] == n
     wcnt = np.zeros(n, np.int64)
     wgrid = wmeta[5] >= rng
     wnear = np.empty((n, _near_width(wcells, nwall, wgrid)), np.int64)
@@ -529,8 +532,11 @@ def visibility(pos, obs, rad, ocells, oitems, ometa, rng, occlusion, wseg, whalf
             if r2 > pre2 or not (math.sqrt(r2) <= rng):
                 continue
             if occlusion and (
+                    sight_blocked(pos, i, j, obs, rad, ocells, oitems, ometa, wseg, whalf,
+                                  wcnt, wnear, rng, sight_state, sight_margin2, sight_at,
+                                  sight_cap) if certify else (
                     _blocked(pos, i, j, obs, rad, ocells, oitems, ometa, dim)
-                    or (nwall > 0 and _walls_between(pos, i, j, wseg, whalf, wcnt, wnear))):
+                    or (nwall > 0 and _walls_between(pos, i, j, wseg, whalf, wcnt, wnear)))):
                 continue
             vis[i, j] = True
             vis[j, i] = True
@@ -539,17 +545,20 @@ def visibility(pos, obs, rad, ocells, oitems, ometa, rng, occlusion, wseg, whalf
 
 @nb.njit(cache=True, error_model="numpy")
 def visibility_batch(pos, obs, rad, ocells, oitems, ometa, rng, occlusion, live, wseg,
-                     whalf, wcells, witems, wmeta):
+                     whalf, wcells, witems, wmeta, sight_state, sight_margin2, sight_at,
+                     sight_cap):
     """:func:`visibility` for B environments in one call: ``(B, N, N)`` bool.
 
     pos ``(B, N, D)``; obs ``(B, M, D)``; rad ``(B, M)``; the stacked grids of
     :func:`obstacle_grids`; live ``(B,)``: environments to compute (others all False);
-    walls ``wseg (B, W, 4)``, ``whalf (B, W)`` and their stacked :func:`wall_grids`.
+    walls ``wseg (B, W, 4)``, ``whalf (B, W)`` and their stacked :func:`wall_grids`;
+    sight_*: ``(B, ...)`` certificates (``world.kernel_sight.sight_cache``).
     """
     b, n, _ = pos.shape
     out = np.zeros((b, n, n), np.bool_)
     for e in range(b):
         if live[e]:
             out[e] = visibility(pos[e], obs[e], rad[e], ocells[e], oitems[e], ometa[e], rng,
-                                occlusion, wseg[e], whalf[e], wcells[e], witems[e], wmeta[e])
+                                occlusion, wseg[e], whalf[e], wcells[e], witems[e], wmeta[e],
+                                sight_state[e], sight_margin2[e], sight_at[e], sight_cap)
     return out

@@ -99,7 +99,8 @@ class OnlineEngine:
         cells, items, meta = e.ogrid
         return kernels.visibility_batch(e.pos, e.obstacles, e.radii, cells, items, meta,
                                         sc.radio_range, sc.obstacles_occlusion, ~e.done,
-                                        e.walls, e.wall_half, *e.wgrid)
+                                        e.walls, e.wall_half, *e.wgrid,
+                                        *e.visibility_sight(), e.sight_cap)
 
     @property
     def done(self) -> np.ndarray:
