@@ -84,6 +84,12 @@ def _engine(raw: dict) -> list[str]:
                      f"{rooms.get('robots') if rooms else NOT_RECORDED} robots x {steps} steps | "
                      f"{_num(v.get('robot_steps_per_s'), ',.0f')} "
                      f"({_num(v.get('vs_field'), '.2f', 'x')} the field's run beside it) |")
+    occ = raw.get("field_occluded")
+    if occ:
+        lines.append(f"| kernel, the field with occlusion and {occ.get('robots')} robots | "
+                     f"{envs} envs x {occ.get('robots')} robots x {steps} steps | "
+                     f"{_num(occ.get('robot_steps_per_s'), ',.0f')} (the rooms beside it: "
+                     f"{_num(occ.get('rooms_vs'), '.2f', 'x')}) |")
     rooms40 = raw.get("rooms40")
     if rooms40:
         lines.append(f"| kernel, the same rooms world with {rooms40.get('robots')} robots | "

@@ -10,7 +10,9 @@
   same world with the field's 40 robots (``rooms40_vs_field``): a robot's cost grows
   with the swarm it senses, so this row separates the walls' cost from the swarm's;
   then, each beside a field run, the rooms without line-of-sight certificates (the
-  same trajectories: what they save), without occlusion, walls or obstacles;
+  same trajectories: what they save), without occlusion, walls or obstacles; and the
+  rooms beside a field with occlusion on and the rooms' 60 robots (``field_occluded``:
+  what the walls and rooms cost over the same perception and swarm);
 - scale: 1,000 and 10,000 robots with 100 obstacles, robots on a jittered hexagonal
   lattice at spacing R in a world sized for them (constant density), one thread.
 
@@ -159,6 +161,23 @@ def bench_engine(envs: int = 20, steps: int = 2000, ref_steps: int = 100,
         report(f"rooms, {label}: {rate / 1e6:.2f} M robot-steps/s, {rate / beside:.2f}x "
                f"the field's beside it ({beside / 1e6:.2f} M)")
 
+    # the rooms against a field that also tests lines of sight (occlusion on), the same
+    # 60 robots, each repeat beside the other: the walls' and the rooms' cost alone
+    field_occ = sc.with_overrides(obstacles_occlusion=True, robots_count=rooms.robots_count)
+    occ_s, rooms_s = [], []
+    for _ in range(repeats):
+        occ_s.append(_live_window(_engine(field_occ, envs, rules), steps)[1])
+        rooms_s.append(_live_window(_engine(rooms, envs, rules), steps)[0])
+    occ_rate = envs * field_occ.robots_count * steps / min(c["seconds"] for c in occ_s)
+    rooms_beside = envs * rooms.robots_count * steps / min(rooms_s)
+    report(f"field with occlusion and {field_occ.robots_count} robots: "
+           f"{occ_rate / 1e6:.2f} M robot-steps/s; the rooms beside it "
+           f"{rooms_beside / occ_rate:.2f}x")
+    field_occluded = {"robots": field_occ.robots_count, "robot_steps_per_s": occ_rate,
+                      "rooms_robot_steps_per_s": rooms_beside,
+                      "rooms_vs": rooms_beside / occ_rate, "repeats": occ_s,
+                      "live": all(c["live"] for c in occ_s)}
+
     ref_rep = []
     ref = None
     for r in range(repeats):
@@ -198,6 +217,7 @@ def bench_engine(envs: int = 20, steps: int = 2000, ref_steps: int = 100,
                     "live": all(c["live"] for c in rooms40_rep)},
         "rooms40_vs_field": rooms40_rate / full_rate,
         "rooms_variants": variants,
+        "field_occluded": field_occluded,
         "scale": [],
     }
     per_robot_40 = 1.0 / full_rate
