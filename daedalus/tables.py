@@ -73,28 +73,29 @@ def _engine(raw: dict) -> list[str]:
              f"{_num(raw.get('window_robot_steps_per_s'), ',.0f')} |",
              f"| reference (numpy perceive, mind step, body) | {envs} envs x {n} robots x "
              f"{win} steps | {_num(raw.get('reference_robot_steps_per_s'), ',.0f')} |"]
+    def row(label, robots, rate, note=""):
+        return (f"| kernel, {label} | {envs} envs x {robots} robots x {steps} steps | "
+                f"{_num(rate, ',.0f')}{note} |")
+
     rooms = raw.get("rooms")
     if rooms:  # artifacts older than the walls have no rooms row
-        lines.append(f"| kernel, rooms world ({rooms.get('walls')} walls, "
-                     f"{rooms.get('obstacles')} obstacles, occlusion) | {envs} envs x "
-                     f"{rooms.get('robots')} robots x {steps} steps | "
-                     f"{_num(rooms.get('robot_steps_per_s'), ',.0f')} |")
+        lines.append(row(f"rooms world ({rooms.get('walls')} walls, {rooms.get('obstacles')} "
+                         "obstacles, occlusion)", rooms.get("robots"),
+                         rooms.get("robot_steps_per_s")))
     for v in raw.get("rooms_variants", []):
-        lines.append(f"| kernel, the rooms world, {v.get('label')} | {envs} envs x "
-                     f"{rooms.get('robots') if rooms else NOT_RECORDED} robots x {steps} steps | "
-                     f"{_num(v.get('robot_steps_per_s'), ',.0f')} "
-                     f"({_num(v.get('vs_field'), '.2f', 'x')} the field's run beside it) |")
+        lines.append(row(f"the rooms world, {v.get('label')}",
+                         rooms.get("robots") if rooms else NOT_RECORDED,
+                         v.get("robot_steps_per_s"),
+                         f" ({_num(v.get('vs_field'), '.2f', 'x')} the field's run beside it)"))
     occ = raw.get("field_occluded")
     if occ:
-        lines.append(f"| kernel, the field with occlusion and {occ.get('robots')} robots | "
-                     f"{envs} envs x {occ.get('robots')} robots x {steps} steps | "
-                     f"{_num(occ.get('robot_steps_per_s'), ',.0f')} (the rooms beside it: "
-                     f"{_num(occ.get('rooms_vs'), '.2f', 'x')}) |")
+        lines.append(row(f"the field with occlusion and {occ.get('robots')} robots",
+                         occ.get("robots"), occ.get("robot_steps_per_s"),
+                         f" (the rooms beside it: {_num(occ.get('rooms_vs'), '.2f', 'x')})"))
     rooms40 = raw.get("rooms40")
     if rooms40:
-        lines.append(f"| kernel, the same rooms world with {rooms40.get('robots')} robots | "
-                     f"{envs} envs x {rooms40.get('robots')} robots x {steps} steps | "
-                     f"{_num(rooms40.get('robot_steps_per_s'), ',.0f')} |")
+        lines.append(row(f"the same rooms world with {rooms40.get('robots')} robots",
+                         rooms40.get("robots"), rooms40.get("robot_steps_per_s")))
     lines += ["",
              f"Kernel / reference on the same window: "
              f"{_num(raw.get('ratio'), '.0f', 'x')}; identical positions: "

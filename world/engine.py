@@ -296,8 +296,7 @@ class BatchEngine:
         self.vis_count = np.empty((b, n), np.int32)
         self.vis_ids = np.empty((b, n, self.visible_k), np.int64)
         if self._sight is None:  # line-of-sight certificates (world.kernel_sight)
-            self._sight = sight_cache(b, n, d, self._certify and sc.obstacles_occlusion
-                                      and sight_cache_fits(b, n))
+            self._sight = self._new_sight()
         cells, items, meta = self.ogrid
         self._fused_step(
             self.pos, self.vel, self.active, goal, self._genomes, self.spin, self.inside,
@@ -332,12 +331,17 @@ class BatchEngine:
 
     def visibility_sight(self):
         """The line-of-sight certificates of :meth:`visibility` (``world.kernel_sight``;
-        their own, as a world's visibility runs at other positions than a step's)."""
+        kept apart from the step's: both hold at any positions, and apart neither
+        overwrites the pairs the other tested last)."""
         if self._vis_sight is None:
-            self._vis_sight = sight_cache(self.B, self.N, self.D, self._certify
-                                          and self.sc.obstacles_occlusion
-                                          and sight_cache_fits(self.B, self.N))
+            self._vis_sight = self._new_sight()
         return self._vis_sight
+
+    def _new_sight(self):
+        """Empty certificates, or disabled ones (no occlusion, too many pairs, or
+        :meth:`disable_sight_certificates`)."""
+        on = self._certify and self.sc.obstacles_occlusion and sight_cache_fits(self.B, self.N)
+        return sight_cache(self.B, self.N, self.D, on)
 
     def perception(self, e: int, goal: np.ndarray | None = None):
         """The reference perception of environment ``e`` at the current tick."""
