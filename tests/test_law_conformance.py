@@ -217,3 +217,22 @@ def test_a_kernel_must_be_a_compiled_function():
 
     with pytest.raises(LawError, match="numba @njit"):
         register_law(replace(SOFT, name="soft_kernel", kernel=lambda g, b, r, d: 0.0))
+
+
+def test_a_kernel_cache_that_cannot_be_written_is_one_line(tmp_path):
+    """No traceback when the compiled kernel of a user's law cannot be written: exit 2."""
+    (tmp_path / "kl.py").write_text(
+        "import sys\nfrom dataclasses import replace\n"
+        f"sys.path.insert(0, {str(TESTS.parent / 'examples')!r})\n"
+        "from custom_law import SPRING, spring_kernel\n"
+        "SPRING_K = replace(SPRING, name='springk', kernel=spring_kernel)\n")
+    path = tmp_path / "kl.toml"
+    path.write_text('[robots]\ncount = 6\n[obstacles]\ncount = 5\n[world]\nsteps = 30\n'
+                    '[controller]\nlaw = "kl:SPRING_K"\n')
+    env = {**os.environ, "PYTHONPATH": str(tmp_path),
+           "DAEDALUS_KERNEL_CACHE": str(path / "not-a-folder")}
+    out = subprocess.run([sys.executable, "-m", "daedalus", "batch", "--scenario", str(path),
+                          "--runs", "1"], capture_output=True, text=True, timeout=120, env=env)
+    assert out.returncode == 2, out.stderr[-2000:]
+    assert "cannot write the kernel" in out.stderr and "Traceback" not in out.stderr
+    assert out.stderr.strip().count("\n") == 0

@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numba
 
+from agents.law_registry import LawError
 from world import kernel_laws, kernels
 
 _STEPS: dict[tuple, object] = {}
@@ -39,7 +40,7 @@ _LOCK = threading.Lock()
 _KERNEL_FILES = sorted(Path(kernels.__file__).parent.glob("kernel*.py"))
 
 
-class KernelError(ValueError):
+class KernelError(LawError):
     """A law's compiled magnitude cannot be used: one line for the user."""
 
 

@@ -51,6 +51,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from agents.law_registry import LawError
     from agents.params import RulesError
     from world.scenario import ScenarioError
 
@@ -64,7 +65,7 @@ def main(argv: list[str] | None = None) -> int:
             check_writable(args.artifact)
             artifacts.begin()
         return int(args.func(args) or 0)
-    except (UserError, ScenarioError, RulesError) as exc:
+    except (UserError, ScenarioError, RulesError, LawError) as exc:
         print(f"daedalus {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
