@@ -14,8 +14,13 @@ Decisions (SPEC §5 DECIDE; every number is a :class:`LearnerConfig` field):
   bearing), smoothed by an exponential moving average of weight ``smoothing`` (0.05,
   about 20 ticks), is below ``stuck_speed`` (0.25 units/tick) after at least
   ``patience`` (30) ticks since the stage began or the robot last changed its rules.
-  Robots at the goal or left behind are never stuck. *Moving* (in the beacon) = not
-  stuck, or at the goal.
+  Robots at the goal or left behind are never stuck. *Moving* (in the beacon) is the
+  robot's own motion with no patience window: at the goal, or a smoothed goal-directed
+  speed of at least ``stuck_speed``. "Not moving" is the predicate of being stuck
+  without its wait, so a robot that stands still says so at once ("not moving (due to
+  an obstacle)", thesis §7.4; "stuck ... (i.e. they make no progress towards the
+  goal)", §6.5.1): a still group in range of each other has no moving neighbour, and
+  its members panic; a still robot is never a neighbour to receive rules from.
 - A *mutation at rate m* (``mutation = "per-allele"``, the default) reads Fig 4.2
   literally: each allele of the block gets N(0, ``allele_sigma`` x range) with
   probability Pm = m, then is clipped to the thesis bounds. ``mutation = "range"`` adds
@@ -427,7 +432,10 @@ def learn(state, p, inbox, tick: int, cfg):
 
     # Outbox: beacons, requests, replies to the requests we received, warnings, credit.
     shared = _true_rules(state, rr_cols, spec.friction_index)
-    moving = active & (~stuck | p.at_goal)
+    # the robot's own motion, not "not stuck": stuck waits for the patience window,
+    # which restarts at every rules event, so a still robot would say "moving" for
+    # patience ticks after each one (module doc)
+    moving = active & (p.at_goal | (L["ema"] >= lc.stuck_speed))
     out = {}
     a = np.nonzero(active)[0]
     out["beacon"] = radio.outbox_rows("beacon", a, -1, genes, w=w[a], mu=mu[a], mv=moving[a],

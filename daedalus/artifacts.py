@@ -57,7 +57,8 @@ def _git(*args: str) -> str | None:
     return out.stdout.strip() if out.returncode == 0 else None
 
 
-def _tree() -> dict:
+def tree() -> dict:
+    """``{"commit", "dirty"}`` of the checkout this code runs from."""
     commit = _git("rev-parse", "HEAD") or "unknown"
     status = _git("status", "--porcelain", "--untracked-files=no")
     return {"commit": commit, "dirty": bool(status) if status is not None else None}
@@ -67,7 +68,7 @@ def begin() -> None:
     """Record the commit the measurement starts from (the CLI calls this before running a
     command given ``--artifact``): a long run's artifact names the code it ran, not the
     commit that happened to be checked out when it ended."""
-    _AT_START.update(_tree())
+    _AT_START.update(tree())
 
 
 def stamp(argv: list[str] | None = None, started: float | None = None) -> dict:
@@ -78,7 +79,7 @@ def stamp(argv: list[str] | None = None, started: float | None = None) -> dict:
     tree's at :func:`begin` if it was called, else now; ``commit_at_end`` says whether
     HEAD moved during the run.
     """
-    end = _tree()
+    end = tree()
     start = dict(_AT_START) or end
     return {
         "command": command_line(argv),

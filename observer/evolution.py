@@ -98,13 +98,24 @@ def read_bounds(law: str, path: Path) -> tuple[np.ndarray, np.ndarray]:
     return low, high
 
 
+def world_facts(sc) -> dict:
+    """The training world's facts a reader of a parameter set needs (what the rules
+    learned to cope with): kind, size, obstacles, speed, obstructed perception."""
+    return {"kind": sc.world_kind, "width": sc.world_width, "height": sc.world_height,
+            "robots": sc.robots_count, "obstacles": sc.obstacles_count,
+            "obstacle_radius": sc.obstacles_radius, "vmax": sc.robots_vmax,
+            "occlusion": bool(sc.obstacles_occlusion), "steps": sc.world_steps,
+            "goal_model": sc.goal_model}
+
+
 class Evolution:
     """One EA run: ``law``, a scenario with ``overrides``, an :class:`EAConfig`, a seed."""
 
     def __init__(self, out: Path, law: str, cfg: EAConfig, seed: int,
                  scenario: str = "field", overrides: dict | None = None,
                  weights: Weights | None = None, command: str = "",
-                 bounds: tuple[np.ndarray, np.ndarray] | None = None, fitness: str = "thesis"):
+                 bounds: tuple[np.ndarray, np.ndarray] | None = None, fitness: str = "thesis",
+                 origin: dict | None = None):
         cfg.validate()
         get_fitness(fitness)  # unknown: FitnessError now, not in a worker later
         self.fitness = fitness
@@ -119,6 +130,9 @@ class Evolution:
         self.overrides.setdefault("goal_model", self.scenario.goal_model)
         self.weights = Weights() if weights is None else weights
         self.command = command
+        # the code the run started from (commit, dirty), given by the CLI: kept in every
+        # best.json so a shipped parameter set names the code that evolved it
+        self.origin = dict(origin or {})
         self.spec = spec_for(law)
         self.low, self.high = (self.spec.low, self.spec.high) if bounds is None else bounds
         self.env_seeds = _env_seeds(self.seed, cfg.envs)
@@ -171,6 +185,7 @@ class Evolution:
         return {
             "kind": "evolved", "command": self.command, "seed": self.seed, "law": self.law,
             "scenario": self.scenario_name, "overrides": self.overrides,
+            "world": world_facts(self.scenario), **self.origin,
             "config": self.cfg.to_dict(), "weights": self.weights.to_dict(),
             "fitness": self.fitness,
             "bounds": {n: [float(lo), float(hi)] for n, lo, hi in

@@ -170,3 +170,52 @@ def test_batch_equals_per_robot_minds_with_issue_13_settings(kind):
         default.step()
     assert not np.array_equal(default.state.worthiness, oe.state.worthiness)
     assert kind == "receive" or not np.array_equal(default.state.rules, oe.state.rules)
+
+
+# ------------------------------------------------------------------ "moving" means moving
+def test_a_still_group_says_not_moving_and_panics_within_the_patience():
+    """Three still robots in range of each other (thesis §7.4: "not moving ... and has no
+    moving neighbors" -> panic): none ever advertises itself as moving, so none asks
+    another for rules, and each mutates its own robot-goal block once per patience."""
+    n, patience = 3, 5
+    cfg = MindConfig(law=LENNARD_JONES, learner=replace(RECEIVE, patience=patience))
+    base = params.load("lj", "lj-handset")
+    state = init_learner(initial_state(np.arange(n), 7, np.tile(base, (n, 1)),
+                                       mutation_rate=0.05), cfg)
+    pos = np.array([[0.0, 0.0], [40.0, 0.0], [20.0, 30.0]])
+    goal = np.array([[1000.0, 0.0]] * n)
+    still = np.zeros((n, 2))
+    vis = medium.robot_visibility(pos[None], 75.0, np.zeros((1, 0, 2)), np.zeros((1, 0)), True)
+    rr = LJ_SPEC.indices("rr")
+    inbox, panics, ticks = radio.empty_inbox(LJ_SPEC.size), np.zeros(n, np.int64), 30
+    for t in range(ticks):
+        before, rv = state.rules.copy(), state.rules_version.copy()
+        state, out = learn(state, _perception(pos, goal, still), inbox, t, cfg)
+        assert out["beacon"]["mv"].size == n and not out["beacon"]["mv"].any(), t
+        assert out["req"]["to"].size == 0, f"a still robot asked a still one at tick {t}"
+        # a panic is a robot-goal mutation (rules version + 1; per allele at 5% it may
+        # leave every allele as it was); nothing is received
+        panics += state.rules_version - rv
+        assert np.array_equal(state.rules[:, rr], before[:, rr])
+        changed = np.any(state.rules != before, axis=1)
+        assert np.all(state.rules_version - rv >= changed)
+        inbox = radio.route_stacked(out, vis)
+        if t == patience:  # stuck from tick `patience` on (age counts from 0)
+            assert np.all(panics == 1), "every still robot panics within the patience"
+    assert np.all(panics == len(range(patience, ticks, patience)))
+
+
+def test_a_moving_robot_says_so_at_once_and_a_robot_at_the_goal_too():
+    n = 3
+    cfg = MindConfig(law=LENNARD_JONES, learner=RECEIVE)
+    base = params.load("lj", "lj-handset")
+    state = init_learner(initial_state(np.arange(n), 7, np.tile(base, (n, 1))), cfg)
+    pos = np.zeros((n, 2))
+    goal = np.array([[1000.0, 0.0]] * n)
+    vel = np.array([[5.0, 0.0], [-5.0, 0.0], [0.0, 0.0]])  # toward, away, still
+    at_goal = np.array([False, False, True])
+    inbox = radio.empty_inbox(LJ_SPEC.size)
+    for t in range(3):
+        state, out = learn(state, _perception(pos, goal, vel, at_goal=at_goal), inbox, t, cfg)
+    # within the patience (5 ticks): "stuck" is not decided yet, "moving" already is
+    assert out["beacon"]["mv"].tolist() == [True, False, True]

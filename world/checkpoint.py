@@ -19,9 +19,9 @@ import msgpack
 import numpy as np
 
 FILE = "world.ckpt"
-VERSION = 1
-_ENGINE = ("pos", "vel", "inside", "hit", "damaged", "at_goal", "stage", "active",
-           "stage_tick", "done")
+VERSION = 2  # 2: ever_at_goal (who reached the stage's goal) decides who goes on
+_ENGINE = ("pos", "vel", "inside", "hit", "damaged", "at_goal", "ever_at_goal", "stage",
+           "active", "stage_tick", "done")
 _WORLD = ("rules", "worthiness", "mutation_rates", "rules_version", "ever_joined", "stuck")
 _STATS = ("joins", "rejoins", "deaths", "coasted", "late")
 

@@ -263,8 +263,8 @@ class BatchEngine:
         self.pos, self.vel = new_pos, new_vel
         self.inside, self.hit, self.at_goal = inside, hit, at_goal
         self.damaged = self.damaged | inside
-        # within the goal radius at some tick of the current stage (a view for metrics
-        # counting "ever reached"; nothing in the run reads it)
+        # within the goal radius at some tick of the current stage: in the corridor the
+        # robots that go on to the next stage (world.stages)
         self.ever_at_goal = self.ever_at_goal | at_goal
         self.tick += 1
         closed = stages.apply(self)

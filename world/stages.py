@@ -2,11 +2,19 @@
 
 Field: one stage; the run ends after ``steps`` steps.
 
-Corridor: every active robot heads for the goal of the current stage. The stage closes
-when every active robot is within the goal radius, or when ``steps`` steps have passed
-since it opened. Then robots at the goal go on to the next stage and are repaired
-(``damaged`` cleared); the others are left behind: inactive, stopped, still bodies
-that others can sense. The run ends after the last stage or when nobody is left.
+Corridor: every active robot heads for the goal of the current stage. A robot has
+*reached* the goal once it has been within the goal radius at any tick of the stage
+(``engine.ever_at_goal``): Fig 7.2 counts "the robots that survived to reach the goal at
+each stage", and the ones that do not go on are those "left behind (due to obstacle
+cul-de-sacs)" (thesis §6.4.1, §7.4), not the ones the crowd arriving behind them pushed
+back out of a 4R disc. The stage closes when every active robot has reached it, or when
+``steps`` steps have passed since it opened. Then the robots that reached it go on to
+the next stage and are repaired (``damaged`` cleared); the others are left behind:
+inactive, stopped, still bodies that others can sense. The run ends after the last
+stage or when nobody is left.
+
+Field: reachability stays Chapter 5's, the robots within the goal radius "at the end of
+the permitted time interval" (thesis §4.4); ``reachability_ever`` is reported beside it.
 """
 
 from __future__ import annotations
@@ -24,13 +32,14 @@ def apply(engine) -> list[tuple[int, int, int, int]]:
         due = timeout_any
     else:
         act = engine.active
-        all_in = (act.any(axis=1)) & ~(act & ~engine.at_goal).any(axis=1)
+        all_in = (act.any(axis=1)) & ~(act & ~engine.ever_at_goal).any(axis=1)
         due = timeout_any | (all_in & ~engine.done)
     if not due.any():
         return closed
     for e in np.nonzero(due)[0]:
         act = engine.active[e]
-        arrived = act & engine.at_goal[e]
+        reached = engine.at_goal[e] if sc.world_kind == "field" else engine.ever_at_goal[e]
+        arrived = act & reached
         timeout = engine.stage_tick[e] >= sc.world_steps
         if sc.world_kind == "field":
             if timeout:

@@ -96,8 +96,10 @@ def _build(args):
                                   ("obstacles_count", args.obstacles),
                                   ("world_steps", args.steps)) if v is not None}
         command = "daedalus evolve " + " ".join(shlex.quote(a) for a in sys.argv[2:])
+        from daedalus.artifacts import tree
+
         return Evolution(out, args.law, cfg, args.seed, args.scenario, over, command=command,
-                         bounds=bounds, fitness=args.fitness)
+                         bounds=bounds, fitness=args.fitness, origin=tree())
     except (EvolutionError, ValueError) as exc:
         raise UserError(str(exc)) from None
 
