@@ -57,7 +57,7 @@ def run_curve_distributed(task: tuple) -> dict:
     is the batch engine's lockstep tick (its environments run until the last is done);
     ``ticks_per_run`` has every run's."""
     from agents.mind_config import allow_for_children
-    from observer.experiments.online import _learner_name, curve_setup
+    from observer.experiments.online import _learner_name, curve_setup, rules_provenance
     from observer.metrics import from_record
     from world.online import start_rules
     from world.record import read
@@ -95,6 +95,8 @@ def run_curve_distributed(task: tuple) -> dict:
                     by_rate[k, s + 1, j] = int((arrived & np.isclose(mu, r)).sum())
                     by_group[k, s + 1, j] = int((arrived & np.isclose(start, r)).sum())
     return {"label": curve.label, "learner": _learner_name(curve), "survivors": surv,
+            "rules": curve.rules,
+            "rules_provenance": rules_provenance(sc.controller_law, curve.rules),
             "damaged": dmg, "by_rate": by_rate,
             "by_group": by_group, "exchanges": exchanges, "robots": sc.robots_count,
             "seconds": time.monotonic() - t0, "ticks": max(ticks, default=0),

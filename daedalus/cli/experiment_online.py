@@ -56,8 +56,9 @@ def add_parser(kinds) -> None:
                     help="a corridor knob on every curve (repeatable), e.g. goal_model=particle "
                          "(`daedalus scenarios` lists them)")
     on.add_argument("--rules", default=None,
-                    help="parameter set instead of the default one (curves with a set of "
-                         "their own keep it), e.g. lj-evolved-particle")
+                    help="parameter set instead of the small-obstacle rules the curves start "
+                         "from (lj-occluded in Chapter 7, lj-evolved in Chapter 6; a control "
+                         "with a set of its own keeps it), e.g. lj-evolved-particle")
     on.add_argument("--only-paired", action="store_true",
                     help="run only the curves of the figure's paired comparisons (sweeps)")
     on.add_argument("--learner-plugin", metavar="NAME", default="",
@@ -116,6 +117,7 @@ def _plugin_settings(args) -> dict:
 def main(args) -> int:
     from daedalus.cli.main import UserError
     from observer.evaluators import SerialEvaluator, make_evaluator
+    from observer.experiments import losses_report
     from observer.experiments import online_report as rep
     from observer.experiments.online import FIGURES, run_figure
 
@@ -178,8 +180,17 @@ def main(args) -> int:
                                   plugin=args.learner_plugin, plugin_settings=plugin_settings)
             results[fig] = rows
             md.append(rep.figure_markdown(fig, rows))
+            md += losses_report.loss_markdown(rows)
             md.append(f"({time.monotonic() - t1:.0f} s)\n")
             files.append(rep.plot_figure(fig, rows, out))
+            sc = curve_setup(figure_curves(fig)[0], steps, robots)[0]
+            pic = losses_report.plot_losses(fig, rows, out, sc.world_width, sc.world_height)
+            if pic is not None:
+                files.append(pic)
+            if not args.json:
+                table = losses_report.loss_text(fig, rows)
+                if table:
+                    print(table, flush=True)
             print(f"figure {fig}: done in {time.monotonic() - t1:.0f} s", file=sys.stderr,
                   flush=True)
     finally:
@@ -191,8 +202,9 @@ def main(args) -> int:
     (out / "online.md").write_text("\n".join(md), encoding="utf-8")
     files = [rep.write_csv(results, out / "online.csv"), out / "online.md", *files]
     (out / "online.json").write_text(json.dumps(results, indent=1), encoding="utf-8")
-    keep = ("label", "learner", "runs", "survivors", "survivors_std", "surviving_pct",
-            "colliding_pct", "paired", "paired_difference", "paired_se")
+    keep = ("label", "learner", "rules", "rules_provenance", "runs", "survivors",
+            "survivors_std", "surviving_pct", "colliding_pct", "losses", "paired",
+            "paired_difference", "paired_se")
     curves = {fig: [{k: r[k] for k in keep if k in r} for r in rows]
               for fig, rows in results.items()}
     result = {"out": str(out), "figures": list(results), "seconds": round(wall, 1),

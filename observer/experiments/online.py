@@ -15,6 +15,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from agents.learner import HETEROGENEOUS_RATES, LearnerConfig
+from observer.experiments.losses import KEEP_POSITIONS
+from observer.experiments.losses import summary as loss_summary
+
+
+# The parameter sets the curves start from (agents/params/; docs/results.md says which
+# curve uses which, each file's provenance says how it was evolved):
+CH6_RULES = "lj-evolved"  # the offline field, small obstacles, no obstructed perception
+CH7_RULES = "lj-occluded"  # the same field with obstructed perception (Ch. 7 captions)
+LARGE_RULES = "lj-large"  # large obstacles, obstructed perception (Fig 7.2 large/large)
+LARGE_CLEAR_RULES = "lj-large-clear"  # large obstacles, none (Fig 6.4's offline control)
 
 
 @dataclass(frozen=True)
@@ -24,7 +34,10 @@ class Curve:
     scheme: float | str = 0.05
     extended: bool = False
     switches: tuple[str, ...] = ()  # warn, credit, gas
-    rules: str = "default"
+    # the parameter set; curves that start from the small-obstacle rules have
+    # ``small_rules`` (``--rules`` replaces their set, never a control's own)
+    rules: str = CH7_RULES
+    small_rules: bool = True
     overrides: dict = field(default_factory=dict)
     # LearnerConfig fields beyond the curve's kind (patience, mutation, allele_sigma,
     # mutate_received, left_behind_cost, ...); empty: today's defaults
@@ -54,12 +67,17 @@ NO_OCCLUSION = {"obstacles_occlusion": False}  # Ch. 6 has no obstructed percept
 SMALL = {"obstacles_radius": 10.0}
 
 FIGURES: dict[str, list[Curve]] = {
-    "6.3": [Curve("DAEDALUS (collisions)", "obstacle", 0.01, overrides=NO_OCCLUSION)],
-    "6.4": [Curve("offline rules", overrides=NO_OCCLUSION),
-            Curve("DAEDALUS (collisions)", "obstacle", 0.01, overrides=NO_OCCLUSION),
-            Curve("DAEDALUS (survival)", "mutate", 0.01, overrides=NO_OCCLUSION)],
+    "6.3": [Curve("DAEDALUS (collisions)", "obstacle", 0.01, rules=CH6_RULES,
+                  overrides=NO_OCCLUSION)],
+    # "we ran our offline approach on this more difficult task" (thesis §6.5.2)
+    "6.4": [Curve("offline rules", rules=LARGE_CLEAR_RULES, small_rules=False,
+                  overrides=NO_OCCLUSION),
+            Curve("DAEDALUS (collisions)", "obstacle", 0.01, rules=CH6_RULES,
+                  overrides=NO_OCCLUSION),
+            Curve("DAEDALUS (survival)", "mutate", 0.01, rules=CH6_RULES,
+                  overrides=NO_OCCLUSION)],
     "7.2": [Curve("small/small", overrides=SMALL),
-            Curve("large/large", rules="lj-large"),
+            Curve("large/large", rules=LARGE_RULES, small_rules=False),
             Curve("NO DAEDALUS small/large"),
             Curve("DAEDALUS small/large 5%", "receive", 0.05)],
     "7.3": [Curve(f"homogeneous {r}%", "receive", r / 100) for r in (1, 3, 5, 7, 9)],
@@ -97,6 +115,7 @@ def run_curve(task: tuple) -> dict:
     """``task = (curve, seeds, steps, robots)``: the curve on those environments (picklable)."""
     import numba
 
+    from observer.experiments.losses import LossTracker
     from observer.metrics import Accumulator
     from world.online import OnlineEngine
 
@@ -113,9 +132,12 @@ def run_curve(task: tuple) -> dict:
     start = oe.initial_rates()
     for j, r in enumerate(rates):
         by_rate[:, 0, j] = by_group[:, 0, j] = np.isclose(start, r).sum(axis=1)
+    losses = LossTracker(oe.eng, stages)
     while not oe.done.all():
         live = ~oe.done
+        losses.before()
         res = oe.step()
+        losses.after(res.closed)
         acc.update(res.tick, res.lcc, res.at_goal, res.inside, live, res.closed)
         for env, stage, _surv, _dmg in res.closed:
             arrived = oe.eng.active[env]
@@ -130,9 +152,38 @@ def run_curve(task: tuple) -> dict:
         surv[k, :len(r.survivors)] = r.survivors[:stages]
         dmg[k, :len(r.damaged_survivors)] = r.damaged_survivors[:stages]
     return {"label": curve.label, "learner": _learner_name(curve), "survivors": surv,
+            "rules": curve.rules, "rules_provenance": rules_provenance(sc.controller_law,
+                                                                       curve.rules),
             "damaged": dmg, "by_rate": by_rate,
             "by_group": by_group, "exchanges": oe.exchanges, "robots": oe.N,
+            "losses": losses.counts, "loss_points": losses.points,
             "seconds": time.monotonic() - t0, "ticks": oe.eng.tick}
+
+
+def rules_provenance(law: str, name: str) -> dict:
+    """Where a curve's parameter set comes from: ``{file, kind, scenario, occlusion,
+    obstacle_radius, vmax, population, generations, envs, seed, commit, dirty}`` (None where the
+    file does not say; ``occlusion`` from the file's world, else from its scenario)."""
+    from agents import params
+    from world import scenario
+
+    path = params.resolve(law, name)
+    prov = params.read(path).get("provenance") or {}
+    cfg = prov.get("config") or {}
+    world = dict(prov.get("world") or {})
+    if not world and prov.get("scenario"):
+        try:  # older files name the scenario and its overrides only
+            sc = scenario.load(prov["scenario"], **(prov.get("overrides") or {}))
+            world = {"occlusion": bool(sc.obstacles_occlusion),
+                     "obstacle_radius": sc.obstacles_radius, "vmax": sc.robots_vmax}
+        except Exception:  # a scenario this installation does not ship
+            world = {}
+    return {"file": path.name, "kind": prov.get("kind"), "scenario": prov.get("scenario"),
+            "occlusion": world.get("occlusion"), "obstacle_radius": world.get("obstacle_radius"),
+            "vmax": world.get("vmax"), "population": cfg.get("population"),
+            "generations": cfg.get("generations"), "envs": cfg.get("envs"),
+            "seed": prov.get("seed"), "commit": prov.get("commit"),
+            "dirty": prov.get("dirty")}
 
 
 def _learner_name(curve: Curve) -> str:
@@ -142,8 +193,15 @@ def _learner_name(curve: Curve) -> str:
 def merge(parts: list[dict]) -> dict:
     """Join the chunks of one curve (runs are independent)."""
     out = dict(parts[0])
-    for k in ("survivors", "damaged", "by_rate", "by_group"):
-        out[k] = np.concatenate([p[k] for p in parts])
+    for k in ("survivors", "damaged", "by_rate", "by_group", "losses"):
+        if k in out:
+            out[k] = np.concatenate([p[k] for p in parts])
+    if "loss_points" in out:  # run indices of each chunk follow the chunks before it
+        points, first = [], 0
+        for p in parts:
+            points += [(run + first, *rest) for run, *rest in p["loss_points"]]
+            first += p["survivors"].shape[0]
+        out["loss_points"] = [pt for pt in points if pt[0] < KEEP_POSITIONS]
     out["exchanges"] = sum(p["exchanges"] for p in parts)
     out["seconds"] = sum(p["seconds"] for p in parts)
     return out
@@ -154,8 +212,9 @@ def summarise(res: dict) -> dict:
     s, d = res["survivors"], res["damaged"]
     with np.errstate(invalid="ignore", divide="ignore"):
         ratio = np.where(s > 0, 100.0 * d / np.where(s > 0, s, 1), np.nan)
-    return {
+    out = {
         "label": res["label"], "learner": res.get("learner", "daedalus"),
+        "rules": res.get("rules"), "rules_provenance": res.get("rules_provenance"),
         "runs": int(s.shape[0]), "robots": res["robots"],
         "survivors": s.mean(axis=0).tolist(), "survivors_std": s.std(axis=0).tolist(),
         "surviving_pct": (100.0 * s.mean(axis=0) / res["robots"]).tolist(),
@@ -167,6 +226,10 @@ def summarise(res: dict) -> dict:
         "exchanges_per_run": res["exchanges"] / max(1, s.shape[0]),
         "seconds": round(res["seconds"], 1),
     }
+    if "losses" in res:  # the batch engine's runs (the distributed driver has none)
+        out["losses"] = loss_summary(res["losses"])
+        out["loss_points"] = [list(p) for p in res["loss_points"]]
+    return out
 
 
 # Paired comparisons reported per figure: (curve, baseline), both run on the same seeds.
@@ -219,7 +282,7 @@ def figure_curves(figure: str, learner_options: dict | None = None,
     if overrides:
         curves = [replace(c, overrides={**c.overrides, **overrides}) for c in curves]
     if rules:
-        curves = [replace(c, rules=rules) if c.rules == "default" else c for c in curves]
+        curves = [replace(c, rules=rules) if c.small_rules else c for c in curves]
     if only_paired:
         keep = {label for pair in PAIRS.get(figure, []) for label in pair}
         curves = [c for c in curves if c.label in keep]
