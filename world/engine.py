@@ -261,7 +261,9 @@ class BatchEngine:
             self.stage_tick += 1
         self._spare = (self.pos, self.vel)
         self.pos, self.vel = new_pos, new_vel
-        self.inside, self.hit, self.at_goal = inside, hit, at_goal
+        # a copy: a stage's close clears the arrivals' at_goal for their next stage, and
+        # the result reports this step's contacts as they were
+        self.inside, self.hit, self.at_goal = inside, hit, at_goal.copy()
         self.damaged = self.damaged | inside
         # within the goal radius at some tick of the current stage: in the corridor the
         # robots that go on to the next stage (world.stages)
