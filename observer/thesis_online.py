@@ -16,6 +16,9 @@ THESIS_ONLINE = {
                                   "falls from about 38% to under 8% after 4 goals"),
     },
     "6.4": {
+        # the offline EA run "on this more difficult task" (§6.5.2): rules evolved on the
+        # large obstacles without obstructed perception (lj-large-clear), not the
+        # small-obstacle rules DAEDALUS starts from
         "offline rules": ("% surviving", {5: 78.0}, "about 78% after five goals"),
         "DAEDALUS (collisions)": ("% surviving", {5: 48.0}, "roughly 48%"),
         "DAEDALUS (survival)": ("% surviving", {5: 63.0}, "63%"),

@@ -62,3 +62,27 @@ def test_cli_refuses_a_docs_file_without_the_block(tmp_path):
                          capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert out.returncode == 2 and "readings:begin" in out.stderr
     assert doc.read_text() == "# nothing here\n"
+
+
+def test_sweep_rule_takes_the_middle_of_the_longest_agreeing_stretch():
+    from observer.experiments.readings import sweep_choice
+
+    def g(d, se):
+        return {"difference": d, "se": se}
+
+    # the patience sweep as first measured: only 20 and 40 agree -> 30
+    first = [(5, g(4.0, .44)), (10, g(2.31, .33)), (20, g(1.38, .33)), (40, g(1.10, .32)),
+             (80, g(0.66, .30))]
+    assert sweep_choice(first, 30, integer=True)["range"] == [20, 40]
+    assert sweep_choice(first, 30, integer=True)["default"] == 30
+    # a longer stretch wins; its middle is the default
+    flat = [(1, g(1.0, .5)), (2, g(1.1, .5)), (4, g(1.2, .5)), (8, g(3.0, .5))]
+    assert sweep_choice(flat, 8) == {"range": [1, 4], "default": 2.5,
+                                     "agree": [True, True, False], "values": [1, 2, 4, 8]}
+    # no agreeing neighbours: the default stays; an unmeasured value is skipped
+    steep = [(1, g(5.0, .1)), (2, None), (3, g(1.0, .1))]
+    assert sweep_choice(steep, 2)["range"] is None and sweep_choice(steep, 2)["default"] == 2
+    # a tie between equally long stretches: the one holding the current default
+    tie = [(1, g(1.0, .5)), (2, g(1.1, .5)), (3, g(5.0, .5)), (4, g(5.1, .5))]
+    assert sweep_choice(tie, 4)["range"] == [3, 4]
+    assert sweep_choice(tie, 9)["range"] == [1, 2]

@@ -36,6 +36,9 @@ FIG72 = {
     "defaults, no left-behind penalty": A / "reading-no-left-behind.json",
     "defaults, received rules mutated": A / "reading-mutate-received.json",
 }
+# the silent parameters' sweeps (docs/physics.md's rule): name -> (field, values, integer)
+SWEEPS = {"patience": ("patience", (5, 10, 20, 40, 80), True),
+          "mutation sigma": ("allele_sigma", (0.025, 0.05, 0.1, 0.2, 0.4), False)}
 BLOCK = re.compile(r"(<!-- readings:begin -->\n).*?(<!-- readings:end -->)", re.S)
 
 
@@ -62,12 +65,23 @@ def _raw(path: Path):
 
 
 def main(args) -> int:
+    from agents.learner import LearnerConfig
     from daedalus.cli.main import UserError
     from observer.experiments import readings as rd
 
     columns = {name: (_raw(off), _raw(on)) for name, (off, on) in COLUMNS.items()}
     fig72 = {name: raw for name, path in FIG72.items() if (raw := _raw(path)) is not None}
     doc = rd.readings(columns, fig72)
+    doc["sweeps"] = {}
+    defaults = LearnerConfig()
+    for name, (field, values, integer) in SWEEPS.items():
+        pts = []
+        for v in values:
+            raw = _raw(A / f"sweep-{field.replace('allele_', '')}-{v:g}.json")
+            pts.append((v, None if raw is None else rd.difference(
+                raw, "7.2", "DAEDALUS small/large 5%", "7.2", "NO DAEDALUS small/large")))
+        if any(g is not None for _, g in pts):
+            doc["sweeps"][name] = rd.sweep_choice(pts, getattr(defaults, field), integer)
     doc["sources"] = {"columns": {k: [str(p) for p in v] for k, v in COLUMNS.items()},
                       "fig_7_2": {k: str(v) for k, v in FIG72.items() if k in fig72}}
     text = rd.markdown(doc)

@@ -7,19 +7,29 @@
 set -euo pipefail
 A=docs/artifacts
 # the evolved rules first: every experiment below uses them
-rm -rf $A/evolve-lj $A/evolve-lj-large $A/evolve-newtonian
+rm -rf $A/evolve-lj $A/evolve-lj-occluded $A/evolve-lj-large $A/evolve-lj-large-clear $A/evolve-newtonian
 daedalus evolve --law lj --population 100 --generations 100 --envs 5 --seed 1 --workers 2 --out docs/artifacts/evolve-lj --artifact docs/artifacts/evolve-lj.json
+# Chapter 7's small-obstacle rules (trained with obstructed perception) and Fig 6.4's
+# offline control (large obstacles, no obstructed perception); copy each best.json to
+# agents/params/lj-occluded.json and agents/params/lj-large-clear.json
+daedalus evolve --law lj --scenario field-occluded --population 100 --generations 100 --envs 5 --seed 1 --workers 2 --out docs/artifacts/evolve-lj-occluded --artifact docs/artifacts/evolve-lj-occluded.json
+daedalus evolve --law lj --scenario field-large-clear --population 100 --generations 100 --envs 5 --seed 2 --workers 2 --out docs/artifacts/evolve-lj-large-clear --artifact docs/artifacts/evolve-lj-large-clear.json
 daedalus evolve --law lj --scenario field-large --population 60 --generations 40 --envs 4 --seed 2 --workers 2 --out docs/artifacts/evolve-lj-large --artifact docs/artifacts/evolve-lj-large.json
 daedalus evolve --law newtonian --population 100 --generations 100 --envs 5 --seed 1 --workers 2 --out docs/artifacts/evolve-newtonian --artifact docs/artifacts/evolve-newtonian.json
 daedalus experiment offline --workers 2 --out docs/artifacts/experiment-offline --artifact docs/artifacts/experiment-offline.json
 daedalus experiment maxelbot --out docs/artifacts/experiment-maxelbot --artifact docs/artifacts/experiment-maxelbot.json
 daedalus experiment online --figure all --runs 100 --workers 2 --out docs/artifacts/experiment-online --artifact docs/artifacts/experiment-online.json
-# the panic-patience sweep that chose the default (docs/physics.md, issue 13)
+# the sweeps of the silent parameters that choose their defaults (docs/physics.md)
 daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set patience=5 --workers 2 --out docs/artifacts/sweep-patience-5 --artifact docs/artifacts/sweep-patience-5.json
 daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set patience=10 --workers 2 --out docs/artifacts/sweep-patience-10 --artifact docs/artifacts/sweep-patience-10.json
 daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set patience=20 --workers 2 --out docs/artifacts/sweep-patience-20 --artifact docs/artifacts/sweep-patience-20.json
 daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set patience=40 --workers 2 --out docs/artifacts/sweep-patience-40 --artifact docs/artifacts/sweep-patience-40.json
 daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set patience=80 --workers 2 --out docs/artifacts/sweep-patience-80 --artifact docs/artifacts/sweep-patience-80.json
+daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set allele_sigma=0.025 --workers 2 --out docs/artifacts/sweep-sigma-0.025 --artifact docs/artifacts/sweep-sigma-0.025.json
+daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set allele_sigma=0.05 --workers 2 --out docs/artifacts/sweep-sigma-0.05 --artifact docs/artifacts/sweep-sigma-0.05.json
+daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set allele_sigma=0.1 --workers 2 --out docs/artifacts/sweep-sigma-0.1 --artifact docs/artifacts/sweep-sigma-0.1.json
+daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set allele_sigma=0.2 --workers 2 --out docs/artifacts/sweep-sigma-0.2 --artifact docs/artifacts/sweep-sigma-0.2.json
+daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set allele_sigma=0.4 --workers 2 --out docs/artifacts/sweep-sigma-0.4 --artifact docs/artifacts/sweep-sigma-0.4.json
 # Fig 7.2 under the other readings (docs/results.md, readings table)
 daedalus experiment online --figure 7.2 --runs 100 --only-paired --scenario-set goal_model=particle --rules lj-evolved-particle --learner-set mutation=range --learner-set left_behind_cost=0 --learner-set patience=40 --workers 2 --out docs/artifacts/reading-first-build --artifact docs/artifacts/reading-first-build.json
 daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set mutation=range --workers 2 --out docs/artifacts/reading-mutation-range --artifact docs/artifacts/reading-mutation-range.json
@@ -39,5 +49,5 @@ daedalus bench scale --robots 100 --per-process 1 --scenario corridor --rate 10 
 daedalus bench scale --robots 1000 --rate 10 --ticks 300 --artifact docs/artifacts/bench-realtime-1000.json
 daedalus readings --docs docs/results.md --artifact docs/artifacts/readings.json
 daedalus tables
-# rooms joined by doors (issue 15, docs/results.md section 6)
+# rooms joined by doors (docs/results.md section 6)
 daedalus experiment rooms --runs 100 --workers 2 --pictures --out docs/artifacts/experiment-rooms --artifact docs/artifacts/experiment-rooms.json

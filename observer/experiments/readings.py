@@ -117,6 +117,39 @@ def readings(columns: dict[str, tuple[dict | None, dict | None]],
     return out
 
 
+def sweep_choice(points: list[tuple[float, dict | None]], current: float,
+                 integer: bool = False) -> dict:
+    """The sweep rule of docs/physics.md on ``points`` = [(value, paired gain)] in
+    increasing value (a gain: ``difference``'s dict, or None if not measured).
+
+    Neighbours agree when their gains differ by less than the smaller of their two
+    standard errors; the insensitive range is the longest run of pairwise agreeing
+    neighbours (a tie: the run holding ``current``, else the lower one); the default
+    is the arithmetic middle of its ends (rounded down for an ``integer``). No
+    agreeing neighbours: no range, the default stays ``current``."""
+    pts = [(x, g) for x, g in points if g is not None]
+    agree = [abs(a[1]["difference"] - b[1]["difference"])
+             < min(a[1]["se"], b[1]["se"]) for a, b in zip(pts, pts[1:])]
+    runs, start = [], None
+    for k, ok in enumerate(agree + [False]):
+        if ok and start is None:
+            start = k
+        elif not ok and start is not None:
+            runs.append((start, k))  # points start..k agree pairwise
+            start = None
+    if not runs:
+        return {"range": None, "default": current, "agree": agree,
+                "values": [x for x, _ in pts]}
+    longest = max(k - j for j, k in runs)
+    best = [r for r in runs if r[1] - r[0] == longest]
+    holding = [r for r in best if pts[r[0]][0] <= current <= pts[r[1]][0]]
+    j, k = (holding or best)[0]
+    lo, hi = pts[j][0], pts[k][0]
+    mid = (lo + hi) / 2.0
+    return {"range": [lo, hi], "default": int(mid) if integer else mid, "agree": agree,
+            "values": [x for x, _ in pts]}
+
+
 def _pm(v: float, se: float, digits: int = 1) -> str:
     return f"{v:.{digits}f} ± {se:.{digits}f}"
 
@@ -185,5 +218,15 @@ def markdown(doc: dict) -> str:
                 continue
             out.append(f"| {name} | {g['difference']:+.2f} ± {g['se']:.2f} | "
                        f"{g.get('better_runs', '-')} / {g.get('worse_runs', '-')} |")
+        out.append("")
+    for name, c in doc.get("sweeps", {}).items():
+        rng = ("no two neighbouring values agree: no insensitive range, the default "
+               f"stays {c['default']:g}" if c["range"] is None else
+               f"insensitive range {c['range'][0]:g}-{c['range'][1]:g}, default "
+               f"{c['default']:g}")
+        pairs = ", ".join(f"{a:g}~{b:g} {'agree' if ok else 'differ'}" for a, b, ok in
+                          zip(c["values"], c["values"][1:], c["agree"]))
+        out.append(f"- Sweep rule (docs/physics.md), {name}: {rng} ({pairs}).")
+    if doc.get("sweeps"):
         out.append("")
     return "\n".join(out)
