@@ -35,7 +35,8 @@ def test_artifact_has_provenance_and_its_command_is_listed(path):
 
 
 @pytest.mark.parametrize("artifact, shipped_name", [
-    ("evolve-lj", "lj-evolved"), ("evolve-lj-large", "lj-large"),
+    ("evolve-lj", "lj-evolved"), ("evolve-lj-occluded", "lj-occluded"),
+    ("evolve-lj-large", "lj-large"), ("evolve-lj-large-clear", "lj-large-clear"),
     ("evolve-newtonian", "newtonian-evolved")])
 def test_shipped_evolved_parameters_are_the_recorded_evolution(artifact, shipped_name):
     path = ROOT / "docs" / "artifacts" / f"{artifact}.json"

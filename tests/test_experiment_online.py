@@ -75,3 +75,23 @@ def test_json_prints_each_curve_and_the_paired_difference(tmp_path, capsys):
     assert {"paired_difference", "paired_se", "paired"} <= set(daedalus)
     assert daedalus["paired"]["baseline"] == "NO DAEDALUS small/large"
     assert "Paired differences" in (tmp_path / "online.md").read_text()
+
+
+def test_the_curves_start_from_the_rule_sets_their_captions_name():
+    """Chapter 7: "All robots are trained with obstructed perception"; Fig 6.4's control:
+    the offline EA "on this more difficult task" (large obstacles, no occlusion)."""
+    from observer.experiments.online import FIGURES, rules_provenance
+
+    for fig in ("7.2", "7.3", "7.4", "7.5", "table-7.1", "beyond"):
+        for c in FIGURES[fig]:
+            prov = rules_provenance("lj", c.rules)
+            assert prov["occlusion"] is True, (fig, c.label, c.rules)
+            for key in ("scenario", "population", "generations", "envs"):
+                assert prov[key] is not None, (fig, c.label, key)
+            radius = 30.0 if c.label == "large/large" else 10.0
+            assert prov["obstacle_radius"] == radius, (fig, c.label)
+    control = rules_provenance("lj", FIGURES["6.4"][0].rules)
+    assert (control["occlusion"], control["obstacle_radius"], control["vmax"]) == (
+        False, 30.0, 30.0)
+    for c in FIGURES["6.4"][1:] + FIGURES["6.3"]:  # Ch. 6: no obstructed perception
+        assert rules_provenance("lj", c.rules)["occlusion"] is False

@@ -1,4 +1,4 @@
-"""``daedalus readings``: the thesis' headlines under each reading of its text (issue 13).
+"""``daedalus readings``: the thesis' headlines under each reading of its text.
 
 Reads the artifacts of every reading (nothing is run), prints the tables as Markdown,
 writes their values with ``--artifact`` and, with ``--docs FILE``, replaces the block
@@ -13,28 +13,31 @@ from pathlib import Path
 from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
 
 A = Path("docs/artifacts")
+P = A / "previous-defaults"
 # reading -> (Chapter 5 artifact, Chapters 6-7 artifact)
 COLUMNS = {
     "first build (particle goal, range mutation, no left-behind penalty)":
         (A / "first-build/experiment-offline.json", A / "first-build/experiment-online.json"),
-    "defaults (constant goal, per-allele mutation, left-behind penalty)":
+    # the learner's changes do nothing offline (Chapter 5 runs no learner): its Chapter 5
+    # cells are the defaults' grid
+    "previous defaults (beacon 'not stuck', in the goal at the close, Ch. 7 from lj-evolved)":
+        (A / "experiment-offline.json", P / "experiment-online.json"),
+    "defaults (moving beacon, reached at any tick, Ch. 7 from lj-occluded)":
         (A / "experiment-offline.json", A / "experiment-online.json"),
-    # The learner's readings change nothing offline (Chapter 5 runs no learner): their
-    # Chapter 5 cells are the defaults' grid, their Chapters 6-7 cells their own runs.
-    "defaults, mutation range (rate as step size)":
-        (A / "experiment-offline.json", A / "reading-mutation-range-all.json"),
-    "defaults, received rules mutated":
-        (A / "experiment-offline.json", A / "reading-mutate-received-all.json"),
 }
 # Fig 7.2 setting -> its artifact (each an --only-paired run, or the full set)
 FIG72 = {
     "defaults (the full set)": A / "experiment-online.json",
     "defaults, 400 runs": A / "defaults-400.json",
     **{f"defaults, patience {k}": A / f"sweep-patience-{k}.json" for k in (5, 10, 20, 40, 80)},
-    "first build's reading, re-run": A / "reading-first-build.json",
-    "defaults, mutation range": A / "reading-mutation-range.json",
+    **{f"defaults, sigma {k:g}": A / f"sweep-sigma-{k:g}.json"
+       for k in (0.025, 0.05, 0.1, 0.2, 0.4)},
     "defaults, no left-behind penalty": A / "reading-no-left-behind.json",
-    "defaults, received rules mutated": A / "reading-mutate-received.json",
+    "first build's reading, re-run": A / "reading-first-build.json",
+    "beyond the text: mutation range (rate as step size)": A / "reading-mutation-range.json",
+    "beyond the text: received rules mutated": A / "reading-mutate-received.json",
+    "previous defaults (the full set)": P / "experiment-online.json",
+    "previous defaults, 400 runs": P / "defaults-400.json",
 }
 # the silent parameters' sweeps (docs/physics.md's rule): name -> (field, values, integer)
 SWEEPS = {"patience": ("patience", (5, 10, 20, 40, 80), True),
@@ -44,7 +47,7 @@ BLOCK = re.compile(r"(<!-- readings:begin -->\n).*?(<!-- readings:end -->)", re.
 
 def add_parser(sub) -> None:
     p = sub.add_parser("readings", help="the thesis' headlines under each reading, from "
-                                        "docs/artifacts/ (issue 13)")
+                                        "docs/artifacts/")
     p.add_argument("--docs", default=None, metavar="FILE",
                    help="replace the readings block of this Markdown file (docs/results.md)")
     add_artifact_option(p)

@@ -30,14 +30,11 @@ daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set a
 daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set allele_sigma=0.1 --workers 2 --out docs/artifacts/sweep-sigma-0.1 --artifact docs/artifacts/sweep-sigma-0.1.json
 daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set allele_sigma=0.2 --workers 2 --out docs/artifacts/sweep-sigma-0.2 --artifact docs/artifacts/sweep-sigma-0.2.json
 daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set allele_sigma=0.4 --workers 2 --out docs/artifacts/sweep-sigma-0.4 --artifact docs/artifacts/sweep-sigma-0.4.json
-# Fig 7.2 under the other readings (docs/results.md, readings table)
+# Fig 7.2 under the first build's reading and the settings beyond the text (docs/results.md)
 daedalus experiment online --figure 7.2 --runs 100 --only-paired --scenario-set goal_model=particle --rules lj-evolved-particle --learner-set mutation=range --learner-set left_behind_cost=0 --learner-set patience=40 --workers 2 --out docs/artifacts/reading-first-build --artifact docs/artifacts/reading-first-build.json
 daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set mutation=range --workers 2 --out docs/artifacts/reading-mutation-range --artifact docs/artifacts/reading-mutation-range.json
 daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set left_behind_cost=0 --workers 2 --out docs/artifacts/reading-no-left-behind --artifact docs/artifacts/reading-no-left-behind.json
 daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set mutate_received=true --workers 2 --out docs/artifacts/reading-mutate-received --artifact docs/artifacts/reading-mutate-received.json
-# every figure under the two learner readings that change DAEDALUS most (readings table)
-daedalus experiment online --figure all --runs 100 --learner-set mutation=range --workers 2 --out docs/artifacts/reading-mutation-range-all --artifact docs/artifacts/reading-mutation-range-all.json
-daedalus experiment online --figure all --runs 100 --learner-set mutate_received=true --workers 2 --out docs/artifacts/reading-mutate-received-all --artifact docs/artifacts/reading-mutate-received-all.json
 # the defaults' Fig 7.2 gain at 400 paired runs (a tighter standard error)
 daedalus experiment online --figure 7.2 --runs 400 --only-paired --workers 2 --out docs/artifacts/defaults-400 --artifact docs/artifacts/defaults-400.json
 daedalus experiment culdesac --workers 2 --out docs/artifacts/experiment-culdesac --artifact docs/artifacts/experiment-culdesac.json

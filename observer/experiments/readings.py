@@ -1,4 +1,4 @@
-"""The thesis' headlines under each reading of its text (issue 13), from the artifacts.
+"""The thesis' headlines under each reading of its text, from the artifacts.
 
 Inputs are artifacts (``daedalus.artifacts`` documents) already measured: the Chapter 5
 grid and the Chapter 6-7 set of each reading, and Fig 7.2's paired runs of every
