@@ -36,3 +36,17 @@ def test_full_chapters_6_7_set(tmp_path, capsys):
 def test_thesis_scale_evolution(tmp_path):
     assert main(["evolve", "--law", "lj", "--out", str(tmp_path / "lj"), "--no-plots"]) == 0
     assert (tmp_path / "lj" / "best.json").exists()
+
+
+def test_daedalus_learns_in_fig_7_2_at_30_runs(tmp_path, capsys):
+    """The defaults' paired gain at goal 5 (DAEDALUS small/large 5% minus NO DAEDALUS
+    small/large, 30 paired runs) is more than three standard errors; every curve that
+    starts from the small-obstacle rules names rules evolved with obstructed perception."""
+    assert main(["experiment", "online", "--figure", "7.2", "--runs", "30",
+                 "--out", str(tmp_path), "--json"]) == 0
+    curves = json.loads(capsys.readouterr().out)["curves"]["7.2"]
+    daedalus = next(c for c in curves if c["label"] == "DAEDALUS small/large 5%")
+    assert daedalus["paired_difference"] > 3 * daedalus["paired_se"], daedalus
+    for c in curves:
+        if c["label"] != "large/large":
+            assert c["rules_provenance"]["occlusion"] is True, c["label"]
