@@ -33,7 +33,8 @@ FIG72 = {
     **{f"defaults, sigma {k:g}": A / f"sweep-sigma-{k:g}.json"
        for k in (0.025, 0.05, 0.1, 0.2, 0.4)},
     "defaults, no left-behind penalty": A / "reading-no-left-behind.json",
-    "first build's reading, re-run": A / "reading-first-build.json",
+    "first build's settings, re-run (with the moving beacon and the stage rule)":
+        A / "reading-first-build.json",
     "beyond the text: mutation range (rate as step size)": A / "reading-mutation-range.json",
     "beyond the text: received rules mutated": A / "reading-mutate-received.json",
     "previous defaults (the full set)": P / "experiment-online.json",

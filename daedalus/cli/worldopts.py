@@ -37,13 +37,15 @@ def add_learner_options(p: argparse.ArgumentParser, default: str = "none") -> No
                         "changed) before it may count as stuck and panic (default 30)")
     g.add_argument("--mutation-reading", choices=("range", "per-allele"), default=None,
                    help="per-allele (default, Fig 4.2): each allele with probability rate "
-                        "gets N(0, allele-sigma x range); range: every allele of the block "
-                        "gets N(0, rate x range)")
+                        "gets N(0, allele-sigma x range); range (beyond the text): every "
+                        "allele of the block gets N(0, rate x range)")
     g.add_argument("--allele-sigma", type=float, default=None,
                    help="per-allele reading: the fixed sigma, a fraction of each allele's "
-                        "range (default 0.1, the offline EA's)")
+                        "range (the thesis gives none; default 0.1, chosen by the sweep "
+                        "rule of docs/physics.md)")
     g.add_argument("--mutate-received", action="store_true",
-                   help="received rules are mutated at the receiver's rate (thesis 1134)")
+                   help="beyond the text: received rules are mutated at the receiver's "
+                        "rate (the thesis' robots receive them as they are)")
     g.add_argument("--left-behind-cost", type=float, default=None,
                    help="worthiness lost per neighbour left behind while moving toward the "
                         "goal (thesis 1140; default 1, the unit of the stuck cost; 0: off)")

@@ -37,6 +37,8 @@ daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set l
 daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set mutate_received=true --workers 2 --out docs/artifacts/reading-mutate-received --artifact docs/artifacts/reading-mutate-received.json
 # the defaults' Fig 7.2 gain at 400 paired runs (a tighter standard error)
 daedalus experiment online --figure 7.2 --runs 400 --only-paired --workers 2 --out docs/artifacts/defaults-400 --artifact docs/artifacts/defaults-400.json
+# the defaults' Fig 7.2 at 30 runs (every curve; the paired gain against three standard errors)
+daedalus experiment online --figure 7.2 --runs 30 --workers 2 --out docs/artifacts/fig72-30 --artifact docs/artifacts/fig72-30.json
 daedalus experiment culdesac --workers 2 --out docs/artifacts/experiment-culdesac --artifact docs/artifacts/experiment-culdesac.json
 daedalus bench engine --artifact docs/artifacts/bench-engine.json
 daedalus bench distributed --counts 60,100 --ticks 300 --artifact docs/artifacts/bench-distributed.json

@@ -15,6 +15,10 @@ threshold is one the robots themselves use):
 4. ``cut off``: no other robot (active or left behind) within sensing range 1.5 R.
 5. ``other``: not progressing, no obstacle near, with neighbours (a jam in the open).
 
+Beside the classes, every lost robot is also counted as *alone* or not (no other robot
+within sensing range, whatever its class): a trap shared with neighbours is a
+cul-de-sac the group is stuck in, a lone one is a robot the swarm left.
+
 The classes are measured from the world's state (a global observer's view, for the
 report only: nothing here reaches a robot).
 """
@@ -35,6 +39,7 @@ class LossTracker:
     :meth:`after` with the step's result.
 
     ``counts``: ``(B, stages, classes)`` lost robots per run, stage and class;
+    ``alone``: ``(B, stages)`` of those, the ones with no robot within sensing range;
     ``points``: ``[(run, stage, x in the stage, y, class index)]`` for the first
     ``KEEP_POSITIONS`` runs."""
 
@@ -43,6 +48,7 @@ class LossTracker:
         b, n, d = engine.pos.shape
         self.ring = np.zeros((WINDOW, b, n, d))
         self.counts = np.zeros((b, stages, len(CLASSES)), np.int64)
+        self.alone = np.zeros((b, stages), np.int64)
         self.points: list[tuple[int, int, float, float, int]] = []
         self._active = engine.active.copy()
 
@@ -66,6 +72,8 @@ class LossTracker:
             p = pos[i]
             to_goal = goal - p
             dist = float(np.sqrt(to_goal @ to_goal))
+            alone = not _robot_near(pos, i, sc.sensor_range)
+            self.alone[e, stage] += alone
             if dist <= sc.goal_radius + sc.sensor_range:
                 k = 0
             else:
@@ -75,7 +83,7 @@ class LossTracker:
                 elif _obstacle_near(p, eng.obstacles[e], eng.radii[e],
                                     sc.obstacle_margin + sc.R):
                     k = 2
-                elif not _robot_near(pos, i, sc.sensor_range):
+                elif alone:
                     k = 3
                 else:
                     k = 4
@@ -98,11 +106,15 @@ def _robot_near(pos: np.ndarray, i: int, reach: float) -> bool:
     return bool((d2 <= reach * reach).any())
 
 
-def summary(counts: np.ndarray) -> dict:
+def summary(counts: np.ndarray, alone: np.ndarray | None = None) -> dict:
     """Mean lost robots per run by class (over all stages) and by stage and class, from
-    ``counts (runs, stages, classes)``."""
+    ``counts (runs, stages, classes)``; with ``alone (runs, stages)``, the mean per run
+    of the lost with no robot in sensing range."""
     runs = max(1, counts.shape[0])
-    return {"classes": list(CLASSES),
-            "per_run": (counts.sum(axis=(0, 1)) / runs).tolist(),
-            "per_stage": (counts.sum(axis=0) / runs).tolist(),
-            "total_per_run": float(counts.sum() / runs)}
+    out = {"classes": list(CLASSES),
+           "per_run": (counts.sum(axis=(0, 1)) / runs).tolist(),
+           "per_stage": (counts.sum(axis=0) / runs).tolist(),
+           "total_per_run": float(counts.sum() / runs)}
+    if alone is not None:
+        out["alone_per_run"] = float(alone.sum() / runs)
+    return out

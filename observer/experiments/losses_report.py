@@ -19,7 +19,7 @@ def loss_rows(rows: list[dict]) -> list[list[str]]:
             continue
         total = L["total_per_run"]
         cells = [f"{v:.1f} ({100 * v / total:.0f}%)" if total > 0 else "0.0"
-                 for v in L["per_run"]]
+                 for v in [*L["per_run"], L.get("alone_per_run", float("nan"))]]
         out.append([r["label"], f"{total:.1f}", *cells])
     return out
 
@@ -32,8 +32,8 @@ def loss_markdown(rows: list[dict]) -> list[str]:
     out = [f"Robots left behind, by where they were at the stage's close (mean per run over "
            f"all five stages, {runs} runs; share of the lost in brackets; classes: "
            "docs/results.md, 'Where robots are lost').", "",
-           "| curve | left behind | " + " | ".join(CLASSES) + " |",
-           "|---|---|" + "---|" * len(CLASSES)]
+           "| curve | left behind | " + " | ".join(CLASSES) + " | of all lost: alone |",
+           "|---|---|" + "---|" * (len(CLASSES) + 1)]
     out += ["| " + " | ".join(cells) + " |" for cells in body]
     out.append("")
     return out
@@ -44,7 +44,7 @@ def loss_text(figure: str, rows: list[dict]) -> str:
     body = loss_rows(rows)
     if not body:
         return ""
-    head = ["curve", "left behind", *CLASSES]
+    head = ["curve", "left behind", *CLASSES, "alone"]
     widths = [max(len(str(x)) for x in col) for col in zip(head, *body)]
     line = "  ".join
     out = [f"figure {figure}: robots left behind per run, by class"]

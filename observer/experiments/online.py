@@ -156,7 +156,8 @@ def run_curve(task: tuple) -> dict:
                                                                        curve.rules),
             "damaged": dmg, "by_rate": by_rate,
             "by_group": by_group, "exchanges": oe.exchanges, "robots": oe.N,
-            "losses": losses.counts, "loss_points": losses.points,
+            "losses": losses.counts, "losses_alone": losses.alone,
+            "loss_points": losses.points,
             "seconds": time.monotonic() - t0, "ticks": oe.eng.tick}
 
 
@@ -193,7 +194,7 @@ def _learner_name(curve: Curve) -> str:
 def merge(parts: list[dict]) -> dict:
     """Join the chunks of one curve (runs are independent)."""
     out = dict(parts[0])
-    for k in ("survivors", "damaged", "by_rate", "by_group", "losses"):
+    for k in ("survivors", "damaged", "by_rate", "by_group", "losses", "losses_alone"):
         if k in out:
             out[k] = np.concatenate([p[k] for p in parts])
     if "loss_points" in out:  # run indices of each chunk follow the chunks before it
@@ -227,7 +228,7 @@ def summarise(res: dict) -> dict:
         "seconds": round(res["seconds"], 1),
     }
     if "losses" in res:  # the batch engine's runs (the distributed driver has none)
-        out["losses"] = loss_summary(res["losses"])
+        out["losses"] = loss_summary(res["losses"], res.get("losses_alone"))
         out["loss_points"] = [list(p) for p in res["loss_points"]]
     return out
 
