@@ -13,7 +13,7 @@ daedalus evolve --law lj --population 100 --generations 100 --envs 5 --seed 1 --
 # offline control (large obstacles, no obstructed perception); copy each best.json to
 # agents/params/lj-occluded.json and agents/params/lj-large-clear.json
 daedalus evolve --law lj --scenario field-occluded --population 100 --generations 100 --envs 5 --seed 1 --workers 2 --out docs/artifacts/evolve-lj-occluded --artifact docs/artifacts/evolve-lj-occluded.json
-daedalus evolve --law lj --scenario field-large-clear --population 100 --generations 100 --envs 5 --seed 2 --workers 2 --out docs/artifacts/evolve-lj-large-clear --artifact docs/artifacts/evolve-lj-large-clear.json
+daedalus evolve --law lj --scenario field-large-clear --population 60 --generations 40 --envs 4 --seed 2 --workers 2 --out docs/artifacts/evolve-lj-large-clear --artifact docs/artifacts/evolve-lj-large-clear.json
 daedalus evolve --law lj --scenario field-large --population 60 --generations 40 --envs 4 --seed 2 --workers 2 --out docs/artifacts/evolve-lj-large --artifact docs/artifacts/evolve-lj-large.json
 daedalus evolve --law newtonian --population 100 --generations 100 --envs 5 --seed 1 --workers 2 --out docs/artifacts/evolve-newtonian --artifact docs/artifacts/evolve-newtonian.json
 daedalus experiment offline --workers 2 --out docs/artifacts/experiment-offline --artifact docs/artifacts/experiment-offline.json
