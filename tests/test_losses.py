@@ -29,7 +29,7 @@ def test_each_lost_robot_gets_the_first_class_that_fits():
              [990.0, 500.0]]   # reached the goal: goes on, not lost
     eng = _engine(start)
     tr = LossTracker(eng, stages=1)
-    for t in range(WINDOW + 5):
+    for _ in range(WINDOW + 5):
         tr.before()
         eng.pos[0, 1, 0] += 40.0 / WINDOW  # robot 1 toward the goal (+x)
         eng.tick += 1

@@ -18,7 +18,6 @@ from agents.learner import HETEROGENEOUS_RATES, LearnerConfig
 from observer.experiments.losses import KEEP_POSITIONS
 from observer.experiments.losses import summary as loss_summary
 
-
 # The parameter sets the curves start from (agents/params/; docs/results.md says which
 # curve uses which, each file's provenance says how it was evolved):
 CH6_RULES = "lj-evolved"  # the offline field, small obstacles, no obstructed perception

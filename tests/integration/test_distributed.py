@@ -75,7 +75,8 @@ def _equals_the_batch_engine(c, ticks: int, robots: int, seed: int,
     assert rec.end is not None and not rec.torn
     got = rec.positions()
     sc = scenario.load(name, robots_count=robots)
-    eng = BatchEngine(sc, env_seeds(seed, 1), params.load("lj"), mode="kernel")
+    eng = BatchEngine(sc, env_seeds(seed, 1), params.load("lj", sc.controller_rules),
+                      mode="kernel")
     assert np.array_equal(eng.obstacles[0], np.frombuffer(rec.header["obstacles"]).reshape(-1, 2))
     for t in range(ticks):
         eng.step()
@@ -83,7 +84,7 @@ def _equals_the_batch_engine(c, ticks: int, robots: int, seed: int,
     # the metrics of the run equal the batch metrics of the same steps
     from observer.metrics import Accumulator, from_record
 
-    eng2 = BatchEngine(sc, env_seeds(seed, 1), params.load("lj"))
+    eng2 = BatchEngine(sc, env_seeds(seed, 1), params.load("lj", sc.controller_rules))
     acc = Accumulator(1, robots)
     for _ in range(ticks):
         res = eng2.step()

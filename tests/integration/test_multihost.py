@@ -188,7 +188,7 @@ def test_three_hosts_run_equals_the_batch_engine(lan, tmp_path):
     got = rec.positions()
     assert got.shape == (ticks, robots, 2)
     sc = scenario.load("corridor", robots_count=robots)
-    eng = BatchEngine(sc, env_seeds(seed, 1), params.load("lj"))
+    eng = BatchEngine(sc, env_seeds(seed, 1), params.load("lj", sc.controller_rules))
     assert np.array_equal(eng.obstacles[0], np.frombuffer(rec.header["obstacles"]).reshape(-1, 2))
     acc = Accumulator(1, robots)
     for t in range(ticks):
