@@ -42,10 +42,18 @@ NEW = dict(patience=10, mutation="per-allele", allele_sigma=0.2, mutate_received
 
 
 def test_defaults_are_the_chosen_readings():
-    """The readings chosen by the rule of docs/physics.md (issue 13)."""
+    """The readings chosen by the rule of docs/physics.md; the silent parameters'
+    defaults are what the sweep rule gave on the sweeps in docs/artifacts/readings.json."""
+    import json
+    from pathlib import Path
+
     c = LearnerConfig()
-    assert (c.patience, c.mutation, c.allele_sigma, c.mutate_received,
-            c.left_behind_cost) == (30, "per-allele", 0.1, False, 1.0)
+    assert (c.mutation, c.mutate_received, c.left_behind_cost) == ("per-allele", False, 1.0)
+    doc = json.loads((Path(__file__).resolve().parents[1] / "docs" / "artifacts"
+                      / "readings.json").read_text())
+    sweeps = doc["raw"]["sweeps"]
+    assert sweeps["patience"]["default"] == c.patience
+    assert sweeps["mutation sigma"]["default"] == c.allele_sigma
 
 
 def test_settings_round_trip_and_are_validated():
