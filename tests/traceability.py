@@ -135,10 +135,12 @@ def matches(printed: str, values: set[float]) -> bool:
     quantum = Decimal(1).scaleb(-decimals)
     for v in values:
         for scaled in (v, v * 100.0):
-            d = Decimal(repr(scaled))
-            for mode in (ROUND_HALF_UP, ROUND_HALF_EVEN):
-                if d.quantize(quantum, rounding=mode) == target:
-                    return True
+            # the shortest decimal of the float (as a person rounds it), and its exact
+            # binary value (as Python's f"{v:.1f}" rounds it: 29.15 prints 29.1)
+            for d in (Decimal(repr(scaled)), Decimal(scaled)):
+                for mode in (ROUND_HALF_UP, ROUND_HALF_EVEN):
+                    if d.quantize(quantum, rounding=mode) == target:
+                        return True
     return False
 
 
