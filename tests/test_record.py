@@ -3,24 +3,26 @@
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from world.record import MAGIC, RecordError, RecordWriter, read
 
 
-def _write(path, ticks: int = 12):
+def _write(path, ticks: int = 12, end: bool = True):
     w = RecordWriter(path / "record.dmr")
     w.write({"t": "header", "v": 1, "n": 3, "dim": 2})
     for t in range(1, ticks + 1):
         w.write({"t": "tick", "tick": t, "pos": np.full((3, 2), float(t)).tobytes()})
-    w.write({"t": "end", "tick": ticks, "state": "ended"})
+    if end:
+        w.write({"t": "end", "tick": ticks, "state": "ended"})
     w.close()
     return (path / "record.dmr").read_bytes()
 
 
 @settings(max_examples=60, deadline=None)
 @given(st.floats(0.0, 1.0))
+@example(0.966796875)  # a cut exactly after the last tick's frame
 def test_a_record_cut_at_any_byte_reads_up_to_the_tear(tmp_path_factory, where):
     d = tmp_path_factory.mktemp("rec")
     data = _write(d)
@@ -38,7 +40,10 @@ def test_a_record_cut_at_any_byte_reads_up_to_the_tear(tmp_path_factory, where):
     whole = cut == len(data)
     assert (rec.end is not None) == whole
     if not whole:
-        assert len(rec.ticks) < 12 or rec.torn
+        # a cut exactly after the last tick's frame is a clean end of frames (a world
+        # killed before it wrote the end), not a tear
+        last_tick_end = len(_write(tmp_path_factory.mktemp("noend"), end=False))
+        assert len(rec.ticks) < 12 or rec.torn or cut == last_tick_end
 
 
 def test_corrupted_byte_stops_at_the_bad_frame(tmp_path):
