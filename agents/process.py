@@ -60,6 +60,7 @@ from agents.protocol.messages import (
 )
 from agents.protocol.tick import PerceptionView, read_perception
 from agents.protocol.transport import bridge, liveliness_bridge
+from agents.snapshots import MindHistory
 
 log = logging.getLogger("daedalus.agent")
 CHECKPOINT_EVERY = 50
@@ -105,6 +106,10 @@ class Agent:
         self.ticks = 0
         self.exit_reason = ""
         self.parent_pid = parent_pid
+        self.world = 0  # the incarnation of the world this robot joined (0: none yet)
+        self.history = MindHistory()  # minds a resumed world may take this robot back to
+        self.rolled_back: list[tuple[int, int]] = []  # (from tick, to tick) per resume
+        self._last_tick = -1  # the newest perception tick answered
 
     # ------------------------------------------------------------------ run
     def run_sync(self) -> int:
@@ -191,10 +196,15 @@ class Agent:
             await asyncio.wait({stopper}, timeout=max(self.silence / 4, 0.05))
             if stop.is_set():
                 break
-            if time.monotonic() - self._last_seen >= self.silence or self._world_gone:
+            gone = self._world_gone
+            if time.monotonic() - self._last_seen >= self.silence or gone:
                 self.body.stop()
-                log.warning("agent %d: world silent for %.1f s; body stopped, rejoining",
-                            self.id, time.monotonic() - self._last_seen)
+                if gone == "restarted":
+                    log.warning("agent %d: a new world runs %s (restarted); body stopped, "
+                                "rejoining", self.id, self.run)
+                else:
+                    log.warning("agent %d: world silent for %.1f s; body stopped, rejoining",
+                                self.id, time.monotonic() - self._last_seen)
                 self._world_gone = False
                 code = await self._join(session, loop, stopper, bounded=False)
                 if code is not None:
@@ -286,9 +296,16 @@ class Agent:
         self.silence = reply.silence_timeout
         kept = (self.state if self.state is not None
                 and self.state.rules.size == reply.rules.size else None)
+        restarted = bool(self.world) and reply.world != self.world
+        self.world = reply.world
         if kept is not None and self.cfg.learner is not None:
+            # A rejoin: the mind keeps what it learned, except from ticks a world
+            # resumed from its checkpoint has forgotten (agents.snapshots).
+            if restarted:
+                self._go_back(reply.tick)
             self._cache_plain()
-            return  # a rejoin after silence: the mind keeps what it learned
+            return
+        self.history.clear()
         self.state = initial_state(np.array([self.id]), reply.seed, reply.rules[None, :],
                                    np.array([reply.spin], np.int8), reply.mutation_rate,
                                    reply.worthiness)
@@ -298,6 +315,21 @@ class Agent:
 
             self.state = init_learner(self.state, self.cfg)
         self._cache_plain()
+
+    def _go_back(self, tick: int) -> None:
+        """Take back the mind of before perception ``tick`` (a resumed world's tick)."""
+        back = self.history.before(tick)
+        if back is not None:
+            self.rolled_back.append((self._last_tick, tick))
+            self.state = back
+            log.info("agent %d: the world resumed at tick %d; mind taken back from tick %d",
+                     self.id, tick, self._last_tick)
+        elif self._last_tick >= tick:
+            log.warning("agent %d: the world resumed at tick %d but this mind is of tick %d "
+                        "and none older is kept; the run goes on with it", self.id, tick,
+                        self._last_tick)
+        self.history.clear()
+        self._last_tick = tick - 1
 
     def _cache_plain(self) -> None:
         """What the plain tick path needs, fixed while no learner changes the rules."""
@@ -367,6 +399,9 @@ class Agent:
                          mutation_rate=self._report[1], rules_version=self._report[2])
 
     def _full_tick(self, v: PerceptionView) -> ActionMsg:
+        if self.cfg.learner is not None:
+            self.history.keep(v.tick, self.state)
+        self._last_tick = v.tick
         p = self.body.sense(perception_of(PerceptionMsg.of_view(v)))
         self.state, command, outbox = mind_step(self.state, p, v.inbox or None, v.tick, self.cfg)
         self.body.act(command[0])
@@ -391,6 +426,16 @@ class Agent:
             return
         if s.run != self.run:
             return
+        if s.world and self.world and s.world != self.world:
+            # Another world process runs this run now (resumed after its predecessor
+            # died): its "waiting" status must not pass for the joined world's voice.
+            if self.state is not None and not self._world_gone:
+                self.body.stop()
+                self._world_gone = "restarted"
+            return
+        if s.checkpoint > 0:
+            with self._lock:
+                self.history.checkpointed(s.checkpoint)
         if s.state != "running":
             # A running world proves itself by this agent's perceptions alone: one that
             # declared the agent dead (a cut shorter than the agent's own lease) still

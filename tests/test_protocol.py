@@ -56,6 +56,7 @@ def test_perception_round_trip():
                rules=np.ones(13), spin=1), JoinReply.decode),
     (JoinReply(False, "r1", 5, reason="taken"), JoinReply.decode),
     (StatusMsg("r1", "paused", 12), StatusMsg.decode),
+    (StatusMsg("r1", "waiting", 0, world=2**62 + 1, checkpoint=40), StatusMsg.decode),
     (CommandMsg("r1", "abort", "alice", "test"), CommandMsg.decode),
 ])
 def test_round_trips(msg, decode):

@@ -34,6 +34,7 @@ class WorldOutput:
             with open(path, "r+b") as fh:  # drop ticks recorded after the checkpoint
                 fh.truncate(keep)
             self.record = RecordWriter(path, append=True)
+            self.checkpoint_tick = int(self.engine.tick)
             self._event("resume", -1, from_tick=int(self.engine.tick))
             log.warning("resumed run %s at tick %d", self.run, self.engine.tick)
             return
@@ -52,6 +53,7 @@ class WorldOutput:
         self.record.flush()
         checkpoint.save(self, self.record.size())
         self._last_ckpt = now
+        self.checkpoint_tick = int(self.engine.tick)
 
     def header(self) -> dict:
         eng, sc = self.engine, self.o.scenario

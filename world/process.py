@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import asyncio
 import logging
+import secrets
 import signal
 import time
 from collections import deque
@@ -112,6 +113,10 @@ class World(TickTraffic, WorldOutput):
         self.record: RecordWriter | None = None
         self._last_status = 0.0
         self._status_state = "waiting"
+        # This process's incarnation: agents that hear another one rejoin at once (a
+        # world resumed after kill -9 must not pass for the one they joined).
+        self.incarnation = secrets.randbits(62) + 1
+        self.checkpoint_tick = 0  # the newest durable checkpoint's tick (0: none yet)
         self.cfg_map = mind_config_map(replace(self.engine.cfg, learner=opts.learner))
         self._init_hosts()
 
@@ -283,6 +288,7 @@ class World(TickTraffic, WorldOutput):
             spin=int(self.engine.spin[0, k]), worthiness=float(self.worthiness[k]),
             mutation_rate=float(self.mutation_rates[k]),
             rules_version=int(self.rules_version[k]), silence_timeout=self.o.silence_timeout,
+            world=self.incarnation,
         )
 
     def _on_alive(self, key: str, alive: bool) -> None:
@@ -533,7 +539,8 @@ class World(TickTraffic, WorldOutput):
     def _publish_status(self) -> None:
         self._last_status = time.monotonic()
         if hasattr(self, "status_pub"):
-            self.status_pub.put(StatusMsg(self.run, self._status_state, self.engine.tick).encode())
+            self.status_pub.put(StatusMsg(self.run, self._status_state, self.engine.tick,
+                                          self.incarnation, self.checkpoint_tick).encode())
 
 def _with_visible(eng: BatchEngine, vis: np.ndarray):
     """The reference perception of env 0 with a precomputed visibility matrix."""

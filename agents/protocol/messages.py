@@ -149,10 +149,12 @@ class JoinReply:
     mutation_rate: float = 0.0
     rules_version: int = 0
     silence_timeout: float = 3.0
+    world: int = 0  # the world's incarnation (StatusMsg.world)
 
     def encode(self) -> bytes:
         return msgpack.packb({
             "v": SCHEMA_VERSION, "t": "welcome" if self.accepted else "refused", "run": self.run,
+            "inc": int(self.world),
             "id": self.id, "reason": self.reason, "seed": self.seed, "tick": self.tick,
             "n": self.n_robots, "dim": self.dim, "mind": self.mind,
             "rules": f8(self.rules if self.rules is not None else []), "spin": self.spin,
@@ -181,6 +183,7 @@ class JoinReply:
             dim=_int(m, "dim", 2, 3), mind=mind, rules=rules, spin=_int(m, "spin", 0, 1),
             worthiness=_num(m, "w", -1e9, 1e9), mutation_rate=_num(m, "mu", 0.0, 1.0),
             rules_version=_int(m, "rv", 0, 2**40), silence_timeout=_num(m, "silence", 0.05, 3600.0),
+            world=_int(m, "inc", 0, 2**63 - 1) if "inc" in m else 0,
         )
 
 
@@ -190,20 +193,31 @@ STATES = ("waiting", "running", "paused", "ended", "aborted")
 
 @dataclass
 class StatusMsg:
-    """World -> everyone: the run's state and tick."""
+    """World -> everyone: the run's state and tick.
+
+    world: the world process's incarnation (random, fixed for its life; 0 unknown): a
+    joined agent that hears another incarnation knows its world was restarted
+    (``daedalus world --resume``) and joins the new one at once. checkpoint: the tick of
+    the world's newest durable checkpoint (0: none yet), the oldest tick a resumed world
+    can go back to (agents keep their minds' snapshots from there on)."""
 
     run: str
     state: str
     tick: int
+    world: int = 0
+    checkpoint: int = 0
 
     def encode(self) -> bytes:
         return msgpack.packb({"v": SCHEMA_VERSION, "t": "status", "run": self.run,
-                              "state": self.state, "tick": self.tick}, use_bin_type=True)
+                              "state": self.state, "tick": self.tick, "inc": self.world,
+                              "ckpt": self.checkpoint}, use_bin_type=True)
 
     @classmethod
     def decode(cls, data: bytes):
         m = _unpack(data, "status")
-        return cls(run=_str(m, "run"), state=_str(m, "state", STATES), tick=_int(m, "tick"))
+        return cls(run=_str(m, "run"), state=_str(m, "state", STATES), tick=_int(m, "tick"),
+                   world=_int(m, "inc", 0, 2**63 - 1) if "inc" in m else 0,
+                   checkpoint=_int(m, "ckpt") if "ckpt" in m else 0)
 
 
 VERBS = ("pause", "resume", "stop", "abort")

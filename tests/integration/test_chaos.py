@@ -11,12 +11,13 @@ import random
 import signal
 import subprocess
 import sys
+import time
 
 import msgpack
 import numpy as np
 import pytest
 
-from tests.integration.harness import wait_until
+from tests.integration.harness import Cluster, wait_until
 from tests.integration.test_distributed import cluster_factory  # noqa: F401 (fixture)
 
 pytestmark = [pytest.mark.integration, pytest.mark.chaos]
@@ -143,30 +144,67 @@ def test_kill_a_host_of_eight_robots_and_restart_it_from_their_checkpoints(
     assert alive.all()
 
 
-def test_kill_the_world_and_resume_it_from_its_checkpoint(cluster_factory):  # noqa: F811
-    n, ticks = 10, 900
-    c = cluster_factory(robots=n, max_ticks=ticks, extra_world=LEARN)
-    c.start_agents(range(n))
-    wait_until(lambda: c.ticks() >= 250, 120, "250 ticks")
-    wait_until(lambda: (c.run_dir / "world.ckpt").exists(), 30, "a world checkpoint")
-    c.world.send_signal(signal.SIGKILL)
-    c.world.wait(timeout=10)
-    died_at = c.ticks()
-    world = subprocess.Popen(
-        [sys.executable, "-m", "daedalus", "world", "--resume", str(c.run_dir), "--listen",
-         c.endpoint, "--json", "--log-level", "WARNING"], stdout=subprocess.PIPE,
-        stderr=open(c.logs / "world-resumed.log", "wb"), env=c.env)
-    c.world = world  # the cluster's cleanup now stops the resumed world
-    out, _ = world.communicate(timeout=300)
-    assert world.returncode == 0, (c.logs / "world-resumed.log").read_text()[-3000:]
-    summary = json.loads(out)
-    rec = c.record()
-    resumed = [e for e in rec.events if e["kind"] == "resume"]
-    print(f"\nworld killed with {died_at} ticks on record; resumed from tick "
-          f"{resumed[0]['from_tick']}; {summary['rejoins']} agents rejoined; run ended at "
-          f"tick {summary['world_ticks']}")
-    assert len(resumed) == 1 and 0 < resumed[0]["from_tick"] <= died_at
-    assert [t["tick"] for t in rec.ticks] == list(range(1, ticks + 1)), "ticks lost or repeated"
-    assert rec.end is not None and not rec.torn and summary["world_ticks"] == ticks
-    for p in c.procs.values():
-        assert p.wait(timeout=30) == 0
+KILLS = 5
+
+
+@pytest.mark.parametrize("learning", [False, True], ids=["plain", "learning"])
+def test_a_world_killed_five_times_resumes_into_the_uninterrupted_run(tmp_path, learning):
+    """kill -9 the world five times mid-run and resume it each time (``daedalus world
+    --resume``, same endpoint, agents never restarted): every agent is back within
+    seconds each time, and the run equals the same seed's uninterrupted run beside it:
+    every pose of every tick, every metric, the survivors per stage, the tick count (and
+    with learning every robot's rules version, worthiness and mutation rate)."""
+    n, ticks = 10, 1200
+    extra = LEARN if learning else []
+    (tmp_path / "ref").mkdir()
+    (tmp_path / "cut").mkdir()
+    ref = Cluster(tmp_path / "ref", robots=n, max_ticks=ticks, extra_world=extra)
+    cut = Cluster(tmp_path / "cut", robots=n, max_ticks=ticks, extra_world=extra)
+    try:
+        ref.start_agents(range(n))
+        cut.start_agents(range(n))
+        back_in, resumed_at = [], []
+        for i in range(KILLS):
+            floor = resumed_at[-1] if resumed_at else 0
+            wait_until(lambda f=floor: _checkpoint_tick(cut) >= f + 80, 180,
+                       f"a checkpoint 80 ticks past tick {floor}")
+            cut.world.send_signal(signal.SIGKILL)
+            cut.world.wait(timeout=10)
+            t0 = time.monotonic()
+            cut.world = subprocess.Popen(
+                [sys.executable, "-m", "daedalus", "world", "--resume", str(cut.run_dir),
+                 "--listen", cut.endpoint, "--json", "--log-level", "INFO"],
+                stdout=subprocess.PIPE, env=cut.env,
+                stderr=open(cut.logs / f"world-resumed-{i}.log", "wb"))
+            wait_until(lambda i=i: len(cut.events("rejoin")) >= n * (i + 1), 60,
+                       f"all {n} agents back after resume {i + 1}", poll=0.1)
+            back_in.append(round(time.monotonic() - t0, 1))
+            resumed_at.append(cut.events("resume")[-1]["from_tick"])
+        got, want = cut.wait_world(timeout=300), ref.wait_world(timeout=300)
+        print(f"\nresumed at ticks {resumed_at}; all {n} agents back within {back_in} s; "
+              f"ended at tick {got['world_ticks']} (uninterrupted {want['world_ticks']})")
+        assert max(back_in) < 20, f"agents took {back_in} s to return"
+        for key in ("world_ticks", "ticks", "collisions", "connectivity", "reachability",
+                    "time_to_goal", "survivors", "damaged_survivors", "coasted", "state"):
+            assert got[key] == want[key], (key, got[key], want[key])
+        assert got["rejoins"] == n * KILLS and got["coasted"] == 0
+        a, b = cut.record(), ref.record()
+        assert [t["tick"] for t in a.ticks] == list(range(1, ticks + 1))
+        assert np.array_equal(a.positions(), b.positions())
+        for fa, fb in zip(a.ticks, b.ticks):
+            for key in ("stage", "rv", "w", "mu", "flags", "closed"):
+                assert fa[key] == fb[key], (fa["tick"], key)
+        for p in [*cut.procs.values(), *ref.procs.values()]:
+            assert p.wait(timeout=30) == 0
+    finally:
+        cut.close()
+        ref.close()
+
+
+def _checkpoint_tick(c) -> int:
+    from world.checkpoint import CheckpointError, load
+
+    try:
+        return int(load(c.run_dir)["tick"])
+    except CheckpointError:
+        return -1
