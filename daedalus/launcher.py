@@ -19,7 +19,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from agents.protocol.transport import agent_env
+from agents.protocol.transport import PASSWORD_ENV, agent_env
 
 
 def parse_ids(text: str) -> list[int]:
@@ -99,11 +99,25 @@ class Launcher:
     # network namespace (a "host"; the benchmark's --netns mode).
     wrap: Callable[[int, list[str]], list[str]] | None = None
     per_process: int = 1
+    # The run's credentials (daedalus.security.credentials): each process logs in as its
+    # own user (agent-K, or its host's group) with its own password in its environment.
+    credentials: object | None = None
     procs: dict[int, AgentProc] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.groups = {g[0]: g for g in chunks(list(self.ids), self.per_process)}
         self.leader = {k: lead for lead, g in self.groups.items() for k in g}
+        if self.credentials is not None:
+            for k in self.groups:
+                self.credentials.password(self.user_of(k))  # every login exists, up front
+
+    def user_of(self, k: int) -> str:
+        """The Zenoh user of the process whose first robot is ``k``."""
+        if self.per_process == 1:
+            return f"agent-{k}"
+        from agents.host import host_name
+
+        return host_name(self.groups[k])
 
     def command(self, k: int) -> list[str]:
         """The command of the process whose first robot is ``k``."""
@@ -115,6 +129,12 @@ class Launcher:
                "--parent-pid", str(os.getpid()), "--nice", str(self.nice), *self.extra]
         if self.per_agent_extra is not None:
             cmd += self.per_agent_extra(k)
+        if self.credentials is not None:  # a user name and a CA path: nothing secret
+            cmd += ["--user", self.user_of(k)]
+            if self.per_process > 1:
+                cmd += ["--host", self.user_of(k)]
+            if self.credentials.ca is not None:
+                cmd += ["--tls-ca", str(self.credentials.ca)]
         return cmd if self.wrap is None else self.wrap(k, cmd)
 
     async def start(self) -> None:
@@ -130,6 +150,11 @@ class Launcher:
             out = err = open(self.log_dir / f"agent-{k}.log", "ab")
         env = {**agent_env(), "PYTHONUNBUFFERED": "1"}
         env.pop("PYTHONDONTWRITEBYTECODE", None)  # let a hundred starts share cached bytecode
+        if self.credentials is not None:
+            # Its own password alone: none of the others', none from this environment.
+            for name in [n for n in env if n.startswith(PASSWORD_ENV)]:
+                del env[name]
+            env[PASSWORD_ENV] = self.credentials.password(self.user_of(k))
         # Its own session: a Ctrl-C in the terminal signals the launcher (and a world in
         # its process), which ends the run; the agents then leave on the world's "ended"
         # instead of dying under it mid-tick (recorded as deaths). A launcher that is

@@ -39,8 +39,7 @@ def main(argv=None) -> int:
     p.add_argument("--env-dir", default=None, help="also write <user>.env files here")
     p.add_argument("--force", action="store_true", help="replace existing files")
     a = p.parse_args(argv)
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    from make_acl import parse_ids
+    from daedalus.security.acl import parse_ids
 
     try:
         users = [*a.user, *(f"agent-{k}" for k in parse_ids(a.agents))]

@@ -36,6 +36,7 @@ from observer.view import (
     Frame,
     WorldInfo,
 )
+from world.options import OPEN_WARNING
 
 _HEADERS = ("id", "worthiness", "mutation %", "stage", "collided", "stuck", "rules")
 _MIN_MAP_WIDTH = 30  # narrower than this beside the table: stack the map above it
@@ -82,6 +83,7 @@ def _num(v: float, fmt: str) -> str:
     return format(v, fmt) if np.isfinite(v) else "—"
 
 
+
 def _header(info: WorldInfo, frame: Frame, sort: str, descending: bool, paused: bool,
             source: str) -> Panel:
     replay = source == "replay"
@@ -102,6 +104,11 @@ def _header(info: WorldInfo, frame: Frame, sort: str, descending: bool, paused: 
         top.append("   ⏸ PAUSED", "bold reverse yellow")
     run = line(("run", info.run or "—", "bold"), ("scenario", info.scenario or "—", "bold"),
                ("sorted by", f"{sort} {'▼' if descending else '▲'}", "italic"))
+    if info.security:
+        is_open = info.security == "open"
+        run.append("   security ", "dim")
+        run.append(OPEN_WARNING if is_open else info.security,
+                   "bold reverse red" if is_open else "bold green")
     keys = "1-7 sort · r reverse · q quit" + (" · space pause · +/- speed" if replay else "")
     help_ = Text(keys, "dim", no_wrap=True, overflow="ellipsis")
     return Panel(Group(top, run, help_), title="daedalus observer", title_align="left",

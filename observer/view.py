@@ -36,6 +36,7 @@ class WorldInfo:
     goal_radius: float  # units
     walls: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))  # (W, 4) x1 y1 x2 y2
     wall_radius: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (W,) half thickness
+    security: str = ""  # how the run is secured (open, usrpwd+ACL, ...); "" unknown
 
 
 @dataclass
@@ -90,7 +91,8 @@ def info_from_header(h: dict) -> WorldInfo:
         goals=np.frombuffer(h["goals"], "<f8").reshape(-1, dim),
         desired=float(r), sensor_range=float(rng) * float(r), goal_radius=float(reach) * float(r),
         walls=np.frombuffer(h.get("walls") or b"", "<f8").reshape(-1, 4),
-        wall_radius=np.frombuffer(h.get("wall_radius") or b"", "<f8"))
+        wall_radius=np.frombuffer(h.get("wall_radius") or b"", "<f8"),
+        security=str(h.get("security") or ""))
 
 
 def _u8(raw, n):

@@ -9,6 +9,9 @@ import numpy as np
 
 from world.scenario import Scenario
 
+# What every output of an open run says (the world's log, dashboards, the summary).
+OPEN_WARNING = "open: any local process can join and command this run"
+
 
 @dataclass
 class WorldOptions:
@@ -41,6 +44,10 @@ class WorldOptions:
     resume: bool = False  # continue the run in run_dir from its checkpoint
     checkpoint_every: float = 1.0  # seconds between world checkpoints (0: none)
     zenoh_kwargs: dict = field(default_factory=dict)
+    # How the run is secured, as the header, dashboards and summary say it: "open",
+    # "usrpwd+ACL", "usrpwd+ACL+TLS" (daedalus.security), or "as configured" (a
+    # Zenoh config of the operator's own).
+    security: str = "open"
     # Zenoh sessions to size the embedded router's receive runtime for (0: one per robot
     # plus observers; hosts of K robots need only N / K + 8).
     sessions: int = 0

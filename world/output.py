@@ -65,7 +65,7 @@ class WorldOutput:
             "walls": f8(lay.walls), "wall_radius": f8(lay.wall_radius),
             "start": f8(lay.start), "rules": f8(self.rules), "created": time.time(),
             "pid": os.getpid(), "mode": "bare" if self.o.bare else "lockstep" if not self.o.rate
-            else f"realtime {self.o.rate:g} Hz",
+            else f"realtime {self.o.rate:g} Hz", "security": self.o.security,
         }
 
     def _record_tick(self, res) -> None:

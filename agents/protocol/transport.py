@@ -90,8 +90,9 @@ def _split_entries(text: str) -> list[str]:
 
 def zenoh_config(mode: str, *, listen=(), connect=(), lease_ms: int = LEASE_MS,
                  config_file: str | None = None, user: str | None = None,
-                 password: str | None = None):
-    """A ``zenoh.Config`` for ``mode`` (router, client, peer) with scouting off."""
+                 password: str | None = None, tls_ca: str | None = None):
+    """A ``zenoh.Config`` for ``mode`` (router, client, peer) with scouting off;
+    ``tls_ca``: the CA certificate that signed the router's (``tls/`` endpoints)."""
     import zenoh
 
     if config_file:
@@ -118,6 +119,10 @@ def zenoh_config(mode: str, *, listen=(), connect=(), lease_ms: int = LEASE_MS,
         password = password or os.environ.get(per_user) or os.environ.get(PASSWORD_ENV, "")
         cfg.insert_json5("transport/auth/usrpwd/user", json.dumps(user))
         cfg.insert_json5("transport/auth/usrpwd/password", json.dumps(password))
+    if tls_ca is not None:
+        if not Path(tls_ca).is_file():
+            raise ValueError(f"{tls_ca}: no such CA certificate")
+        cfg.insert_json5("transport/link/tls/root_ca_certificate", json.dumps(str(tls_ca)))
     return cfg
 
 

@@ -9,6 +9,8 @@ import os
 from agents.protocol import keys
 from agents.protocol.transport import add_zenoh_arguments, check_endpoint
 from daedalus.cli.common import non_negative_int
+from daedalus.cli.main import UserError
+from daedalus.cli.security_opts import add_client_security, zenoh_kwargs
 
 
 def add_parser(sub) -> None:
@@ -47,12 +49,12 @@ def add_parser(sub) -> None:
                         "docs/distributed.md)")
     p.add_argument("--log-level", default="WARNING", help="DEBUG, INFO, WARNING, ERROR")
     add_zenoh_arguments(p)
+    add_client_security(p)
     p.set_defaults(func=main)
 
 
 def main(args) -> int:
     from agents.process import Agent
-    from daedalus.cli.main import UserError
 
     logging.basicConfig(level=args.log_level.upper(), format="%(asctime)s %(name)s %(message)s")
     if args.nice:
@@ -60,6 +62,10 @@ def main(args) -> int:
             os.nice(args.nice)
         except OSError:
             pass
+    if args.ids is not None:
+        login = None  # the host's user: known once its ids are parsed (_host)
+    else:
+        login = _login(args, f"agent-{args.id}")
     connect = args.connect or "tcp/127.0.0.1:7447"
     try:
         check_endpoint(connect)
@@ -83,7 +89,7 @@ def main(args) -> int:
     agent = Agent(args.run, args.id, connect, body=body, noop=args.noop,
                   checkpoint=args.checkpoint, join_timeout=args.join_timeout,
                   parent_pid=args.parent_pid, tick_thread=args.tick_thread,
-                  zenoh_kwargs=_zenoh_kwargs(args))
+                  zenoh_kwargs=login)
     code = agent.run_sync()
     if code == 2:  # no world to join, or none reachable: the user's to fix
         raise UserError(agent.exit_reason)
@@ -92,8 +98,7 @@ def main(args) -> int:
 
 def _host(args, connect: str) -> int:
     """Robots ``--ids`` in this one process (``agents.host``)."""
-    from agents.host import Host
-    from daedalus.cli.main import UserError
+    from agents.host import Host, host_name
     from daedalus.launcher import parse_ids
 
     if args.body != "sim":
@@ -106,21 +111,31 @@ def _host(args, connect: str) -> int:
             keys.check_host(args.host)
     except ValueError as exc:
         raise UserError(str(exc)) from None
+    login = _login(args, args.host or host_name(ids))
+    connect = args.connect or connect
     host = Host(args.run, ids, connect, name=args.host, noop=args.noop,
                 checkpoint_dir=args.checkpoint_dir, join_timeout=args.join_timeout,
                 parent_pid=args.parent_pid, tick_thread=args.tick_thread,
-                zenoh_kwargs=_zenoh_kwargs(args))
+                zenoh_kwargs=login)
     code = host.run_sync()
     if code == 2:
         raise UserError(host.exit_reason)
     return code
 
 
-def _zenoh_kwargs(args) -> dict:
-    kw = {}
-    if getattr(args, "zenoh_config", None):
-        kw["config_file"] = args.zenoh_config
-    if getattr(args, "user", None):
-        kw["user"] = args.user
-        kw["password"] = args.password
+def _login(args, user: str) -> dict:
+    """Zenoh keyword arguments of this agent process: from ``--credentials DIR`` (its
+    own user's password, the run, the endpoint, the CA), else the Zenoh options."""
+    kw = zenoh_kwargs(args)
+    if args.credentials:
+        from daedalus.cli.security_opts import load_credentials
+        from daedalus.security.files import CredentialsError
+
+        creds = load_credentials(args.credentials)
+        try:
+            kw.update(creds.client_kwargs(args.user or user))
+        except CredentialsError as exc:
+            raise UserError(str(exc)) from None
+        args.run = args.run or creds.run
+        args.connect = args.connect or creds.endpoint
     return kw

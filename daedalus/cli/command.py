@@ -13,6 +13,7 @@ import threading
 
 from agents.protocol.transport import add_zenoh_arguments
 from daedalus.cli.common import open_client_session, print_json
+from daedalus.cli.security_opts import add_client_security
 
 EXPECT = {"pause": ("paused",), "resume": ("running",), "stop": ("ended", "aborted"),
           "abort": ("aborted", "ended")}
@@ -22,6 +23,7 @@ def add_parser(sub) -> None:
     p = sub.add_parser("command", help="operator command to a running world and its agents")
     p.add_argument("verb", choices=list(EXPECT), help="what to do")
     add_zenoh_arguments(p)
+    add_client_security(p, run_dir=True)
     p.add_argument("--run", default=None, help="run name (default: the only live run)")
     p.add_argument("--reason", default="", help="why (logged in the record)")
     p.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for the effect")
@@ -37,7 +39,7 @@ def main(args) -> int:
     from daedalus.cli.main import UserError
     from observer.live import discover_runs
 
-    session = open_client_session(args)
+    session = open_client_session(args, "operator")
     with session:
         run = args.run
         if run is None:

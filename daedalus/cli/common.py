@@ -90,22 +90,31 @@ def print_json(obj) -> None:
     sys.stdout.write("\n")
 
 
-def open_client_session(args):
-    """A Zenoh client session to ``args.connect`` (default loopback) with the shared
-    Zenoh options (config file, user, password); user mistakes become ``UserError``."""
+def open_client_session(args, role: str):
+    """A Zenoh client session logged in as ``role`` (observer, operator) to the run the
+    command attaches to (``security_opts.client_login``: ``--credentials``,
+    ``--run-dir``, or this user's only live run; else ``args.connect``, default
+    loopback); sets ``args.connect`` and ``args.run``. User mistakes and a refused
+    login become ``UserError`` (one line, exit 2)."""
     import zenoh
 
+    from agents.discovery import zenoh_error
     from agents.protocol.transport import check_endpoint, zenoh_config
-    from daedalus.cli.agent import _zenoh_kwargs
     from daedalus.cli.main import UserError
+    from daedalus.cli.security_opts import client_login
 
-    connect = args.connect or "tcp/127.0.0.1:7447"
+    connect, args.run, kwargs = client_login(args, role)
+    connect = args.connect = connect or "tcp/127.0.0.1:7447"
     try:
         check_endpoint(connect)
-        cfg = zenoh_config("client", connect=[connect], **_zenoh_kwargs(args))
+        cfg = zenoh_config("client", connect=[connect], **kwargs)
     except ValueError as exc:
         raise UserError(str(exc)) from None
     try:
         return zenoh.open(cfg)
     except Exception as exc:  # zenoh raises its own error type for unreachable routers
-        raise UserError(f"cannot reach the router at {connect}: {exc}") from None
+        why = ("" if "user" in kwargs else
+               " (no credentials given: a secured run refuses a login without them; pass "
+               "--run-dir RUN or --credentials DIR)")
+        raise UserError(f"cannot open a session at {connect}: {zenoh_error(exc)}{why}"
+                        ) from None

@@ -10,6 +10,8 @@ from pathlib import Path
 
 from agents.protocol.transport import add_zenoh_arguments, check_endpoint
 from daedalus.cli.common import positive_int
+from daedalus.cli.main import UserError
+from daedalus.cli.security_opts import add_client_security, load_credentials
 
 
 def add_parser(sub) -> None:
@@ -31,14 +33,20 @@ def add_parser(sub) -> None:
     p.add_argument("--tick-thread", choices=["callback", "asyncio"], default="callback",
                    help="where each agent's tick runs (daedalus agent --tick-thread)")
     add_zenoh_arguments(p)
+    add_client_security(p)
     p.set_defaults(func=main)
 
 
 def main(args) -> int:
     from agents.protocol import keys
-    from daedalus.cli.main import UserError
     from daedalus.launcher import parse_ids
 
+    creds = load_credentials(args.credentials) if args.credentials else None
+    if creds is not None:
+        if args.user or args.password:
+            raise UserError("--credentials gives each agent its own user: drop --user/--password")
+        args.run = args.run or creds.run
+        args.connect = args.connect or creds.endpoint
     try:
         ids = parse_ids(args.agents)
         connect = check_endpoint(args.connect or "tcp/127.0.0.1:7447")
@@ -53,6 +61,8 @@ def main(args) -> int:
         extra.append("--noop")
     if args.zenoh_config:
         extra += ["--zenoh-config", args.zenoh_config]
+    if args.tls_ca and creds is None:
+        extra += ["--tls-ca", args.tls_ca]
     per_user = bool(args.user) and "{id}" in args.user
     if args.user and not per_user:
         extra += ["--user", args.user, "--password", args.password or ""]
@@ -87,7 +97,8 @@ def main(args) -> int:
     if run is None:
         run = asyncio.run(_find_run(connect, args))
     return asyncio.run(_launch(ids, connect, run, extra, per_agent,
-                               Path(args.log_dir) if args.log_dir else None, args.per_process))
+                               Path(args.log_dir) if args.log_dir else None, args.per_process,
+                               creds))
 
 
 async def _find_run(connect: str, args) -> str:
@@ -97,12 +108,11 @@ async def _find_run(connect: str, args) -> str:
 
     from agents.process import NoWorld, find_run, zenoh_error
     from agents.protocol.transport import zenoh_config
-    from daedalus.cli.agent import _zenoh_kwargs
-    from daedalus.cli.main import UserError
+    from daedalus.cli.security_opts import zenoh_kwargs
 
     loop = asyncio.get_running_loop()
     try:
-        cfg = zenoh_config("client", connect=[connect], **_zenoh_kwargs(args))
+        cfg = zenoh_config("client", connect=[connect], **zenoh_kwargs(args))
         session = await loop.run_in_executor(None, zenoh.open, cfg)
     except Exception as exc:  # zenoh raises ZError for unreachable routers
         raise UserError(f"cannot connect to {connect}: {zenoh_error(exc)}") from None
@@ -119,7 +129,8 @@ async def _find_run(connect: str, args) -> str:
     return run
 
 
-async def _launch(ids, connect, run, extra, per_agent, log_dir, per_process=1) -> int:
+async def _launch(ids, connect, run, extra, per_agent, log_dir, per_process=1,
+                  creds=None) -> int:
     from daedalus.launcher import Launcher, ids_text
 
     loop = asyncio.get_running_loop()
@@ -135,8 +146,13 @@ async def _launch(ids, connect, run, extra, per_agent, log_dir, per_process=1) -
         print(f"{who} exited with {code}" + (f": {reason}" if reason else ""),
               file=sys.stderr, flush=True)
 
-    la = Launcher(ids, connect, run, extra=extra, log_dir=log_dir, on_exit=on_exit,
-                  per_agent_extra=per_agent, per_process=per_process)
+    from daedalus.security.files import CredentialsError
+
+    try:
+        la = Launcher(ids, connect, run, extra=extra, log_dir=log_dir, on_exit=on_exit,
+                      per_agent_extra=per_agent, per_process=per_process, credentials=creds)
+    except CredentialsError as exc:
+        raise UserError(str(exc)) from None
     await la.start()
     print(f"started {len(ids)} agents in {len(la.groups)} processes for run {run!r} on "
           f"{connect}", file=sys.stderr, flush=True)

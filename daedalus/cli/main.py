@@ -30,6 +30,7 @@ COMMANDS = {
     "scenarios": "daedalus.cli.scenarios",
     "tables": "daedalus.cli.tables",
     "readings": "daedalus.cli.readings",
+    "credentials": "daedalus.cli.credentials",
 }
 
 

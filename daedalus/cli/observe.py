@@ -12,12 +12,14 @@ import time
 
 from agents.protocol.transport import add_zenoh_arguments
 from daedalus.cli.common import open_client_session, print_json
+from daedalus.cli.security_opts import add_client_security
 from observer.view import SORT_COLUMNS
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser("observe", help="live dashboard of a running world (read-only)")
     add_zenoh_arguments(p)
+    add_client_security(p, run_dir=True)
     p.add_argument("--run", default=None, help="run name (default: the only live run)")
     p.add_argument("--sort", choices=SORT_COLUMNS, default="id",
                    help="agent table column (default id; keys 1-7 change it)")
@@ -45,7 +47,7 @@ def main(args) -> int:
     from daedalus.cli.main import UserError
     from observer.live import LiveFeed, ObserverError
 
-    session = open_client_session(args)
+    session = open_client_session(args, "observer")
     with session:
         try:
             feed = LiveFeed(session, args.run, timeout=args.timeout)

@@ -8,8 +8,11 @@ import asyncio
 import json
 import sys
 import time
+from dataclasses import replace
 
+from daedalus import run_registry
 from daedalus.cli.common import positive_int, print_json
+from daedalus.cli.security_opts import add_world_security, secure_world
 from daedalus.cli.worldopts import (
     add_world_options,
     learner_setup,
@@ -18,6 +21,7 @@ from daedalus.cli.worldopts import (
     summary_of,
     world_options,
 )
+from world.options import OPEN_WARNING
 
 
 def add_parser(sub) -> None:
@@ -27,6 +31,7 @@ def add_parser(sub) -> None:
                    help="agent processes = robots (default: the scenario's, 60 in the corridor)")
     p.add_argument("--no-dashboard", action="store_true", help="plain log lines instead")
     p.add_argument("--json", action="store_true", help="print the final metrics as JSON")
+    add_world_security(p)
     p.set_defaults(func=main)
 
 
@@ -38,10 +43,18 @@ def main(args) -> int:
     run_dir = make_run_dir(args, sc)
     listen = f"tcp/127.0.0.1:{free_port()}"
     opts = world_options(args, sc, listen=listen, expected=sc.robots_count, run_dir=run_dir)
+    listen, kw, creds, security = secure_world(args, opts.run, run_dir,
+                                               range(sc.robots_count), listen)
+    opts = replace(opts, listen=listen, zenoh_kwargs=kw, security=security)
     (run_dir / "config.json").write_text(json.dumps({
         "scenario": sc.to_dict(), "seed": args.seed, "run": opts.run, "listen": listen,
-        "agents": sc.robots_count, "deadline": opts.deadline, "rate": opts.rate}, indent=2))
-    summary = asyncio.run(_run(opts, args, run_dir))
+        "agents": sc.robots_count, "deadline": opts.deadline, "rate": opts.rate,
+        "security": security}, indent=2))
+    entry = run_registry.register(opts.run, run_dir, listen, security)
+    try:
+        summary = asyncio.run(_run(opts, args, run_dir, creds))
+    finally:
+        run_registry.unregister(entry)
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
     if args.json:
         print_json(summary)
@@ -50,7 +63,7 @@ def main(args) -> int:
     return 0 if summary["state"] in ("ended",) else 1
 
 
-async def _run(opts, args, run_dir) -> dict:
+async def _run(opts, args, run_dir, creds=None) -> dict:
     from daedalus.launcher import Launcher
     from world.process import World
 
@@ -67,7 +80,7 @@ async def _run(opts, args, run_dir) -> dict:
 
         allow_for_children(plugin)
     la = Launcher(list(range(opts.scenario.robots_count)), opts.listen, world.run,
-                  log_dir=run_dir / "agents")
+                  log_dir=run_dir / "agents", credentials=creds)
     await la.start()
     show.start()
     try:
@@ -78,7 +91,8 @@ async def _run(opts, args, run_dir) -> dict:
             await la.stop()
     wall = stats.finished - stats.started if stats.started else 0.0
     return summary_of(run_dir, stats, {"wall_seconds": round(wall, 2),
-                                       "agents": opts.scenario.robots_count})
+                                       "agents": opts.scenario.robots_count,
+                                       "security": opts.security})
 
 
 class _Progress:
@@ -149,6 +163,8 @@ class _Progress:
         t.add_row("stage", f"{stage} of {self.world.engine.sc.world_stages}",
                   "active robots", f"{active}")
         t.add_row("at goal", f"{at_goal:.1f}%", "invalid messages", f"{s.invalid_total}")
+        sec = self.world.o.security
+        t.add_row("security", OPEN_WARNING if sec == "open" else sec, "", "")
         return Panel(t, title=f"daedalus run {self.world.run} [{s.state}]")
 
 
@@ -162,3 +178,6 @@ def _print_summary(s: dict) -> None:
           f"reachability {s['reachability']:.1f}%, time to goal {s['time_to_goal']}")
     print(f"  agents alive {s['agents_alive']}, invalid messages {s['invalid_messages']}, "
           f"{s.get('mean_ticks_per_s')} ticks/s")
+    sec = s.get("security")
+    if sec:
+        print(f"  security: {'WARNING: ' + OPEN_WARNING if sec == 'open' else sec}")

@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 import asyncio
+import json
 import logging
 import sys
+from dataclasses import replace
 
 from agents.protocol.transport import add_zenoh_arguments, check_endpoint, port_free
+from daedalus import run_registry
 from daedalus.cli.common import print_json
+from daedalus.cli.security_opts import add_world_security, resumed_security, secure_world
 from daedalus.cli.worldopts import (
     add_world_options,
     learner_setup,
@@ -16,6 +20,7 @@ from daedalus.cli.worldopts import (
     summary_of,
     world_options,
 )
+from world.options import OPEN_WARNING
 
 
 def add_parser(sub) -> None:
@@ -31,12 +36,13 @@ def add_parser(sub) -> None:
                         "scenario, seed and options; only the endpoints come from here)")
     p.add_argument("--log-level", default="INFO")
     add_zenoh_arguments(p, router=True)
+    add_world_security(p)
     p.set_defaults(func=main)
 
 
 def main(args) -> int:
-    from daedalus.cli.agent import _zenoh_kwargs
     from daedalus.cli.main import UserError
+    from daedalus.cli.security_opts import zenoh_kwargs
     from world.process import World
 
     logging.basicConfig(level=args.log_level.upper(), format="%(asctime)s %(name)s %(message)s")
@@ -54,25 +60,47 @@ def main(args) -> int:
         from world.checkpoint import CheckpointError, options
 
         try:
-            opts = options(args.resume, listen, args.connect, _zenoh_kwargs(args))
+            opts = options(args.resume, listen, args.connect, zenoh_kwargs(args))
         except (CheckpointError, ValueError) as exc:
             raise UserError(str(exc)) from None
         run_dir = opts.run_dir
+        listen, kw, creds, security = (
+            resumed_security(run_dir, listen) if not (args.connect or args.zenoh_config)
+            else (listen, opts.zenoh_kwargs, None, "as configured"))
     else:
         learner_setup(args, sc)  # bad options fail before a run directory exists
         run_dir = make_run_dir(args, sc)
         expected = sc.robots_count if args.agents is None else args.agents
         opts = world_options(args, sc, listen=listen, connect=args.connect, expected=expected,
-                             run_dir=run_dir, bare=args.bare, zenoh_kwargs=_zenoh_kwargs(args))
+                             run_dir=run_dir, bare=args.bare, zenoh_kwargs=zenoh_kwargs(args))
+        listen, kw, creds, security = secure_world(args, opts.run, run_dir, range(sc.robots_count),
+                                                   listen)
+    opts = replace(opts, listen=listen, zenoh_kwargs=kw, security=security)
+    (run_dir / "config.json").write_text(json.dumps(
+        {"run": opts.run, "listen": listen or args.connect, "security": security,
+         "seed": opts.seed, "agents": opts.expected}, indent=2))
     world = World(opts)
-    # By hand, the run name and endpoint are what agents need: say them up front.
+    # By hand, the run name, endpoint and credentials are what agents need: say them.
     print(f"run {opts.run}: world on {listen or args.connect}, waiting for {opts.expected} "
-          "agents", file=sys.stderr, flush=True)
-    stats = asyncio.run(world.run_async())
-    summary = summary_of(run_dir, stats)
-    (run_dir / "summary.json").write_text(__import__("json").dumps(summary, indent=2))
+          f"agents; {_security_line(security, creds)}", file=sys.stderr, flush=True)
+    entry = run_registry.register(opts.run, run_dir, listen or args.connect, security)
+    try:
+        stats = asyncio.run(world.run_async())
+    finally:
+        run_registry.unregister(entry)
+    summary = summary_of(run_dir, stats, {"security": security})
+    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
     if args.json:
         print_json(summary)
     else:
         print(f"run {opts.run}: {stats.state} after {stats.ticks} ticks; record in {run_dir}")
     return 0
+
+
+def _security_line(security: str, creds) -> str:
+    if security == "open":
+        return f"WARNING: {OPEN_WARNING}"
+    if creds is None:
+        return f"security {security}"
+    return (f"{security}; credentials in {creds.dir} (agents: daedalus agent --credentials "
+            f"{creds.dir} ...; another host: daedalus credentials export)")
