@@ -53,7 +53,10 @@ async def run_session(owner, serve: Callable[..., Awaitable[int]],
             cfg = zenoh_config("client", connect=[owner.connect], **owner.zenoh_kwargs)
             session = await loop.run_in_executor(None, zenoh.open, cfg)
         except Exception as exc:  # ZError for unreachable routers, ValueError for a config
-            owner.exit_reason = f"cannot connect to {owner.connect}: {zenoh_error(exc)}"
+            why = "" if owner.zenoh_kwargs.get("user") else (
+                " (no credentials given: a secured run refuses a login without them; "
+                "pass --credentials DIR)")
+            owner.exit_reason = f"cannot connect to {owner.connect}: {zenoh_error(exc)}{why}"
             return 2
         try:
             if owner.run is None:

@@ -351,6 +351,7 @@ class World(TickTraffic, WorldOutput):
         routed its subscriber: tick 0's perception was then lost and the agent coasted
         its first tick (docs/distributed.md)."""
         end = time.monotonic() + timeout
+        waiting: list = []
         while time.monotonic() < end and not self._stop.is_set():
             waiting = [k for k in np.nonzero(self.joined)[0].tolist()
                        if self.host_of[k] is None and not self.pubs[k].matching_status.matching]
@@ -358,6 +359,8 @@ class World(TickTraffic, WorldOutput):
             if not waiting:
                 return
             await asyncio.sleep(0.01)  # polling interval of a bounded wait
+        if self._stop.is_set():
+            return
         log.warning("perception routes to agents %s not seen within %.0f s; starting",
                     waiting, timeout)
 

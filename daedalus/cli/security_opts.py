@@ -36,6 +36,10 @@ def add_world_security(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tls-ca", default=None,
                    help="the CA certificate clients trust for --tls-cert (exported with the "
                         "credentials)")
+    p.add_argument("--host-group", action="append", default=[], metavar="[NAME=]IDS",
+                   help="robots that will run in one process (daedalus agent --ids, launch "
+                        "--per-process): one login for them, named NAME or h<first>-<last>; "
+                        "repeatable")
 
 
 def add_client_security(p: argparse.ArgumentParser, run_dir: bool = False) -> None:
@@ -72,16 +76,37 @@ def secure_world(args, run: str, run_dir: Path, agents, listen: str | None):
     for f in filter(None, own):
         if not Path(f).is_file():
             raise UserError(f"{f}: no such file")
+    groups = host_groups(args.host_group)
     secured = cr.secured_endpoint(listen)
     if secured != listen:
         print(f"listening on {secured}: beyond loopback the run speaks TLS", file=sys.stderr,
               flush=True)
     try:
-        creds = cr.create(run_dir, run, agents, listen=secured,
+        creds = cr.create(run_dir, run, agents, listen=secured, groups=groups,
                           own_tls=own if all(own) else None)
     except (cr.CredentialsError, OSError) as exc:
         raise UserError(str(exc)) from None
     return secured, {"config_file": str(creds.router_config)}, creds, creds.security
+
+
+def host_groups(texts) -> dict[str, list[int]]:
+    """``["0-8", "b=9-17"]`` -> ``{"h0-8": [0..8], "b": [9..17]}``."""
+    from agents.host import host_name
+    from agents.protocol import keys
+    from daedalus.launcher import parse_ids
+
+    out = {}
+    for text in texts:
+        name, sep, ids = text.rpartition("=")
+        try:
+            robots = parse_ids(ids)
+            name = keys.check_host(name) if sep else host_name(robots)
+        except ValueError as exc:
+            raise UserError(f"--host-group {text!r}: {exc}") from None
+        if name in out:
+            raise UserError(f"--host-group: {name!r} given twice")
+        out[name] = robots
+    return out
 
 
 def resumed_security(run_dir: Path, listen: str | None):

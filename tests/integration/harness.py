@@ -66,7 +66,12 @@ class Cluster:
     """A world process and agent processes for one test."""
 
     def __init__(self, tmp: Path, *, robots: int, scenario: str = "corridor", seed: int = 3,
-                 max_ticks: int = 200, extra_world: list[str] | None = None):
+                 max_ticks: int = 200, extra_world: list[str] | None = None,
+                 hosts: tuple[str, ...] = ()):
+        """``hosts``: robot ranges that will run as hosts (``start_host``): each gets its
+        login in the run's credentials (``daedalus world --host-group``)."""
+        self.secure = "--insecure" not in (extra_world or [])
+        extra_world = [*(extra_world or []), *(a for h in hosts for a in ("--host-group", h))]
         self.port = free_port()
         self.endpoint = f"tcp/127.0.0.1:{self.port}"
         self.run_dir = tmp / "run"
@@ -85,9 +90,14 @@ class Cluster:
         wait_until(lambda: port_open(self.port) or self.world.poll() is not None, 60, "the router")
         assert self.world.poll() is None, (self.logs / "world.log").read_text()
 
+    @property
+    def login(self) -> list[str]:
+        """The options a client of this (secured by default) run logs in with."""
+        return ["--credentials", str(self.run_dir / "credentials")] if self.secure else []
+
     def start_agent(self, k: int, *extra: str) -> subprocess.Popen:
         cmd = [sys.executable, "-m", "daedalus", "agent", "--id", str(k), "--connect",
-               self.endpoint, "--run", self.run, "--log-level", "INFO", *extra]
+               self.endpoint, "--run", self.run, "--log-level", "INFO", *self.login, *extra]
         p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL,
                              stderr=open(self.logs / f"agent-{k}.log", "ab"), env=self.env)
         self.procs[k] = p
@@ -98,7 +108,7 @@ class Cluster:
         keyed in ``procs`` by the first id."""
         first = int(ids.split("-")[0].split(",")[0])
         cmd = [sys.executable, "-m", "daedalus", "agent", "--ids", ids, "--connect",
-               self.endpoint, "--run", self.run, "--log-level", "INFO", *extra]
+               self.endpoint, "--run", self.run, "--log-level", "INFO", *self.login, *extra]
         p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL,
                              stderr=open(self.logs / f"host-{first}.log", "ab"), env=self.env)
         self.procs[first] = p

@@ -108,7 +108,8 @@ def test_kill_a_host_of_eight_robots_and_restart_it_from_their_checkpoints(
     checkpoint directory brings each robot back with its own state (resumed), and the
     others never missed a beat."""
     n = 24
-    c = cluster_factory(robots=n, max_ticks=100000, extra_world=LEARN)
+    c = cluster_factory(robots=n, max_ticks=100000, extra_world=LEARN,
+                        hosts=("0-7", "8-15", "16-23"))
     ckpt = tmp_path / "ckpt"
     for ids in ("0-7", "8-15", "16-23"):
         c.start_host(ids, "--checkpoint-dir", str(ckpt))

@@ -46,7 +46,7 @@ def test_hosts_and_both_tick_threads_equal_the_batch_engine(cluster_factory):
     """The same world with robots 0-8 and 9-17 in two hosts (one process each, tick
     bundles), 18 ticking on its callback thread and 19 on its asyncio loop: every pose
     equal to the batch engine's, exactly: which process runs a robot changes nothing."""
-    c = cluster_factory(robots=20, seed=3, max_ticks=220)
+    c = cluster_factory(robots=20, seed=3, max_ticks=220, hosts=("0-8", "9-17"))
     c.start_host("0-8")
     c.start_host("9-17", "--tick-thread", "asyncio")
     c.start_agent(18, "--tick-thread", "callback")
