@@ -96,9 +96,36 @@ def main(args) -> int:
     run = args.run
     if run is None:
         run = asyncio.run(_find_run(connect, args))
+    if creds is not None:
+        _check_login(creds, connect, ids, args.per_process)
     return asyncio.run(_launch(ids, connect, run, extra, per_agent,
                                Path(args.log_dir) if args.log_dir else None, args.per_process,
                                creds))
+
+
+def _check_login(creds, connect: str, ids: list[int], per_process: int) -> None:
+    """Log in once as the first process's user before starting any agent: wrong
+    credentials (another run's, a router that is not this run's) are one line here,
+    not one failure per agent."""
+    import zenoh
+
+    from agents.process import zenoh_error
+    from agents.protocol.transport import zenoh_config
+    from daedalus.launcher import Launcher
+    from daedalus.security.files import CredentialsError
+
+    try:
+        user = Launcher(ids, connect, creds.run, per_process=per_process,
+                        credentials=creds).user_of(ids[0])
+        cfg = zenoh_config("client", connect=[connect], **creds.client_kwargs(user))
+    except (CredentialsError, ValueError) as exc:
+        raise UserError(str(exc)) from None
+    try:
+        zenoh.open(cfg).close()
+    except Exception as exc:  # ZError: unreachable, or the login refused
+        raise UserError(f"the router at {connect} refused {user}'s login from "
+                        f"{creds.dir} ({zenoh_error(exc)}): unreachable, or credentials of "
+                        "another run") from None
 
 
 async def _find_run(connect: str, args) -> str:

@@ -3,13 +3,16 @@
 Topology (built by ``tests/integration/netns.py``; needs root and ``ip netns``, else
 every test here is skipped with the reason)::
 
-    host A  netns dmh-a  10.77.0.1   daedalus world --listen tcp/10.77.0.1:7447
-    host B  netns dmh-b  10.77.0.2   daedalus launch --connect tcp/10.77.0.1:7447 --agents 0-..
-    host C  netns dmh-c  10.77.0.3   daedalus launch --connect tcp/10.77.0.1:7447 --agents ..
+    host A  netns dmh-a  10.77.0.1   daedalus world --listen tls/10.77.0.1:7447
+    host B  netns dmh-b  10.77.0.2   daedalus launch --credentials B --agents 0-..
+    host C  netns dmh-c  10.77.0.3   daedalus launch --credentials C --agents ..
             each host: loopback + eth0, a veth to its port on bridge br0 in netns dmh-sw
 
 The world's router listens only on A's address, so every agent of B and C reaches it
-over its veth and the bridge, never over loopback: real TCP between network stacks.
+over its veth and the bridge, never over loopback: real TLS over real TCP between
+network stacks. The run is secured as by default (usrpwd + ACL + TLS with a run-local
+CA); each agent host gets only its own robots' credentials (``daedalus credentials
+export``).
 
 - ``test_three_hosts_run_equals_the_batch_engine``: 60 agents (30 on B, 30 on C) for
   150 ticks give exactly the batch engine's poses and metrics for the same seed.
@@ -57,7 +60,7 @@ def lan():
     net = netns.Network(["a", "b", "c"])
     with net:
         yield net
-    endpoint = f"tcp/{net['a'].ip}:{PORT}"
+    endpoint = f"tls/{net['a'].ip}:{PORT}"
     left = _ours(endpoint)
     for pid in left:  # only processes of this test's runs, found by their endpoint
         try:
@@ -80,7 +83,8 @@ class Run:
     def __init__(self, net: netns.Network, tmp: Path, run: str):
         self.net = net
         self.run = run
-        self.endpoint = f"tcp/{net['a'].ip}:{PORT}"
+        self.endpoint = f"tls/{net['a'].ip}:{PORT}"
+        self.tmp = tmp
         self.run_dir = tmp / "run"
         self.logs = tmp / "logs"
         self.logs.mkdir(exist_ok=True)
@@ -102,9 +106,19 @@ class Run:
                    "the world's router on host A, reached from host B", poll=0.3)
         assert self.world.poll() is None, self.log("world")
 
-    def launch(self, host: str, ids: str) -> None:
-        cmd = [sys.executable, "-m", "daedalus", "launch", "--connect", self.endpoint,
-               "--agents", ids, "--run", self.run, "--log-dir", str(self.logs / f"agents-{host}")]
+    def export(self, host: str, ids: str) -> Path:
+        """The credentials host ``host`` gets: its own robots' logins and the run's CA."""
+        out = self.tmp / f"credentials-{host}"
+        p = subprocess.run([sys.executable, "-m", "daedalus", "credentials", "export",
+                            str(self.run_dir), "--agents", ids, "--out", str(out)],
+                           capture_output=True, text=True, timeout=60, cwd=REPO)
+        assert p.returncode == 0, p.stderr
+        return out
+
+    def launch(self, host: str, ids: str, credentials: Path | None = None) -> None:
+        creds = credentials or self.export(host, ids)
+        cmd = [sys.executable, "-m", "daedalus", "launch", "--credentials", str(creds),
+               "--agents", ids, "--log-dir", str(self.logs / f"agents-{host}")]
         with open(self.logs / f"launch-{host}.log", "wb") as err:
             self.launchers[host] = self.net[host].popen(cmd, stdout=subprocess.DEVNULL,
                                                         stderr=err, env=self.env, cwd=REPO)
@@ -154,7 +168,8 @@ def _flags(frame) -> np.ndarray:
 
 
 def test_three_hosts_run_equals_the_batch_engine(lan, tmp_path):
-    """World on A, 30 agents on B, 30 on C: 150 ticks equal to the batch engine's."""
+    """World on A, 30 agents on B, 30 on C, over TLS with each host's exported
+    credentials: 150 ticks equal to the batch engine's."""
     from agents import params
     from observer.batch import env_seeds
     from observer.metrics import Accumulator, from_record
@@ -181,6 +196,7 @@ def test_three_hosts_run_equals_the_batch_engine(lan, tmp_path):
     print(f"\n3 hosts, {robots} agents: joined in {joined_at - t0:.1f} s, {ticks} ticks in "
           f"{time.monotonic() - joined_at:.1f} s ({summary['mean_ticks_per_s']} ticks/s)")
     assert summary["world_ticks"] == ticks and summary["state"] == "ended"
+    assert summary["security"] == "usrpwd+ACL+TLS"
     assert summary["coasted"] == 0 and summary["deaths"] == 0
     assert summary["invalid_messages"] == 0 and summary["agents_alive"] == robots
     rec = r.record()
@@ -293,3 +309,29 @@ def test_bench_scale_across_namespace_hosts():
     assert "agents on dmh-b and dmh-c" in out.stderr
     left = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True).stdout
     assert netns.PREFIX not in left, "namespaces left behind"
+
+
+def test_a_host_with_the_wrong_credentials_is_refused_in_one_line(lan, tmp_path):
+    """Host C holds the credentials of another run (same robots, same endpoint): its
+    launch is refused at the first login, with one line, exit 2, and starts no agent;
+    host B, with the run's own, joins."""
+    from daedalus.security import credentials as cr
+
+    r = Run(lan, tmp_path, "mh-wrong")
+    r.start_world(robots=2, seed=3, ticks=1_000_000, extra=["--steps", "1000000"])
+    other = cr.create(tmp_path / "other-run", "mh-wrong", range(2), listen=r.endpoint)
+    wrong = tmp_path / "credentials-c"
+    cr.export(other, wrong, agents=[1])
+    p = lan["c"].popen([sys.executable, "-m", "daedalus", "launch", "--credentials", str(wrong),
+                        "--agents", "1"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                       env=r.env, cwd=REPO, text=True)
+    out, err = p.communicate(timeout=120)
+    lines = [x for x in err.splitlines() if x.strip()]
+    assert p.returncode == 2 and len(lines) == 1, err
+    assert "refused" in lines[0] and "agent-1" in lines[0] and "/root/.cargo" not in lines[0]
+    assert r.events("join") == []
+    r.launch("b", "0")
+    wait_until(lambda: len(r.events("join")) == 1, 120, "host B's agent to join", poll=0.3)
+    r.world.send_signal(signal.SIGTERM)
+    r.wait_world(timeout=120)
+    r.wait_launchers(timeout=60)
