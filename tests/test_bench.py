@@ -70,10 +70,12 @@ def test_bench_distributed_has_every_floor(tmp_path):
     (row,) = json.loads(out.stdout)["runs"]
     assert row["agents"] == 3
     for key in ("ticks_per_s", "bare_ticks_per_s", "echo_asyncio_ticks_per_s",
-                "echo_callback_ticks_per_s", "asyncio_tick_ticks_per_s", "agent_rss_mb"):
+                "echo_callback_ticks_per_s", "asyncio_tick_ticks_per_s", "agent_rss_mb",
+                "secure_ticks_per_s"):
         assert row[key] > 0, key
     assert set(row["ratios"]) == {"full/bare", "full/asyncio_echo", "full/callback_echo",
-                                  "callback_tick/asyncio_tick", "hosts/callback_echo"}
+                                  "callback_tick/asyncio_tick", "hosts/callback_echo",
+                                  "secure/open"}
     assert row["world_serial_ms"]["total"] > 0
     costs = row["costs"]
     assert costs["robots"] == 3 and costs["world_ms"]["serial_total"] > 0

@@ -104,10 +104,12 @@ def _cpu_per_tick(a, b, robots: int) -> dict | None:
 async def run_world(n: int, *, bare: bool = False, ticks: int = 300, seed: int = 1,
                     scenario_name: str = "corridor", per_process: int = 1,
                     tick_thread: str = "callback", rate: float | None = None,
-                    host: str = "127.0.0.1", wrap=None) -> dict:
+                    host: str = "127.0.0.1", wrap=None, secure: bool = False) -> dict:
     """One lockstep run of ``n`` robots in agent processes of ``per_process`` robots each:
     ticks/s, the agents' RSS (per process, MB, sampled at half way), the world's serial
-    part per tick and the perception -> action latencies (s), per tick and per robot."""
+    part per tick and the perception -> action latencies (s), per tick and per robot.
+    ``secure``: as ``daedalus run`` runs by default (fresh credentials, usrpwd + the
+    run's ACL on the router, each agent its own login); else open."""
     from agents import params
     from agents.protocol.transport import free_port
     from daedalus.launcher import Launcher
@@ -120,16 +122,31 @@ async def run_world(n: int, *, bare: bool = False, ticks: int = 300, seed: int =
     listen = f"tcp/{host}:{free_port(host)}"
     run = f"bench{n}{'b' if bare else 'f'}"
     processes = -(-n // per_process)
+    creds, login = None, {}
+    if secure:
+        import tempfile
+
+        from agents.host import host_name
+        from daedalus.launcher import chunks
+        from daedalus.security import credentials
+
+        groups = ({host_name(g): g for g in chunks(list(range(n)), per_process)}
+                  if per_process > 1 else {})
+        creds = credentials.create(Path(tempfile.mkdtemp(prefix="daedalus-bench-")), run,
+                                   range(n), listen=listen, groups=groups)
+        login = {"config_file": str(creds.router_config)}
     world = World(WorldOptions(
         scenario=sc, run=run, seed=env_seeds(seed, 1)[0],
         rules=np.broadcast_to(rules, (n, rules.size)).copy(), listen=listen, expected=n,
         join_timeout=180.0, deadline=5.0 if rate is None else 1.0, max_ticks=ticks,
-        bare=bare, rate=rate, sessions=processes + 8))
+        bare=bare, rate=rate, sessions=processes + 8, zenoh_kwargs=login,
+        security=creds.security if creds else "open"))
     task = asyncio.ensure_future(world.run_async())
     await asyncio.wait({task, asyncio.ensure_future(world.ready.wait())},
                        return_when=asyncio.FIRST_COMPLETED)
     extra = (["--noop"] if bare else []) + ["--tick-thread", tick_thread]
-    la = Launcher(list(range(n)), listen, run, extra=extra, wrap=wrap, per_process=per_process)
+    la = Launcher(list(range(n)), listen, run, extra=extra, wrap=wrap, per_process=per_process,
+                  credentials=creds)
     await la.start()
     rss: list[float] = []
     cpu: list[tuple] = []
@@ -147,6 +164,10 @@ async def run_world(n: int, *, bare: bool = False, ticks: int = 300, seed: int =
     stats = await task
     if not await la.wait(30):
         await la.stop()
+    if creds is not None:
+        import shutil
+
+        shutil.rmtree(creds.dir.parent, ignore_errors=True)
     serial = np.array(world.serial) if world.serial else np.zeros((0, 3))
     return {"rate": stats.mean_tick_rate, "rss": rss, "processes": processes,
             "latencies": np.array(world.latencies), "serial": serial,
@@ -183,8 +204,8 @@ def bench_distributed(counts=(20, 60, 100), ticks: int = 300, repeats: int = 2, 
 
     rows = []
     for n in counts:
-        runs = {k: [] for k in ("full", "full_asyncio", "bare", "asyncio_echo", "callback_echo",
-                                "hosts")}
+        runs = {k: [] for k in ("full", "secure", "full_asyncio", "bare", "asyncio_echo",
+                                "callback_echo", "hosts")}
         rss: list[float] = []
         serial, cpu, echo_cpu = [], [], []
         for _ in range(repeats):
@@ -192,6 +213,7 @@ def bench_distributed(counts=(20, 60, 100), ticks: int = 300, repeats: int = 2, 
             full = asyncio.run(_one(n, False, ticks, seed))
             f_rate, f_rss, f_serial = full["rate"], full["rss"], full["serial"]
             cpu.append(full["cpu"])
+            s_rate = asyncio.run(run_world(n, ticks=ticks, seed=seed, secure=True))["rate"]
             a_rate = asyncio.run(_one(n, False, ticks, seed, tick_thread="asyncio"))["rate"]
             h_rate = asyncio.run(run_world(n, ticks=ticks, seed=seed,
                                            per_process=host_size))["rate"]
@@ -199,13 +221,15 @@ def bench_distributed(counts=(20, 60, 100), ticks: int = 300, repeats: int = 2, 
             e_rate = router(n, ticks, "asyncio", cpu=e_cpu)
             c_rate = router(n, ticks, "callback", cpu=c_cpu)
             echo_cpu.append({"asyncio": e_cpu, "callback": c_cpu})
-            for k, v in (("full", f_rate), ("full_asyncio", a_rate), ("bare", b_rate),
+            for k, v in (("full", f_rate), ("secure", s_rate), ("full_asyncio", a_rate),
+                         ("bare", b_rate),
                          ("asyncio_echo", e_rate), ("callback_echo", c_rate),
                          ("hosts", h_rate)):
                 runs[k].append(v)
             rss += f_rss
             serial.append(f_serial)
-            report(f"{n} agents: full {f_rate:.1f} ticks/s (asyncio tick {a_rate:.1f}; hosts of "
+            report(f"{n} agents: full {f_rate:.1f} ticks/s (secured {s_rate:.1f}; asyncio tick "
+                   f"{a_rate:.1f}; hosts of "
                    f"{host_size} {h_rate:.1f}), bare {b_rate:.1f}, asyncio echo {e_rate:.1f}, "
                    f"callback echo {c_rate:.1f}")
         med = {k: statistics.median(v) for k, v in runs.items()}
@@ -213,6 +237,8 @@ def bench_distributed(counts=(20, 60, 100), ticks: int = 300, repeats: int = 2, 
         row = {
             "agents": n, "ticks": ticks, "repeats": repeats,
             "ticks_per_s": med["full"], "asyncio_tick_ticks_per_s": med["full_asyncio"],
+            # the same full run secured as daedalus run secures it by default
+            "secure_ticks_per_s": med["secure"],
             # the same robots in hosts of host_size (daedalus launch --per-process)
             "host_ticks_per_s": med["hosts"], "host_per_process": host_size,
             "bare_ticks_per_s": med["bare"],
@@ -223,6 +249,7 @@ def bench_distributed(counts=(20, 60, 100), ticks: int = 300, repeats: int = 2, 
             "callback_echo_ticks_per_s": med["callback_echo"],
             "samples": runs,
             "ratios": {"full/bare": med["full"] / med["bare"],
+                       "secure/open": med["secure"] / med["full"],
                        "full/asyncio_echo": med["full"] / med["asyncio_echo"],
                        "full/callback_echo": med["full"] / med["callback_echo"],
                        "callback_tick/asyncio_tick": med["full"] / med["full_asyncio"],
@@ -238,11 +265,12 @@ def bench_distributed(counts=(20, 60, 100), ticks: int = 300, repeats: int = 2, 
         }
         rows.append(row)
         r = row["ratios"]
-        report(f"{n} agents (median of {repeats}): full {med['full']:.1f} ticks/s, asyncio tick "
+        report(f"{n} agents (median of {repeats}): full {med['full']:.1f} ticks/s (secured "
+               f"{med['secure']:.1f}: {r['secure/open']:.2f}x), asyncio tick "
                f"{med['full_asyncio']:.1f}, bare {med['bare']:.1f}, asyncio echo "
                f"{med['asyncio_echo']:.1f}, callback echo {med['callback_echo']:.1f}; "
                f"full/callback echo {r['full/callback_echo']:.2f}; world serial "
                f"{row['world_serial_ms'].get('total', 0):.2f} ms/tick; agent RSS max "
                f"{row['agent_rss_mb'] or 0:.1f} MB")
-    return {"timing": f"median of {repeats} alternated rounds (bare, full, full with the "
-                      "asyncio tick, hosts, asyncio echo, callback echo)", "runs": rows}
+    return {"timing": f"median of {repeats} alternated rounds (bare, full, full secured, full "
+                      "with the asyncio tick, hosts, asyncio echo, callback echo)", "runs": rows}
