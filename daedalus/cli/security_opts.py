@@ -77,6 +77,12 @@ def secure_world(args, run: str, run_dir: Path, agents, listen: str | None):
         if not Path(f).is_file():
             raise UserError(f"{f}: no such file")
     groups = host_groups(args.host_group)
+    k = getattr(args, "per_process", None)
+    if k:
+        from agents.host import host_name
+        from daedalus.launcher import chunks
+
+        groups.update({host_name(g): g for g in chunks(sorted(agents), k)})
     secured = cr.secured_endpoint(listen)
     if secured != listen:
         print(f"listening on {secured}: beyond loopback the run speaks TLS", file=sys.stderr,

@@ -10,7 +10,7 @@ from dataclasses import replace
 
 from agents.protocol.transport import add_zenoh_arguments, check_endpoint, port_free
 from daedalus import run_registry
-from daedalus.cli.common import print_json
+from daedalus.cli.common import positive_int, print_json
 from daedalus.cli.security_opts import add_world_security, resumed_security, secure_world
 from daedalus.cli.worldopts import (
     add_world_options,
@@ -30,6 +30,9 @@ def add_parser(sub) -> None:
                    help="agents to wait for before tick 0 (default: the scenario's robots)")
     p.add_argument("--robots", type=int, default=None, help="robots in the world")
     p.add_argument("--bare", action="store_true", help="benchmark floor: no physics, no mind")
+    p.add_argument("--per-process", type=positive_int, default=None, metavar="K",
+                   help="robots will come in hosts of K (daedalus launch --per-process K): a "
+                        "login for each host h<first>-<last> in the run's credentials")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--resume", default=None, metavar="RUN_DIR",
                    help="continue a killed world from the checkpoint in RUN_DIR (its own "

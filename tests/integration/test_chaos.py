@@ -6,7 +6,6 @@ Each test prints what was killed, when it was detected and what was recovered
 
 from __future__ import annotations
 
-import json
 import random
 import signal
 import subprocess

@@ -3,9 +3,11 @@
 The commands are parsed out of the README's command table ("What is here"), so this
 test breaks when the README changes. Only placeholders are substituted: HOST ->
 127.0.0.1, the port 7447 -> a free port (7447 may be taken), K -> 0, ``...`` -> the
-endpoint, ``0-59`` -> 1-3 (with agent 0 by hand, the four robots the world is told to
-expect), ``pause|resume|stop|abort`` -> stop. The world gets the options that size
-it for a test (four robots, a field that only time ends, so the stop is what ends it).
+endpoint, RUN -> the test's run directory, ``0-59`` -> 1-3 (with agent 0 by hand, the
+four robots the world is told to expect), ``pause|resume|stop|abort`` -> stop. The
+world gets the options that size it for a test (four robots, a field that only time
+ends, so the stop is what ends it). Every process of a test keeps its registry of live
+runs in the test's own ``XDG_STATE_HOME`` ("your run" is the test's run).
 """
 
 from __future__ import annotations
@@ -51,7 +53,7 @@ def readme_commands() -> dict[str, str]:
         if any(c.startswith("daedalus world ") for c in cmds):
             for c in cmds:  # the first by-hand row: world, agent, launch
                 found.setdefault(c.split()[1], c)
-        elif cmds[0].startswith(("daedalus observe ", "daedalus command ")):
+        elif cmds[0].split()[:2] in (["daedalus", "observe"], ["daedalus", "command"]):
             found[cmds[0].split()[1]] = cmds[0]
     assert set(found) == {"world", "agent", "launch", "observe", "command"}, found
     return found
@@ -63,12 +65,15 @@ def thousand_robot_commands() -> list[str]:
     return row
 
 
-def argv(cmd: str, port: int) -> list[str]:
+def argv(cmd: str, port: int, run_dir: Path | None = None) -> list[str]:
     """A README command with its placeholders filled in, as an argv."""
     endpoint = f"tcp/127.0.0.1:{port}"
     out = []
     for tok in shlex.split(cmd):
-        if tok == "...":
+        if tok == "RUN" or tok.startswith("RUN/"):
+            assert run_dir is not None, f"{cmd!r} names a run directory"
+            tok = str(run_dir) + tok[3:]
+        elif tok == "...":
             tok = endpoint
         elif tok == "K":
             tok = "0"
@@ -84,6 +89,14 @@ def argv(cmd: str, port: int) -> list[str]:
     return daedalus() + out[1:]
 
 
+def open_argv(cmd: str, port: int) -> list[str]:
+    """A README agent or launch command for an open (``--insecure``) world: its
+    credentials option replaced by the endpoint (an open run has no credentials)."""
+    toks = argv(cmd, port, Path("/unused"))
+    i = toks.index("--credentials")
+    return toks[:i] + ["--connect", f"tcp/127.0.0.1:{port}"] + toks[i + 2:]
+
+
 def daedalus() -> list[str]:
     """The installed ``daedalus`` entry point beside this Python (else ``-m daedalus``)."""
     exe = shutil.which("daedalus", path=str(Path(sys.executable).parent))
@@ -95,7 +108,8 @@ class Procs:
 
     def __init__(self, cwd: Path):
         self.cwd = cwd
-        self.env = {**AGENT_ENV, **os.environ}
+        self.run_dir = cwd / "run"
+        self.env = {**AGENT_ENV, **os.environ, "XDG_STATE_HOME": str(cwd / "state")}
         self.all: list[subprocess.Popen] = []
 
     def start(self, args: list[str], **kw) -> subprocess.Popen:
@@ -125,7 +139,8 @@ def procs(tmp_path):
 
 
 def start_world(procs: Procs, port: int, *extra: str) -> subprocess.Popen:
-    world = procs.start(argv(readme_commands()["world"], port) + [*WORLD_SIZE, *extra])
+    world = procs.start(argv(readme_commands()["world"], port, procs.run_dir)
+                        + [*WORLD_SIZE, *extra])
     wait_until(lambda: port_open(port) or world.poll() is not None, 60, "the world's router")
     assert world.poll() is None, world.communicate(timeout=10)
     return world
@@ -135,11 +150,11 @@ def test_the_readme_by_hand_run_joins_ticks_and_stops(procs):
     port = free_port()
     cmds = readme_commands()
     world = start_world(procs, port)
-    agent = procs.start(argv(cmds["agent"], port))
-    launch = procs.start(argv(cmds["launch"], port))
+    agent = procs.start(argv(cmds["agent"], port, procs.run_dir))
+    launch = procs.start(argv(cmds["launch"], port, procs.run_dir))
     seen = procs.cwd / "observe.out"
     with open(seen, "w") as f:  # a file, so a bounded wait can poll what it printed
-        observe = procs.start(argv(cmds["observe"], port), stdout=f,
+        observe = procs.start(argv(cmds["observe"], port) + ["--no-dashboard"], stdout=f,
                               stderr=subprocess.STDOUT)
     running = re.compile(r"run (\S+) tick (\d+) running .*agents live 4 ")
 
@@ -162,6 +177,7 @@ def test_the_readme_by_hand_run_joins_ticks_and_stops(procs):
     assert done and int(done.group(1)) > 10, out
     summary = json.loads((procs.cwd / done.group(2) / "summary.json").read_text())
     assert summary["joins"] == 4 and summary["stopped_by"] == "stop", summary
+    assert summary["security"] == "usrpwd+ACL" and "credentials in" in err
     assert summary["deaths"] == 0
     for p in (agent, launch, observe):
         p.communicate(timeout=60)
@@ -175,9 +191,9 @@ def test_the_readme_thousand_robot_commands_run_as_printed(procs):
     world's --max-ticks so that the run ends: every robot joins, every tick answered."""
     port = free_port()
     world_cmd, launch_cmd = thousand_robot_commands()
-    world = procs.start(argv(world_cmd, port) + ["--max-ticks", "30", "--json"])
+    world = procs.start(argv(world_cmd, port, procs.run_dir) + ["--max-ticks", "30", "--json"])
     wait_until(lambda: port_open(port) or world.poll() is not None, 60, "the world's router")
-    launch = procs.start(argv(launch_cmd, port))
+    launch = procs.start(argv(launch_cmd, port, procs.run_dir))
     out, err = world.communicate(timeout=400)
     assert world.returncode == 0, err[-3000:]
     summary = json.loads(out)
@@ -191,9 +207,9 @@ def test_the_readme_thousand_robot_commands_run_as_printed(procs):
 def test_an_agent_of_another_run_fails_in_bounded_time_naming_the_run_there(procs):
     port = free_port()
     cmds = readme_commands()
-    start_world(procs, port, "--run", "elsewhere")
+    start_world(procs, port, "--run", "elsewhere", "--insecure")
     t0 = time.monotonic()
-    agent = subprocess.run(argv(cmds["agent"], port) + ["--run", "mine"], cwd=procs.cwd,
+    agent = subprocess.run(open_argv(cmds["agent"], port) + ["--run", "mine"], cwd=procs.cwd,
                            env=procs.env, capture_output=True, text=True, timeout=90)
     took = time.monotonic() - t0
     assert agent.returncode == 2, agent.stderr
@@ -201,8 +217,8 @@ def test_an_agent_of_another_run_fails_in_bounded_time_naming_the_run_there(proc
     assert len(lines) == 1 and "'elsewhere'" in lines[0] and "'mine'" in lines[0], lines
     assert 14.0 < took < 60.0, f"the default bound is 15 s; took {took:.1f} s"
 
-    launch = subprocess.run(argv(cmds["launch"], port) + ["--run", "mine", "--join-timeout",
-                                                          "3"],
+    launch = subprocess.run(open_argv(cmds["launch"], port) + ["--run", "mine",
+                                                               "--join-timeout", "3"],
                             cwd=procs.cwd, env=procs.env, capture_output=True, text=True,
                             timeout=90)
     assert launch.returncode == 1, launch.stderr
@@ -220,13 +236,13 @@ def test_without_run_an_agent_refuses_to_guess_between_two_worlds(procs):
 
     port = free_port()
     cmds = readme_commands()
-    start_world(procs, port, "--run", "one")
+    start_world(procs, port, "--run", "one", "--insecure")
     procs.start([*daedalus(), "world", "--connect", f"tcp/127.0.0.1:{port}", "--run", "two",
                  *WORLD_SIZE])
     with zenoh.open(zenoh_config("client", connect=[f"tcp/127.0.0.1:{port}"])) as s:
         wait_until(lambda: live_runs(s) == ["one", "two"], 60, "two worlds", poll=0.2)
     for name in ("agent", "launch"):
-        p = subprocess.run(argv(cmds[name], port), cwd=procs.cwd, env=procs.env,
+        p = subprocess.run(open_argv(cmds[name], port), cwd=procs.cwd, env=procs.env,
                            capture_output=True, text=True, timeout=60)
         assert p.returncode == 2, p.stderr
         assert p.stderr.strip().splitlines() == [
