@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Random Zenoh passwords: the router's dictionary file and one env file per user.
 
-    python3 deploy/make_passwords.py --agents 60 --user world --user observer \\
+    .venv/bin/python deploy/make_passwords.py --agents 60 --user world --user observer \\
         --user operator --out /etc/daedalus/passwords --env-dir /etc/daedalus/secrets
 
 writes ``/etc/daedalus/passwords`` (``user:password`` a line, the format of Zenoh's
