@@ -25,20 +25,25 @@ async def _one_run(sc, setup, seed: int, run_dir: Path):
     from world.online import start_rules
     from world.process import World, WorldOptions
 
+    from daedalus.security import credentials
+
     rules, rates = start_rules(sc, setup, seed)
     listen = f"tcp/127.0.0.1:{free_port()}"
     run = f"x{seed % 10**8}"
+    # Secured as daedalus run is: only this process's agents join.
+    creds = credentials.create(run_dir, run, range(sc.robots_count), listen=listen)
     world = World(WorldOptions(scenario=sc, run=run, seed=seed, rules=rules,
                                mutation_rates=rates, learner=setup.learner, listen=listen,
                                expected=sc.robots_count, join_timeout=180.0, deadline=5.0,
-                               run_dir=run_dir))
+                               run_dir=run_dir, security=creds.security,
+                               zenoh_kwargs={"config_file": str(creds.router_config)}))
     task = asyncio.ensure_future(world.run_async())
     ready = asyncio.ensure_future(world.ready.wait())
     await asyncio.wait({task, ready}, return_when=asyncio.FIRST_COMPLETED)
     if task.done():
         ready.cancel()
         return task.result()  # the world failed to start: raise its error
-    la = Launcher(list(range(sc.robots_count)), listen, run)
+    la = Launcher(list(range(sc.robots_count)), listen, run, credentials=creds)
     await la.start()
     try:
         return await asyncio.wait_for(asyncio.shield(task), timeout=3600)

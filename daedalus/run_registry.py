@@ -43,7 +43,8 @@ def register(run: str, run_dir: Path, endpoint: str, security: str) -> Path | No
         path = d / f"{os.getpid()}.json"
         write_private(path, json.dumps({
             "run": run, "run_dir": str(Path(run_dir).resolve()), "endpoint": endpoint,
-            "pid": os.getpid(), "started": time.time(), "security": security}))
+            "pid": os.getpid(), "boot_ticks": _start_ticks(os.getpid()),
+            "started": time.time(), "security": security}))
         return path
     except OSError:
         return None
@@ -54,17 +55,23 @@ def unregister(path: Path | None) -> None:
         path.unlink(missing_ok=True)
 
 
-def _alive(pid: int) -> bool:
+def _start_ticks(pid: int) -> int | None:
+    """When ``pid`` started (clock ticks since boot, /proc/PID/stat field 22)."""
+    try:
+        return int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[19])
+    except (OSError, IndexError, ValueError):
+        return None
+
+
+def _alive(pid: int, started: int | None) -> bool:
+    """``pid`` runs, and is the process that registered (not a reused pid)."""
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
     except PermissionError:
         return True
-    try:  # a pid reused by another program is not our world
-        return b"daedalus" in Path(f"/proc/{pid}/cmdline").read_bytes()
-    except OSError:
-        return True
+    return started is None or _start_ticks(pid) in (None, started)
 
 
 def live() -> list[LiveRun]:
@@ -81,7 +88,7 @@ def live() -> list[LiveRun]:
                         float(d["started"]), str(d.get("security", "")))
         except (OSError, ValueError, KeyError, TypeError):
             continue
-        if _alive(r.pid):
+        if _alive(r.pid, d.get("boot_ticks")):
             out.append(r)
         else:
             path.unlink(missing_ok=True)

@@ -59,6 +59,7 @@ def main(args) -> int:
             feed.close()
     if args.json:
         print_json({"run": feed.run, "state": feed.state, "frames": feed.received,
+                    "security": feed.info.security if feed.info is not None else None,
                     "tick": None if frame is None else frame.tick,
                     "invalid_telemetry": feed.invalid})
     return 0
