@@ -22,10 +22,9 @@ async def _one_run(sc, setup, seed: int, run_dir: Path):
     """One world and its agents to the end of the run; the world's ``WorldStats``."""
     from agents.protocol.transport import free_port
     from daedalus.launcher import Launcher
+    from daedalus.security import credentials
     from world.online import start_rules
     from world.process import World, WorldOptions
-
-    from daedalus.security import credentials
 
     rules, rates = start_rules(sc, setup, seed)
     listen = f"tcp/127.0.0.1:{free_port()}"
