@@ -117,18 +117,23 @@ def _engine(raw: dict) -> list[str]:
 
 def _distributed(raw: dict) -> list[str]:
     lines = [f"Timing: {raw.get('timing', NOT_RECORDED)}; ticks/s. The tick runs on each "
-             "agent's Zenoh callback thread (full) or on its asyncio loop (asyncio tick).", "",
-             "| agents | ticks | full | asyncio tick | bare (no-op agents) | asyncio echo | "
+             "agent's Zenoh callback thread (full) or on its asyncio loop (asyncio tick). "
+             "Full is open; secured is the same run as `daedalus run` secures it by default "
+             "(usrpwd + the run's ACL, each agent its own login).", "",
+             "| agents | ticks | full | secured | secured / open | asyncio tick | "
+             "bare (no-op agents) | asyncio echo | "
              "callback echo | full/callback echo | full/asyncio echo | world serial part | "
              "agent RSS (max) | agents' CPU per tick (each round) | world's CPU per tick | "
              "the machine's (cores x wall) | same robots in hosts |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for row in raw.get("runs", []):
         r = row.get("ratios") or {}
         serial = (row.get("world_serial_ms") or {}).get("total")
         lines.append(
             f"| {row.get('agents')} | {row.get('ticks')} | "
             f"{_num(row.get('ticks_per_s'), '.1f')} | "
+            f"{_num(row.get('secure_ticks_per_s'), '.1f')} | "
+            f"{_num(r.get('secure/open'), '.2f', 'x')} | "
             f"{_num(row.get('asyncio_tick_ticks_per_s'), '.1f')} | "
             f"{_num(row.get('bare_ticks_per_s'), '.1f')} | "
             f"{_num(row.get('asyncio_echo_ticks_per_s'), '.1f')} | "

@@ -142,7 +142,9 @@ async def _find_run(connect: str, args) -> str:
         cfg = zenoh_config("client", connect=[connect], **zenoh_kwargs(args))
         session = await loop.run_in_executor(None, zenoh.open, cfg)
     except Exception as exc:  # zenoh raises ZError for unreachable routers
-        raise UserError(f"cannot connect to {connect}: {zenoh_error(exc)}") from None
+        why = "" if args.user else (" (no credentials given: a secured run refuses a login "
+                                    "without them; pass --credentials DIR)")
+        raise UserError(f"cannot connect to {connect}: {zenoh_error(exc)}{why}") from None
     never = loop.create_future()  # Ctrl-C raises KeyboardInterrupt (exit 130)
     try:
         run = await find_run(session, loop, connect, args.join_timeout, never)
