@@ -13,7 +13,7 @@ import threading
 import time
 
 from agents.protocol import keys
-from agents.protocol.messages import ProtocolError, StatusMsg, decode_map
+from agents.protocol.messages import STATES, ProtocolError, StatusMsg, decode_map
 from observer.view import Frame, WorldInfo, frame_from_telemetry, info_from_header
 
 
@@ -49,10 +49,10 @@ class LiveFeed:
                                     "pick one with --run")
             run = runs[0]
         self.run = keys.check_run(run)
+        self.state = "waiting"  # until the world's info says (its state when it answered)
         self.info = self._query_info(timeout)
         self._lock = threading.Lock()
         self.frame: Frame | None = None
-        self.state = "waiting"
         self.invalid = 0  # telemetry or status messages we could not decode
         self.received = 0
         self.gone = False
@@ -71,7 +71,10 @@ class LiveFeed:
                 if reply.ok is None:
                     continue
                 try:
-                    return info_from_header(decode_map(reply.ok.payload.to_bytes(), "info"))
+                    head = decode_map(reply.ok.payload.to_bytes(), "info")
+                    if isinstance(head.get("state"), str) and head["state"] in STATES:
+                        self.state = head["state"]
+                    return info_from_header(head)
                 except (ProtocolError, KeyError, TypeError, ValueError) as exc:
                     raise ObserverError(f"the world of run {self.run!r} sent bad info ({exc})"
                                         ) from None

@@ -221,6 +221,7 @@ class World(TickTraffic, WorldOutput):
     def _on_info(self, query) -> None:
         try:
             head = {k: v for k, v in self.header().items() if k != "t"}
+            head["state"] = self._status_state  # so an observer starts from the truth
             query.reply(query.key_expr, encode_map("info", head))
         finally:
             query.drop()
@@ -391,7 +392,8 @@ class World(TickTraffic, WorldOutput):
             if self.o.max_ticks is not None and eng.tick >= self.o.max_ticks:
                 break
             if self.paused:
-                await self._first_of(self._resume, self._stop)
+                await self._hold_paused()
+                rate_t0, rate_ticks, next_tick = time.monotonic(), 0, time.monotonic()
                 continue
             t = eng.tick
             t0 = time.perf_counter()
@@ -427,6 +429,19 @@ class World(TickTraffic, WorldOutput):
                 self._publish_status()
             if progress is not None:
                 progress(self)
+
+    async def _hold_paused(self) -> None:
+        """Wait for resume or stop, telling agents and observers once a second that the
+        world is alive and paused (status, and telemetry with the tick frozen): an agent
+        that heard nothing for its silence timeout would take the world for dead and
+        rejoin, and a dashboard would go on showing the last running frame."""
+        self.stats.tick_rate = 0.0
+        while not (self._resume.is_set() or self._stop.is_set()):
+            self._publish_status()
+            if self.telemetry_map is not None:
+                self.telemetry_map.update(state="paused", rate=0.0)
+                self.tele_pub.put(encode_map("telemetry", self.telemetry_map))
+            await self._first_of_timeout(self._resume, 1.0)
 
     def _publish(self, t: int) -> np.ndarray | None:
         """Send tick ``t``'s perceptions; returns the radio visibility for routing."""
