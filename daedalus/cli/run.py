@@ -169,15 +169,31 @@ class _Progress:
 
 
 def _print_summary(s: dict) -> None:
+    print(summary_text(s))
+
+
+def summary_text(s: dict) -> str:
+    """The run's summary for a person: words where the JSON has ``[]`` or ``null``."""
     why = {"signal": "stopped by Ctrl-C/SIGTERM", "stop": "stopped by the operator",
            "abort": "aborted by the operator"}.get(s.get("stopped_by") or "", "")
-    print(f"run {s['state']}{' (' + why + ')' if why else ''} after {s['ticks']} ticks; "
-          f"record and summary in {s['run_dir']}")
-    print(f"  survivors per goal: {s['survivors']}  (damaged on arrival: {s['damaged_survivors']})")
-    print(f"  collisions {s['collisions']}, connectivity {s['connectivity']}, "
-          f"reachability {s['reachability']:.1f}%, time to goal {s['time_to_goal']}")
-    print(f"  agents alive {s['agents_alive']}, invalid messages {s['invalid_messages']}, "
-          f"{s.get('mean_ticks_per_s')} ticks/s")
+    surv, damaged = s.get("survivors") or [], s.get("damaged_survivors") or []
+    if surv:
+        goals = ", ".join(f"{v}" + (f" ({d} damaged)" if d else "")
+                          for v, d in zip(surv, [*damaged, *[0] * len(surv)]))
+        reached = f"survivors per goal: {goals} (of {s.get('agents', '?')} robots)"
+    else:
+        reached = "no stage goal reached"
+    ttg = s.get("time_to_goal")
+    ttg = (f"80% at the goal at tick {ttg}" if ttg is not None
+           else "80% of the robots never at the goal together")
     sec = s.get("security")
+    lines = [f"run {s['state']}{' (' + why + ')' if why else ''} after {s['ticks']} ticks; "
+             f"record and summary in {s['run_dir']}",
+             f"  {reached}",
+             f"  collisions {s['collisions']}; connectivity (smallest largest group over the "
+             f"run) {s['connectivity']}; reachability {s['reachability']:.1f}%; {ttg}",
+             f"  agents alive {s['agents_alive']}, invalid messages {s['invalid_messages']}, "
+             f"{s.get('mean_ticks_per_s')} ticks/s"]
     if sec:
-        print(f"  security: {'WARNING: ' + OPEN_WARNING if sec == 'open' else sec}")
+        lines.append(f"  security: {'WARNING: ' + OPEN_WARNING if sec == 'open' else sec}")
+    return "\n".join(lines)
