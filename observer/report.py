@@ -442,6 +442,7 @@ def summarize(run: Run, m: RunMetrics) -> dict:
     out = dict(m.summary())
     out.update(
         run=run.info.run, scenario=run.info.scenario, robots=rec.n, seed=rec.header.get("seed"),
+        seed_given=((rec.header.get("scenario") or {}).get("world") or {}).get("seed"),
         tick_frames=len(rec.ticks), last_tick=int(run.ticks[-1]) if len(run.ticks) else 0,
         joins=kinds.count("join"), rejoins=kinds.count("rejoin"), deaths=kinds.count("death"),
         events=len(rec.events), exchanges=int(run.exchanges.sum()), torn=bool(rec.torn),
@@ -492,7 +493,7 @@ def make_report(run_dir, out_dir=None, snapshots=None) -> dict:
 def _markdown(s: dict, pics: dict) -> str:
     ttg = "-" if s["time_to_goal"] is None else s["time_to_goal"]
     lines = [f"# Run report: {s['run'] or 'run'}", "",
-             f"Scenario `{s['scenario']}`, {s['robots']} robots, seed {s['seed']}, "
+             f"Scenario `{s['scenario']}`, {s['robots']} robots, seed {_seed_text(s)}, "
              f"{s['tick_frames']} tick frames (last tick {s['last_tick']}).", ""]
     if s["torn"]:
         lines += ["**The record is torn**: it ends in a partial frame (the run crashed or is "
@@ -513,3 +514,13 @@ def _markdown(s: dict, pics: dict) -> str:
     if "survivors" not in pics:
         lines.append("- (no survivors chart: no stage closed in this record)")
     return "\n".join(lines) + "\n"
+
+
+def _seed_text(s: dict) -> str:
+    """The seed the user gave (the run directory's ``-sN``), then the world's own seed
+    derived from it (``observer.batch.env_seeds``: run 0 of ``daedalus batch --seed N``)."""
+    given, world = s.get("seed_given"), s.get("seed")
+    if given is None or given == world:
+        return f"{world}"
+    return f"{given} (the world's seed derived from it: {world})"
+
