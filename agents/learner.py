@@ -71,7 +71,7 @@ class LearnerConfig:
     stuck_cost: float = 1.0
     stuck_speed: float = 0.25
     smoothing: float = 0.05
-    patience: int = 30  # chosen by the sweep rule of docs/physics.md (issue 13)
+    patience: int = 30  # chosen by the sweep rule of docs/physics.md
     rr_rate: float = 0.01
     panic_rate: float | None = 0.05  # None: the robot's own mutation rate (Ch. 7)
     reply_timeout: int = 3
@@ -80,7 +80,7 @@ class LearnerConfig:
     credit_amount: float = 50.0
     credit_decay: float = 0.5
     warn_window: int = 200
-    # Defaults by the rule of docs/physics.md (issue 13): Fig 4.2 read literally, the
+    # Defaults by the rule of docs/physics.md: Fig 4.2 read literally, the
     # "left their neighbours behind" penalty on at the unit of stuck_cost.
     mutation: str = "per-allele"  # Pm = the rate per allele, N(0, allele_sigma x range)
     allele_sigma: float = 0.1  # the offline EA's sigma; "range": sigma = rate x range

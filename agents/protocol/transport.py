@@ -1,6 +1,6 @@
 """Zenoh settings and the callback -> asyncio bridge, shared by every process.
 
-Facts measured on this machine (eclipse-zenoh 1.10.2; issue 3):
+Facts measured on this machine (eclipse-zenoh 1.10.2):
 - agents and observers are *clients* of a router (peer mode meshes every process);
 - multicast scouting off, endpoints explicit (the defaults listen on all interfaces);
 - ``transport.link.tx.lease`` 2000 ms: a hung process is declared dead in ~2 s (a killed

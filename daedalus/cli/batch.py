@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import argparse
 import sys
 
 from daedalus.cli.common import (
+    DefaultsHelp,
     add_scenario_options,
     positive_int,
     print_json,
@@ -17,7 +17,7 @@ from daedalus.cli.common import (
 
 def add_parser(sub) -> None:
     p = sub.add_parser("batch", help="run N environments on the batch engine and print metrics",
-                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                       formatter_class=DefaultsHelp)
     add_scenario_options(p)
     p.add_argument("--runs", type=positive_int, default=50, help="independent runs")
     p.add_argument("--seed", type=int, default=None,

@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 
 from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
-from daedalus.cli.common import non_negative_int, positive_int, print_json
+from daedalus.cli.common import DefaultsHelp, non_negative_int, positive_int, print_json
 
 
 def _fraction(text: str) -> float:
@@ -39,7 +39,7 @@ def _positive_float(text: str) -> float:
 
 def add_parser(sub) -> None:
     p = sub.add_parser("evolve", help="offline EA: evolve force-law parameters (thesis Ch. 4)",
-                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                       formatter_class=DefaultsHelp)
     p.add_argument("--law", choices=["lj", "newtonian"], default="lj", help="force law")
     p.add_argument("--population", type=positive_int, default=100, help="individuals")
     p.add_argument("--generations", type=positive_int, default=None,

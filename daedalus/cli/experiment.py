@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 
 from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
-from daedalus.cli.common import positive_int, print_json
+from daedalus.cli.common import DefaultsHelp, positive_int, print_json
 
 
 def _counts(text: str) -> tuple[int, ...]:
@@ -31,7 +31,7 @@ def add_parser(sub) -> None:
     kinds = p.add_subparsers(dest="kind", metavar="KIND")
     kinds.required = True
     off = kinds.add_parser("offline", help="Chapter 5: both laws over robots x obstacles",
-                           formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                           formatter_class=DefaultsHelp)
     off.add_argument("--quick", action="store_true",
                      help="small grid (20 and 100 robots and obstacles, 2 runs, 300 steps)")
     off.add_argument("--runs", type=positive_int, help="runs per cell (default 50)")

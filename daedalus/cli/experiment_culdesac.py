@@ -1,4 +1,4 @@
-"""``daedalus experiment culdesac``: the cul-de-sac unit experiment (issue 13, item 3).
+"""``daedalus experiment culdesac``: the cul-de-sac unit experiment (docs/culdesac.md).
 
 One robot in a U of corridor obstacles that opens away from the goal
 (``world/scenarios/cul-de-sac.toml``), run on the online batch driver for each goal

@@ -10,18 +10,17 @@ emulator's kinematics (no pty; seconds). Writes ``fig-8.9-triangular.png``,
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from pathlib import Path
 
 from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
-from daedalus.cli.common import positive_int, print_json
+from daedalus.cli.common import DefaultsHelp, positive_int, print_json
 
 
 def add_parser(kinds) -> None:
     mx = kinds.add_parser("maxelbot", help="Chapter 8: Maxelbot formations and AP-lite reflex "
-                          "(emulated)", formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                          "(emulated)", formatter_class=DefaultsHelp)
     mx.add_argument("--runs", type=positive_int, default=10, help="runs per formation")
     mx.add_argument("--seed", type=int, default=1, help="seed of the runs (noise, start poses)")
     mx.add_argument("--quick", action="store_true",

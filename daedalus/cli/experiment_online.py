@@ -6,24 +6,15 @@ world process and one agent process per robot (one run at a time: slow, for chec
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
 from pathlib import Path
 
 from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
-from daedalus.cli.common import positive_int, print_json
+from daedalus.cli.common import DefaultsHelp, positive_int, print_json
 
-
-class _Help(argparse.ArgumentDefaultsHelpFormatter):
-    """Defaults in the help, except None (those options say their default themselves)
-    and the False of a switch."""
-
-    def _get_help_string(self, action):
-        if action.default is None or action.default is False:
-            return action.help
-        return super()._get_help_string(action)
+_Help = DefaultsHelp
 
 
 CHOICES = ["6.3", "6.4", "7.2", "7.3", "7.4", "7.5", "table-7.1", "beyond", "all"]

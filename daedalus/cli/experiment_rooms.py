@@ -1,4 +1,4 @@
-"""``daedalus experiment rooms``: DAEDALUS in rooms joined by doors (issue 15, §9.3).
+"""``daedalus experiment rooms``: DAEDALUS in rooms joined by doors (thesis §9.3).
 
 Offline rules vs DAEDALUS vs DAEDALUS + gas in the ``rooms`` scenario, on paired seeds
 (:mod:`observer.experiments.rooms`). Writes ``rooms.md`` (survivors, rooms entered,

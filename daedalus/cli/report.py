@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from daedalus.cli.common import print_json
+from daedalus.cli.common import DefaultsHelp, print_json
 
 
 def tick_list(text: str) -> list[int]:
@@ -21,7 +21,7 @@ def tick_list(text: str) -> list[int]:
 
 def add_parser(sub) -> None:
     p = sub.add_parser("report", help="pictures and metrics of a recorded run (record.dmr)",
-                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                       formatter_class=DefaultsHelp)
     p.add_argument("run", help="run directory holding record.dmr")
     p.add_argument("--out", metavar="DIR", default=None,
                    help="output directory (default: RUN/report)")

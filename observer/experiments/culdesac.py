@@ -1,4 +1,4 @@
-"""The cul-de-sac unit experiment (issue 13, item 3; docs/culdesac.md).
+"""The cul-de-sac unit experiment (docs/culdesac.md).
 
 One robot with the corridor's physics starts in a U of corridor obstacles that opens
 away from the goal (``world/scenarios/cul-de-sac.toml``), so every straight path to the

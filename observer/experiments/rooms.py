@@ -1,4 +1,4 @@
-"""DAEDALUS in rooms (issue 15, thesis §9.3): offline rules, DAEDALUS, DAEDALUS + gas.
+"""DAEDALUS in rooms (thesis §9.3): offline rules, DAEDALUS, DAEDALUS + gas.
 
 The ``rooms`` scenario (docs/worlds.md): 60 robots start in the bottom-left room of a
 5 x 2 grid of rooms joined by doors off the straight line to the goal, which lies in
