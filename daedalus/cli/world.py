@@ -25,7 +25,8 @@ from world.options import OPEN_WARNING
 
 def add_parser(sub) -> None:
     p = sub.add_parser("world", help="run the world process (embeds a Zenoh router)")
-    add_world_options(p, default_scenario="corridor")
+    # The same defaults as daedalus run: the README calls them the same pieces.
+    add_world_options(p, default_scenario="corridor", learner_default="receive")
     p.add_argument("--agents", type=int, default=None,
                    help="agents to wait for before tick 0 (default: the scenario's robots)")
     p.add_argument("--robots", type=int, default=None, help="robots in the world")

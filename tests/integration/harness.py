@@ -72,6 +72,8 @@ class Cluster:
         login in the run's credentials (``daedalus world --host-group``)."""
         self.secure = "--insecure" not in (extra_world or [])
         extra_world = [*(extra_world or []), *(a for h in hosts for a in ("--host-group", h))]
+        if "--learner" not in extra_world:  # the batch engine these runs are compared with
+            extra_world += ["--learner", "none"]
         self.port = free_port()
         self.endpoint = f"tcp/127.0.0.1:{self.port}"
         self.run_dir = tmp / "run"

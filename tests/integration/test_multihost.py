@@ -96,7 +96,7 @@ class Run:
         cmd = [sys.executable, "-m", "daedalus", "world", "--listen", self.endpoint,
                "--scenario", "corridor", "--robots", str(robots), "--seed", str(seed),
                "--max-ticks", str(ticks), "--run-dir", str(self.run_dir), "--run", self.run,
-               "--json", "--log-level", "WARNING", *extra]
+               "--json", "--log-level", "WARNING", "--learner", "none", *extra]
         with open(self.logs / "world.log", "wb") as err:
             self.world = self.net["a"].popen(cmd, stdout=subprocess.PIPE, stderr=err,
                                              env=self.env, cwd=REPO)
