@@ -38,7 +38,8 @@ def _line(feed, frame) -> str:
     dead = int((frame.ever_joined & ~frame.joined).sum())
     return (f"run {feed.run} tick {frame.tick} {frame.state} {frame.rate:.1f} ticks/s | "
             f"agents live {live} dead {dead} rejoined {frame.rejoins} | connectivity "
-            f"{frame.lcc} | at goal {frame.at_goal_pct:.0f}% | collided {frame.collided} | "
+            f"{frame.lcc} (largest group) | at goal {frame.at_goal_pct:.0f}% | collided "
+            f"{frame.collided} | "
             f"survivors {frame.survivors} | invalid {sum(frame.invalid.values())}")
 
 
@@ -97,4 +98,7 @@ def _watch(feed, args):
                 desc = not desc
             elif key:
                 sort = next_sort(key, sort)
-    return feed.latest()[0]
+    frame = feed.latest()[0]
+    # The dashboard's screen is gone with it: leave the last frame's line behind.
+    print(_line(feed, frame), flush=True)
+    return frame

@@ -70,8 +70,7 @@ def main(args) -> int:
     if args.no_dashboard or not sys.stdout.isatty():
         for f, _ in frames(rec, args.start):
             if f.tick % args.every == 0 or f.tick == rec.ticks[-1]["tick"]:
-                print(f"tick {f.tick} connectivity {f.lcc} at goal {f.at_goal_pct:.0f}% "
-                      f"collided {f.collided} survivors {f.survivors} exchanges {f.exchanges}")
+                print(_line(f))
         return 0
     from rich.console import Console
     from rich.live import Live
@@ -109,4 +108,13 @@ def main(args) -> int:
                 desc = not desc
             elif key:
                 sort = next_sort(key, sort)
+    # The dashboard's screen is gone with it: leave the last frame's line behind.
+    if frame is not None:
+        print(f"replay of {args.run} stopped at {_line(frame)}")
     return 0
+
+
+def _line(f) -> str:
+    """One frame in a line (connectivity: the largest connected group at that tick)."""
+    return (f"tick {f.tick} connectivity {f.lcc} (largest group) at goal {f.at_goal_pct:.0f}% "
+            f"collided {f.collided} survivors {f.survivors} exchanges {f.exchanges}")
