@@ -111,8 +111,9 @@ def _header(info: WorldInfo, frame: Frame, sort: str, descending: bool, paused: 
                    "bold reverse red" if is_open else "bold green")
     keys = "1-7 sort · r reverse · q quit" + (" · space pause · +/- speed" if replay else "")
     help_ = Text(keys, "dim", no_wrap=True, overflow="ellipsis")
-    return Panel(Group(top, run, help_), title="daedalus observer", title_align="left",
-                 border_style="cyan")
+    # One title whoever draws it (daedalus run, observe, replay): what it shows, and which run.
+    title = f"daedalus {'replay' if replay else 'run'} {info.run or ''}".rstrip()
+    return Panel(Group(top, run, help_), title=title, title_align="left", border_style="cyan")
 
 
 def _kv(rows: list[tuple[str, RenderableType]]) -> Table:

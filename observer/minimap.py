@@ -31,6 +31,10 @@ _MAX_OFFSETS = 256  # sweep depth bound in link_pairs (all robots at one x)
 INACTIVE, ACTIVE, AT_GOAL, STUCK, COLLIDED, DEAD = range(6)
 STATE_NAMES = ("inactive", "active", "at goal", "stuck", "collided", "dead")
 STATE_STYLES = ("grey58", "green", "bold bright_green", "bold yellow", "bold red", "bold magenta")
+# A glyph per state, so the map reads without colour: active robots are braille dots
+# (a lattice stays a lattice); every other state takes its robot's whole cell.
+STATE_GLYPHS = ("·", None, "◎", "!", "✕", "†")
+DOT_GLYPH = "⣿"  # what the legend shows for the dot-drawn state
 STYLE_OBSTACLE = "grey35"
 STYLE_LINK = "dark_cyan"
 STYLE_GOAL = "bold bright_cyan"
@@ -51,6 +55,7 @@ class BrailleCanvas:
         self.width, self.height = max(0, int(width_chars)), max(0, int(height_chars))
         self.bits = np.zeros((self.height, self.width), np.uint8)  # (rows, cols)
         self.styles = np.full((self.height, self.width), "", dtype=object)
+        self.chars = np.full((self.height, self.width), "", dtype=object)  # whole-cell glyphs
 
     @property
     def dot_width(self) -> int:
@@ -74,6 +79,17 @@ class BrailleCanvas:
         np.bitwise_or.at(self.bits, cells, _BIT[iy % 4, ix % 2])
         if style is not None:
             self.styles[cells] = style
+
+    def marks(self, xs, ys, glyph: str, style: str) -> None:
+        """Put ``glyph`` in the cells holding the dots ``(xs[i], ys[i])`` (over any dots)."""
+        x = np.asarray(xs, np.float64).ravel()
+        y = np.asarray(ys, np.float64).ravel()
+        ok = np.isfinite(x) & np.isfinite(y)
+        x, y = np.floor(x[ok]), np.floor(y[ok])
+        ok = (x >= 0) & (x < self.dot_width) & (y >= 0) & (y < self.dot_height)
+        cells = (y[ok].astype(np.intp) // 4, x[ok].astype(np.intp) // 2)
+        self.chars[cells] = glyph
+        self.styles[cells] = style
 
     def dot(self, x: float, y: float, style: str | None = None) -> None:
         """Set one dot."""
@@ -125,12 +141,13 @@ class BrailleCanvas:
             run, run_style = [], ""
             for col in range(self.width):
                 b = int(self.bits[row, col])
-                style = self.styles[row, col] if b else ""
+                glyph = self.chars[row, col]
+                style = self.styles[row, col] if b or glyph else ""
                 if style != run_style and run:
                     text.append("".join(run), run_style or None)
                     run = []
                 run_style = style
-                run.append(chr(BRAILLE + b) if b else " ")
+                run.append(glyph or (chr(BRAILLE + b) if b else " "))
             if run:
                 text.append("".join(run), run_style or None)
         return text
@@ -322,14 +339,18 @@ def minimap(info: WorldInfo, frame: Frame, width: int, height: int, links: bool 
     for code in range(len(STATE_STYLES)):  # in state order: trouble wins a shared cell
         sel = states == code
         if sel.any():
-            cv.dots(rx[sel], ry[sel], STATE_STYLES[code])
+            if STATE_GLYPHS[code] is None:
+                cv.dots(rx[sel], ry[sel], STATE_STYLES[code])
+            else:
+                cv.marks(rx[sel], ry[sel], STATE_GLYPHS[code], STATE_STYLES[code])
     return cv.render()
 
 
 def legend(width: int | None = None) -> Text:
-    """The robot colours by name, broken between entries to fit ``width`` characters."""
+    """The robot states by glyph, colour and name, broken between entries to fit
+    ``width`` characters."""
     text, used = Text(no_wrap=True, overflow="ellipsis"), 0
-    for name, style in zip(STATE_NAMES, STATE_STYLES, strict=True):
+    for name, style, glyph in zip(STATE_NAMES, STATE_STYLES, STATE_GLYPHS, strict=True):
         size = len(name) + 2
         if used and width is not None and used + 2 + size > width:
             text.append("\n")
@@ -337,7 +358,7 @@ def legend(width: int | None = None) -> Text:
         elif used:
             text.append("  ")
             used += 2
-        text.append("⣿ ", style)
+        text.append(f"{glyph or DOT_GLYPH} ", style)
         text.append(name, "dim")
         used += size
     return text

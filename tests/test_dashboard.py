@@ -185,7 +185,7 @@ def test_minimap_3d_projects_xy():
 
 def test_panels_tick_and_braille():
     out = text_of(dashboard.render(world(), frame()))
-    for title in ("daedalus observer", "agents", "swarm", "minimap", "agent table",
+    for title in ("daedalus run", "agents", "swarm", "minimap", "agent table",
                   "invalid messages"):
         assert title in out
     assert "4321" in out and "12.5 ticks/s" in out
@@ -293,3 +293,23 @@ def test_minimap_draws_walls():
     drawn = minimap.minimap(walled, frame(n=0), 50, 12)
     assert minimap.STYLE_OBSTACLE not in {str(s.style) for s in plain.spans}
     assert minimap.STYLE_OBSTACLE in {str(s.style) for s in drawn.spans}
+
+
+def test_each_robot_state_has_its_own_glyph_in_the_legend():
+    from observer.minimap import DOT_GLYPH, STATE_GLYPHS, STATE_NAMES, legend
+
+    text = legend().plain
+    glyphs = [g or DOT_GLYPH for g in STATE_GLYPHS]
+    assert len(set(glyphs)) == len(STATE_NAMES), "two states share a glyph"
+    for glyph, name in zip(glyphs, STATE_NAMES, strict=True):
+        assert f"{glyph} {name}" in text
+
+
+def test_a_glyph_takes_its_robots_cell_on_the_canvas():
+    from observer.minimap import BrailleCanvas as Canvas
+
+    cv = Canvas(4, 2)
+    cv.dots([0, 1], [0, 0], "green")
+    cv.marks([5], [5], "✕", "bold red")
+    lines = cv.render().plain.split("\n")
+    assert lines[0][0] != " " and lines[1][2] == "✕"

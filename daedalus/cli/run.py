@@ -158,6 +158,7 @@ class _Progress:
 
         s, live, n, at_goal, stage, active = self._numbers()
         t = Table.grid(padding=(0, 2))
+        t.add_row("state", s.state, "", "")
         t.add_row("tick", f"{s.ticks}", "tick rate", f"{s.tick_rate:.1f}/s")
         t.add_row("agents", f"{live}/{n} live", "deaths/rejoins", f"{s.deaths}/{s.rejoins}")
         t.add_row("stage", f"{stage} of {self.world.engine.sc.world_stages}",
@@ -165,7 +166,8 @@ class _Progress:
         t.add_row("at goal", f"{at_goal:.1f}%", "invalid messages", f"{s.invalid_total}")
         sec = self.world.o.security
         t.add_row("security", OPEN_WARNING if sec == "open" else sec, "", "")
-        return Panel(t, title=f"daedalus run {self.world.run} [{s.state}]")
+        return Panel(t, title=f"daedalus run {self.world.run}", title_align="left",
+                     border_style="cyan")
 
 
 def _print_summary(s: dict) -> None:
