@@ -1,7 +1,7 @@
 """Run a batch of worlds from Python and read the thesis' four metrics.
 
-    python examples/batch_metrics.py            # 10 runs of the offline field, 40 robots
-    python examples/batch_metrics.py --tiny     # 2 short runs (what the tests run)
+    .venv/bin/python examples/batch_metrics.py            # 10 runs of the offline field, 40 robots
+    .venv/bin/python examples/batch_metrics.py --tiny     # 2 short runs (what the tests run)
 """
 
 from __future__ import annotations

@@ -7,7 +7,7 @@ line, give its import path (evolution workers are fresh processes that import it
 
     PYTHONPATH=examples daedalus evolve --fitness custom_fitness:no_lattice ...
 
-    python examples/custom_fitness.py --tiny
+    .venv/bin/python examples/custom_fitness.py --tiny
 """
 
 from __future__ import annotations
@@ -46,9 +46,17 @@ def main(tiny: bool) -> int:
     cfg = EAConfig(population=4 if tiny else 40, generations=2 if tiny else 30,
                    envs=1 if tiny else 3)
     over = {"robots_count": 8, "world_steps": 150} if tiny else {}
+    print(f"evolving {cfg.population} genomes for {cfg.generations} generations "
+          "(the first one also compiles the kernels when their cache is cold)",
+          flush=True)
+
+    def progress(h: dict) -> None:  # one line per generation, as it ends
+        print(f"  generation {h['generation']}/{cfg.generations}: best {h['best']:.2f}, "
+              f"mean {h['mean']:.2f} ({h['seconds']:.1f} s)", flush=True)
+
     with tempfile.TemporaryDirectory() as out:
         ev = Evolution(out, "lj", cfg, seed=3, overrides=over, fitness="no_lattice")
-        state = ev.run(make_evaluator(workers=1))
+        state = ev.run(make_evaluator(workers=1), progress=progress)
     print(f"best penalty {state.best_penalty:.2f} after {state.generation} generations")
     print("best genome", np.round(state.best, 3).tolist())
     return 0

@@ -14,7 +14,9 @@ equals the reference bit for bit (``--kernel`` below checks it).
 path (run with ``examples/`` on PYTHONPATH), and agent processes resolve it the same way
 (they run the reference path).
 
-Run: ``python examples/custom_law.py [--tiny] [--kernel]``.
+Run: ``.venv/bin/python examples/custom_law.py [--tiny] [--kernel]``, e.g.::
+
+    .venv/bin/python examples/custom_law.py --tiny
 """
 
 from __future__ import annotations

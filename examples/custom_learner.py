@@ -10,7 +10,9 @@ settings are a small dataclass; they cross to agent processes as a map.
 processes resolve it by ``custom_learner:GOAL_WALK`` (with ``examples/`` on PYTHONPATH
 and ``DAEDALUS_LEARNERS=custom_learner:GOAL_WALK`` in the agent's environment).
 
-Run: ``python examples/custom_learner.py [--tiny]``.
+Run: ``.venv/bin/python examples/custom_learner.py [--tiny]``, e.g.::
+
+    .venv/bin/python examples/custom_learner.py --tiny
 """
 
 from __future__ import annotations

@@ -7,7 +7,7 @@ works too: ``[walls] map``). With ``count = 0`` they are the whole world. The sa
 settings can be written as a scenario TOML file and used by every command
 (``--scenario my.toml``; docs/worlds.md).
 
-    python examples/drawn_world.py --tiny
+    .venv/bin/python examples/drawn_world.py --tiny
 """
 
 from __future__ import annotations

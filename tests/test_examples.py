@@ -19,10 +19,27 @@ def test_there_are_examples():
     assert len(EXAMPLES) >= 3
 
 
+def _printed_command(script: Path) -> list[str]:
+    """The ``--tiny`` command the script's docstring prints, as an argv: the project's
+    venv Python as printed when there is one (a fresh clone after the README's install),
+    else this Python."""
+    import ast
+    import shlex
+
+    doc = ast.get_docstring(ast.parse(script.read_text())) or ""
+    lines = [x.strip() for x in doc.splitlines()
+             if x.strip().startswith(".venv/bin/python examples/") and "--tiny" in x]
+    assert lines, f"{script.name}'s docstring gives no '.venv/bin/python examples/... --tiny'"
+    argv = shlex.split(lines[0].split("#")[0])
+    if not (ROOT / argv[0]).exists():
+        argv[0] = sys.executable
+    return argv
+
+
 @pytest.mark.parametrize("script", EXAMPLES, ids=lambda p: p.name)
-def test_example_runs(script):
-    out = subprocess.run([sys.executable, str(script), "--tiny"], capture_output=True,
-                         text=True, timeout=300, cwd=ROOT)
+def test_example_runs_as_its_docstring_prints(script):
+    out = subprocess.run(_printed_command(script), capture_output=True, text=True,
+                         timeout=300, cwd=ROOT)
     assert out.returncode == 0, out.stderr[-3000:]
     assert out.stdout.strip()
 
