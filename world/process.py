@@ -55,6 +55,7 @@ from world.options import WorldOptions, WorldStats
 from world.output import WorldOutput
 from world.record import RecordWriter
 from world.traffic import MAX_MISSED, TickTraffic
+from world.warm import await_kernels, start_warm
 
 log = logging.getLogger("daedalus.world")
 
@@ -116,6 +117,7 @@ class World(TickTraffic, WorldOutput):
         # This process's incarnation: agents that hear another one rejoin at once (a
         # world resumed after kill -9 must not pass for the one they joined).
         self.incarnation = secrets.randbits(62) + 1
+        self.compiling = False  # compiling its kernels before the first tick (dashboards)
         self.checkpoint_tick = 0  # the newest durable checkpoint's tick (0: none yet)
         self.cfg_map = mind_config_map(replace(self.engine.cfg, learner=opts.learner))
         self._init_hosts()
@@ -178,8 +180,10 @@ class World(TickTraffic, WorldOutput):
         ]
         try:
             self._open_record()
+            warming = None if self.o.bare else start_warm(self.o.scenario)
             self.ready.set()
             await self._wait_for_agents()
+            await await_kernels(self, warming, log)
             await self._await_routes()
             if not self._stop.is_set():
                 await self._tick_loop(progress)

@@ -46,6 +46,55 @@ def warm(sc, seed: int = 1) -> float:
     return time.perf_counter() - t0
 
 
+def start_warm(sc):
+    """Compile scenario ``sc``'s kernels in a child process (``python -m world.warm``),
+    so that a world keeps answering joins and publishing its status meanwhile and
+    nobody takes a compiling world for a silent one. A future of the process."""
+    import asyncio
+
+    return asyncio.ensure_future(asyncio.create_subprocess_exec(
+        sys.executable, "-m", "world.warm", json.dumps(sc.to_dict()),
+        stdin=asyncio.subprocess.DEVNULL, stdout=asyncio.subprocess.PIPE,
+        stderr=asyncio.subprocess.PIPE))
+
+
+async def await_kernels(world, warming, log, timeout: float = 3600.0) -> None:
+    """Wait for :func:`start_warm`'s child (None: nothing to wait for), publishing the
+    world's status once a second and saying in the log that it compiles. A child that
+    fails costs only the compile at the first tick, as without it."""
+    import asyncio
+
+    if warming is None:
+        return
+    t0 = time.monotonic()
+    proc = await warming
+    waiter = asyncio.ensure_future(proc.communicate())
+    said = False
+    try:
+        while not waiter.done() and not world._stop.is_set() \
+                and time.monotonic() - t0 < timeout:
+            await asyncio.wait({waiter}, timeout=1.0)
+            if not waiter.done():
+                if not said:
+                    log.warning("compiling the numba kernels (the first run of this code on "
+                                "this machine); the run starts when they are ready")
+                    said = True
+                world.compiling = True
+                world._publish_status()
+    finally:
+        world.compiling = False
+        if not waiter.done():
+            proc.kill()
+            await asyncio.wait({waiter}, timeout=10)
+    if waiter.done() and not waiter.cancelled():
+        _out, err = waiter.result()
+        if proc.returncode != 0:
+            log.warning("compiling the kernels ahead failed (%s); they compile at the first "
+                        "tick", (err or b"").decode(errors="replace").strip()[-300:])
+        elif said:
+            log.warning("kernels ready in %.0f s", time.monotonic() - t0)
+
+
 def warm_builtin(report=print) -> float:
     """Warm every built-in scenario (at a small robot count: the kernels are the same)."""
     from world import scenario

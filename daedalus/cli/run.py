@@ -108,13 +108,18 @@ class _Progress:
         if self.dashboard:
             from rich.live import Live
 
-            self.live = Live(self._render(), refresh_per_second=4, transient=False)
+            # Itself as the renderable: every refresh draws the world as it is, also
+            # before the first tick (compiling, agents joining).
+            self.live = Live(self, refresh_per_second=4, transient=False)
             self.live.start()
 
     def stop(self) -> None:
         if self.live is not None:
-            self.live.update(self._render())
+            self.live.refresh()
             self.live.stop()
+
+    def __rich__(self):
+        return self._render()
 
     def update(self, world) -> None:
         now = time.monotonic()
@@ -122,7 +127,7 @@ class _Progress:
             return
         self.last = now
         if self.live is not None:
-            self.live.update(self._render())
+            self.live.refresh()
         elif not self.dashboard:
             print(self._line(), file=sys.stderr, flush=True)
 
@@ -135,6 +140,8 @@ class _Progress:
         return w.stats, int(w.joined.sum()), eng.N, at_goal, stage, int(act.sum())
 
     def _line(self) -> str:
+        if self.world.compiling:
+            return "compiling the numba kernels (first run on this machine); agents joining"
         s, live, n, at_goal, stage, active = self._numbers()
         return (f"tick {s.ticks:6d} | {s.tick_rate:6.1f} ticks/s | agents {live}/{n} | "
                 f"stage {stage} | active {active} | at goal {at_goal:5.1f}% | "
@@ -158,7 +165,9 @@ class _Progress:
 
         s, live, n, at_goal, stage, active = self._numbers()
         t = Table.grid(padding=(0, 2))
-        t.add_row("state", s.state, "", "")
+        state = ("compiling the numba kernels (first run on this machine)"
+                 if self.world.compiling else s.state)
+        t.add_row("state", state, "", "")
         t.add_row("tick", f"{s.ticks}", "tick rate", f"{s.tick_rate:.1f}/s")
         t.add_row("agents", f"{live}/{n} live", "deaths/rejoins", f"{s.deaths}/{s.rejoins}")
         t.add_row("stage", f"{stage} of {self.world.engine.sc.world_stages}",
