@@ -20,6 +20,7 @@ def test_quick_online_figure(figure, tmp_path, capsys):
     assert result["figures"] == [figure]
     md = (out / "online.md").read_text()
     assert "Table 7.1" in md if figure == "table-7.1" else "Fig" in md
+    assert ") (" not in md, "a cell's two numbers in brackets read as one: see its header"
     rows = list(csv.DictReader(open(out / "online.csv")))
     assert {r["curve"] for r in rows} == {c.label for c in FIGURES[figure]}
     assert all(r["runs"] == "2" and r["robots"] == "20" for r in rows)

@@ -43,8 +43,11 @@ def figure_markdown(figure: str, rows: list[dict]) -> str:
     robots = rows[0]["robots"]
     metric = _metric(figure)
     head = "% colliding (thesis)" if metric == "colliding_pct" else "survivors (thesis)"
-    out += [f"Mean of {runs} runs, {robots} robots; each cell: ours (thesis where its text "
-            f"gives a number). {head} at goals 1-5.", "",
+    ours = ("% colliding" if metric == "colliding_pct"
+            else "mean survivors (share of the robots)")
+    out += [f"Mean of {runs} runs, {robots} robots; {head.split(' (')[0]} at goals 1-5. Each "
+            f"cell: ours, as {ours}; then, after `thesis`, the thesis' number where its text "
+            "gives one.", "",
             "| curve | " + " | ".join(f"goal {g}" for g in range(1, 6)) + " | exchanges/run |",
             "|---|" + "---|" * 6]
     for r in rows:
@@ -54,7 +57,7 @@ def figure_markdown(figure: str, rows: list[dict]) -> str:
             mine = "-" if v is None else (f"{v:.1f}%" if metric == "colliding_pct"
                                           else f"{v:.1f} ({100 * v / robots:.0f}%)")
             th = _thesis(figure, r["label"], g + 1)
-            cells.append(f"{mine} ({th})" if th else mine)
+            cells.append(f"{mine} · thesis {th}" if th else mine)
         out.append(f"| {r['label']} | " + " | ".join(cells) + f" | {r['exchanges_per_run']:.0f} |")
     out.append("")
     paired = [r for r in rows if r.get("paired")]
