@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
-from daedalus.cli.common import DefaultsHelp, print_json
+from daedalus.cli.common import DefaultsHelp, positive_int, print_json
 
 
 def tick_list(text: str) -> list[int]:
@@ -28,6 +29,14 @@ def add_parser(sub) -> None:
     p.add_argument("--ticks", type=tick_list, default=None, metavar="T,T,...",
                    help="snapshot ticks (default: first, 1/3, 2/3 and last recorded tick)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument("--movie", nargs="?", const="", default=None, metavar="FILE",
+                   help="also write a movie of the run: FILE.mp4 (needs imageio-ffmpeg) or "
+                        "FILE.gif; without FILE, movie.mp4 in the output directory when an "
+                        "ffmpeg is importable, else movie.gif")
+    p.add_argument("--every", type=positive_int, default=10,
+                   help="movie: draw every N-th recorded tick (the last always)")
+    p.add_argument("--fps", type=float, default=10.0, help="movie: frames per second")
+    p.add_argument("--width", type=positive_int, default=640, help="movie: width in pixels")
     p.set_defaults(func=main)
 
 
@@ -39,6 +48,8 @@ def main(args) -> int:
         rep = make_report(args.run, args.out, args.ticks)
     except ReportError as exc:
         raise UserError(str(exc)) from None
+    if args.movie is not None:
+        rep["movie"] = _movie(args, Path(rep["report_md"]).parent)
     if args.json:
         print_json(rep)
         return 0
@@ -53,4 +64,31 @@ def main(args) -> int:
     print(f"  joins {rep['joins']}, rejoins {rep['rejoins']}, deaths {rep['deaths']}, "
           f"rule exchanges {rep['exchanges']}")
     print(f"  report: {rep['report_md']}")
+    if args.movie is not None:
+        m = rep["movie"]
+        print(f"  movie: {m['movie']} ({m['frames']} frames, every {args.every} ticks, "
+              f"{m['fps']:g} fps)")
     return 0
+
+
+def _movie(args, out_dir: Path) -> dict:
+    from daedalus.cli.common import progress_bar
+    from daedalus.cli.main import UserError
+    from observer.movie import MovieError, default_name, make_movie
+    from world.record import RecordError, read
+
+    path = Path(args.movie) if args.movie else out_dir / default_name()
+    if path.suffix.lower() not in (".mp4", ".gif"):
+        raise UserError(f"--movie {path}: write a .mp4 or a .gif")
+    try:
+        rec = read(args.run)
+        with progress_bar(enabled=not args.json) as bar:
+            task = bar.add_task("movie", total=None, info=str(path.name))
+
+            def progress(done: int, total: int) -> None:
+                bar.update(task, completed=done, total=total)
+
+            return make_movie(rec, path, every=args.every, fps=args.fps, width=args.width,
+                              progress=progress)
+    except (MovieError, RecordError, OSError) as exc:
+        raise UserError(str(exc)) from None
