@@ -39,3 +39,17 @@ def test_movie_options_are_checked_in_one_line(tmp_path, capsys):
     assert main(["report", str(tmp_path / "r"), "--movie", str(tmp_path / "m.gif"),
                  "--fps", "0"]) == 2
     assert frame_ticks(5, 2) == [0, 2, 4] and frame_ticks(6, 4) == [0, 4, 5]
+
+
+def test_an_mp4_through_the_ffmpeg_a_registry_package_ships(tmp_path, capsys):
+    import pytest
+
+    ffmpeg = pytest.importorskip("imageio_ffmpeg")
+    write_run(tmp_path / "r")
+    path = tmp_path / "m.mp4"
+    assert main(["report", str(tmp_path / "r"), "--movie", str(path), "--every", "9",
+                 "--fps", "8", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)["movie"]
+    frames = ffmpeg.read_frames(str(path))
+    meta = next(frames)
+    assert sum(1 for _ in frames) == out["frames"] and meta["fps"] == 8
