@@ -84,7 +84,10 @@ async def await_kernels(world, warming, log, timeout: float = 3600.0) -> None:
     finally:
         world.compiling = False
         if not waiter.done():
-            proc.kill()
+            try:
+                proc.kill()
+            except ProcessLookupError:  # it ended meanwhile: only its pipes are left
+                pass
             await asyncio.wait({waiter}, timeout=10)
     if waiter.done() and not waiter.cancelled():
         _out, err = waiter.result()
