@@ -20,7 +20,8 @@ def test_a_world_stopped_while_its_compiler_child_has_just_ended_stops_cleanly()
         child = asyncio.ensure_future(asyncio.create_subprocess_exec(
             sys.executable, "-c", "pass", stdout=asyncio.subprocess.PIPE,
             stderr=asyncio.subprocess.PIPE))
-        await asyncio.sleep(1.0)  # the child has ended; nobody has read its pipes yet
+        proc = await child
+        await asyncio.wait_for(proc.wait(), timeout=30)  # ended; its pipes not read yet
         world = SimpleNamespace(_stop=asyncio.Event(), compiling=True,
                                 _publish_status=lambda: None)
         world._stop.set()

@@ -7,7 +7,6 @@ from __future__ import annotations
 import re
 import subprocess
 import sys
-import time
 
 import pytest
 
@@ -32,13 +31,12 @@ def test_a_ten_second_pause_keeps_every_agent_and_every_tick(cluster_factory):  
                            env=c.env, capture_output=True, text=True, timeout=60)
     assert pause.returncode == 0, pause.stderr
     frozen = c.ticks()
-    observe = _daedalus(c, "observe", "--no-dashboard", "--duration", "4",
+    # The observer watches for the whole pause: its --duration is the pause's length.
+    observe = _daedalus(c, "observe", "--no-dashboard", "--duration", f"{PAUSE_S:g}",
                         "--run-dir", str(c.run_dir), stdout=subprocess.PIPE,
                         stderr=subprocess.PIPE)
-    t0 = time.monotonic()
-    out, err = observe.communicate(timeout=60)
+    out, err = observe.communicate(timeout=60 + PAUSE_S)
     assert observe.returncode == 0, err
-    time.sleep(max(0.0, PAUSE_S - (time.monotonic() - t0)))  # the pause's length is the test
     assert c.ticks() == frozen, "the world ticked while paused"
     resume = subprocess.run([sys.executable, "-m", "daedalus", "command", "resume",
                              "--connect", c.endpoint, "--run", c.run, "--run-dir",
