@@ -36,10 +36,6 @@ def add_world_security(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tls-ca", default=None,
                    help="the CA certificate clients trust for --tls-cert (exported with the "
                         "credentials)")
-    p.add_argument("--host-group", action="append", default=[], metavar="[NAME=]IDS",
-                   help="robots that will run in one process (daedalus agent --ids, launch "
-                        "--per-process): one login for them, named NAME or h<first>-<last>; "
-                        "repeatable")
 
 
 def add_client_security(p: argparse.ArgumentParser, run_dir: bool = False) -> None:
@@ -76,7 +72,7 @@ def secure_world(args, run: str, run_dir: Path, agents, listen: str | None):
     for f in filter(None, own):
         if not Path(f).is_file():
             raise UserError(f"{f}: no such file")
-    groups = host_groups(args.host_group)
+    groups = host_groups(getattr(args, "host_group", None) or [])
     k = getattr(args, "per_process", None)
     if k:
         from agents.host import host_name

@@ -34,6 +34,9 @@ def add_parser(sub) -> None:
     p.add_argument("--per-process", type=positive_int, default=None, metavar="K",
                    help="robots will come in hosts of K (daedalus launch --per-process K): a "
                         "login for each host h<first>-<last> in the run's credentials")
+    p.add_argument("--host-group", action="append", default=[], metavar="[NAME=]IDS",
+                   help="robots that will run in one process (daedalus agent --ids): one "
+                        "login for them, named NAME or h<first>-<last>; repeatable")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--resume", default=None, metavar="RUN_DIR",
                    help="continue a killed world from the checkpoint in RUN_DIR (its own "
