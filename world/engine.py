@@ -14,6 +14,7 @@ by ``world.stages`` after each step; the learner, if any, runs inside the mind s
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -21,13 +22,19 @@ from agents.genome import law_id, pad, spec_for
 from agents.law_registry import get_law
 from agents.laws import GOAL_MODELS
 from agents.mind import FORMATIONS, SQUARE, MindConfig, MindState, initial_state, mind_step
-from world import kernels, stages
+from world import kernels, medium, stages
 from world.body import BodyConfig, contacts, move
 from world.generator import Layout, generate
 from world.kernel_factory import fused_step_for
 from world.kernel_sight import SIGHT_CAP_R, sight_cache, sight_cache_fits
+from world.metrics_core import connectivity_stats
 from world.perceive import perceive
 from world.scenario import Scenario
+
+
+# pairs x (obstacles + walls) of one environment the numpy medium handles (its largest
+# array is about 16 bytes times this: 64 MB)
+NUMPY_MEDIUM_MAX = 4_000_000
 
 
 @dataclass
@@ -93,6 +100,11 @@ class BatchEngine:
     kernel when the scenario's law has one (the built-ins), else the reference path (a
     law of ``agents.law_registry``); visible_k: how many visible robot ids per robot the
     kernel reports in ``vis_ids`` (message routing; 0 = none).
+
+    ``compiled_medium = False`` (a world's first ticks on a cold numba cache): the
+    reference path's visibility and connectivity run in numpy (``world.medium``,
+    ``world.metrics_core``), which equal the compiled ones bit for bit and need no
+    compile; the grids are built at first use.
     """
 
     def __init__(self, scenario: Scenario, seeds, rules=None, *, minds=None, learner=None,
@@ -121,21 +133,7 @@ class BatchEngine:
         self.wall_half = np.stack([lay.wall_radius for lay in self.layouts])  # (B, W)
         self.goals = np.stack([lay.goals for lay in self.layouts])  # (B, S, D)
         self.spin = np.stack([lay.spin for lay in self.layouts])  # (B, N)
-        rmax = self.radii.max() if self.radii.size else 0.0
-        # One 3 x 3 scan must cover sensing at the old position and collisions at the new.
-        travel = scenario.robots_vmax * scenario.robots_dt * (1.0 + 1e-6)
-        cell = max(rmax + scenario.obstacle_margin, rmax + scenario.robots_radius + travel, 1.0)
-        self.ogrid = kernels.obstacle_grids(self.obstacles, self.radii, cell,
-                                            scenario.sensor_range + rmax)
-        # walls: one list per cell of every wall within reach of sensing, of a collision
-        # after a move, and of a line of sight (perception or radio) from that cell
-        reach = max(scenario.obstacle_margin, scenario.robots_radius + travel,
-                    scenario.sensor_range, scenario.radio_range)
-        self.wgrid = kernels.wall_grids(self.walls, self.wall_half, scenario.sensor_range,
-                                        reach)
-        # and a short one for sensing and collisions (fewer walls for each robot to test)
-        near = max(scenario.obstacle_margin, scenario.robots_radius + travel)
-        self.wgrid_near = kernels.wall_grids(self.walls, self.wall_half, near, near)
+        self.compiled_medium = True  # False: visibility and connectivity in numpy
         self.visible_k = 0 if visible_k is None else visible_k
         self.sight_cap = SIGHT_CAP_R * scenario.R  # units (world.kernel_sight)
         self._certify = True
@@ -150,6 +148,48 @@ class BatchEngine:
                      for e, s in enumerate(self.seeds)]
         self.minds: list[MindState] = minds
         self.reset()
+
+    # ------------------------------------------------------------------ grids
+    # Built at first use: a world ticking on the numpy medium needs none of them.
+    @cached_property
+    def _grid_reach(self) -> tuple[float, float, float]:
+        """(obstacle cell, wall reach, near wall reach), units."""
+        sc = self.sc
+        rmax = self.radii.max() if self.radii.size else 0.0
+        # One 3 x 3 scan must cover sensing at the old position and collisions at the new.
+        travel = sc.robots_vmax * sc.robots_dt * (1.0 + 1e-6)
+        cell = max(rmax + sc.obstacle_margin, rmax + sc.robots_radius + travel, 1.0)
+        # walls: one list per cell of every wall within reach of sensing, of a collision
+        # after a move, and of a line of sight (perception or radio) from that cell; and
+        # a short one for sensing and collisions (fewer walls for each robot to test)
+        reach = max(sc.obstacle_margin, sc.robots_radius + travel, sc.sensor_range,
+                    sc.radio_range)
+        return cell, reach, max(sc.obstacle_margin, sc.robots_radius + travel)
+
+    @cached_property
+    def ogrid(self):
+        """The obstacles' static grid (``world.kernels.obstacle_grids``)."""
+        rmax = self.radii.max() if self.radii.size else 0.0
+        return kernels.obstacle_grids(self.obstacles, self.radii, self._grid_reach[0],
+                                      self.sc.sensor_range + rmax)
+
+    @cached_property
+    def wgrid(self):
+        """The walls' grid within reach of sensing, collisions and sight."""
+        return kernels.wall_grids(self.walls, self.wall_half, self.sc.sensor_range,
+                                  self._grid_reach[1])
+
+    @cached_property
+    def wgrid_near(self):
+        """The walls' grid within reach of sensing and collisions."""
+        near = self._grid_reach[2]
+        return kernels.wall_grids(self.walls, self.wall_half, near, near)
+
+    def numpy_medium_fits(self) -> bool:
+        """Whether the numpy medium's arrays stay small (pairs x obstacles and walls of
+        one environment at most :data:`NUMPY_MEDIUM_MAX`)."""
+        pairs = self.N * (self.N - 1) // 2
+        return pairs * (self.obstacles.shape[1] + self.walls.shape[1]) <= NUMPY_MEDIUM_MAX
 
     # ------------------------------------------------------------------ state
     def reset(self, env_index=None) -> None:
@@ -222,6 +262,8 @@ class BatchEngine:
         """
         from world.kernel_grids import connectivity
 
+        # the grid twin of metrics_core.connectivity_stats (O(N k), equal: tests)
+        linked = connectivity if self.compiled_medium else connectivity_stats
         goal = self._goal()
         b, n, d = self.B, self.N, self.D
         new_pos, new_vel = np.empty((b, n, d)), np.empty((b, n, d))
@@ -237,8 +279,7 @@ class BatchEngine:
             inside[e], at_goal[e] = contacts(self.body, new_pos[e], self.obstacles[e],
                                              self.radii[e], goal[e], self.walls[e],
                                              self.wall_half[e])
-            # the grid twin of metrics_core.connectivity_stats (O(N k), equal: tests)
-            dist_nbrs[e], lcc[e] = connectivity(self.pos[e], self.active[e], 1.5 * self.sc.R)
+            dist_nbrs[e], lcc[e] = linked(self.pos[e], self.active[e], 1.5 * self.sc.R)
         hit = inside & ~self.inside
         return self._finish(new_pos, new_vel, inside, hit, at_goal, dist_nbrs, lcc)
 
@@ -324,6 +365,11 @@ class BatchEngine:
         """``(N, N)`` who perceives whom in environment ``e`` at range ``rng`` (units), at
         the current positions: ``world.kernels.visibility`` with this engine's obstacle
         and wall grids (the world's perception and radio, and the online driver's)."""
+        if not self.compiled_medium:
+            one = np.s_[e:e + 1]
+            return medium.robot_visibility(self.pos[one], rng, self.obstacles[one],
+                                           self.radii[one], self.sc.obstacles_occlusion,
+                                           self.walls[one], self.wall_half[one])[0]
         cells, items, meta = self.ogrid
         return kernels.visibility(self.pos[e], self.obstacles[e], self.radii[e], cells[e],
                                   items[e], meta[e], rng, self.sc.obstacles_occlusion,

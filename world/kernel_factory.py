@@ -97,12 +97,12 @@ globals().update({{k: v for k, v in vars(_k).items() if not k.startswith("__")}}
 _MAGNITUDE, _BLOCK = _PENDING[__name__]
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def pair_magnitude(law, g, base, r, desired):
     return _MAGNITUDE(g, base, r, desired)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def law_block(law):
     return _BLOCK
 

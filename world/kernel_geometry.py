@@ -18,12 +18,12 @@ import numpy as np
 _SLACK_REL, _SLACK_ABS = 1e-9, 1e-6
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def _cell_of(x, x0, cell, nx):
     return min(max(int((x - x0) / cell), 0), nx - 1)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def centre_distance(pos, lo, hi, obs, m, dim):
     """Distance from obstacle centre obs[m] to the segment pos[lo] -> pos[hi], in
     ``world.medium.segment_distance``'s expressions (unrolled in 2D)."""
@@ -58,7 +58,7 @@ def centre_distance(pos, lo, hi, obs, m, dim):
     return math.sqrt(d2)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def segment_cells(pos, lo, hi, reach, ometa):
     """The box of segment pos[lo] -> pos[hi] (``x_lo, x_hi, y_lo, y_hi``) and the cells
     of the grid of ``ometa`` (``obstacle_grids``) within ``reach`` of it (``gx0, gx1,
@@ -103,7 +103,7 @@ def _blocked(pos, lo, hi, obs, rad, ocells, oitems, ometa, dim):
     return False
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def box_far(px, py, ax, ay, bx, by, reach):
     """True if point p is surely farther than ``reach`` from segment ab (box test)."""
     dx = max(min(ax, bx) - px, px - max(ax, bx), 0.0)
@@ -112,7 +112,7 @@ def box_far(px, py, ax, ay, bx, by, reach):
     return dx > lim or dy > lim
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def nearest_on_segment(ax, ay, bx, by, px, py):
     """The point of segment ab nearest to p, as ``world.medium.nearest_on_segment``."""
     abx = bx - ax
@@ -124,7 +124,7 @@ def nearest_on_segment(ax, ay, bx, by, px, py):
     return ax + q * abx, ay + q * aby
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def point_segment_distance(ax, ay, bx, by, px, py):
     """Distance from p to segment ab, as ``world.medium.segment_distance``."""
     cx, cy = nearest_on_segment(ax, ay, bx, by, px, py)
@@ -133,13 +133,13 @@ def point_segment_distance(ax, ay, bx, by, px, py):
     return math.sqrt(ex * ex + ey * ey)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def _side(ux, uy, vx, vy):
     c = ux * vy - uy * vx
     return 1 if c > 0.0 else (-1 if c < 0.0 else 0)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def wall_blocks(px, py, qx, qy, ax, ay, bx, by, half):
     """True if the capsule (ab, half) blocks the sight line pq, as ``world.medium``."""
     lim = half * (1.0 + _SLACK_REL) + _SLACK_ABS
@@ -231,7 +231,7 @@ def wall_grids(walls: np.ndarray, half: np.ndarray, cell: float, expand: float):
     return cells, items, np.array(metas, dtype=np.float64)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def walls_block_grid(pos, lo, hi, walls, half, wcells, witems, wmeta):
     """:func:`walls_block` through the cell of pos[lo] (``wall_grids`` whose expand is
     at least the segment's length)."""

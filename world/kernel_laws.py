@@ -19,7 +19,7 @@ _TO_UNIT = 1.0 / 9007199254740992.0
 
 
 # ----------------------------------------------------------------------------- rng
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def _mix(z):
     z = (z ^ (z >> np.uint64(30))) * _M1
     z = (z ^ (z >> np.uint64(27))) * _M2
@@ -44,7 +44,7 @@ def uniform1(k, i):
 
 
 # ----------------------------------------------------------------------------- laws
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def pair_magnitude(law, g, base, r, desired):
     """Scalar twin of ``agents.laws.pair_magnitude``; g: genome row ``(G,)``."""
     if law == 1:
@@ -67,14 +67,14 @@ def pair_magnitude(law, g, base, r, desired):
     return min(max(f, -fmax), fmax)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def law_block(law):
     """Alleles per interaction block: 4 Lennard-Jones, 3 Newtonian (a user law's kernel,
     built by ``world.kernel_factory``, has its own)."""
     return 4 if law == 1 else 3
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def robot_robot(law, g, r, desired):
     f = pair_magnitude(law, g, 0, r, desired)
     if law == 0 and not (r <= 1.5 * desired):  # the Newtonian cut-off
@@ -82,7 +82,7 @@ def robot_robot(law, g, r, desired):
     return f
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def obstacle_robot(law, g, r, sense, inner):
     block = law_block(law)
     f = pair_magnitude(law, g, block, r, sense)
@@ -92,7 +92,7 @@ def obstacle_robot(law, g, r, sense, inner):
     return f
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def goal_robot(law, g, r, desired, model=0):
     """Twin of ``agents.laws.goal_robot``: 0 particle, 1 constant, 2 true distance."""
     block = law_block(law)

@@ -59,7 +59,7 @@ def sight_cache_fits(b: int, n: int) -> bool:
     return b * n * n <= 1024 * 1024
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def _obstacle_sight(pos, lo, hi, obs, rad, ocells, oitems, ometa, dim, cap):
     """``(blocked, margin)``: blocked exactly as ``_blocked``; margin a lower bound of
     how far the segment is from changing that answer (at most ``cap``)."""
@@ -84,7 +84,7 @@ def _obstacle_sight(pos, lo, hi, obs, rad, ocells, oitems, ometa, dim, cap):
     return False, margin
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def _crossing_distance(px, py, qx, qy, ax, ay, bx, by, c1, c2):
     """Segment-segment distance of pq and ab: 0 when they cross, else the least of the
     four end-to-segment distances (``wall_blocks``' expressions); c1, c2 the cross
@@ -99,7 +99,7 @@ def _crossing_distance(px, py, qx, qy, ax, ay, bx, by, c1, c2):
     return min(d, point_segment_distance(px, py, qx, qy, bx, by))
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def wall_clearance(px, py, qx, qy, ax, ay, bx, by):
     """A lower bound of the distance between segments pq and ab: the gap between their
     boxes, the distance of pq from ab's line when both ends lie beyond it on one side,
@@ -116,14 +116,14 @@ def wall_clearance(px, py, qx, qy, ax, ay, bx, by):
     return max(gap, _crossing_distance(px, py, qx, qy, ax, ay, bx, by, c1, c2))
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def _gap(px, py, qx, qy, ax, ay, bx, by):
     """The gap between the boxes of segments pq and ab (<= 0 when they overlap)."""
     return max(min(ax, bx) - max(px, qx), min(px, qx) - max(ax, bx),
                min(ay, by) - max(py, qy), min(py, qy) - max(ay, by))
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def _wall_sight(pos, lo, hi, wseg, whalf, cnt, items, cap):
     """``(blocked, margin)`` of the walls: blocked exactly as ``wall_blocks`` over
     pos[lo]'s near list (which holds every wall that can block); a clear margin over the
@@ -163,7 +163,7 @@ def _wall_sight(pos, lo, hi, wseg, whalf, cnt, items, cap):
     return False, margin
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def sight_blocked(pos, lo, hi, obs, rad, ocells, oitems, ometa, wseg, whalf, cnt, items,
                   wreach, state, margin2, at, cap):
     """True if an obstacle or a wall blocks the sight line pos[lo] -> pos[hi] (lo < hi),
@@ -190,7 +190,7 @@ def sight_blocked(pos, lo, hi, obs, rad, ocells, oitems, ometa, wseg, whalf, cnt
                        wreach, state, margin2, at, cap)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def _sight_test(pos, lo, hi, obs, rad, ocells, oitems, ometa, wseg, whalf, cnt, items,
                 wreach, state, margin2, at, cap):
     """The test behind :func:`sight_blocked`: decide, measure the margin, certify."""
@@ -220,7 +220,7 @@ def _sight_test(pos, lo, hi, obs, rad, ocells, oitems, ometa, wseg, whalf, cnt, 
     return blocked
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def _walls_between(pos, lo, hi, wseg, whalf, cnt, items):
     """True if a wall of pos[lo]'s near list blocks the sight line lo -> hi."""
     for t in range(cnt[lo]):

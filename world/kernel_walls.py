@@ -15,7 +15,7 @@ import numpy as np
 from world.kernel_geometry import _cell_of, box_far, nearest_on_segment
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def _wall_candidates(px, py, nwall, wcells, witems, wmeta, wgrid, wbuf):
     """Fill ``wbuf`` with the walls to test for a robot at p, ascending; their count."""
     if not wgrid:
@@ -60,7 +60,7 @@ def _near_walls(p, n, wseg, whalf, wcells, witems, wmeta, wgrid, reach, cnt, ite
         cnt[i] = k
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def _near_width(wcells, nwall, wgrid):
     """Room for one robot's near list: its cell's list is at most the longest one."""
     if not wgrid:

@@ -63,7 +63,7 @@ P_SENSOR_ROBOT, P_SENSOR_OBSTACLE, P_SENSOR_GOAL, P_ACTUATION = 4, 14, 15, 5
 _PREFILTER = 1.0 + 1e-9
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def _noise_factor(seed, robot, tick, purpose, extra, sigma):
     u = uniform1(key(seed, robot, tick, purpose, extra), 1)
     return 1.0 + sigma * SQRT3 * (2.0 * u - 1.0)

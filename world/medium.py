@@ -141,7 +141,8 @@ def robot_visibility(
     has_obs = obstacles is not None and obstacles.shape[1] > 0
     has_walls = walls is not None and walls.shape[1] > 0
     if occlusion and (has_obs or has_walls):
-        ii, jj = np.nonzero(upper)
+        # only pairs in range (in some environment) can be blocked
+        ii, jj = np.nonzero(upper & vis.any(axis=0))
         a = pos[:, ii, :]  # (B, P, D) lower-index end
         bb = pos[:, jj, :]
         cen = obstacles[:, None, :, :] if has_obs else np.zeros((b, 1, 0, pos.shape[2]))

@@ -67,6 +67,7 @@ class WorldStats:
     state: str = "waiting"
     started: float = 0.0
     finished: float = 0.0
+    first_tick_at: float = 0.0  # wall clock (epoch s) when the first tick began
     tick_rate: float = 0.0
     complete: int = 0  # ticks in which every joined agent's action arrived in time
     overruns: int = 0  # real time: ticks whose own work outlasted the period

@@ -68,6 +68,10 @@ class World(TickTraffic, WorldOutput):
         self.engine = BatchEngine(sc, [opts.seed], opts.rules[None] if opts.rules.ndim == 2
                                   else opts.rules, mode="reference", learner=None)
         self.N, self.D = self.engine.N, self.engine.D
+        # numpy visibility and connectivity (equal bit for bit) until the compiled ones are
+        # ready (:meth:`_take_compiled_medium`): a cold numba cache costs no wait
+        self.engine.compiled_medium = opts.bare or not self.engine.numpy_medium_fits()
+        self._kernels = None  # the task waiting for the kernels' compile (world.warm)
         self.rules = np.array(opts.rules if opts.rules.ndim == 2
                               else np.broadcast_to(opts.rules, (self.N, opts.rules.size)))
         self.mutation_rates = (np.zeros(self.N) if opts.mutation_rates is None
@@ -117,7 +121,8 @@ class World(TickTraffic, WorldOutput):
         # This process's incarnation: agents that hear another one rejoin at once (a
         # world resumed after kill -9 must not pass for the one they joined).
         self.incarnation = secrets.randbits(62) + 1
-        self.compiling = False  # compiling its kernels before the first tick (dashboards)
+        # compiling its kernels before the first tick: since when (monotonic s), else 0
+        self.compiling = 0.0
         self.checkpoint_tick = 0  # the newest durable checkpoint's tick (0: none yet)
         self.cfg_map = mind_config_map(replace(self.engine.cfg, learner=opts.learner))
         self._init_hosts()
@@ -180,10 +185,14 @@ class World(TickTraffic, WorldOutput):
         ]
         try:
             self._open_record()
-            warming = None if self.o.bare else start_warm(self.o.scenario)
+            # The kernels compile (or load) in a child while the agents join; a world
+            # whose medium fits in numpy ticks on it until they are ready.
+            self._kernels = asyncio.ensure_future(await_kernels(
+                self, None if self.o.bare else start_warm(self.o.scenario), log))
             self.ready.set()
             await self._wait_for_agents()
-            await await_kernels(self, warming, log)
+            if self.engine.compiled_medium:
+                await self._kernels
             await self._await_routes()
             if not self._stop.is_set():
                 await self._tick_loop(progress)
@@ -192,6 +201,7 @@ class World(TickTraffic, WorldOutput):
             self.stats.finished = time.monotonic()
             self._set_state("aborted" if self.abort_reason == "abort" else "ended")
             self._close_record()
+            await self._settle_kernels()  # the agents have left on "ended"
             for d in decls:
                 d.undeclare()
             token.undeclare()
@@ -388,6 +398,7 @@ class World(TickTraffic, WorldOutput):
     async def _tick_loop(self, progress) -> None:
         eng = self.engine
         self.stats.started = time.monotonic()
+        self.stats.first_tick_at = time.time()
         self._set_state("running")
         rate_t0, rate_ticks = time.monotonic(), 0
         period = 1.0 / self.o.rate if self.o.rate else None
@@ -395,6 +406,7 @@ class World(TickTraffic, WorldOutput):
         while not self._stop.is_set() and not eng.done[0]:
             if self.o.max_ticks is not None and eng.tick >= self.o.max_ticks:
                 break
+            self._take_compiled_medium()
             if self.paused:
                 await self._hold_paused()
                 rate_t0, rate_ticks, next_tick = time.monotonic(), 0, time.monotonic()
@@ -557,6 +569,37 @@ class World(TickTraffic, WorldOutput):
         self.stats.state = state
         self._status_state = state
         self._publish_status()
+
+    async def _settle_kernels(self, timeout: float = 300.0) -> None:
+        """At the end: a run that ended by itself lets its compile finish (so the next run
+        starts warm), at most ``timeout`` s; a stopped one kills it."""
+        k = self._kernels
+        if k is None or k.done():
+            return
+        if not self.abort_reason:
+            log.warning("the run has ended; finishing the kernels' compile for the next run "
+                        "(Ctrl-C skips it)")
+            stopped = asyncio.ensure_future(self._stop.wait())
+            try:
+                await asyncio.wait({k, stopped}, timeout=timeout,
+                                   return_when=asyncio.FIRST_COMPLETED)
+            finally:
+                stopped.cancel()
+        if not k.done():
+            k.cancel()
+            await asyncio.wait({k}, timeout=15)
+
+    def _take_compiled_medium(self) -> None:
+        """Between ticks: switch to the compiled visibility once its child has cached it
+        (if that child failed, the numpy medium serves the whole run: compiling here
+        would stall the tick loop for as long as the compile takes)."""
+        k = self._kernels
+        if self.engine.compiled_medium or k is None or not k.done():
+            return
+        self._kernels = None
+        if not k.cancelled() and k.exception() is None and k.result():
+            self.engine.compiled_medium = True
+            log.info("compiled kernels in use from tick %d", self.engine.tick)
 
     def _publish_status(self) -> None:
         self._last_status = time.monotonic()

@@ -9,21 +9,42 @@ compiled and cached before they are needed. Run as a module in a child process
 (``python -m world.warm SCENARIO_JSON``), it fills the cache while the caller stays
 responsive; the caller's own first calls then load the cached code.
 
-``python -m world.warm --all`` warms every built-in scenario (the test suite does this
+``python -m world.warm --world SCENARIO_JSON`` warms only what a world process runs
+(not the batch engine's fused step). ``python -m world.warm --all`` warms every built-in scenario (the test suite does this
 once before its first test: compile time is then never counted in a test's timeout).
 """
 
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 
 import numpy as np
 
 
-def warm(sc, seed: int = 1) -> float:
-    """One throwaway step of scenario ``sc`` on every path of a world's tick; seconds."""
+QUIET_LOAD_S = 10.0  # s: a child still busy this long on a filled cache is compiling
+
+
+def kernels_cached() -> bool | None:
+    """Whether numba's cache holds the world's visibility kernel for the current source
+    (a stale entry does not count); None if numba's cache cannot be asked (its layout is
+    numba's own: then the wait itself tells)."""
+    try:
+        from world import kernels
+
+        return bool(kernels.visibility._cache._cache_file._load_index())
+    except Exception:  # noqa: BLE001  (any change of numba's internals: cannot tell)
+        return None
+
+
+def warm(sc, seed: int = 1, fused: bool = True) -> float:
+    """One throwaway step of scenario ``sc`` on every path of a world's tick; seconds.
+
+    ``fused=False`` leaves out the batch engine's fused step, which a world process
+    never calls (it integrates its agents' actions on the reference path): its compile
+    is the longest, and a world waiting for its first tick need not pay for it."""
     from agents import params
     from world.engine import BatchEngine
     from world.perceive import perceive
@@ -39,6 +60,8 @@ def warm(sc, seed: int = 1) -> float:
              stage=eng.stage[0], active=eng.active[0], visible=vis, walls=eng.walls[0],
              wall_half=eng.wall_half[0])
     eng.apply(np.zeros((1, eng.N, eng.D)), np.ones((1, eng.N), bool))
+    if not fused:
+        return time.perf_counter() - t0
     try:
         BatchEngine(sc, [seed], rules, mode="kernel").step()
     except ValueError:  # a law of a user's without a compiled kernel: reference only
@@ -53,49 +76,59 @@ def start_warm(sc):
     import asyncio
 
     return asyncio.ensure_future(asyncio.create_subprocess_exec(
-        sys.executable, "-m", "world.warm", json.dumps(sc.to_dict()),
+        sys.executable, "-m", "world.warm", "--world", json.dumps(sc.to_dict()),
         stdin=asyncio.subprocess.DEVNULL, stdout=asyncio.subprocess.PIPE,
         stderr=asyncio.subprocess.PIPE))
 
 
-async def await_kernels(world, warming, log, timeout: float = 3600.0) -> None:
+async def await_kernels(world, warming, log, timeout: float = 3600.0) -> bool:
     """Wait for :func:`start_warm`'s child (None: nothing to wait for), publishing the
-    world's status once a second and saying in the log that it compiles. A child that
-    fails costs only the compile at the first tick, as without it."""
+    world's status once a second until it ticks and saying in the log that it compiles.
+    True if the kernels are in the cache; a child that fails costs only the compile at
+    the first call, as without it."""
     import asyncio
 
     if warming is None:
-        return
+        return False
     t0 = time.monotonic()
+    quiet = {False: 0.0, None: 3.0}.get(kernels_cached(), QUIET_LOAD_S)
     proc = await warming
     waiter = asyncio.ensure_future(proc.communicate())
     said = False
     try:
         while not waiter.done() and not world._stop.is_set() \
                 and time.monotonic() - t0 < timeout:
-            await asyncio.wait({waiter}, timeout=1.0)
-            if not waiter.done():
-                if not said:
-                    log.warning("compiling the numba kernels (the first run of this code on "
-                                "this machine); the run starts when they are ready")
-                    said = True
-                world.compiling = True
+            # An empty cache says so at once; a filled one loads quietly (a longer wait
+            # than loading takes means it was stale after all, and compiles).
+            if time.monotonic() - t0 >= quiet and not said:
+                log.warning("compiling the numba kernels (the first run of this code on "
+                            "this machine); %s", "until they are ready, the world ticks on "
+                            "its numpy medium" if not world.engine.compiled_medium
+                            else "the run starts when they are ready")
+                said = True
+            if said:
+                world.compiling = t0  # since when (monotonic s): the dashboards count
+            if world.stats.ticks == 0:  # ticking, its ticks say that it is alive
                 world._publish_status()
+            await asyncio.wait({waiter}, timeout=1.0)
     finally:
-        world.compiling = False
+        world.compiling = 0.0
         if not waiter.done():
             try:
                 proc.kill()
             except ProcessLookupError:  # it ended meanwhile: only its pipes are left
                 pass
             await asyncio.wait({waiter}, timeout=10)
-    if waiter.done() and not waiter.cancelled():
-        _out, err = waiter.result()
-        if proc.returncode != 0:
-            log.warning("compiling the kernels ahead failed (%s); they compile at the first "
-                        "tick", (err or b"").decode(errors="replace").strip()[-300:])
-        elif said:
-            log.warning("kernels ready in %.0f s", time.monotonic() - t0)
+    if not waiter.done() or waiter.cancelled():
+        return False
+    _out, err = waiter.result()
+    if proc.returncode != 0:
+        log.warning("compiling the kernels ahead failed (%s)",
+                    (err or b"").decode(errors="replace").strip()[-300:])
+        return False
+    if said:
+        log.warning("kernels ready in %.0f s", time.monotonic() - t0)
+    return True
 
 
 def warm_builtin(report=print) -> float:
@@ -117,11 +150,18 @@ def main(argv: list[str]) -> int:
     if argv == ["--all"]:
         warm_builtin()
         return 0
+    fused = argv[:1] != ["--world"]
+    argv = argv if fused else argv[1:]
+    if not fused:  # a world's child: its agents starting up come first
+        try:
+            os.nice(10)
+        except OSError:
+            pass
     if len(argv) != 1:
-        print("usage: python -m world.warm SCENARIO_JSON | --all", file=sys.stderr)
+        print("usage: python -m world.warm [--world] SCENARIO_JSON | --all", file=sys.stderr)
         return 2
     sc = scenario.from_dict(json.loads(argv[0]), "warm")
-    print(f"numba kernels ready in {warm(sc):.1f} s", flush=True)
+    print(f"numba kernels ready in {warm(sc, fused=fused):.1f} s", flush=True)
     return 0
 
 

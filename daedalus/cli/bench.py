@@ -15,17 +15,22 @@ import sys
 from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
 from daedalus.cli.common import positive_int, print_json
 
-DEFAULT_COUNTS = {"distributed": "20,60,100", "scale": "1000"}
+DEFAULT_COUNTS = {"distributed": "20,60,100", "scale": "1000", "start": "4,60"}
+DEFAULT_TICKS = {"distributed": 300, "scale": 300, "start": 20}
 DEFAULT_SCALE = "1000,10000"
-KINDS = {"engine": "bench-engine", "distributed": "bench-distributed", "scale": "bench-scale"}
+KINDS = {"engine": "bench-engine", "distributed": "bench-distributed", "scale": "bench-scale",
+         "start": "bench-start"}
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser("bench", help="benchmarks (engine: batch kernel vs reference mind step)")
-    p.add_argument("what", choices=["engine", "distributed", "scale"], help="what to measure")
+    p.add_argument("what", choices=list(KINDS),
+                   help="what to measure (start: command to first tick of daedalus run, on "
+                        "an empty numba cache and on a filled one)")
     p.add_argument("--counts", default=None,
-                   help="distributed, scale: agent counts (default: distributed "
-                        f"{DEFAULT_COUNTS['distributed']}, scale {DEFAULT_COUNTS['scale']})")
+                   help="distributed, scale, start: agent counts (default: distributed "
+                        f"{DEFAULT_COUNTS['distributed']}, scale {DEFAULT_COUNTS['scale']}, "
+                        f"start {DEFAULT_COUNTS['start']})")
     p.add_argument("--robots", default=None,
                    help="scale: robot counts (the same as --counts; default "
                         f"{DEFAULT_COUNTS['scale']})")
@@ -35,8 +40,9 @@ def add_parser(sub) -> None:
     p.add_argument("--rate", type=float, default=None, metavar="HZ",
                    help="scale: real time at HZ ticks/s (default: lockstep, as fast as it goes)")
     p.add_argument("--scenario", default="swarm", help="scale: the world (default swarm)")
-    p.add_argument("--ticks", type=positive_int, default=300,
-                   help="distributed, scale: ticks per run")
+    p.add_argument("--ticks", type=positive_int, default=None,
+                   help="distributed, scale, start: ticks per run (default: "
+                        f"{DEFAULT_TICKS['distributed']}; start {DEFAULT_TICKS['start']})")
     p.add_argument("--envs", type=positive_int, default=20, help="environments in the batch")
     p.add_argument("--steps", type=positive_int, default=2000, help="steps of the training world")
     p.add_argument("--ref-steps", type=positive_int, default=100,
@@ -46,8 +52,8 @@ def add_parser(sub) -> None:
     p.add_argument("--scale-steps", type=positive_int, default=50, help="steps of the scale runs")
     p.add_argument("--threads", type=positive_int, default=1, help="numba threads")
     p.add_argument("--repeats", type=positive_int, default=None,
-                   help="repetitions (engine: best of 3, both sides; distributed: median of "
-                        "2 alternated rounds)")
+                   help="repetitions (engine: best of 3, both sides; distributed, start: "
+                        "median of 2 alternated rounds)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     add_artifact_option(p)
     p.add_argument("--netns", action="store_true",
@@ -92,6 +98,8 @@ def main(args) -> int:
 
     report = (lambda s: print(s, file=sys.stderr, flush=True)) if args.json else print
     kind = KINDS[args.what]
+    if args.ticks is None:
+        args.ticks = DEFAULT_TICKS.get(args.what, 300)
     try:
         if args.what == "engine":
             from daedalus.bench.engine import bench_engine
@@ -101,6 +109,12 @@ def main(args) -> int:
                                scale=parse_counts(args.scale, "--scale"),
                                scale_steps=args.scale_steps, threads=args.threads,
                                repeats=args.repeats or 3, report=report)
+        elif args.what == "start":
+            from daedalus.bench.start import bench_start
+
+            counts = parse_counts(_given(args.counts, "start"), "--counts")
+            out = bench_start(counts, ticks=args.ticks, repeats=args.repeats or 2,
+                              report=report)
         elif args.what == "distributed":
             from daedalus.bench.distributed import bench_distributed
 

@@ -38,7 +38,9 @@ class UserError(Exception):
     """An error caused by the user's input; printed as one line, exit code 2."""
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The parser of every subcommand, or of ``only`` that one (each module imported is
+    start-up time: an agent process, started sixty times at once, imports only its own)."""
     parser = argparse.ArgumentParser(
         prog="daedalus",
         description="Distributed evolution for swarm robotics (physicomimetics + DAEDALUS).",
@@ -46,8 +48,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"daedalus {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    for module in COMMANDS.values():
-        importlib.import_module(module).add_parser(sub)
+    for name, module in COMMANDS.items():
+        if only is None or name == only:
+            importlib.import_module(module).add_parser(sub)
     return parser
 
 
@@ -56,7 +59,8 @@ def main(argv: list[str] | None = None) -> int:
     from agents.params import RulesError
     from world.scenario import ScenarioError
 
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(argv[0] if argv and argv[0] in COMMANDS else None)
     args = parser.parse_args(argv)
     try:
         if getattr(args, "artifact", None):

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import os
 import sys
 import time
 from dataclasses import replace
@@ -90,9 +91,29 @@ async def _run(opts, args, run_dir, creds=None) -> dict:
         if not await la.wait(10.0):
             await la.stop()
     wall = stats.finished - stats.started if stats.started else 0.0
+    start = (round(stats.first_tick_at - _process_started_at(), 2)
+             if stats.first_tick_at else None)
     return summary_of(run_dir, stats, {"wall_seconds": round(wall, 2),
+                                       "seconds_to_first_tick": start,
+                                       "first_tick_at": stats.first_tick_at or None,
                                        "agents": opts.scenario.robots_count,
                                        "security": opts.security})
+
+
+def _process_started_at() -> float:
+    """When this process was started (epoch s): the command's start, interpreter and
+    imports included (Linux ``/proc``; elsewhere the time this module was imported)."""
+    try:
+        with open("/proc/self/stat") as f:
+            ticks = int(f.read().rsplit(")", 1)[1].split()[19])  # field 22: starttime
+        with open("/proc/uptime") as f:
+            uptime = float(f.read().split()[0])  # s since boot, to 10 ms
+        return time.time() - (uptime - ticks / os.sysconf("SC_CLK_TCK"))
+    except (OSError, ValueError, IndexError):
+        return _IMPORTED_AT
+
+
+_IMPORTED_AT = time.time()
 
 
 class _Progress:
@@ -140,12 +161,13 @@ class _Progress:
         return w.stats, int(w.joined.sum()), eng.N, at_goal, stage, int(act.sum())
 
     def _line(self) -> str:
-        if self.world.compiling:
-            return "compiling the numba kernels (first run on this machine); agents joining"
+        if self.world.compiling and not self.world.stats.ticks:
+            return f"{_compiling(self.world)}; agents joining"
         s, live, n, at_goal, stage, active = self._numbers()
         return (f"tick {s.ticks:6d} | {s.tick_rate:6.1f} ticks/s | agents {live}/{n} | "
                 f"stage {stage} | active {active} | at goal {at_goal:5.1f}% | "
-                f"invalid {s.invalid_total}")
+                f"invalid {s.invalid_total}"
+                + (f" | {_compiling(self.world)}" if self.world.compiling else ""))
 
     def _render(self):
         """The observer's dashboard, fed from this process's world (same view as observe)."""
@@ -165,8 +187,9 @@ class _Progress:
 
         s, live, n, at_goal, stage, active = self._numbers()
         t = Table.grid(padding=(0, 2))
-        state = ("compiling the numba kernels (first run on this machine)"
-                 if self.world.compiling else s.state)
+        state = s.state
+        if self.world.compiling:  # before the first tick, or beside the numpy medium's ticks
+            state = f"{s.state}, {_compiling(self.world)}" if s.ticks else _compiling(self.world)
         t.add_row("state", state, "", "")
         t.add_row("tick", f"{s.ticks}", "tick rate", f"{s.tick_rate:.1f}/s")
         t.add_row("agents", f"{live}/{n} live", "deaths/rejoins", f"{s.deaths}/{s.rejoins}")
@@ -177,6 +200,11 @@ class _Progress:
         t.add_row("security", OPEN_WARNING if sec == "open" else sec, "", "")
         return Panel(t, title=f"daedalus run {self.world.run}", title_align="left",
                      border_style="cyan")
+
+
+def _compiling(world) -> str:
+    return (f"compiling the numba kernels (first run on this machine), "
+            f"{time.monotonic() - world.compiling:.0f} s so far")
 
 
 def _print_summary(s: dict) -> None:
