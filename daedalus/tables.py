@@ -237,7 +237,41 @@ def _costs(raw: dict) -> list[str]:
     return lines
 
 
+def _start(raw: dict) -> list[str]:
+    """Command to first tick of ``daedalus run``, empty numba cache and filled."""
+    tgt = raw.get("targets_s") or {}
+    lines = [f"Median of {raw.get('repeats', NOT_RECORDED)} rounds, each a run on an empty "
+             f"numba cache and then one on the cache it filled; {raw.get('ticks')} ticks a run. "
+             f"Targets: first tick within {_num(tgt.get('cold'), '.0f', ' s')} cold, "
+             f"{_num(tgt.get('warm'), '.0f', ' s')} warm.", "",
+             "| agents | cold: command to first tick | warm: command to first tick | "
+             "cold: kernels compiled after | agents that logged \"world silent\" |",
+             "|---|---|---|---|---|"]
+    for row in raw.get("rows") or []:
+        lines.append(f"| {row.get('agents')} | {_num(row.get('cold_first_tick_s'), '.1f', ' s')} "
+                     f"| {_num(row.get('warm_first_tick_s'), '.1f', ' s')} "
+                     f"| {_num(row.get('cold_kernels_ready_s'), '.0f', ' s')} "
+                     f"| {_num(row.get('world_silent'), 'd')} |")
+    return lines
+
+
+def _tests(raw: dict) -> list[str]:
+    """The README's test command on a fresh clone."""
+    c = raw.get("counts") or {}
+    told = ", ".join(f"{n} {k}" for k, n in c.items()) or NOT_RECORDED
+    return [f"`{raw.get('command', NOT_RECORDED)}` on a fresh clone: "
+            f"{_num(raw.get('seconds'), '.0f', ' s')} in all — the install "
+            f"{_num(raw.get('install_seconds'), '.0f', ' s')}, the numba kernels' compile "
+            f"{_num(raw.get('warmup_seconds'), '.0f', ' s')}, the tests "
+            f"{_num(raw.get('pytest_seconds'), '.0f', ' s')} ({told}; exit code "
+            f"{raw.get('returncode', NOT_RECORDED)})."]
+
+
 BLOCKS = [
+    Block("start", "bench-start.json", "daedalus bench start --artifact "
+          "docs/artifacts/bench-start.json", _start),
+    Block("tests", "test-suite.json", ".venv/bin/python benchmarks/time_tests.py --artifact "
+          "docs/artifacts/test-suite.json", _tests),
     Block("engine", "bench-engine.json", "daedalus bench engine --artifact "
           "docs/artifacts/bench-engine.json", _engine),
     Block("distributed", "bench-distributed.json", "daedalus bench distributed --counts "

@@ -23,7 +23,9 @@ def _daedalus(c, *args, **kw):
 
 
 def test_a_ten_second_pause_keeps_every_agent_and_every_tick(cluster_factory):  # noqa: F811
-    c = cluster_factory(robots=4, max_ticks=100_000, extra_world=["--steps", "1000000"])
+    # The world logs at INFO here (the harness's WARNING otherwise): its "joined" lines.
+    c = cluster_factory(robots=4, max_ticks=100_000,
+                        extra_world=["--steps", "1000000", "--log-level", "INFO"])
     c.start_agents(range(4))
     wait_until(lambda: c.ticks() >= 30, 120, "30 ticks")
     pause = subprocess.run([sys.executable, "-m", "daedalus", "command", "pause", "--connect",
@@ -53,6 +55,8 @@ def test_a_ten_second_pause_keeps_every_agent_and_every_tick(cluster_factory):  
     assert lines and all(re.match(r"run t(:| tick \d+) paused", x) for x in lines), lines
     assert len(ticks) == 1, f"the tick moved while paused: {ticks}"
     assert summary["joins"] == 4 and summary["rejoins"] == 0, summary
+    joined = re.findall(r"agent \d+ joined", (c.logs / "world.log").read_text())
+    assert len(joined) == 4, joined
     assert summary["coasted"] == 0 and summary["late_actions"] == 0, summary
     for k in range(4):
         log = (c.logs / f"agent-{k}.log").read_text()
