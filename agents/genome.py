@@ -9,7 +9,7 @@ friction ``fr``.
 - Lennard-Jones (13 alleles): per block ``[eps, c, d, fmax]`` then ``fr``.
 
 A law of your own (``agents.law_registry``) has the same layout with its own block;
-its id is 2 or more and :func:`spec_for` finds it in the registry.
+its id is 2 or more and ``agents.law_registry.spec_for`` finds its spec.
 """
 
 from __future__ import annotations
@@ -105,41 +105,6 @@ LJ_SPEC = block_spec(
 )
 SPECS = {NEWTONIAN: NEWTONIAN_SPEC, LENNARD_JONES: LJ_SPEC}
 MAX_GENES = LJ_SPEC.size  # kernels store genomes padded to this width
-
-
-def spec_for(law: int | str) -> GenomeSpec:
-    """The genome spec for a law id or name (``"lj"``, ``"newtonian"``, or a law of
-    ``agents.law_registry``: a registered name, ``module:attr``, an id >= 2)."""
-    if isinstance(law, str):
-        if law not in LAW_NAMES:
-            from agents.law_registry import get_law
-
-            return get_law(law).spec
-        law = LAW_NAMES[law]
-    if law in SPECS:
-        return SPECS[law]
-    from agents.law_registry import law_by_id
-
-    return law_by_id(law).spec
-
-
-def law_name(law: int) -> str:
-    """The name of a law id (a user law's: the string another process resolves)."""
-    names = {v: k for k, v in LAW_NAMES.items()}
-    if law in names:
-        return names[law]
-    from agents.law_registry import law_key
-
-    return law_key(law)
-
-
-def law_id(name: str) -> int:
-    """The (process-local) id of a law name: 0, 1 built in, >= 2 from the registry."""
-    if name in LAW_NAMES:
-        return LAW_NAMES[name]
-    from agents.law_registry import get_law
-
-    return get_law(name).id
 
 
 def pad(genomes: np.ndarray) -> np.ndarray:

@@ -30,15 +30,14 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from agents import laws
 from agents.genome import LAW_NAMES, LENNARD_JONES, NEWTONIAN, SPECS, GenomeSpec, block_spec
+from agents.law_table import FIRST_USER_ID, USER_LAWS, LawError, user_law
 from agents.plugins import entry_point, import_path
 
 ENTRY_POINTS = "daedalus.laws"
-FIRST_USER_ID = 2
-
-
-class LawError(ValueError):
-    """An unknown, unimportable or malformed force law: one line for the user."""
+__all__ = ["FIRST_USER_ID", "ForceLaw", "LawError", "get_law", "law_by_id", "law_id",
+           "law_key", "law_name", "register_law", "spec_for"]
 
 
 @dataclass(frozen=True)
@@ -68,8 +67,6 @@ class ForceLaw:
 
 
 def _builtin(law_id: int) -> ForceLaw:
-    from agents import laws  # laws imports this module lazily
-
     spec = SPECS[law_id]
     alleles = tuple((n[:-2], float(lo), float(hi)) for n, lo, hi in
                     zip(spec.names[:spec.block], spec.low, spec.high))
@@ -78,8 +75,7 @@ def _builtin(law_id: int) -> ForceLaw:
                     kernel="world.kernels", id=law_id, spec=spec)
 
 
-LAWS: dict[str, ForceLaw] = {}  # user laws by name
-_BY_ID: dict[int, ForceLaw] = {}
+LAWS: dict[str, ForceLaw] = {}  # user laws by name (by id: agents.law_table)
 _KEYS: dict[int, str] = {}  # id -> the string another process resolves it by
 _BUILTIN = {NEWTONIAN: None, LENNARD_JONES: None}
 
@@ -115,7 +111,7 @@ def register_law(law: ForceLaw) -> ForceLaw:
         except ValueError as exc:
             raise LawError(f"law {name!r}: default_rules: {exc}") from None
     law = replace(law, alleles=alleles, default_rules=rules, id=law_id, spec=spec)
-    LAWS[name] = _BY_ID[law_id] = law
+    LAWS[name] = USER_LAWS[law_id] = law
     _KEYS.setdefault(law_id, name)
     return law
 
@@ -154,10 +150,7 @@ def law_by_id(law_id: int) -> ForceLaw:
         if _BUILTIN[law_id] is None:
             _BUILTIN[law_id] = _builtin(law_id)
         return _BUILTIN[law_id]
-    if law_id not in _BY_ID:
-        raise LawError(f"no force law has id {law_id} in this process (ids are "
-                       "process-local; resolve the law by name)")
-    return _BY_ID[law_id]
+    return user_law(law_id)
 
 
 def law_key(law_id: int) -> str:
@@ -175,6 +168,20 @@ def is_known(name: str) -> bool:
     return name in LAW_NAMES or name in LAWS or name in _KEYS.values()
 
 
-def has_kernel(law: str | int) -> bool:
-    """Whether the batch engine has a compiled kernel for this law."""
-    return get_law(law).kernel is not None
+def spec_for(law: int | str) -> GenomeSpec:
+    """The genome spec for a law id or name (``"lj"``, ``"newtonian"``, a registered
+    name, ``module:attr``, an id >= 2)."""
+    if isinstance(law, str):
+        return SPECS[LAW_NAMES[law]] if law in LAW_NAMES else get_law(law).spec
+    return SPECS[law] if law in SPECS else law_by_id(law).spec
+
+
+def law_name(law: int) -> str:
+    """The name of a law id (a user law's: the string another process resolves)."""
+    names = {v: k for k, v in LAW_NAMES.items()}
+    return names[law] if law in names else law_key(law)
+
+
+def law_id(name: str) -> int:
+    """The (process-local) id of a law name: 0, 1 built in, >= 2 from the registry."""
+    return LAW_NAMES[name] if name in LAW_NAMES else get_law(name).id

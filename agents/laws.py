@@ -37,7 +37,8 @@ import math
 
 import numpy as np
 
-from agents.genome import LENNARD_JONES, NEWTONIAN, spec_for
+from agents.genome import LENNARD_JONES, NEWTONIAN
+from agents.law_table import user_law
 
 NEWTONIAN_CUTOFF = 1.5  # Newtonian force is zero beyond 1.5 x desired distance
 GOAL_APPARENT_RANGE = 1.5  # goal perceived at most 1.5 R away (the particle model)
@@ -86,9 +87,7 @@ def pair_magnitude(
 
 def _user_pair(law: int, g: np.ndarray, base: int, r: np.ndarray, desired) -> np.ndarray:
     """A registered law's magnitude, its genome size and output shape checked."""
-    from agents.law_registry import law_by_id
-
-    user = law_by_id(law)
+    user = user_law(law)
     if g.shape[-1:] != (user.spec.size,):
         raise ValueError(f"law {user.name!r}: genome must have {user.spec.size} alleles, "
                          f"got shape {g.shape}")
@@ -102,7 +101,7 @@ def _user_pair(law: int, g: np.ndarray, base: int, r: np.ndarray, desired) -> np
 
 
 def _block(law: int) -> int:
-    return 4 if law == LENNARD_JONES else 3 if law == NEWTONIAN else spec_for(law).block
+    return 4 if law == LENNARD_JONES else 3 if law == NEWTONIAN else user_law(law).spec.block
 
 
 def robot_robot(law: int, genome, r, desired):

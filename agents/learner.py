@@ -51,7 +51,7 @@ from dataclasses import asdict, dataclass, fields
 import numpy as np
 
 from agents import radio, rng
-from agents.genome import spec_for
+from agents.law_registry import spec_for
 
 SURVIVAL = ("none", "mutate", "receive")
 MUTATION_READINGS = ("range", "per-allele")

@@ -50,7 +50,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 from agents import radio
-from agents.genome import spec_for
+from agents.law_registry import spec_for
 from agents.learner import LearnerConfig
 from agents.learner import init_learner as _daedalus_init
 from agents.learner import learn as _daedalus_learn

@@ -24,7 +24,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from agents import laws
-from agents.genome import LENNARD_JONES, spec_for
+from agents.genome import LENNARD_JONES
+from agents.law_registry import spec_for
 from agents.perception import Perception
 
 SQRT2 = float(np.sqrt(2.0))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from agents.law_registry import get_law, is_known, law_name
 from agents.mind import MindConfig
 from agents.perception import Perception
 from agents.protocol.messages import (
@@ -106,8 +107,6 @@ def _law(mind: dict) -> int:
     name = mind.get("law_name")
     if name is None or name in ("lj", "newtonian"):
         return int(mind["law"])
-    from agents.law_registry import get_law, is_known
-
     name = str(name)
     if ":" in name and not is_known(name) and name not in allowed_imports():
         raise ProtocolError(f"the world names law {name!r}, code this agent would import; "
@@ -124,8 +123,6 @@ def _goal_model(value) -> int:
 
 def mind_config_map(cfg: MindConfig) -> dict:
     """The inverse of :func:`mind_config_of` (the world sends this)."""
-    from agents.genome import law_name
-
     return {
         "law": cfg.law, "law_name": law_name(cfg.law), "desired": cfg.desired,
         "formation": cfg.formation, "vmax": cfg.vmax,

@@ -14,7 +14,8 @@ import math
 
 import numpy as np
 
-from agents.genome import LENNARD_JONES, NEWTONIAN, spec_for
+from agents.genome import LENNARD_JONES, NEWTONIAN
+from agents.law_registry import spec_for
 
 SQRT2 = math.sqrt(2.0)
 

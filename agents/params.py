@@ -14,7 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from agents.genome import LAW_NAMES, spec_for
+from agents.genome import LAW_NAMES
+from agents.law_registry import get_law, spec_for
 
 
 class RulesError(ValueError):
@@ -56,8 +57,6 @@ def read(path: Path) -> dict:
 def load(law: str, name: str = "default") -> np.ndarray:
     """The genome ``(G,)`` for ``law`` named ``name`` (``default``, a shipped name or a path)."""
     if name == "default" and law not in LAW_NAMES:
-        from agents.law_registry import get_law
-
         user = get_law(law)
         if user.default_rules is None:
             raise RulesError(f"law {law!r} has no default_rules; give a parameter file")

@@ -37,14 +37,10 @@ import msgpack
 import numpy as np
 
 from agents.body import Body, SimBody
-from agents.discovery import NoWorld, find_run, live_runs, zenoh_error  # noqa: F401 (API)
+from agents.discovery import live_runs
 from agents.lifecycle import TickGate, run_session, undeclare_all
 from agents.mind import MindConfig, MindState, initial_state, mind_step
-from agents.mind_config import (  # noqa: F401 (the agent's API)
-    mind_config_map,
-    mind_config_of,
-    perception_of,
-)
+from agents.mind_config import mind_config_of, perception_of
 from agents.mind_one import control_lists
 from agents.protocol import keys
 from agents.protocol.messages import (

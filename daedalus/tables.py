@@ -264,7 +264,7 @@ DOCS = ROOT / "docs" / "distributed.md"
 
 def _rooms(raw: dict) -> list[str]:
     """The rooms experiment's table (the same text as the rooms.md it wrote)."""
-    from daedalus.cli.experiment_rooms import markdown, title
+    from observer.experiments.rooms_table import markdown, title
 
     rows = raw.get("curves") or []
     if not rows:

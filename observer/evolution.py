@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from agents import params, rng
-from agents.genome import spec_for
+from agents.law_registry import spec_for
 from observer.ea import EAConfig, next_generation, random_population
 from observer.fitness import Weights, evaluate_task, get_fitness
 from world import scenario as scenario_mod

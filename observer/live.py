@@ -12,6 +12,7 @@ from __future__ import annotations
 import threading
 import time
 
+from agents.discovery import live_runs
 from agents.protocol import keys
 from agents.protocol.messages import STATES, ProtocolError, StatusMsg, decode_map
 from observer.view import Frame, WorldInfo, frame_from_telemetry, info_from_header
@@ -23,8 +24,6 @@ class ObserverError(RuntimeError):
 
 def discover_runs(session, timeout: float = 3.0) -> list[str]:
     """Run names that have a live world, from the worlds' liveliness tokens."""
-    from agents.process import live_runs
-
     return live_runs(session, None, timeout)
 
 

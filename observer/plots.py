@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 
 from agents import laws
-from agents.genome import law_id as _law_id
-from agents.genome import spec_for
+from agents.law_registry import law_id as _law_id
+from agents.law_registry import spec_for
 
 
 def _plt():

@@ -10,7 +10,7 @@ import sys
 import pytest
 
 from daedalus import run_registry
-from daedalus.cli.main import UserError
+from daedalus.cli.errors import UserError
 from daedalus.cli.security_opts import host_groups
 from daedalus.security import credentials as cr
 

@@ -15,8 +15,8 @@ import pytest
 from agents import laws, params
 from agents.genome import LENNARD_JONES, LJ_SPEC, NEWTONIAN, NEWTONIAN_SPEC
 from agents.mind import MindConfig, control
+from agents.mind_config import mind_config_map, mind_config_of
 from agents.mind_one import control_lists
-from agents.process import mind_config_map, mind_config_of
 from agents.protocol.messages import (
     FLAG_ACTIVE,
     ProtocolError,

@@ -13,8 +13,7 @@ import numpy as np
 import pytest
 
 from agents import params
-from agents.genome import spec_for
-from agents.law_registry import ForceLaw, LawError, get_law, law_key, register_law
+from agents.law_registry import ForceLaw, LawError, get_law, law_key, register_law, spec_for
 from agents.mind_config import mind_config_map, mind_config_of
 from observer.batch import run_batch
 from world import scenario
@@ -86,7 +85,7 @@ def test_the_agent_process_resolves_the_law_by_its_name(user_path):
     assert mind_config_of(m).law == get_law("user_law_example:CUBIC").id
     # a fresh process (an agent's) knows nothing but the map: it imports the law by path
     code = ("import sys, json; from agents.mind_config import mind_config_of; "
-            "from agents.genome import spec_for; "
+            "from agents.law_registry import spec_for; "
             "cfg = mind_config_of(json.loads(sys.argv[1])); print(spec_for(cfg.law).size)")
     env = {**os.environ, "PYTHONPATH": str(TESTS), "DAEDALUS_LAWS": "user_law_example:CUBIC"}
     import json

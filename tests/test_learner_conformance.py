@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agents.genome import spec_for
+from agents.law_registry import spec_for
 from agents.learner import LearnerConfig
 from agents.learner_registry import (
     Learner,

@@ -14,6 +14,7 @@ from agents.genome import LENNARD_JONES, LJ_SPEC
 from agents.learner import LearnerConfig, init_learner, initial_rules, learn, mutate_block
 from agents.mind import MindConfig, initial_state
 from agents.perception import Perception
+from daedalus.cli.errors import UserError
 
 BASE = params.load("lj")
 RANGE = LJ_SPEC.high - LJ_SPEC.low
@@ -150,7 +151,6 @@ def test_patience_sets_when_a_stuck_robot_first_panics():
 
 
 def test_patience_and_readings_from_the_command_line():
-    from daedalus.cli.main import UserError
     from daedalus.cli.worldopts import add_learner_options, learner_setup
     from world import scenario
 

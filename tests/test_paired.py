@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from daedalus.cli.errors import UserError
 from daedalus.cli.experiment_online import learner_settings
-from daedalus.cli.main import UserError
 from observer.experiments.offline import PAIRED_METRICS, paired_differences
 from observer.experiments.online import FIGURES, PAIRS, figure_curves
 

@@ -21,9 +21,10 @@ import numpy as np
 import pytest
 
 from agents import params
-from agents.genome import spec_for
+from agents.law_registry import spec_for
 from agents.protocol.messages import f8, i4
 from daedalus import __version__
+from daedalus.cli.errors import UserError
 from observer.metrics import Accumulator, from_record
 from observer.report import ReportError, make_report
 from world import record, scenario
@@ -243,7 +244,6 @@ def test_missing_or_broken_record_is_a_report_error(run, tmp_path):
 
 def test_cli(run, tmp_path, capsys):
     from daedalus.cli import report as cli
-    from daedalus.cli.main import UserError
 
     parser = argparse.ArgumentParser()
     cli.add_parser(parser.add_subparsers(dest="command"))

@@ -22,7 +22,8 @@ def test_a_world_stopped_while_its_compiler_child_has_just_ended_stops_cleanly()
             stderr=asyncio.subprocess.PIPE))
         proc = await child
         await asyncio.wait_for(proc.wait(), timeout=30)  # ended; its pipes not read yet
-        world = SimpleNamespace(_stop=asyncio.Event(), compiling=0.0, stats=SimpleNamespace(ticks=0),
+        world = SimpleNamespace(_stop=asyncio.Event(), compiling=0.0,
+                                stats=SimpleNamespace(ticks=0),
                                 engine=SimpleNamespace(compiled_medium=True),
                                 _publish_status=lambda: None)
         world._stop.set()

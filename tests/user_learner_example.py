@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from agents import rng
-from agents.genome import spec_for
+from agents.law_registry import spec_for
 from agents.learner_registry import Learner
 
 

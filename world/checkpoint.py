@@ -18,6 +18,10 @@ from pathlib import Path
 import msgpack
 import numpy as np
 
+from agents.learner_registry import learner_config, name_of
+from world import scenario
+from world.options import WorldOptions
+
 FILE = "world.ckpt"
 VERSION = 2  # 2: ever_at_goal (who reached the stage's goal) decides who goes on
 _ENGINE = ("pos", "vel", "inside", "hit", "damaged", "at_goal", "ever_at_goal", "stage",
@@ -37,8 +41,6 @@ def _unpack(d: dict) -> np.ndarray:
 
 def save(world, record_bytes: int) -> Path:
     """Write the checkpoint of ``world`` (a ``world.process.World``) into its run directory."""
-    from agents.learner_registry import name_of
-
     eng = world.engine
     o = world.o
     doc = {
@@ -98,10 +100,6 @@ def load(run_dir: Path) -> dict:
 
 def options(run_dir: Path, listen=None, connect=None, zenoh_kwargs=None):
     """``WorldOptions`` to resume the run in ``run_dir`` (everything from its checkpoint)."""
-    from agents.learner_registry import learner_config
-    from world import scenario
-    from world.process import WorldOptions
-
     doc = load(run_dir)
     o = doc["options"]
     was = _unpack(doc["was_joined"])

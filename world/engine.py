@@ -18,8 +18,8 @@ from functools import cached_property
 
 import numpy as np
 
-from agents.genome import law_id, pad, spec_for
-from agents.law_registry import get_law
+from agents.genome import pad
+from agents.law_registry import get_law, law_id, spec_for
 from agents.laws import GOAL_MODELS
 from agents.mind import FORMATIONS, SQUARE, MindConfig, MindState, initial_state, mind_step
 from world import kernels, medium, stages
@@ -30,7 +30,6 @@ from world.kernel_sight import SIGHT_CAP_R, sight_cache, sight_cache_fits
 from world.metrics_core import connectivity_stats
 from world.perceive import perceive
 from world.scenario import Scenario
-
 
 # pairs x (obstacles + walls) of one environment the numpy medium handles (its largest
 # array is about 16 bytes times this: 64 MB)

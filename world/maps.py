@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image, UnidentifiedImageError
 
-from world.scenario import ScenarioError
+from world.errors import ScenarioError
 
 MAX_SIDE = 4096
 """The largest picture accepted, in pixels per side."""

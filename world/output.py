@@ -15,6 +15,7 @@ import numpy as np
 
 from agents import __version__
 from agents.protocol.messages import encode_map, f8, i4
+from world import checkpoint
 from world.record import RecordWriter
 
 log = logging.getLogger("daedalus.world")
@@ -27,8 +28,6 @@ class WorldOutput:
         path = Path(self.o.run_dir) / "record.dmr"
         self._last_ckpt = time.monotonic()
         if self.o.resume:
-            from world import checkpoint
-
             doc = checkpoint.load(self.o.run_dir)
             keep = checkpoint.restore(self, doc)
             with open(path, "r+b") as fh:  # drop ticks recorded after the checkpoint
@@ -48,8 +47,6 @@ class WorldOutput:
         now = time.monotonic()
         if now - self._last_ckpt < self.o.checkpoint_every:
             return
-        from world import checkpoint
-
         self.record.flush()
         checkpoint.save(self, self.record.size())
         self._last_ckpt = now

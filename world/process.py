@@ -25,7 +25,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from agents.process import mind_config_map
+from agents.mind_config import mind_config_map
 from agents.protocol import keys
 from agents.protocol.messages import (
     FLAG_ACTIVE,
@@ -55,7 +55,7 @@ from world.options import WorldOptions, WorldStats
 from world.output import WorldOutput
 from world.record import RecordWriter
 from world.traffic import MAX_MISSED, TickTraffic
-from world.warm import await_kernels, start_warm
+from world.warm import await_kernels, kernels_cached, start_warm
 
 log = logging.getLogger("daedalus.world")
 
@@ -70,7 +70,9 @@ class World(TickTraffic, WorldOutput):
         self.N, self.D = self.engine.N, self.engine.D
         # numpy visibility and connectivity (equal bit for bit) until the compiled ones are
         # ready (:meth:`_take_compiled_medium`): a cold numba cache costs no wait
-        self.engine.compiled_medium = opts.bare or not self.engine.numpy_medium_fits()
+        # (a filled cache needs no child: the first tick loads the kernels, in a second)
+        self._cached = opts.bare or kernels_cached() is True
+        self.engine.compiled_medium = self._cached or not self.engine.numpy_medium_fits()
         self._kernels = None  # the task waiting for the kernels' compile (world.warm)
         self.rules = np.array(opts.rules if opts.rules.ndim == 2
                               else np.broadcast_to(opts.rules, (self.N, opts.rules.size)))
@@ -188,7 +190,7 @@ class World(TickTraffic, WorldOutput):
             # The kernels compile (or load) in a child while the agents join; a world
             # whose medium fits in numpy ticks on it until they are ready.
             self._kernels = asyncio.ensure_future(await_kernels(
-                self, None if self.o.bare else start_warm(self.o.scenario), log))
+                self, None if self._cached else start_warm(self.o.scenario), log))
             self.ready.set()
             await self._wait_for_agents()
             if self.engine.compiled_medium:

@@ -18,9 +18,7 @@ from typing import Any
 
 import tomllib
 
-
-class ScenarioError(ValueError):
-    """A user mistake in a scenario file or override; the message is one line."""
+from world.errors import ScenarioError  # noqa: F401  (raised here; this module's API)
 
 
 @dataclass(frozen=True)
@@ -297,6 +295,8 @@ def from_dict(data: dict[str, Any], source: str = "<scenario>") -> Scenario:
         raise ScenarioError(f"{source}: [walls] are 2D only (the world has dimension "
                             f"{scenario.world_dimension})")
     if scenario.walls_map:
+        # imported here: Pillow costs every process that reads a scenario (sixty agents
+        # at once) start-up time, and only a scenario with a floor plan needs it
         from world.maps import walls_from_png  # a bad file is caught here, before a run
 
         walls_from_png(scenario.walls_map, scenario.walls_map_scale,

@@ -10,8 +10,9 @@ compiled and cached before they are needed. Run as a module in a child process
 responsive; the caller's own first calls then load the cached code.
 
 ``python -m world.warm --world SCENARIO_JSON`` warms only what a world process runs
-(not the batch engine's fused step). ``python -m world.warm --all`` warms every built-in scenario (the test suite does this
-once before its first test: compile time is then never counted in a test's timeout).
+(not the batch engine's fused step). ``python -m world.warm --all`` warms every
+built-in scenario (the test suite does this once before its first test: compile time
+is then never counted in a test's timeout).
 """
 
 from __future__ import annotations
@@ -22,7 +23,6 @@ import sys
 import time
 
 import numpy as np
-
 
 QUIET_LOAD_S = 10.0  # s: a child still busy this long on a filled cache is compiling
 

@@ -9,7 +9,7 @@ import os
 from agents.protocol import keys
 from agents.protocol.transport import add_zenoh_arguments, check_endpoint
 from daedalus.cli.common import non_negative_int
-from daedalus.cli.main import UserError
+from daedalus.cli.errors import UserError
 from daedalus.cli.security_opts import add_client_security, zenoh_kwargs
 
 

@@ -10,6 +10,8 @@ import argparse
 import time
 from pathlib import Path
 
+from daedalus.cli.errors import UserError
+
 _STARTED = time.monotonic()
 
 
@@ -21,8 +23,6 @@ def add_artifact_option(p: argparse.ArgumentParser) -> None:
 
 def check_writable(path: Path) -> None:
     """Fail before a long measurement, not after it, when ``path`` cannot be written."""
-    from daedalus.cli.main import UserError
-
     path = Path(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -38,7 +38,6 @@ def check_writable(path: Path) -> None:
 def write_artifact(args, kind: str, raw) -> Path | None:
     """Write ``raw`` to ``args.artifact`` if given; returns the path written (or None)."""
     from daedalus import artifacts
-    from daedalus.cli.main import UserError
 
     path = getattr(args, "artifact", None)
     if path is None:

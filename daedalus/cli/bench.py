@@ -14,6 +14,7 @@ import sys
 
 from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
 from daedalus.cli.common import positive_int, print_json
+from daedalus.cli.errors import UserError
 
 DEFAULT_COUNTS = {"distributed": "20,60,100", "scale": "1000", "start": "4,60"}
 DEFAULT_TICKS = {"distributed": 300, "scale": 300, "start": 20}
@@ -66,8 +67,6 @@ def add_parser(sub) -> None:
 
 def parse_counts(text: str, flag: str) -> list[int]:
     """``"20,60,100"`` -> ``[20, 60, 100]``; anything else is a one-line UserError."""
-    from daedalus.cli.main import UserError
-
     try:
         counts = [int(c) for c in text.split(",")]
     except ValueError:
@@ -83,7 +82,6 @@ def _given(counts: str | None, what: str) -> str:
 
 
 def _check_scenario(name: str) -> None:
-    from daedalus.cli.main import UserError
     from world import scenario
 
     try:
@@ -94,7 +92,6 @@ def _check_scenario(name: str) -> None:
 
 def main(args) -> int:
     from daedalus.bench.echo_floor import EchoFloorError
-    from daedalus.cli.main import UserError
 
     report = (lambda s: print(s, file=sys.stderr, flush=True)) if args.json else print
     kind = KINDS[args.what]
@@ -157,7 +154,6 @@ def main(args) -> int:
 def _scale_in_namespaces(args, counts) -> dict:
     """Build three namespace hosts, run the scale benchmark inside host A with the agents
     on B and C, tear everything down (also on failure or Ctrl-C); the inner run's JSON."""
-    from daedalus.cli.main import UserError
     from daedalus.netns import Network, unavailable_reason
 
     reason = unavailable_reason()

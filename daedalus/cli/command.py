@@ -13,6 +13,7 @@ import threading
 
 from agents.protocol.transport import add_zenoh_arguments
 from daedalus.cli.common import open_client_session, print_json
+from daedalus.cli.errors import UserError
 from daedalus.cli.security_opts import add_client_security
 
 EXPECT = {"pause": ("paused",), "resume": ("running",), "stop": ("ended", "aborted"),
@@ -36,7 +37,6 @@ def main(args) -> int:
 
     from agents.protocol import keys
     from agents.protocol.messages import CommandMsg, ProtocolError, StatusMsg
-    from daedalus.cli.main import UserError
     from observer.live import discover_runs
 
     session = open_client_session(args, "operator")

@@ -6,6 +6,8 @@ import argparse
 import json
 import sys
 
+from daedalus.cli.errors import UserError
+
 
 class DefaultsHelp(argparse.ArgumentDefaultsHelpFormatter):
     """Defaults in the help, once: not for None, False or an option whose help already
@@ -111,7 +113,6 @@ def open_client_session(args, role: str):
 
     from agents.discovery import zenoh_error
     from agents.protocol.transport import check_endpoint, zenoh_config
-    from daedalus.cli.main import UserError
     from daedalus.cli.security_opts import client_login
 
     connect, args.run, kwargs = client_login(args, role)

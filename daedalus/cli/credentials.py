@@ -3,7 +3,7 @@ other host needs to join it (``export``)."""
 
 from __future__ import annotations
 
-from daedalus.cli.main import UserError
+from daedalus.cli.errors import UserError
 from daedalus.cli.security_opts import load_credentials
 
 

@@ -17,6 +17,7 @@ import threading
 import numpy as np
 
 from daedalus.cli.common import non_negative_int
+from daedalus.cli.errors import UserError
 
 
 def add_parser(sub) -> None:
@@ -52,7 +53,6 @@ def layout_geometry(lay, at, scale: float) -> tuple[list[tuple], list[tuple]]:
 
 
 def main(args) -> int:
-    from daedalus.cli.main import UserError
     from firmware_bridge.emulator import Emulator
     from observer.batch import env_seeds
     from world import scenario

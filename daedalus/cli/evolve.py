@@ -15,6 +15,7 @@ from pathlib import Path
 
 from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
 from daedalus.cli.common import DefaultsHelp, non_negative_int, positive_int, print_json
+from daedalus.cli.errors import UserError
 
 
 def _fraction(text: str) -> float:
@@ -76,7 +77,6 @@ def add_parser(sub) -> None:
 
 
 def _build(args):
-    from daedalus.cli.main import UserError
     from observer.ea import EAConfig
     from observer.evolution import Evolution, EvolutionError, read_bounds
 
@@ -106,7 +106,6 @@ def _build(args):
 
 def main(args) -> int:
     from daedalus.cli.common import progress_bar
-    from daedalus.cli.main import UserError
     from observer.evaluators import make_evaluator
 
     ev = _build(args)

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
 from daedalus.cli.common import DefaultsHelp, positive_int, print_json
+from daedalus.cli.errors import UserError
 
 
 def _counts(text: str) -> tuple[int, ...]:
@@ -67,7 +68,6 @@ def add_parser(sub) -> None:
 def main_offline(args) -> int:
     from agents import params
     from daedalus.cli.common import progress_bar
-    from daedalus.cli.main import UserError
     from observer.evaluators import make_evaluator
     from observer.experiments.offline import (
         OfflineGrid,

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
 from daedalus.cli.common import positive_int, print_json
+from daedalus.cli.errors import UserError
 
 
 def _names(text: str) -> tuple[str, ...]:
@@ -70,7 +71,6 @@ def add_parser(kinds) -> None:
 
 
 def main(args) -> int:
-    from daedalus.cli.main import UserError
     from observer.evaluators import make_evaluator
     from observer.experiments.culdesac import Grid, markdown, run_grid, write_csv
 

@@ -13,6 +13,7 @@ from pathlib import Path
 
 from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
 from daedalus.cli.common import DefaultsHelp, positive_int, print_json
+from daedalus.cli.errors import UserError
 
 _Help = DefaultsHelp
 
@@ -67,8 +68,6 @@ def learner_settings(pairs: list[str], option: str = "--learner-set",
                      example: str = "patience=10") -> dict:
     """``["patience=10", "mutation=range"]`` -> ``{"patience": 10, "mutation": "range"}``;
     values read as int, float, true/false, else text (LearnerConfig checks them)."""
-    from daedalus.cli.main import UserError
-
     out = {}
     for text in pairs:
         key, sep, raw = text.partition("=")
@@ -90,8 +89,6 @@ def learner_settings(pairs: list[str], option: str = "--learner-set",
 
 
 def _plugin_settings(args) -> dict:
-    from daedalus.cli.main import UserError
-
     if args.learner_settings is None:
         return {}
     if not args.learner_plugin:
@@ -106,7 +103,6 @@ def _plugin_settings(args) -> dict:
 
 
 def main(args) -> int:
-    from daedalus.cli.main import UserError
     from observer.evaluators import SerialEvaluator, make_evaluator
     from observer.experiments import losses_report
     from observer.experiments import online_report as rep

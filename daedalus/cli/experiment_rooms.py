@@ -15,6 +15,8 @@ from pathlib import Path
 
 from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
 from daedalus.cli.common import positive_int, print_json
+from daedalus.cli.errors import UserError
+from observer.experiments.rooms_table import fmt, markdown, title
 
 
 def add_parser(kinds) -> None:
@@ -39,62 +41,7 @@ def add_parser(kinds) -> None:
     ro.set_defaults(func=main)
 
 
-def _fmt(x, se=None, spec=".1f") -> str:
-    if x is None:
-        return "–"
-    return f"{x:{spec}}" + (f" ± {se:{spec.lstrip('+')}}" if se is not None else "")
-
-
-def title(result: dict) -> str:
-    """The table's title from a result (or an artifact's raw part)."""
-    walls = (f", {result['walls']} walls, {result['obstacles']} obstacles"
-             if "walls" in result else "")
-    return (f"Rooms ({result.get('scenario')}: {result.get('robots')} robots{walls}, "
-            f"{result.get('steps')} steps; {result.get('runs')} paired runs from seed "
-            f"{result.get('seed')})")
-
-
-def markdown(rows: list[dict], title: str) -> str:
-    n_rooms = len(rows[0]["rooms_entered"]) if rows else 0
-    lines = [f"### {title}", "",
-             "| curve | survivors (of robots) | vs offline rules (paired) | better / worse runs "
-             "| clean survivors (never collided) | clean, vs offline rules (paired) "
-             "| first at goal (tick) | mean time to goal (tick) | collided |",
-             "|---|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        paired = (_fmt(r.get("paired_difference"), r.get("paired_se"), "+.2f")
-                  if "paired_difference" in r else "–")
-        paired_c = (_fmt(r.get("paired_clean_difference"), r.get("paired_clean_se"), "+.2f")
-                    if "paired_clean_difference" in r else "–")
-        bw = f"{r['better_runs']} / {r['worse_runs']}" if "better_runs" in r else "–"
-        lines.append(f"| {r['label']} | {_fmt(r['survivors'], r['se'], '.2f')} "
-                     f"(of {r['robots']}) | {paired} | {bw} | "
-                     f"{_fmt(r.get('clean_survivors'), r.get('clean_survivors_se'), '.2f')} | "
-                     f"{paired_c} | "
-                     f"{_fmt(r['first_arrival'], r['first_arrival_se'], '.0f')} "
-                     f"({r['runs_with_arrival']} of {r['runs']} runs) | "
-                     f"{_fmt(r['mean_arrival'], r['mean_arrival_se'], '.0f')} | "
-                     f"{_fmt(r['collided'], r['collided_se'])} |")
-    lines += ["", "Room changes per run (mean ± SE): by a door, or through a wall (the step "
-              "passed within a wall's half thickness of its axis: a collision):", "",
-              "| curve | by a door | through a wall | share by doors |", "|---|---|---|---|"]
-    for r in rows:
-        share = r.get("door_share_pct")
-        lines.append(f"| {r['label']} | {_fmt(r.get('door_crossings'), r.get('door_crossings_se'))}"
-                     f" | {_fmt(r.get('wall_crossings'), r.get('wall_crossings_se'))} | "
-                     f"{'–' if share is None else f'{share:.1f}%'} |")
-    lines += ["", "Robots that ever entered each room (mean over runs ± SE; room = "
-              "row x columns + column from the bottom-left, 400 x 400):", "",
-              "| curve | " + " | ".join(f"room {k}" for k in range(n_rooms)) + " |",
-              "|---|" + "---|" * n_rooms]
-    for r in rows:
-        cells = [_fmt(m, s) for m, s in zip(r["rooms_entered"], r["rooms_se"])]
-        lines.append(f"| {r['label']} | " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
-
-
 def main(args) -> int:
-    from daedalus.cli.main import UserError
     from observer.evaluators import make_evaluator
     from observer.experiments.rooms import CURVES, run_rooms, setup
     from world.scenario import ScenarioError
@@ -119,7 +66,7 @@ def main(args) -> int:
     t0 = time.monotonic()
 
     def progress(row: dict) -> None:
-        print(f"  {row['label']}: survivors {_fmt(row['survivors'], row['se'], '.2f')}, "
+        print(f"  {row['label']}: survivors {fmt(row['survivors'], row['se'], '.2f')}, "
               f"{row['seconds']:.0f} s", file=sys.stderr, flush=True)
 
     try:

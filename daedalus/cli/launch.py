@@ -10,7 +10,7 @@ from pathlib import Path
 
 from agents.protocol.transport import add_zenoh_arguments, check_endpoint
 from daedalus.cli.common import positive_int
-from daedalus.cli.main import UserError
+from daedalus.cli.errors import UserError
 from daedalus.cli.security_opts import add_client_security, load_credentials
 
 
@@ -109,7 +109,7 @@ def _check_login(creds, connect: str, ids: list[int], per_process: int) -> None:
     not one failure per agent."""
     import zenoh
 
-    from agents.process import zenoh_error
+    from agents.discovery import zenoh_error
     from agents.protocol.transport import zenoh_config
     from daedalus.launcher import Launcher
     from daedalus.security.files import CredentialsError
@@ -133,7 +133,7 @@ async def _find_run(connect: str, args) -> str:
     line when there is none or several, before any agent starts."""
     import zenoh
 
-    from agents.process import NoWorld, find_run, zenoh_error
+    from agents.discovery import NoWorld, find_run, zenoh_error
     from agents.protocol.transport import zenoh_config
     from daedalus.cli.security_opts import zenoh_kwargs
 

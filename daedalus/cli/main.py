@@ -12,6 +12,7 @@ import importlib
 import sys
 
 from daedalus import __version__
+from daedalus.cli.errors import UserError
 
 COMMANDS = {
     "run": "daedalus.cli.run",
@@ -32,10 +33,6 @@ COMMANDS = {
     "readings": "daedalus.cli.readings",
     "credentials": "daedalus.cli.credentials",
 }
-
-
-class UserError(Exception):
-    """An error caused by the user's input; printed as one line, exit code 2."""
 
 
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:

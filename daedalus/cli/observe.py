@@ -12,6 +12,7 @@ import time
 
 from agents.protocol.transport import add_zenoh_arguments
 from daedalus.cli.common import open_client_session, print_json
+from daedalus.cli.errors import UserError
 from daedalus.cli.security_opts import add_client_security
 from observer.view import SORT_COLUMNS
 
@@ -45,7 +46,6 @@ def _line(feed, frame) -> str:
 
 def main(args) -> int:
 
-    from daedalus.cli.main import UserError
     from observer.live import LiveFeed, ObserverError
 
     session = open_client_session(args, "observer")

@@ -11,6 +11,7 @@ import re
 from pathlib import Path
 
 from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
+from daedalus.cli.errors import UserError
 
 A = Path("docs/artifacts")
 P = A / "previous-defaults"
@@ -63,14 +64,11 @@ def _raw(path: Path):
     try:
         return artifacts.read(path)["raw"]
     except artifacts.ArtifactError as exc:
-        from daedalus.cli.main import UserError
-
         raise UserError(str(exc)) from None
 
 
 def main(args) -> int:
     from agents.learner import LearnerConfig
-    from daedalus.cli.main import UserError
     from observer.experiments import readings as rd
 
     columns = {name: (_raw(off), _raw(on)) for name, (off, on) in COLUMNS.items()}

@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 from daedalus.cli.common import positive_int
+from daedalus.cli.errors import UserError
 from observer.view import SORT_COLUMNS
 
 
@@ -51,7 +52,6 @@ def frames(rec, start: int = 0):
 
 
 def main(args) -> int:
-    from daedalus.cli.main import UserError
     from observer.view import info_from_header
     from world.record import RecordError, read
 

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from daedalus.cli.common import DefaultsHelp, positive_int, print_json
+from daedalus.cli.errors import UserError
 
 
 def tick_list(text: str) -> list[int]:
@@ -41,7 +42,6 @@ def add_parser(sub) -> None:
 
 
 def main(args) -> int:
-    from daedalus.cli.main import UserError
     from observer.report import ReportError, make_report
 
     try:
@@ -73,7 +73,6 @@ def main(args) -> int:
 
 def _movie(args, out_dir: Path) -> dict:
     from daedalus.cli.common import progress_bar
-    from daedalus.cli.main import UserError
     from observer.movie import MovieError, default_name, make_movie
     from world.record import RecordError, read
 

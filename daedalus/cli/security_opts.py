@@ -8,7 +8,7 @@ import json
 import sys
 from pathlib import Path
 
-from daedalus.cli.main import UserError
+from daedalus.cli.errors import UserError
 
 
 def zenoh_kwargs(args) -> dict:

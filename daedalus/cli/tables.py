@@ -9,6 +9,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from daedalus.cli.errors import UserError
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser("tables", help="regenerate README.md's performance tables from "
@@ -35,7 +37,6 @@ def main(args) -> int:
 
 def _one(args, readme: Path, make) -> int:
     from daedalus import tables
-    from daedalus.cli.main import UserError
 
     try:
         text = readme.read_text(encoding="utf-8")

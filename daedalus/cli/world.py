@@ -11,6 +11,7 @@ from dataclasses import replace
 from agents.protocol.transport import add_zenoh_arguments, check_endpoint, port_free
 from daedalus import run_registry
 from daedalus.cli.common import positive_int, print_json
+from daedalus.cli.errors import UserError
 from daedalus.cli.security_opts import add_world_security, resumed_security, secure_world
 from daedalus.cli.worldopts import (
     add_world_options,
@@ -48,7 +49,6 @@ def add_parser(sub) -> None:
 
 
 def main(args) -> int:
-    from daedalus.cli.main import UserError
     from daedalus.cli.security_opts import zenoh_kwargs
     from world.process import World
 

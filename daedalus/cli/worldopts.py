@@ -8,6 +8,7 @@ from pathlib import Path
 
 from agents.protocol.keys import DEFAULT_RUN, check_run
 from daedalus.cli.common import non_negative_int, positive_int
+from daedalus.cli.errors import UserError
 
 LEARNERS = ("none", "obstacle", "mutate", "receive")
 
@@ -69,7 +70,6 @@ def _plugin_learner(args):
     import json
 
     from agents.learner_registry import LearnerError, learner_config
-    from daedalus.cli.main import UserError
 
     given = [f"--{o.replace('_', '-')}" for o in _DAEDALUS_ONLY
              if getattr(args, o, None) not in (None, False)]
@@ -92,7 +92,6 @@ def learner_setup(args, sc):
     """``(OnlineSetup, LearnerConfig | None)`` from the DAEDALUS options."""
     from agents import params
     from agents.learner import LearnerConfig
-    from daedalus.cli.main import UserError
     from world.online import OnlineSetup
 
     scheme = args.mutation
@@ -168,7 +167,6 @@ def scenario_of(args, robots: int | None):
     ``--seed`` wins over the scenario's ``[world] seed``, which applies without it (so
     the run directory, config and record all name the seed that ran). ``--run`` is
     checked here too, before a run directory exists."""
-    from daedalus.cli.main import UserError
     from world import scenario
 
     if args.run is not None:
@@ -209,7 +207,6 @@ def world_options(args, sc, *, listen=None, connect=None, expected: int, run_dir
     setup, learner = learner_setup(args, sc)
     seed = env_seeds(args.seed, 1)[0]
     rules, rates = start_rules(sc, setup, seed)
-    from daedalus.cli.main import UserError
 
     if args.death_after <= 0:
         raise UserError("--death-after must be positive")

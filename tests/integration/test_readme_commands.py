@@ -231,7 +231,7 @@ def test_without_run_an_agent_refuses_to_guess_between_two_worlds(procs):
     """One router, two worlds: an agent or a launch without --run names both, exit 2."""
     import zenoh
 
-    from agents.process import live_runs
+    from agents.discovery import live_runs
     from agents.protocol.transport import zenoh_config
 
     port = free_port()
