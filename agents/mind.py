@@ -64,10 +64,6 @@ class MindConfig:
             raise ValueError(f"goal_model must be one of {sorted(laws.GOAL_MODELS.values())} "
                              f"({', '.join(laws.GOAL_MODELS)}), got {self.goal_model!r}")
 
-    @property
-    def genome_size(self) -> int:
-        return spec_for(self.law).size
-
 
 @dataclass
 class MindState:

@@ -54,9 +54,6 @@ class Perception:
     def dim(self) -> int:
         return self.velocity.shape[1]
 
-    def neighbour_count(self) -> np.ndarray:
-        """``(N,)`` number of visible robots."""
-        return (self.robot_id >= 0).sum(axis=1)
 
     def row(self, i: int) -> Perception:
         """The perception of robot ``i`` alone, trimmed to its own neighbours."""

@@ -351,10 +351,6 @@ class Agent:
         actions travel in its bundle)."""
         self._pub.put(action.encode())
 
-    def answer(self, data: bytes) -> bytes | None:
-        """The action bytes answering perception ``data`` (see :meth:`answer_msg`)."""
-        out = self.answer_msg(data)
-        return None if out is None else out.encode()
 
     def answer_msg(self, data: bytes) -> ActionMsg | None:
         """The action answering perception ``data``, or None (invalid, paused, not

@@ -65,14 +65,6 @@ def outbox_rows(kind: str, send, to, genes: int, **fields) -> dict:
     return out
 
 
-def concat(parts: list[dict], ends: tuple[str, str]) -> dict:
-    """Concatenate rows of one kind."""
-    parts = [p for p in parts if len(p[ends[0]])]
-    if not parts:
-        return None
-    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
-
-
 # ------------------------------------------------------------------ agent transport
 def outbox_to_messages(outbox: dict | None, ids: np.ndarray | None = None) -> list[dict]:
     """Message maps for ``ActionMsg.outbox`` (an agent process: one robot)."""

@@ -187,8 +187,6 @@ class Launcher:
         """The processes still running (each by its first robot's id)."""
         return [k for k, ap in self.procs.items() if ap.returncode is None]
 
-    def running_robots(self) -> list[int]:
-        return sorted(r for k in self.running() for r in self.procs[k].ids)
 
     async def wait(self, timeout: float | None = None) -> bool:
         """Wait for every agent to exit (and its exit to be reported); False on timeout."""

@@ -169,19 +169,6 @@ def wall_blocks(px, py, qx, qy, ax, ay, bx, by, half):
     return d < half
 
 
-@nb.njit(cache=True, error_model="numpy")
-def walls_block(pos, lo, hi, walls, half):
-    """True if any wall blocks the line of sight pos[lo] -> pos[hi] (lo < hi).
-
-    walls ``(W, 4)`` ax, ay, bx, by; half ``(W,)`` half thicknesses.
-    """
-    for w in range(walls.shape[0]):
-        if wall_blocks(pos[lo, 0], pos[lo, 1], pos[hi, 0], pos[hi, 1], walls[w, 0],
-                       walls[w, 1], walls[w, 2], walls[w, 3], half[w]):
-            return True
-    return False
-
-
 def wall_grids(walls: np.ndarray, half: np.ndarray, cell: float, expand: float):
     """Static cell lists of walls for B environments: each cell lists, ascending, every
     wall whose capsule comes within ``expand`` of the cell (box test, with slack).
@@ -231,15 +218,3 @@ def wall_grids(walls: np.ndarray, half: np.ndarray, cell: float, expand: float):
     return cells, items, np.array(metas, dtype=np.float64)
 
 
-@nb.njit(cache=True, error_model="numpy")
-def walls_block_grid(pos, lo, hi, walls, half, wcells, witems, wmeta):
-    """:func:`walls_block` through the cell of pos[lo] (``wall_grids`` whose expand is
-    at least the segment's length)."""
-    c = (_cell_of(pos[lo, 1], wmeta[1], wmeta[2], int(wmeta[4])) * int(wmeta[3])
-         + _cell_of(pos[lo, 0], wmeta[0], wmeta[2], int(wmeta[3])))
-    for s in range(wcells[c], wcells[c + 1]):
-        w = witems[s]
-        if wall_blocks(pos[lo, 0], pos[lo, 1], pos[hi, 0], pos[hi, 1], walls[w, 0],
-                       walls[w, 1], walls[w, 2], walls[w, 3], half[w]):
-            return True
-    return False

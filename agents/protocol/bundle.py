@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import msgpack
 
-from agents.protocol import keys
 from agents.protocol.codec import MAX_ID, SCHEMA_VERSION, ProtocolError, _int, _str, _unpack
 
 KINDS = ("perceptions", "actions")
@@ -51,14 +50,6 @@ def decode_bundle(data: bytes, kind: str, run: str,
             or any(a >= b for a, b in zip(ids, ids[1:]))):
         raise ProtocolError("bad ids")
     return tick, items, ids
-
-
-def check_host_name(name: str) -> str:
-    """The host name, or ProtocolError (a key chunk: :func:`keys.check_host`)."""
-    try:
-        return keys.check_host(name)
-    except ValueError as exc:
-        raise ProtocolError(str(exc)) from None
 
 
 # ------------------------------------------------------------------ columnar actions
