@@ -24,7 +24,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from agents import laws
-from agents.genome import LENNARD_JONES, spec_for
+from agents.genome import LENNARD_JONES
+from agents.law_registry import spec_for
 from agents.perception import Perception
 
 SQRT2 = float(np.sqrt(2.0))
@@ -62,10 +63,6 @@ class MindConfig:
         if self.goal_model not in laws.GOAL_MODELS.values():
             raise ValueError(f"goal_model must be one of {sorted(laws.GOAL_MODELS.values())} "
                              f"({', '.join(laws.GOAL_MODELS)}), got {self.goal_model!r}")
-
-    @property
-    def genome_size(self) -> int:
-        return spec_for(self.law).size
 
 
 @dataclass
