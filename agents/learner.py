@@ -252,51 +252,93 @@ def _true_rules(state, block_rr: np.ndarray, fr: int) -> np.ndarray:
 
 
 # ------------------------------------------------------------------ the step
+class _Step:
+    """One learning step's working state: the robots' new rules ``(N, G)``, worthiness,
+    mutation rates and rules versions ``(N,)``, and what the phases of :func:`learn`
+    decide for the later ones (every array ``(N,)`` unless noted)."""
+
+    def __init__(self, state, p, inbox, tick: int, cfg):
+        self.lc, self.law, self.tick, self.p, self.state = cfg.learner, cfg.law, tick, p, state
+        self.spec = spec_for(cfg.law)
+        self.genes = self.spec.size
+        if inbox is None or isinstance(inbox, list):
+            inbox = radio.inbox_from_messages(inbox, self.genes)
+        self.inbox = inbox
+        self.n, self.L = state.n, state.learner
+        self.rules = state.rules.copy()
+        self.w = state.worthiness.copy()
+        self.mu = state.mutation_rate.copy()
+        self.rv = state.rules_version.copy()
+        self.changed = np.zeros(self.n, bool)
+        self.active = p.active
+        self.learning = p.active & ~p.at_goal
+        self.rr_cols, self.or_cols, self.gr_cols = (self.spec.indices(b) for b in ("rr", "or",
+                                                                                    "gr"))
+        self.cols = {1: self.or_cols, 2: self.rr_cols, 3: self.gr_cols}
+        self.req_to = np.full(self.n, -1, np.int64)
+        self.req_what = np.zeros(self.n, np.int64)
+        self.mutate: dict[str, np.ndarray] = {}
+
+    def seed(self, sel: np.ndarray):
+        s = self.state.seed
+        return s[sel] if np.ndim(s) else s
+
+
 def learn(state, p, inbox, tick: int, cfg):
-    """One learning step of N robots; returns ``(state, outbox)``. See the module doc."""
-    lc = cfg.learner
-    spec = spec_for(cfg.law)
-    genes = spec.size
-    if inbox is None or isinstance(inbox, list):
-        inbox = radio.inbox_from_messages(inbox, genes)
-    n = state.n
-    L = state.learner
-    rules = state.rules.copy()
-    w = state.worthiness.copy()
-    mu = state.mutation_rate.copy()
-    rv = state.rules_version.copy()
-    changed = np.zeros(n, bool)
-    active = p.active
-    learning = active & ~p.at_goal
+    """One learning step of N robots; returns ``(state, outbox)``. See the module doc.
 
-    # Stage start (or first tick): reset the motion estimate.
-    fresh = p.stage != L["prev_stage"]
-    L["ema"] = np.where(fresh, 0.0, L["ema"])
-    L["gas_used"] = L["gas_used"] & ~fresh  # one gas escape per stage
-    L["age"] = np.where(fresh, 0, L["age"] + 1)
-    gs = _goal_speed(p.velocity, p.goal)
-    L["ema"] = (1.0 - lc.smoothing) * L["ema"] + lc.smoothing * gs
+    The phases, in order: the motion estimate, the replies to our requests, the robot's
+    own experience, what its neighbours said, then what it does about it (requests,
+    mutations, gas mode), the mechanisms beyond the thesis, and the outbox."""
+    t = _Step(state, p, inbox, tick, cfg)
+    _motion(t)
+    _adopt_replies(t)
+    _own_experience(t)
+    _hear_neighbours(t)
+    _survive(t)
+    if t.lc.copy_obstacle:
+        _copy_obstacle(t)
+    _act(t)
+    _beyond_the_thesis(t)
+    t.rv = t.rv + t.changed
+    t.L["prev_stage"] = p.stage.copy()
+    t.L["prev_at_goal"] = p.at_goal.copy()
+    state.rules, state.worthiness, state.mutation_rate, state.rules_version = (
+        t.rules, t.w, t.mu, t.rv)
+    return state, _outbox(t)
 
-    # Replies to our requests.
-    rr_cols, or_cols, gr_cols = spec.indices("rr"), spec.indices("or"), spec.indices("gr")
-    cols = {1: or_cols, 2: rr_cols, 3: gr_cols}
-    R = inbox["rules"]
-    received = np.zeros(n, np.int64)  # the block received this tick (1 or, 2 rr, 3 gr)
+
+def _motion(t: _Step) -> None:
+    """Stage start (or first tick): reset the motion estimate; then smooth it."""
+    L, lc = t.L, t.lc
+    t.fresh = t.p.stage != L["prev_stage"]
+    L["ema"] = np.where(t.fresh, 0.0, L["ema"])
+    L["gas_used"] = L["gas_used"] & ~t.fresh  # one gas escape per stage
+    L["age"] = np.where(t.fresh, 0, L["age"] + 1)
+    t.gs = _goal_speed(t.p.velocity, t.p.goal)
+    L["ema"] = (1.0 - lc.smoothing) * L["ema"] + lc.smoothing * t.gs
+
+
+def _adopt_replies(t: _Step) -> None:
+    """The replies to our requests: adopt the best matching one's block (and, extended,
+    its mutation rate); requests unanswered for ``reply_timeout`` ticks lapse."""
+    L, lc, spec, R = t.L, t.lc, t.spec, t.inbox["rules"]
+    received = np.zeros(t.n, np.int64)  # the block received this tick (1 or, 2 rr, 3 gr)
     if R["recv"].size:
         match = (L["pend_from"][R["recv"]] == R["from"]) & (L["pend_what"][R["recv"]] == R["what"])
-        best = _best_per_receiver(R["recv"], R["from"], R["w"], n, match)
+        best = _best_per_receiver(R["recv"], R["from"], R["w"], t.n, match)
         for i in np.nonzero(best >= 0)[0]:
             row = best[i]
-            c = cols[int(R["what"][row])]
+            c = t.cols[int(R["what"][row])]
             if L["gas_left"][i] > 0 and int(R["what"][row]) == 2:
                 L["gas_left"][i] = 0  # the received robot-robot block ends gas mode
-            rules[i, c] = np.clip(R["g"][row, c], spec.low[c], spec.high[c])
-            changed[i] = True
+            t.rules[i, c] = np.clip(R["g"][row, c], spec.low[c], spec.high[c])
+            t.changed[i] = True
             L["teacher"][i], L["teacher_rv"][i] = R["from"][row], R["rv"][row]
-            bad = lc.warn and R["mu"][row] == L["bad_mu"][i] and tick <= L["bad_until"][i]
-            if lc.extended and not bad and R["mu"][row] != mu[i]:
-                L["prev_mu"][i], mu[i] = mu[i], R["mu"][row]
-                L["adopted_tick"][i] = tick
+            bad = lc.warn and R["mu"][row] == L["bad_mu"][i] and t.tick <= L["bad_until"][i]
+            if lc.extended and not bad and R["mu"][row] != t.mu[i]:
+                L["prev_mu"][i], t.mu[i] = t.mu[i], R["mu"][row]
+                L["adopted_tick"][i] = t.tick
             L["pend_from"][i] = -1
             L["age"][i] = 0
             received[i] = int(R["what"][row])
@@ -306,153 +348,170 @@ def learn(state, p, inbox, tick: int, cfg):
         for what, block in ((1, "or"), (2, "rr"), (3, "gr")):
             sel = received == what
             if sel.any():
-                seed = state.seed[sel] if np.ndim(state.seed) else state.seed
-                rules[sel] = mutate_block(rules[sel], cfg.law, block, mu[sel], seed,
-                                          state.ids[sel], tick, 1, lc.mutation,
-                                          lc.allele_sigma)
-    lapsed = (L["pend_from"] >= 0) & (tick - L["pend_tick"] > lc.reply_timeout)
+                t.rules[sel] = mutate_block(t.rules[sel], t.law, block, t.mu[sel], t.seed(sel),
+                                            t.state.ids[sel], t.tick, 1, lc.mutation,
+                                            lc.allele_sigma)
+    lapsed = (L["pend_from"] >= 0) & (t.tick - L["pend_tick"] > lc.reply_timeout)
     L["pend_from"] = np.where(lapsed, -1, L["pend_from"])
 
-    # Own experience.
-    hit = p.hit & active
-    w = w - lc.collision_cost * hit
-    stuck = learning & (L["age"] >= lc.patience) & (L["ema"] < lc.stuck_speed)
-    w = w - lc.stuck_cost * stuck
-    L["stuck"] = stuck
 
-    # What the neighbours said (beacons sent last tick).
-    B = inbox["beacon"]
-    nbrs = np.bincount(B["recv"], minlength=n)[:n] if B["recv"].size else np.zeros(n, np.int64)
+def _own_experience(t: _Step) -> None:
+    """Collisions and ticks spent stuck cost worthiness."""
+    L, lc = t.L, t.lc
+    t.hit = t.p.hit & t.active
+    t.w = t.w - lc.collision_cost * t.hit
+    t.stuck = t.learning & (L["age"] >= lc.patience) & (L["ema"] < lc.stuck_speed)
+    t.w = t.w - lc.stuck_cost * t.stuck
+    L["stuck"] = t.stuck
+
+
+def _hear_neighbours(t: _Step) -> None:
+    """What the neighbours said (beacons sent last tick): who is in range, who was lost
+    on the way to the goal, the best neighbour and the best moving one."""
+    L, lc, B = t.L, t.lc, t.inbox["beacon"]
+    t.nbrs = (np.bincount(B["recv"], minlength=t.n)[:t.n] if B["recv"].size
+              else np.zeros(t.n, np.int64))
     if lc.left_behind_cost > 0.0:
         # neighbours heard last tick and not this tick, while the robot moved toward the
         # goal (its goal-directed speed at the previous tick > 0): docs/learning.md
-        lost = np.where((L["prev_nbrs"] >= 0) & ~fresh & learning & (L["prev_gs"] > 0.0),
-                        np.maximum(L["prev_nbrs"] - nbrs, 0), 0)
-        w = w - lc.left_behind_cost * lost
-    L["prev_nbrs"] = nbrs
-    L["prev_gs"] = gs
+        lost = np.where((L["prev_nbrs"] >= 0) & ~t.fresh & t.learning & (L["prev_gs"] > 0.0),
+                        np.maximum(L["prev_nbrs"] - t.nbrs, 0), 0)
+        t.w = t.w - lc.left_behind_cost * lost
+    L["prev_nbrs"] = t.nbrs
+    L["prev_gs"] = t.gs
     ranked = _rank(B["recv"], B["from"], B["w"])
-    best_any = _best_per_receiver(B["recv"], B["from"], B["w"], n, order=ranked)
-    best_mv = _best_per_receiver(B["recv"], B["from"], B["w"], n, B["mv"], order=ranked)
-    free = learning & (L["pend_from"] < 0)
-    req_to = np.full(n, -1, np.int64)
-    req_what = np.zeros(n, np.int64)
-    mutate: dict[str, np.ndarray] = {}
+    t.best_any = _best_per_receiver(B["recv"], B["from"], B["w"], t.n, order=ranked)
+    t.best_mv = _best_per_receiver(B["recv"], B["from"], B["w"], t.n, B["mv"], order=ranked)
+    t.free = t.learning & (L["pend_from"] < 0)
 
+
+def _survive(t: _Step) -> None:
+    """A stuck robot's survival rule: receive a moving neighbour's robot-robot block or
+    panic (Ch. 7), or mutate robot-robot / robot-goal (Ch. 6); gas mode beyond."""
+    L, lc, B, stuck, free = t.L, t.lc, t.inbox["beacon"], t.stuck, t.free
     if lc.survival == "receive":
-        ask = free & stuck & (best_mv >= 0)
-        req_to = np.where(ask, B["from"][np.maximum(best_mv, 0)] if B["from"].size else -1, req_to)
-        req_what = np.where(ask, 2, req_what)
-        alone = free & stuck & (best_mv < 0)
+        ask = free & stuck & (t.best_mv >= 0)
+        t.req_to = np.where(ask, B["from"][np.maximum(t.best_mv, 0)] if B["from"].size else -1,
+                            t.req_to)
+        t.req_what = np.where(ask, 2, t.req_what)
+        alone = free & stuck & (t.best_mv < 0)
         if lc.gas:
             start_gas = alone & (L["gas_left"] == 0) & ~L["gas_used"]
             L["gas_used"] = L["gas_used"] | start_gas
             if start_gas.any():
-                L["saved_rr"][start_gas] = rules[np.ix_(start_gas, rr_cols)]
-                L["saved_fr"][start_gas] = rules[start_gas, spec.friction_index]
-                rules[start_gas] = gas_rules(rules[start_gas], cfg.law, lc.gas_friction)
+                L["saved_rr"][start_gas] = t.rules[np.ix_(start_gas, t.rr_cols)]
+                L["saved_fr"][start_gas] = t.rules[start_gas, t.spec.friction_index]
+                t.rules[start_gas] = gas_rules(t.rules[start_gas], t.law, lc.gas_friction)
                 L["gas_left"][start_gas] = lc.gas_ticks
                 L["age"][start_gas] = 0
             alone = alone & ~start_gas & (L["gas_left"] == 0)
-        mutate["gr"] = alone
+        t.mutate["gr"] = alone
     elif lc.survival == "mutate":
-        mutate["rr"] = free & stuck & (nbrs > 0)
-        mutate["gr"] = free & stuck & (nbrs == 0)
+        t.mutate["rr"] = free & stuck & (t.nbrs > 0)
+        t.mutate["gr"] = free & stuck & (t.nbrs == 0)
 
-    if lc.copy_obstacle:
-        has = best_any >= 0
-        safe = np.maximum(best_any, 0)
-        bw = np.where(has, B["w"][safe] if B["w"].size else 0.0, -np.inf)
-        bid = np.where(has, B["from"][safe] if B["from"].size else -1, -1)
-        brv = np.where(has, B["rv"][safe] if B["rv"].size else -1, -1)
-        new_teacher = (bid != L["teacher"]) | (brv != L["teacher_rv"])
-        ask = free & (req_to < 0) & has & (bw > w) & new_teacher
-        req_to = np.where(ask, bid, req_to)
-        req_what = np.where(ask, 1, req_what)
-        mutate["or"] = hit & learning & ~(has & (bw > w)) & ~ask
 
-    for block, sel in mutate.items():
+def _copy_obstacle(t: _Step) -> None:
+    """Ch. 6: ask a better neighbour for its obstacle-robot block; a collision with none
+    in range mutates the own block."""
+    L, B = t.L, t.inbox["beacon"]
+    has = t.best_any >= 0
+    safe = np.maximum(t.best_any, 0)
+    bw = np.where(has, B["w"][safe] if B["w"].size else 0.0, -np.inf)
+    bid = np.where(has, B["from"][safe] if B["from"].size else -1, -1)
+    brv = np.where(has, B["rv"][safe] if B["rv"].size else -1, -1)
+    new_teacher = (bid != L["teacher"]) | (brv != L["teacher_rv"])
+    ask = t.free & (t.req_to < 0) & has & (bw > t.w) & new_teacher
+    t.req_to = np.where(ask, bid, t.req_to)
+    t.req_what = np.where(ask, 1, t.req_what)
+    t.mutate["or"] = t.hit & t.learning & ~(has & (bw > t.w)) & ~ask
+
+
+def _act(t: _Step) -> None:
+    """Apply the mutations, send the requests, and end gas mode that ran out (the saved
+    robot-robot block comes back)."""
+    L, lc = t.L, t.lc
+    for block, sel in t.mutate.items():
         if not sel.any():
             continue
-        rate = mu[sel] if block == "or" or (block == "gr" and lc.panic_rate is None) else (
+        rate = t.mu[sel] if block == "or" or (block == "gr" and lc.panic_rate is None) else (
             lc.rr_rate if block == "rr" else lc.panic_rate)
-        seed = state.seed[sel] if np.ndim(state.seed) else state.seed
-        rules[sel] = mutate_block(rules[sel], cfg.law, block, rate, seed, state.ids[sel], tick,
-                                  0, lc.mutation, lc.allele_sigma)
-        changed |= sel
+        t.rules[sel] = mutate_block(t.rules[sel], t.law, block, rate, t.seed(sel),
+                                    t.state.ids[sel], t.tick, 0, lc.mutation, lc.allele_sigma)
+        t.changed |= sel
         if block != "or":
             L["age"][sel] = 0
-
-    asking = req_to >= 0
-    L["pend_from"] = np.where(asking, req_to, L["pend_from"])
-    L["pend_what"] = np.where(asking, req_what, L["pend_what"])
-    L["pend_tick"] = np.where(asking, tick, L["pend_tick"])
-    L["age"] = np.where(asking, 0, L["age"])
-
-    # Gas mode runs out: the saved robot-robot block comes back.
+    t.asking = t.req_to >= 0
+    L["pend_from"] = np.where(t.asking, t.req_to, L["pend_from"])
+    L["pend_what"] = np.where(t.asking, t.req_what, L["pend_what"])
+    L["pend_tick"] = np.where(t.asking, t.tick, L["pend_tick"])
+    L["age"] = np.where(t.asking, 0, L["age"])
     gas = L["gas_left"] > 0
     L["gas_left"] = np.where(gas, L["gas_left"] - 1, 0)
     ending = gas & (L["gas_left"] == 0)
     if ending.any():
-        rules[np.ix_(ending, rr_cols)] = L["saved_rr"][ending]
-        rules[ending, spec.friction_index] = L["saved_fr"][ending]
+        t.rules[np.ix_(ending, t.rr_cols)] = L["saved_rr"][ending]
+        t.rules[ending, t.spec.friction_index] = L["saved_fr"][ending]
 
-    # Beyond the thesis: credit trickles back to teachers; warnings about mutation rates.
-    C = inbox["credit"]
-    credit_to, credit_amt = np.full(n, -1, np.int64), np.zeros(n)
+
+def _beyond_the_thesis(t: _Step) -> None:
+    """Credit trickles back to teachers; warnings about mutation rates (§9.3)."""
+    L, lc, n, tick = t.L, t.lc, t.n, t.tick
+    C = t.inbox["credit"]
+    t.credit_to, t.credit_amt = np.full(n, -1, np.int64), np.zeros(n)
     if lc.credit:
         got = np.zeros(n)
         if C["recv"].size:
             np.add.at(got, C["recv"], C["amt"])
-        w = w + got
-        arrived = p.at_goal & ~L["prev_at_goal"] & active & (L["teacher"] >= 0)
+        t.w = t.w + got
+        arrived = t.p.at_goal & ~L["prev_at_goal"] & t.active & (L["teacher"] >= 0)
         fwd = (got * lc.credit_decay >= 1.0) & (L["teacher"] >= 0)
-        credit_amt = (np.where(arrived, lc.credit_amount, 0.0)
-                      + np.where(fwd, got * lc.credit_decay, 0))
-        credit_to = np.where(credit_amt > 0, L["teacher"], -1)
-    warn_out = np.zeros(n, bool)
-    warn_mu = mu.copy()
+        t.credit_amt = (np.where(arrived, lc.credit_amount, 0.0)
+                        + np.where(fwd, got * lc.credit_decay, 0))
+        t.credit_to = np.where(t.credit_amt > 0, L["teacher"], -1)
+    t.warn_out = np.zeros(n, bool)
+    t.warn_mu = t.mu.copy()
     if lc.warn:
-        Wn = inbox["warn"]
+        Wn = t.inbox["warn"]
         if Wn["recv"].size:
             L["bad_mu"][Wn["recv"]] = Wn["mu"]
             L["bad_until"][Wn["recv"]] = tick + lc.warn_window
-        regret = stuck & (L["adopted_tick"] >= 0) & (tick - L["adopted_tick"] <= lc.warn_window)
-        warn_out = regret
-        warn_mu = np.where(regret, mu, warn_mu)
-        mu = np.where(regret, L["prev_mu"], mu)
-        L["bad_mu"] = np.where(regret, warn_mu, L["bad_mu"])
+        regret = (t.stuck & (L["adopted_tick"] >= 0)
+                  & (tick - L["adopted_tick"] <= lc.warn_window))
+        t.warn_out = regret
+        t.warn_mu = np.where(regret, t.mu, t.warn_mu)
+        t.mu = np.where(regret, L["prev_mu"], t.mu)
+        L["bad_mu"] = np.where(regret, t.warn_mu, L["bad_mu"])
         L["bad_until"] = np.where(regret, tick + lc.warn_window, L["bad_until"])
         L["adopted_tick"] = np.where(regret, -1, L["adopted_tick"])
 
-    rv = rv + changed
-    L["prev_stage"] = p.stage.copy()
-    L["prev_at_goal"] = p.at_goal.copy()
-    state.rules, state.worthiness, state.mutation_rate, state.rules_version = rules, w, mu, rv
 
-    # Outbox: beacons, requests, replies to the requests we received, warnings, credit.
-    shared = _true_rules(state, rr_cols, spec.friction_index)
+def _outbox(t: _Step) -> dict:
+    """Beacons, requests, replies to the requests we received, warnings, credit."""
+    L, lc, active, genes = t.L, t.lc, t.active, t.genes
+    w, mu, rv = t.w, t.mu, t.rv
+    shared = _true_rules(t.state, t.rr_cols, t.spec.friction_index)
     # the robot's own motion, not "not stuck": stuck waits for the patience window,
     # which restarts at every rules event, so a still robot would say "moving" for
     # patience ticks after each one (module doc)
-    moving = active & (p.at_goal | (L["ema"] >= lc.stuck_speed))
+    moving = active & (t.p.at_goal | (L["ema"] >= lc.stuck_speed))
     out = {}
     a = np.nonzero(active)[0]
     out["beacon"] = radio.outbox_rows("beacon", a, -1, genes, w=w[a], mu=mu[a], mv=moving[a],
                                       rv=rv[a])
-    q = np.nonzero(asking)[0]
-    out["req"] = radio.outbox_rows("req", q, req_to[q], genes, what=req_what[q])
-    Q = inbox["req"]
+    q = np.nonzero(t.asking)[0]
+    out["req"] = radio.outbox_rows("req", q, t.req_to[q], genes, what=t.req_what[q])
+    Q = t.inbox["req"]
     ok = active[Q["recv"]] if Q["recv"].size else np.zeros(0, bool)
     s = Q["recv"][ok]
     out["rules"] = radio.outbox_rows("rules", s, Q["from"][ok], genes, what=Q["what"][ok],
                                      g=shared[s].reshape(-1, genes), mu=mu[s], w=w[s], rv=rv[s])
-    wo = np.nonzero(warn_out & active)[0]
-    out["warn"] = radio.outbox_rows("warn", wo, -1, genes, mu=warn_mu[wo])
-    co = np.nonzero(credit_to >= 0)[0]
-    out["credit"] = radio.outbox_rows("credit", co, credit_to[co], genes, amt=credit_amt[co],
-                                      rv=L["teacher_rv"][co])
-    return state, out
+    wo = np.nonzero(t.warn_out & active)[0]
+    out["warn"] = radio.outbox_rows("warn", wo, -1, genes, mu=t.warn_mu[wo])
+    co = np.nonzero(t.credit_to >= 0)[0]
+    out["credit"] = radio.outbox_rows("credit", co, t.credit_to[co], genes,
+                                      amt=t.credit_amt[co], rv=L["teacher_rv"][co])
+    return out
 
 
 def gas_rules(rules: np.ndarray, law: int, friction: float = 0.02) -> np.ndarray:
