@@ -32,6 +32,41 @@ def _noise(sigma, seed, observer, tick, purpose, observed):
     return 1.0 + sigma * SQRT3 * (2.0 * u - 1.0)
 
 
+def _robots_seen(pos, visible, noise, seed, tick):
+    """The robots each robot sees: ids ``(N, K)`` (-1 padding), valid ``(N, K)``, the ids
+    made safe to index with, and the noisy relative positions ``(N, K, D)``."""
+    n = len(pos)
+    ids, _ = _pad_lists(visible)
+    valid = ids >= 0
+    safe = np.where(valid, ids, 0)
+    observer = np.arange(n)[:, None]
+    rel = pos[safe] - pos[:, None, :]
+    rel = rel * np.asarray(_noise(noise, seed, observer, tick, P_SENSOR_ROBOT, safe))[..., None]
+    return ids, valid, safe, np.where(valid[..., None], rel, 0.0)
+
+
+def _obstacles_seen(pos, centres, radii, margin, noise, seed, tick):
+    """The obstacles (and wall points) each robot senses within ``margin`` of their
+    surface: noisy relative centres ``(N, K, D)`` and radii ``(N, K)``, 0 as padding.
+    centres ``(N, M', D)``, radii ``(M',)``."""
+    n = len(pos)
+    if len(radii):
+        seen = medium.sensed(pos, centres, radii, margin)
+    else:
+        seen = np.zeros((n, 0), bool)
+    oids, _ = _pad_lists(seen)
+    ovalid = oids >= 0
+    osafe = np.where(ovalid, oids, 0)
+    picked = (np.take_along_axis(centres, osafe[..., None], axis=1) if len(radii)
+              else np.zeros(osafe.shape + (pos.shape[1],)))
+    orel = picked - pos[:, None, :]
+    orel = orel * np.asarray(_noise(noise, seed, np.arange(n)[:, None], tick,
+                                    P_SENSOR_OBSTACLE, osafe))[..., None]
+    orel = np.where(ovalid[..., None], orel, 0.0)
+    orad = np.where(ovalid, radii[osafe] if len(radii) else 0.0, 0.0)
+    return orel, orad
+
+
 def perceive(
     pos: np.ndarray,
     vel: np.ndarray,
@@ -76,29 +111,8 @@ def perceive(
         radii = np.concatenate([radii, wall_half])
     else:
         centres = np.broadcast_to(obstacles, (n,) + obstacles.shape)
-    ids, _ = _pad_lists(visible)
-    valid = ids >= 0
-    safe = np.where(valid, ids, 0)
-    observer = np.arange(n)[:, None]
-    rel = pos[safe] - pos[:, None, :]
-    rel = rel * np.asarray(_noise(noise, seed, observer, tick, P_SENSOR_ROBOT, safe))[..., None]
-    rel = np.where(valid[..., None], rel, 0.0)
-
-    if len(radii):
-        seen = medium.sensed(pos, centres, radii, obstacle_margin)
-    else:
-        seen = np.zeros((n, 0), bool)
-    oids, _ = _pad_lists(seen)
-    ovalid = oids >= 0
-    osafe = np.where(ovalid, oids, 0)
-    picked = (np.take_along_axis(centres, osafe[..., None], axis=1) if len(radii)
-              else np.zeros(osafe.shape + (pos.shape[1],)))
-    orel = picked - pos[:, None, :]
-    orel = orel * np.asarray(_noise(noise, seed, observer, tick, P_SENSOR_OBSTACLE,
-                                    osafe))[..., None]
-    orel = np.where(ovalid[..., None], orel, 0.0)
-    orad = np.where(ovalid, radii[osafe] if len(radii) else 0.0, 0.0)
-
+    ids, valid, safe, rel = _robots_seen(pos, visible, noise, seed, tick)
+    orel, orad = _obstacles_seen(pos, centres, radii, obstacle_margin, noise, seed, tick)
     g = goal - pos
     g = g * np.asarray(_noise(noise, seed, np.arange(n), tick, P_SENSOR_GOAL, 0))[..., None]
     return Perception(
