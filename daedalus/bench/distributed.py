@@ -191,6 +191,60 @@ def _serial_ms(serial: np.ndarray) -> dict:
             "integrate": float(np.median(ms[:, 2])), "total": float(np.median(ms.sum(axis=1)))}
 
 
+def _round(n, ticks, seed, host_size, runs, echo_cpu) -> dict:
+    """One round for ``n`` agents: every variant once, its rate appended to ``runs``;
+    the full run's measurement (rss, serial part, cpu)."""
+    from daedalus.bench.echo_floor import router
+
+    runs["bare"].append(asyncio.run(_one(n, True, ticks, seed))["rate"])
+    full = asyncio.run(_one(n, False, ticks, seed))
+    runs["full"].append(full["rate"])
+    runs["secure"].append(asyncio.run(run_world(n, ticks=ticks, seed=seed, secure=True))["rate"])
+    runs["full_asyncio"].append(asyncio.run(_one(n, False, ticks, seed,
+                                                 tick_thread="asyncio"))["rate"])
+    runs["hosts"].append(asyncio.run(run_world(n, ticks=ticks, seed=seed,
+                                               per_process=host_size))["rate"])
+    e_cpu, c_cpu = {}, {}
+    runs["asyncio_echo"].append(router(n, ticks, "asyncio", cpu=e_cpu))
+    runs["callback_echo"].append(router(n, ticks, "callback", cpu=c_cpu))
+    echo_cpu.append({"asyncio": e_cpu, "callback": c_cpu})
+    return full
+
+
+def _row(n, ticks, repeats, host_size, runs, rss, serial, cpu, echo_cpu, costs) -> dict:
+    """One agent count's row: medians of the rounds, their ratios, memory, CPU, costs."""
+    med = {k: statistics.median(v) for k, v in runs.items()}
+    return {
+        "agents": n, "ticks": ticks, "repeats": repeats,
+        "ticks_per_s": med["full"], "asyncio_tick_ticks_per_s": med["full_asyncio"],
+        # the same full run secured as daedalus run secures it by default
+        "secure_ticks_per_s": med["secure"],
+        # the same robots in hosts of host_size (daedalus launch --per-process)
+        "host_ticks_per_s": med["hosts"], "host_per_process": host_size,
+        "bare_ticks_per_s": med["bare"],
+        "echo_asyncio_ticks_per_s": med["asyncio_echo"],
+        "echo_callback_ticks_per_s": med["callback_echo"],
+        # the names of the first artifacts, kept for the README's tables
+        "asyncio_echo_ticks_per_s": med["asyncio_echo"],
+        "callback_echo_ticks_per_s": med["callback_echo"],
+        "samples": runs,
+        "ratios": {"full/bare": med["full"] / med["bare"],
+                   "secure/open": med["secure"] / med["full"],
+                   "full/asyncio_echo": med["full"] / med["asyncio_echo"],
+                   "full/callback_echo": med["full"] / med["callback_echo"],
+                   "callback_tick/asyncio_tick": med["full"] / med["full_asyncio"],
+                   "hosts/callback_echo": med["hosts"] / med["callback_echo"]},
+        "ratio": med["bare"] / med["full"],  # bare / full, as before
+        "agent_rss_mb": max(rss) if rss else None,
+        "agent_rss_mb_median": statistics.median(rss) if rss else None,
+        "agent_rss_mb_max": max(rss) if rss else None,
+        "world_serial_ms": _serial_ms(np.concatenate(serial)),
+        "cpu_per_tick": cpu, "echo_cpu_per_tick": echo_cpu,
+        "tick_ms": 1e3 / med["full"] if med["full"] else None,
+        "costs": costs,
+    }
+
+
 def bench_distributed(counts=(20, 60, 100), ticks: int = 300, repeats: int = 2, seed: int = 1,
                       report=print, host_size: int = 50) -> dict:
     """Per agent count, ``repeats`` alternated rounds of: the bare world, the full run
@@ -200,7 +254,6 @@ def bench_distributed(counts=(20, 60, 100), ticks: int = 300, repeats: int = 2, 
     world's serial part, CPU per tick, and where a tick's time goes
     (``daedalus.bench.costs``)."""
     from daedalus.bench.costs import tick_costs
-    from daedalus.bench.echo_floor import router
 
     rows = []
     for n in counts:
@@ -209,62 +262,19 @@ def bench_distributed(counts=(20, 60, 100), ticks: int = 300, repeats: int = 2, 
         rss: list[float] = []
         serial, cpu, echo_cpu = [], [], []
         for _ in range(repeats):
-            b_rate = asyncio.run(_one(n, True, ticks, seed))["rate"]
-            full = asyncio.run(_one(n, False, ticks, seed))
-            f_rate, f_rss, f_serial = full["rate"], full["rss"], full["serial"]
+            full = _round(n, ticks, seed, host_size, runs, echo_cpu)
             cpu.append(full["cpu"])
-            s_rate = asyncio.run(run_world(n, ticks=ticks, seed=seed, secure=True))["rate"]
-            a_rate = asyncio.run(_one(n, False, ticks, seed, tick_thread="asyncio"))["rate"]
-            h_rate = asyncio.run(run_world(n, ticks=ticks, seed=seed,
-                                           per_process=host_size))["rate"]
-            e_cpu, c_cpu = {}, {}
-            e_rate = router(n, ticks, "asyncio", cpu=e_cpu)
-            c_rate = router(n, ticks, "callback", cpu=c_cpu)
-            echo_cpu.append({"asyncio": e_cpu, "callback": c_cpu})
-            for k, v in (("full", f_rate), ("secure", s_rate), ("full_asyncio", a_rate),
-                         ("bare", b_rate),
-                         ("asyncio_echo", e_rate), ("callback_echo", c_rate),
-                         ("hosts", h_rate)):
-                runs[k].append(v)
-            rss += f_rss
-            serial.append(f_serial)
-            report(f"{n} agents: full {f_rate:.1f} ticks/s (secured {s_rate:.1f}; asyncio tick "
-                   f"{a_rate:.1f}; hosts of "
-                   f"{host_size} {h_rate:.1f}), bare {b_rate:.1f}, asyncio echo {e_rate:.1f}, "
-                   f"callback echo {c_rate:.1f}")
-        med = {k: statistics.median(v) for k, v in runs.items()}
-        costs = tick_costs(n)
-        row = {
-            "agents": n, "ticks": ticks, "repeats": repeats,
-            "ticks_per_s": med["full"], "asyncio_tick_ticks_per_s": med["full_asyncio"],
-            # the same full run secured as daedalus run secures it by default
-            "secure_ticks_per_s": med["secure"],
-            # the same robots in hosts of host_size (daedalus launch --per-process)
-            "host_ticks_per_s": med["hosts"], "host_per_process": host_size,
-            "bare_ticks_per_s": med["bare"],
-            "echo_asyncio_ticks_per_s": med["asyncio_echo"],
-            "echo_callback_ticks_per_s": med["callback_echo"],
-            # the names of the first artifacts, kept for the README's tables
-            "asyncio_echo_ticks_per_s": med["asyncio_echo"],
-            "callback_echo_ticks_per_s": med["callback_echo"],
-            "samples": runs,
-            "ratios": {"full/bare": med["full"] / med["bare"],
-                       "secure/open": med["secure"] / med["full"],
-                       "full/asyncio_echo": med["full"] / med["asyncio_echo"],
-                       "full/callback_echo": med["full"] / med["callback_echo"],
-                       "callback_tick/asyncio_tick": med["full"] / med["full_asyncio"],
-                       "hosts/callback_echo": med["hosts"] / med["callback_echo"]},
-            "ratio": med["bare"] / med["full"],  # bare / full, as before
-            "agent_rss_mb": max(rss) if rss else None,
-            "agent_rss_mb_median": statistics.median(rss) if rss else None,
-            "agent_rss_mb_max": max(rss) if rss else None,
-            "world_serial_ms": _serial_ms(np.concatenate(serial)),
-            "cpu_per_tick": cpu, "echo_cpu_per_tick": echo_cpu,
-            "tick_ms": 1e3 / med["full"] if med["full"] else None,
-            "costs": costs,
-        }
+            rss += full["rss"]
+            serial.append(full["serial"])
+            report(f"{n} agents: full {runs['full'][-1]:.1f} ticks/s (secured "
+                   f"{runs['secure'][-1]:.1f}; asyncio tick {runs['full_asyncio'][-1]:.1f}; "
+                   f"hosts of {host_size} {runs['hosts'][-1]:.1f}), bare "
+                   f"{runs['bare'][-1]:.1f}, asyncio echo {runs['asyncio_echo'][-1]:.1f}, "
+                   f"callback echo {runs['callback_echo'][-1]:.1f}")
+        row = _row(n, ticks, repeats, host_size, runs, rss, serial, cpu, echo_cpu,
+                   tick_costs(n))
         rows.append(row)
-        r = row["ratios"]
+        med, r = {k: statistics.median(v) for k, v in runs.items()}, row["ratios"]
         report(f"{n} agents (median of {repeats}): full {med['full']:.1f} ticks/s (secured "
                f"{med['secure']:.1f}: {r['secure/open']:.2f}x), asyncio tick "
                f"{med['full_asyncio']:.1f}, bare {med['bare']:.1f}, asyncio echo "

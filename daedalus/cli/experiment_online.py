@@ -104,9 +104,7 @@ def _plugin_settings(args) -> dict:
 
 def main(args) -> int:
     from observer.evaluators import SerialEvaluator, make_evaluator
-    from observer.experiments import losses_report
-    from observer.experiments import online_report as rep
-    from observer.experiments.online import FIGURES, run_figure
+    from observer.experiments.online import FIGURES
 
     if args.distributed and (args.workers or args.dask):
         raise UserError("--distributed runs one run at a time: drop --workers and --dask")
@@ -114,26 +112,8 @@ def main(args) -> int:
     runs = args.runs or (2 if args.quick else 100)
     steps = args.steps or (300 if args.quick else None)
     robots = args.robots or (20 if args.quick else None)
-
-    options = learner_settings(args.learner_set)
-    overrides = learner_settings(args.scenario_set, "--scenario-set", "goal_model=particle")
-    plugin_settings = _plugin_settings(args)
-    from observer.experiments.online import curve_setup, figure_curves
-
-    n_curves = {}
-    for fig in figures:  # fail now, in one line, not inside a worker
-        try:
-            curves = figure_curves(fig, options, args.only_paired, overrides, args.rules,
-                                   args.learner_plugin, plugin_settings)
-            n_curves[fig] = len(curves)
-        except (TypeError, ValueError) as exc:  # LearnerError is a ValueError
-            which = "--learner-plugin" if args.learner_plugin else "--learner-set"
-            raise UserError(f"{which}: {exc}") from None
-        for c in curves:
-            try:
-                curve_setup(c, steps, robots)  # the scenario knobs and the rules, checked
-            except Exception as exc:  # ScenarioError, RulesError: one line, before any run
-                raise UserError(f"{c.label}: {exc}") from None
+    plan = _Plan(args, runs, steps, robots)
+    n_curves = {fig: _check_figure(plan, fig) for fig in figures}
     out = args.out or Path("runs") / f"experiment-online-{time.strftime('%Y%m%d-%H%M%S')}"
     out.mkdir(parents=True, exist_ok=True)
     evaluator = None  # --distributed: one run after another through processes, no pool
@@ -152,32 +132,9 @@ def main(args) -> int:
             t1 = time.monotonic()
             print(f"figure {fig}: {n_curves[fig]} curve(s) x {runs} runs ...", file=sys.stderr,
                   flush=True)
-            if fig == "table-7.1" and "7.5" in results:
-                rows = results["7.5"]  # the same curve on the same seeds
-            elif args.distributed:
-                from daedalus.online_distributed import run_figure_distributed
-
-                curves = figure_curves(fig, options, args.only_paired, overrides, args.rules,
-                                       args.learner_plugin, plugin_settings)
-                rows = run_figure_distributed(fig, runs, args.seed, steps, robots, curves)
-            else:
-                rows = run_figure(fig, runs, args.seed, evaluator, steps, robots,
-                                  learner_options=options, only_paired=args.only_paired,
-                                  overrides=overrides, rules=args.rules,
-                                  plugin=args.learner_plugin, plugin_settings=plugin_settings)
-            results[fig] = rows
-            md.append(rep.figure_markdown(fig, rows))
-            md += losses_report.loss_markdown(rows)
+            results[fig] = rows = _figure_rows(plan, fig, results, evaluator)
+            md, files = _report_figure(plan, fig, rows, out, md, files)
             md.append(f"({time.monotonic() - t1:.0f} s)\n")
-            files.append(rep.plot_figure(fig, rows, out))
-            sc = curve_setup(figure_curves(fig)[0], steps, robots)[0]
-            pic = losses_report.plot_losses(fig, rows, out, sc.world_width, sc.world_height)
-            if pic is not None:
-                files.append(pic)
-            if not args.json:
-                table = losses_report.loss_text(fig, rows)
-                if table:
-                    print(table, flush=True)
             print(f"figure {fig}: done in {time.monotonic() - t1:.0f} s", file=sys.stderr,
                   flush=True)
     finally:
@@ -186,6 +143,92 @@ def main(args) -> int:
     wall = time.monotonic() - t0
     md.append(f"Wall time: {wall:.0f} s with {workers} worker(s), "
               f"{'distributed' if args.distributed else 'batch engine'}, seed {args.seed}.\n")
+    result = _write_outputs(plan, results, out, md, files, wall, workers)
+    if args.json:
+        print_json(result)
+    else:
+        print(f"{len(results)} figure(s) in {wall:.0f} s; tables in {out / 'online.md'}")
+    return 0
+
+
+class _Plan:
+    """What the command line asks for, resolved once: the settings every figure uses."""
+
+    def __init__(self, args, runs, steps, robots):
+        self.args, self.runs, self.steps, self.robots = args, runs, steps, robots
+        self.options = learner_settings(args.learner_set)
+        self.overrides = learner_settings(args.scenario_set, "--scenario-set",
+                                          "goal_model=particle")
+        self.plugin_settings = _plugin_settings(args)
+
+    def curves(self, fig):
+        from observer.experiments.online import figure_curves
+
+        a = self.args
+        return figure_curves(fig, self.options, a.only_paired, self.overrides, a.rules,
+                             a.learner_plugin, self.plugin_settings)
+
+
+def _check_figure(plan: _Plan, fig: str) -> int:
+    """The figure's curves, checked now in one line (not inside a worker); how many."""
+    from observer.experiments.online import curve_setup
+
+    try:
+        curves = plan.curves(fig)
+    except (TypeError, ValueError) as exc:  # LearnerError is a ValueError
+        which = "--learner-plugin" if plan.args.learner_plugin else "--learner-set"
+        raise UserError(f"{which}: {exc}") from None
+    for c in curves:
+        try:
+            curve_setup(c, plan.steps, plan.robots)  # the scenario knobs and the rules
+        except Exception as exc:  # ScenarioError, RulesError: one line, before any run
+            raise UserError(f"{c.label}: {exc}") from None
+    return len(curves)
+
+
+def _figure_rows(plan: _Plan, fig: str, results: dict, evaluator) -> list[dict]:
+    """One figure's rows: on the batch engine's pool, or through real agent processes."""
+    from observer.experiments.online import run_figure
+
+    a = plan.args
+    if fig == "table-7.1" and "7.5" in results:
+        return results["7.5"]  # the same curve on the same seeds
+    if a.distributed:
+        from daedalus.online_distributed import run_figure_distributed
+
+        return run_figure_distributed(fig, plan.runs, a.seed, plan.steps, plan.robots,
+                                      plan.curves(fig))
+    return run_figure(fig, plan.runs, a.seed, evaluator, plan.steps, plan.robots,
+                      learner_options=plan.options, only_paired=a.only_paired,
+                      overrides=plan.overrides, rules=a.rules, plugin=a.learner_plugin,
+                      plugin_settings=plan.plugin_settings)
+
+
+def _report_figure(plan: _Plan, fig: str, rows, out: Path, md: list, files: list):
+    """The figure's table, loss table and pictures (and the loss table on stdout)."""
+    from observer.experiments import losses_report
+    from observer.experiments import online_report as rep
+    from observer.experiments.online import curve_setup, figure_curves
+
+    md.append(rep.figure_markdown(fig, rows))
+    md += losses_report.loss_markdown(rows)
+    files.append(rep.plot_figure(fig, rows, out))
+    sc = curve_setup(figure_curves(fig)[0], plan.steps, plan.robots)[0]
+    pic = losses_report.plot_losses(fig, rows, out, sc.world_width, sc.world_height)
+    if pic is not None:
+        files.append(pic)
+    if not plan.args.json:
+        table = losses_report.loss_text(fig, rows)
+        if table:
+            print(table, flush=True)
+    return md, files
+
+
+def _write_outputs(plan: _Plan, results, out: Path, md, files, wall, workers) -> dict:
+    """online.md, online.csv, online.json and the artifact; the --json summary."""
+    from observer.experiments import online_report as rep
+
+    a = plan.args
     (out / "online.md").write_text("\n".join(md), encoding="utf-8")
     files = [rep.write_csv(results, out / "online.csv"), out / "online.md", *files]
     (out / "online.json").write_text(json.dumps(results, indent=1), encoding="utf-8")
@@ -196,13 +239,9 @@ def main(args) -> int:
               for fig, rows in results.items()}
     result = {"out": str(out), "figures": list(results), "seconds": round(wall, 1),
               "files": [str(f) for f in files], "curves": curves}
-    write_artifact(args, "experiment-online", {
-        **result, "workers": workers, "runs": runs, "seed": args.seed,
-        "learner_set": options, "scenario_set": overrides, "rules": args.rules,
-        "only_paired": bool(args.only_paired),
-        "distributed": bool(args.distributed), "results": results})
-    if args.json:
-        print_json(result)
-    else:
-        print(f"{len(results)} figure(s) in {wall:.0f} s; tables in {out / 'online.md'}")
-    return 0
+    write_artifact(a, "experiment-online", {
+        **result, "workers": workers, "runs": plan.runs, "seed": a.seed,
+        "learner_set": plan.options, "scenario_set": plan.overrides, "rules": a.rules,
+        "only_paired": bool(a.only_paired),
+        "distributed": bool(a.distributed), "results": results})
+    return result
