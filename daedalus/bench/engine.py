@@ -79,41 +79,74 @@ def _fmt_live(c: dict) -> str:
             f"(last step {c['last_step_displacement']:.3f})")
 
 
+class _Setup:
+    """What every part of :func:`bench_engine` times on: the training field (``sc``), the
+    rooms world, the rules, and how (envs, steps, repeats, report)."""
+
+    def __init__(self, envs, steps, ref_steps, repeats, report):
+        from agents import params
+        from world import scenario
+
+        self.envs, self.steps, self.ref_steps = envs, steps, ref_steps
+        self.repeats, self.report = repeats, report
+        # world_steps = steps: the field ends exactly after the last timed step (live_steps
+        # shows every environment advanced through the whole window).
+        self.sc = scenario.load("field", robots_count=40, obstacles_count=90,
+                                controller_law="lj", world_steps=steps)
+        self.rules = params.load("lj")
+        self.n = self.sc.robots_count
+        self.rooms = scenario.load("rooms", world_steps=steps)
+
+    def rate(self, robots: int, seconds: float, steps: int | None = None) -> float:
+        return self.envs * robots * (self.steps if steps is None else steps) / seconds
+
+
 def bench_engine(envs: int = 20, steps: int = 2000, ref_steps: int = 100,
                  scale=(1000, 10000), scale_steps: int = 50, threads: int = 1,
                  repeats: int = 3, report=print) -> dict:
+    """The compiled kernel on the training field against the reference mind step on the
+    same window, the rooms world (and where its time goes), the field with occlusion,
+    and large lattices; the JSON object of ``daedalus bench engine --json``."""
     import numba
 
-    from agents import params
-    from world import scenario
-
     numba.set_num_threads(threads)
-    ref_steps = min(ref_steps, steps)
-    # world_steps = steps: the field ends exactly after the last timed step (live_steps
-    # below shows every environment advanced through the whole window).
-    sc = scenario.load("field", robots_count=40, obstacles_count=90, controller_law="lj",
-                       world_steps=steps)
-    rules = params.load("lj")
-    n = sc.robots_count
-    warm = _engine(sc, 1, rules)
-    warm.step()  # compile (cached on disk after the first run)
+    s = _Setup(envs, steps, min(ref_steps, steps), repeats, report)
+    _engine(s.sc, 1, s.rules).step()  # compile (cached on disk after the first run)
+    _engine(s.rooms, 1, s.rules).step()  # the walled path too
     timing = TIMING.format(repeats=repeats)
     report(f"timing: {timing}")
+    out = {"timing": timing, "threads": threads, "robots": s.n,
+           "obstacles": s.sc.obstacles_count, "steps": steps, "envs": envs,
+           "repeats": repeats}
+    out.update(_kernel_and_rooms(s))
+    out["rooms_variants"] = _rooms_variants(s)
+    out["field_occluded"] = _field_occluded(s)
+    out.update(_reference(s, out["window_robot_steps_per_s"]))
+    out["scale"] = _scale_rows(s, scale, scale_steps, out["robot_steps_per_s"])
+    out["live"] = bool(all(k["live"] for k in out["kernel_repeats"])
+                       and all(c["live"] for c in out["reference_repeats"])
+                       and all(r["live"] for r in out["scale"]) and out["rooms"]["live"]
+                       and out["rooms40"]["live"]
+                       and all(v["live"] for v in out["rooms_variants"]))
+    report(f"every timed window live: {out['live']}")
+    return out
 
-    # Kernel: the first ref_steps (the window the reference is compared on), then the rest.
-    rooms = scenario.load("rooms", world_steps=steps)
-    rooms40 = rooms.with_overrides(robots_count=n)
-    _engine(rooms, 1, rules).step()  # compile the walled path too
+
+def _kernel_and_rooms(s: _Setup) -> dict:
+    """The kernel on the field (the first ref_steps, the window the reference is compared
+    on, then the rest) and on the rooms, with 60 and with 40 robots, repeat by repeat."""
+    n, envs, steps, report = s.n, s.envs, s.steps, s.report
+    rooms40 = s.rooms.with_overrides(robots_count=n)
     kernel_rep, rooms_rep, rooms40_rep = [], [], []
-    for r in range(repeats):
-        for world, reps, label in ((rooms, rooms_rep, "rooms"), (rooms40, rooms40_rep,
-                                                                 f"rooms {n} robots")):
-            _, c = _live_window(_engine(world, envs, rules), steps)
+    for r in range(s.repeats):
+        for world, reps, label in ((s.rooms, rooms_rep, "rooms"),
+                                   (rooms40, rooms40_rep, f"rooms {n} robots")):
+            _, c = _live_window(_engine(world, envs, s.rules), steps)
             reps.append(c)
             report(f"{label} repeat {r + 1}: {c['seconds']:.3f} s; {_fmt_live(c)}")
-        eng = _engine(sc, envs, rules)
-        tw, cw = _live_window(eng, ref_steps)
-        rest, cr = (_live_window(eng, steps - ref_steps) if steps > ref_steps
+        eng = _engine(s.sc, envs, s.rules)
+        tw, cw = _live_window(eng, s.ref_steps)
+        rest, cr = (_live_window(eng, steps - s.ref_steps) if steps > s.ref_steps
                     else (0.0, None))
         full = {"seconds": tw + rest, "window": cw, "rest": cr,
                 "live": bool(cw["live"] and (cr is None or cr["live"]))}
@@ -121,93 +154,22 @@ def bench_engine(envs: int = 20, steps: int = 2000, ref_steps: int = 100,
         report(f"kernel repeat {r + 1}: {full['seconds']:.3f} s; window {_fmt_live(cw)}"
                + (f"; rest {_fmt_live(cr)}" if cr else ""))
     t_full = min(k["seconds"] for k in kernel_rep)
-    t_window = min(k["window"]["seconds"] for k in kernel_rep)
-    full_rate = envs * n * steps / t_full
-    window_rate = envs * n * ref_steps / t_window
+    full_rate = s.rate(n, t_full)
+    window_rate = s.rate(n, min(k["window"]["seconds"] for k in kernel_rep), s.ref_steps)
     report(f"kernel: {envs} envs x {n} robots x {steps} steps in {t_full:.2f} s (best of "
-           f"{repeats}) = {full_rate / 1e6:.2f} M robot-steps/s")
+           f"{s.repeats}) = {full_rate / 1e6:.2f} M robot-steps/s")
     t_rooms = min(c["seconds"] for c in rooms_rep)
-    rooms_rate = envs * rooms.robots_count * steps / t_rooms
+    rooms, rooms_rate = s.rooms, s.rate(s.rooms.robots_count, t_rooms)
     report(f"rooms: {envs} envs x {rooms.robots_count} robots x {steps} steps, "
            f"{len(rooms.walls_segments)} walls, {rooms.obstacles_count} obstacles in "
            f"{t_rooms:.2f} s = {rooms_rate / 1e6:.2f} M robot-steps/s, "
            f"{rooms_rate / full_rate:.2f}x the field's")
-    rooms40_rate = envs * n * steps / min(c["seconds"] for c in rooms40_rep)
+    rooms40_rate = s.rate(n, min(c["seconds"] for c in rooms40_rep))
     report(f"rooms with {n} robots: {rooms40_rate / 1e6:.2f} M robot-steps/s, "
            f"{rooms40_rate / full_rate:.2f}x the field's")
-    # where the rooms' time goes: the same world without one of its parts each
-    # (the first: the same run without line-of-sight certificates, world.kernel_sight:
-    # the same trajectories bit for bit, so it measures what the certificates save)
-    variants = []
-    for label, over in (("no sight certificates", None),
-                        ("no occlusion", {"obstacles_occlusion": False}),
-                        ("no walls", {"walls_segments": ()}),
-                        ("no obstacles", {"obstacles_count": 0}),
-                        ("no walls, no obstacles", {"walls_segments": (),
-                                                    "obstacles_count": 0})):
-        world = rooms.with_overrides(**over) if over is not None else rooms
-        reps, field_s = [], []
-        for _ in range(repeats):  # beside a field run each, as the machine drifts
-            field_s.append(_live_window(_engine(sc, envs, rules), steps)[0])
-            eng = _engine(world, envs, rules)
-            if over is None:
-                eng.disable_sight_certificates()
-            reps.append(_live_window(eng, steps)[1])
-        rate = envs * world.robots_count * steps / min(c["seconds"] for c in reps)
-        beside = envs * n * steps / min(field_s)
-        variants.append({"label": label, "robot_steps_per_s": rate,
-                         "field_robot_steps_per_s": beside, "vs_field": rate / beside,
-                         "repeats": reps, "live": all(c["live"] for c in reps)})
-        report(f"rooms, {label}: {rate / 1e6:.2f} M robot-steps/s, {rate / beside:.2f}x "
-               f"the field's beside it ({beside / 1e6:.2f} M)")
-
-    # the rooms against a field that also tests lines of sight (occlusion on), the same
-    # 60 robots, each repeat beside the other: the walls' and the rooms' cost alone
-    field_occ = sc.with_overrides(obstacles_occlusion=True, robots_count=rooms.robots_count)
-    occ_s, rooms_s = [], []
-    for _ in range(repeats):
-        occ_s.append(_live_window(_engine(field_occ, envs, rules), steps)[1])
-        rooms_s.append(_live_window(_engine(rooms, envs, rules), steps)[0])
-    occ_rate = envs * field_occ.robots_count * steps / min(c["seconds"] for c in occ_s)
-    rooms_beside = envs * rooms.robots_count * steps / min(rooms_s)
-    report(f"field with occlusion and {field_occ.robots_count} robots: "
-           f"{occ_rate / 1e6:.2f} M robot-steps/s; the rooms beside it "
-           f"{rooms_beside / occ_rate:.2f}x")
-    field_occluded = {"robots": field_occ.robots_count, "robot_steps_per_s": occ_rate,
-                      "rooms_robot_steps_per_s": rooms_beside,
-                      "rooms_vs": rooms_beside / occ_rate, "repeats": occ_s,
-                      "live": all(c["live"] for c in occ_s)}
-
-    ref_rep = []
-    ref = None
-    for r in range(repeats):
-        ref = _engine(sc, envs, rules, mode="reference")
-        _, c = _live_window(ref, ref_steps)
-        ref_rep.append(c)
-        report(f"reference repeat {r + 1}: {c['seconds']:.3f} s; {_fmt_live(c)}")
-    t_ref = min(c["seconds"] for c in ref_rep)
-    ref_rate = envs * n * ref_steps / t_ref
-    same = bool(np.array_equal(ref.pos, _replay_positions(sc, envs, rules, ref_steps)))
-    report(f"reference: {envs} envs x {n} robots x {ref_steps} steps in {t_ref:.2f} s "
-           f"(best of {repeats}) = {ref_rate / 1e3:.1f} k robot-steps/s; kernel on the "
-           f"same window {window_rate / 1e6:.2f} M/s; ratio {window_rate / ref_rate:.0f}x; "
-           f"identical positions: {same}")
-    out = {
-        "timing": timing,
-        "threads": threads,
-        "robots": n,
-        "obstacles": sc.obstacles_count,
-        "steps": steps,
-        "envs": envs,
-        "repeats": repeats,
-        "robot_steps_per_s": full_rate,
-        "window_steps": ref_steps,
-        "window_robot_steps_per_s": window_rate,
-        "reference_robot_steps_per_s": ref_rate,
-        "ratio": window_rate / ref_rate,
-        "reference_identical": same,
-        "kernel_repeats": kernel_rep,
-        "reference_repeats": ref_rep,
+    return {
+        "robot_steps_per_s": full_rate, "window_steps": s.ref_steps,
+        "window_robot_steps_per_s": window_rate, "kernel_repeats": kernel_rep,
         "rooms": {"robots": rooms.robots_count, "walls": len(rooms.walls_segments),
                   "obstacles": rooms.obstacles_count, "occlusion": rooms.obstacles_occlusion,
                   "robot_steps_per_s": rooms_rate, "repeats": rooms_rep,
@@ -216,31 +178,95 @@ def bench_engine(envs: int = 20, steps: int = 2000, ref_steps: int = 100,
         "rooms40": {"robots": n, "robot_steps_per_s": rooms40_rate, "repeats": rooms40_rep,
                     "live": all(c["live"] for c in rooms40_rep)},
         "rooms40_vs_field": rooms40_rate / full_rate,
-        "rooms_variants": variants,
-        "field_occluded": field_occluded,
-        "scale": [],
     }
-    per_robot_40 = 1.0 / full_rate
+
+
+def _rooms_variants(s: _Setup) -> list[dict]:
+    """Where the rooms' time goes: the same world without one of its parts each, beside a
+    field run each repeat (the first: without line-of-sight certificates,
+    world.kernel_sight: the same trajectories bit for bit, so it measures what the
+    certificates save)."""
+    variants = []
+    for label, over in (("no sight certificates", None),
+                        ("no occlusion", {"obstacles_occlusion": False}),
+                        ("no walls", {"walls_segments": ()}),
+                        ("no obstacles", {"obstacles_count": 0}),
+                        ("no walls, no obstacles", {"walls_segments": (),
+                                                    "obstacles_count": 0})):
+        world = s.rooms.with_overrides(**over) if over is not None else s.rooms
+        reps, field_s = [], []
+        for _ in range(s.repeats):  # beside a field run each, as the machine drifts
+            field_s.append(_live_window(_engine(s.sc, s.envs, s.rules), s.steps)[0])
+            eng = _engine(world, s.envs, s.rules)
+            if over is None:
+                eng.disable_sight_certificates()
+            reps.append(_live_window(eng, s.steps)[1])
+        rate = s.rate(world.robots_count, min(c["seconds"] for c in reps))
+        beside = s.rate(s.n, min(field_s))
+        variants.append({"label": label, "robot_steps_per_s": rate,
+                         "field_robot_steps_per_s": beside, "vs_field": rate / beside,
+                         "repeats": reps, "live": all(c["live"] for c in reps)})
+        s.report(f"rooms, {label}: {rate / 1e6:.2f} M robot-steps/s, {rate / beside:.2f}x "
+                 f"the field's beside it ({beside / 1e6:.2f} M)")
+    return variants
+
+
+def _field_occluded(s: _Setup) -> dict:
+    """The rooms against a field that also tests lines of sight (occlusion on), the same
+    60 robots, each repeat beside the other: the walls' and the rooms' cost alone."""
+    field_occ = s.sc.with_overrides(obstacles_occlusion=True, robots_count=s.rooms.robots_count)
+    occ_s, rooms_s = [], []
+    for _ in range(s.repeats):
+        occ_s.append(_live_window(_engine(field_occ, s.envs, s.rules), s.steps)[1])
+        rooms_s.append(_live_window(_engine(s.rooms, s.envs, s.rules), s.steps)[0])
+    occ_rate = s.rate(field_occ.robots_count, min(c["seconds"] for c in occ_s))
+    rooms_beside = s.rate(s.rooms.robots_count, min(rooms_s))
+    s.report(f"field with occlusion and {field_occ.robots_count} robots: "
+             f"{occ_rate / 1e6:.2f} M robot-steps/s; the rooms beside it "
+             f"{rooms_beside / occ_rate:.2f}x")
+    return {"robots": field_occ.robots_count, "robot_steps_per_s": occ_rate,
+            "rooms_robot_steps_per_s": rooms_beside, "rooms_vs": rooms_beside / occ_rate,
+            "repeats": occ_s, "live": all(c["live"] for c in occ_s)}
+
+
+def _reference(s: _Setup, window_rate: float) -> dict:
+    """The reference mind step (plain numpy) on the kernel's window; positions compared."""
+    ref_rep, ref = [], None
+    for r in range(s.repeats):
+        ref = _engine(s.sc, s.envs, s.rules, mode="reference")
+        _, c = _live_window(ref, s.ref_steps)
+        ref_rep.append(c)
+        s.report(f"reference repeat {r + 1}: {c['seconds']:.3f} s; {_fmt_live(c)}")
+    t_ref = min(c["seconds"] for c in ref_rep)
+    ref_rate = s.rate(s.n, t_ref, s.ref_steps)
+    same = bool(np.array_equal(ref.pos, _replay_positions(s.sc, s.envs, s.rules, s.ref_steps)))
+    s.report(f"reference: {s.envs} envs x {s.n} robots x {s.ref_steps} steps in {t_ref:.2f} s "
+             f"(best of {s.repeats}) = {ref_rate / 1e3:.1f} k robot-steps/s; kernel on the "
+             f"same window {window_rate / 1e6:.2f} M/s; ratio {window_rate / ref_rate:.0f}x; "
+             f"identical positions: {same}")
+    return {"reference_robot_steps_per_s": ref_rate, "ratio": window_rate / ref_rate,
+            "reference_identical": same, "reference_repeats": ref_rep}
+
+
+def _scale_rows(s: _Setup, scale, scale_steps: int, full_rate: float) -> list[dict]:
+    """Large lattices: steps/s and the cost per robot-step against the 40-robot field."""
+    rows, per_robot_40 = [], 1.0 / full_rate
     for big in scale:
-        reps = _scale_repeats(big, scale_steps, rules, repeats)
+        reps = _scale_repeats(big, scale_steps, s.rules, s.repeats)
         for r, c in enumerate(reps):
-            report(f"scale {big} repeat {r + 1}: {c['seconds']:.3f} s; {_fmt_live(c)}")
+            s.report(f"scale {big} repeat {r + 1}: {c['seconds']:.3f} s; {_fmt_live(c)}")
         t = min(c["seconds"] for c in reps)
         rate, sps = big * scale_steps / t, scale_steps / t
-        out["scale"].append({
+        rows.append({
             "robots": big, "obstacles": 100, "steps": scale_steps,
             "robot_steps_per_s": rate, "steps_per_s": sps,
             "cost_vs_40": (1.0 / rate) / per_robot_40,
             "repeats": reps, "live": all(c["live"] for c in reps),
         })
-        report(f"scale: {big} robots x 100 obstacles: {sps:.0f} steps/s, "
-               f"{rate / 1e6:.2f} M robot-steps/s, cost per robot-step "
-               f"{(1.0 / rate) / per_robot_40:.2f}x that at 40 robots (best of {repeats})")
-    out["live"] = bool(all(k["live"] for k in kernel_rep) and all(c["live"] for c in ref_rep)
-                       and all(s["live"] for s in out["scale"]) and out["rooms"]["live"]
-                       and out["rooms40"]["live"] and all(v["live"] for v in variants))
-    report(f"every timed window live: {out['live']}")
-    return out
+        s.report(f"scale: {big} robots x 100 obstacles: {sps:.0f} steps/s, "
+                 f"{rate / 1e6:.2f} M robot-steps/s, cost per robot-step "
+                 f"{(1.0 / rate) / per_robot_40:.2f}x that at 40 robots (best of {s.repeats})")
+    return rows
 
 
 def _replay_positions(sc, envs, rules, steps):
