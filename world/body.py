@@ -13,7 +13,7 @@ import numpy as np
 
 from agents import rng
 from agents.mind import norm
-from world.kernels import P_ACTUATION, SQRT3
+from world.kernel_parts import P_ACTUATION, SQRT3
 from world.medium import segment_distance
 
 

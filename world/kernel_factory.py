@@ -7,7 +7,8 @@ expressions in the same order (so the kernel equals the reference path bit for b
 ``world.kernels.fused_step`` for the built-ins and, for such a law, the same step
 compiled with that magnitude and the law's block size in place of the built-in laws.
 
-How: the step's source and that of the three pair laws (``world.kernel_laws``) are
+How: the step's source, its pieces that call a law (``world.kernels.LAW_PIECES``) and
+the three pair laws (``world.kernel_laws``) are
 written into a generated module under the user cache (``$XDG_CACHE_HOME/daedalus`` or
 ``~/.cache/daedalus``, or ``DAEDALUS_KERNEL_CACHE``), with the law's magnitude and block
 bound as module globals, and compiled with numba's on-disk cache: the first use of a
@@ -76,7 +77,7 @@ def fused_step_for(law):
 def _source() -> str:
     parts = [inspect.getsource(f.py_func) for f in (
         kernel_laws.robot_robot, kernel_laws.obstacle_robot, kernel_laws.goal_robot,
-        kernels.fused_step)]
+        *kernels.LAW_PIECES, kernels.fused_step)]
     return "\n\n".join(textwrap.dedent(p) for p in parts)
 
 

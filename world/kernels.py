@@ -50,23 +50,107 @@ from world.kernel_laws import (  # noqa: F401  (key, uniform1: part of this API)
     robot_robot,
     uniform1,
 )
+from world.kernel_parts import (
+    _PREFILTER,
+    at_goal,
+    control,
+    inside_after_move,
+    largest_component,
+    move,
+    obstacle_candidates,
+    robot_candidates,
+    sensed,
+)
 from world.kernel_sight import _walls_between, sight_blocked
 from world.kernel_walls import _near_walls, _near_width
 
 BRUTE_FORCE_MAX = 64
 
 # ----------------------------------------------------------------------------- step
-SQRT3 = math.sqrt(3.0)
 SQRT2 = math.sqrt(2.0)
-P_SENSOR_ROBOT, P_SENSOR_OBSTACLE, P_SENSOR_GOAL, P_ACTUATION = 4, 14, 15, 5
-# r2 > r^2 (1 + 1e-9) implies sqrt(r2) > r exactly: skip the sqrt of far pairs.
-_PREFILTER = 1.0 + 1e-9
+P_SENSOR_ROBOT, P_SENSOR_OBSTACLE, P_SENSOR_GOAL = 4, 14, 15
 
 
-@nb.njit(cache=True, error_model="numpy")
-def _noise_factor(seed, robot, tick, purpose, extra, sigma):
-    u = uniform1(key(seed, robot, tick, purpose, extra), 1)
-    return 1.0 + sigma * SQRT3 * (2.0 * u - 1.0)
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _obstacle_forces(f0, f1, f2, i, p, dim, g, law, obs_b, rad_b, obuf, ocnt, margin,
+                     safety, noisy, seed, tick, noise_sensor):
+    """``f`` plus the obstacle-robot forces on robot ``i`` from the ``ocnt`` candidates
+    of ``obuf`` (ascending index) it senses within ``margin`` of their surface."""
+    for t in range(ocnt):
+        m = obuf[t]
+        e0 = obs_b[m, 0] - p[i, 0]
+        e1 = obs_b[m, 1] - p[i, 1]
+        e2 = 0.0
+        r2 = e0 * e0 + e1 * e1
+        if dim == 3:
+            e2 = obs_b[m, 2] - p[i, 2]
+            r2 = r2 + e2 * e2
+        sense = rad_b[m] + margin
+        if r2 > sense * sense * _PREFILTER:
+            continue
+        rn = math.sqrt(r2)
+        if not (rn <= sense):
+            continue
+        e0, e1, e2, rn = sensed(e0, e1, e2, rn, dim, noisy, seed, i, tick, P_SENSOR_OBSTACLE,
+                                m, noise_sensor)
+        if rn > 0.0:
+            inner = rad_b[m] + 10.0 if safety else 0.0
+            s = obstacle_robot(law, g, rn, sense, inner) * (1.0 / rn)
+            f0 = f0 - s * e0
+            f1 = f1 - s * e1
+            f2 = f2 - s * e2
+    return f0, f1, f2
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _wall_forces(f0, f1, i, p, g, law, whalf_b, wnear_i, wpoint_i, wcnt, margin, safety,
+                 noisy, seed, tick, noise_sensor, nobs):
+    """``f`` plus the forces of the walls of robot ``i``'s near list: obstacle ``M + w``
+    of radius ``half`` at the nearest axis point (2D)."""
+    for t in range(wcnt):
+        w = wnear_i[t]
+        sense = whalf_b[w] + margin
+        e0 = wpoint_i[t, 0] - p[i, 0]  # the nearest axis point, from the near list
+        e1 = wpoint_i[t, 1] - p[i, 1]
+        r2 = e0 * e0 + e1 * e1
+        if r2 > sense * sense * _PREFILTER:
+            continue
+        rn = math.sqrt(r2)
+        if not (rn <= sense):
+            continue
+        e0, e1, _, rn = sensed(e0, e1, 0.0, rn, 2, noisy, seed, i, tick, P_SENSOR_OBSTACLE,
+                               nobs + w, noise_sensor)
+        if rn > 0.0:
+            inner = whalf_b[w] + 10.0 if safety else 0.0
+            s = obstacle_robot(law, g, rn, sense, inner) * (1.0 / rn)
+            f0 = f0 - s * e0
+            f1 = f1 - s * e1
+    return f0, f1
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _goal_force(f0, f1, f2, i, p, goal_i, dim, g, law, desired, goal_model, noisy, seed,
+                tick, noise_sensor):
+    """``f`` plus the goal-robot force on robot ``i`` toward its goal ``goal_i (D,)``."""
+    e0 = goal_i[0] - p[i, 0]
+    e1 = goal_i[1] - p[i, 1]
+    e2 = goal_i[2] - p[i, 2] if dim == 3 else 0.0
+    rn2 = e0 * e0 + e1 * e1
+    if dim == 3:
+        rn2 = rn2 + e2 * e2
+    e0, e1, e2, rn = sensed(e0, e1, e2, math.sqrt(rn2), dim, noisy, seed, i, tick,
+                            P_SENSOR_GOAL, 0, noise_sensor)
+    if rn > 0.0:
+        s = goal_robot(law, g, rn, desired, goal_model) * (1.0 / rn)
+        f0 = f0 - s * e0
+        f1 = f1 - s * e1
+        f2 = f2 - s * e2
+    return f0, f1, f2
+
+
+# The pieces of the step that call a force law: a user law's step (world.kernel_factory)
+# is compiled from their source with its own magnitude.
+LAW_PIECES = (_obstacle_forces, _wall_forces, _goal_force)
 
 
 @nb.njit(cache=True, parallel=True, error_model="numpy")
@@ -100,6 +184,10 @@ def fused_step(
     sight_*: the line-of-sight certificates of ``world.kernel_sight`` (``sight_cache``;
     used when occlusion is on and ``sight_state`` is ``(B, N, N)``), updated.
     goal_model: 0 particle (default), 1 constant pull, 2 true distance (``agents.laws``).
+
+    Per robot, in order: the robots it considers, their forces (and who it sees and is
+    linked to), the obstacles', the walls', the goal's, the controller, the move, the
+    contacts at the new position; per environment then the largest component.
     """
     nb_env, n, dim = pos.shape
     kout = out_vis_ids.shape[2]
@@ -109,6 +197,14 @@ def fused_step(
     noisy = noise_sensor > 0.0
     nobs = obs.shape[1]
     nwall = wseg.shape[1]
+    brute = n <= BRUTE_FORCE_MAX
+    # walls: a robot's near list holds every wall within reach of its sensing, of a
+    # collision after its move and, with occlusion, of a line of sight
+    wreach = max(margin, robot_radius + vmax * dt)
+    if occlusion:
+        wreach = max(wreach, sensor_range)
+    # a step moves a robot at most this far: walls beyond reach + travel cannot be hit
+    travel = vmax * dt * (1.0 + 1e-9) + 1e-9
     for b in nb.prange(nb_env):
         p = pos[b]
         seed = seeds[b]
@@ -117,39 +213,30 @@ def fused_step(
         parent = np.arange(n)
         # Brute force: coordinates in contiguous columns, so the distance pass over all
         # robots is a straight loop LLVM vectorizes (the same operations per element).
-        nb_col = n if n <= BRUTE_FORCE_MAX else 1
+        nb_col = n if brute else 1
         px = np.empty(nb_col)
         py = np.empty(nb_col)
         pz = np.zeros(nb_col)
         d2 = np.empty(nb_col)
-        if n <= BRUTE_FORCE_MAX:
+        if brute:
             for j in range(n):
                 px[j] = p[j, 0]
                 py[j] = p[j, 1]
                 if dim == 3:
                     pz[j] = p[j, 2]
         x0, y0, cell, nx, ny = grid_shape(p, n, reach_cell)
-        if n > BRUTE_FORCE_MAX:
+        if brute:
+            cstart = np.empty(1, np.int64)
+            citems = np.empty(1, np.int64)
+        else:
             cstart = np.empty(nx * ny + 1, np.int64)
             citems = np.empty(n, np.int64)
             build_grid(p, n, cell, x0, y0, nx, ny, cstart, citems)
-        else:
-            cstart = np.empty(1, np.int64)
-            citems = np.empty(1, np.int64)
-        ox0 = ometa[b, 0]
-        oy0 = ometa[b, 1]
-        ocell = ometa[b, 2]
-        onx = int(ometa[b, 3])
-        ony = int(ometa[b, 4])
-        # Walls: each robot's near list holds every wall within reach of its sensing, of
-        # a collision after its move and, with occlusion, of a line of sight; found in
-        # the cell lists of the short grid (``ncells``) or, with occlusion, the long one
-        # (``wcells``). A grid built for less than that reach is not used: all walls are.
+        # the walls' cell lists: the short grid (``ncells``) or, with occlusion, the long
+        # one (``wcells``); a grid built for less than the reach is not used: all walls are
         certify = occlusion and sight_state.shape[1] == n
-        wreach = max(margin, robot_radius + vmax * dt)
         gcells, gitems, gmeta = ncells[b], nitems[b], nmeta[b]
         if occlusion:
-            wreach = max(wreach, sensor_range)
             gcells, gitems, gmeta = wcells[b], witems[b], wmeta[b]
         wgrid = gmeta[5] >= wreach
         wcnt_all = np.zeros(n, np.int64)
@@ -159,64 +246,21 @@ def fused_step(
         if nwall > 0:
             _near_walls(p, n, wseg[b], whalf[b], gcells, gitems, gmeta, wgrid, wreach,
                         wcnt_all, wnear, wpoint)
-        sst = sight_state[b]
-        sm2 = sight_margin2[b]
-        sat = sight_at[b]
-        # a step moves a robot at most this far: walls beyond reach + travel cannot be hit
-        travel = vmax * dt * (1.0 + 1e-9) + 1e-9
-        occ = ocells[b]
-        oit = oitems[b]
+        # the pair cache (see _robot_forces): one genome for the whole swarm, no noise
+        cached = brute and not noisy and _homogeneous(genomes[b], n)
+        side = n if cached else 1
+        cstate = np.zeros((side, side), np.int8)
+        cdist = np.empty((side, side))
+        cforce = np.empty((side, side))
         obs_b = obs[b]  # views made once per environment, not once per pair
         rad_b = rad[b]
-        meta_b = ometa[b]
-        wseg_b = wseg[b]
-        whalf_b = whalf[b]
-        # Pair cache: with one genome for the whole swarm and no sensor noise, the pair
-        # (j, i) has the same distance, line of sight and force magnitude as (i, j)
-        # (a - b == -(b - a) exactly), so the second visit reuses the first one's sqrt,
-        # occlusion test and pow. Every robot still sums in ascending id order.
-        cached = n <= BRUTE_FORCE_MAX and not noisy and _homogeneous(genomes[b], n)
-        if cached:
-            cstate = np.zeros((n, n), np.int8)
-            cdist = np.empty((n, n))
-            cforce = np.empty((n, n))
-        else:
-            cstate = np.zeros((1, 1), np.int8)
-            cdist = np.empty((1, 1))
-            cforce = np.empty((1, 1))
+        occ, oit, meta_b = ocells[b], oitems[b], ometa[b]
+        wseg_b, whalf_b = wseg[b], whalf[b]
+        sst, sm2, sat = sight_state[b], sight_margin2[b], sight_at[b]
         for i in range(n):
             g = genomes[b, i]
-            cnt = 0
-            brute = n <= BRUTE_FORCE_MAX
-            if brute:
-                xi = px[i]
-                yi = py[i]
-                for j in range(n):
-                    dx = px[j] - xi
-                    dy = py[j] - yi
-                    d2[j] = dx * dx + dy * dy
-                if dim == 3:
-                    zi = pz[i]
-                    for j in range(n):
-                        dz = pz[j] - zi
-                        d2[j] = d2[j] + dz * dz
-                # the others within reach, ascending, without a branch per robot (far
-                # pairs stay out of reach from j too: the squares are equal)
-                for j in range(n):
-                    buf[cnt] = j
-                    cnt += (j != i) & (not (d2[j] > pre2))
-            else:
-                cx = _cell_of(p[i, 0], x0, cell, nx)
-                cy = _cell_of(p[i, 1], y0, cell, ny)
-                for gy in range(max(cy - 1, 0), min(cy + 2, ny)):
-                    for gx in range(max(cx - 1, 0), min(cx + 2, nx)):
-                        c = gy * nx + gx
-                        for s in range(cstart[c], cstart[c + 1]):
-                            j = citems[s]
-                            if j != i:
-                                buf[cnt] = j
-                                cnt += 1
-                _insertion_sort(buf, cnt)
+            cnt = robot_candidates(i, n, brute, px, py, pz, d2, dim, pre2, p, x0, y0, cell,
+                                   nx, ny, cstart, citems, buf)
             f0 = 0.0
             f1 = 0.0
             f2 = 0.0
@@ -230,8 +274,6 @@ def fused_step(
                 if dim == 3:
                     e2 = p[j, 2] - p[i, 2]
                 if cached and j < i:
-                    # state of the pair seen from j: 0 out of reach, 1 not visible,
-                    # 2 visible without force (coincident), 3 visible with cforce
                     st = cstate[j, i]
                     if st == 0:
                         continue
@@ -271,28 +313,20 @@ def fused_step(
                     continue
                 if occlusion and (
                         sight_blocked(p, min(i, j), max(i, j), obs_b, rad_b, occ, oit, meta_b,
-                                      wseg_b, whalf_b, wcnt_all, wnear, wreach, sst, sm2,
-                                      sat, sight_cap) if certify else (
+                                      wseg_b, whalf_b, wcnt_all, wnear, wreach, sst, sm2, sat,
+                                      sight_cap) if certify else (
                         (nobs > 0 and _blocked(p, min(i, j), max(i, j), obs_b, rad_b, occ, oit,
                                                meta_b, dim))
-                        or (nwall > 0 and _walls_between(p, min(i, j), max(i, j), wseg_b,
-                                                         whalf_b, wcnt_all, wnear)))):
+                        or (nwall > 0 and _walls_between(p, min(i, j), max(i, j), wseg_b, whalf_b,
+                                                         wcnt_all, wnear)))):
                     continue
                 if nvis < kout:
                     out_vis_ids[b, i, nvis] = j
                 nvis += 1
                 if cached:
                     cstate[i, j] = 2
-                rn = r
-                if noisy:
-                    fac = _noise_factor(seed, i, tick, P_SENSOR_ROBOT, j, noise_sensor)
-                    e0 = e0 * fac
-                    e1 = e1 * fac
-                    e2 = e2 * fac
-                    rn2 = e0 * e0 + e1 * e1
-                    if dim == 3:
-                        rn2 = rn2 + e2 * e2
-                    rn = math.sqrt(rn2)
+                e0, e1, e2, rn = sensed(e0, e1, e2, r, dim, noisy, seed, i, tick, P_SENSOR_ROBOT, j,
+                                        noise_sensor)
                 if rn > 0.0:
                     want = desired
                     if square and spin[b, j] == spin[b, i]:
@@ -306,141 +340,22 @@ def fused_step(
                     f2 = f2 - s * e2
             out_vis_count[b, i] = nvis
             out_dist_nbrs[b, i] = ndist
-            # obstacles: candidates from the static grid, ascending index
-            ocnt = 0
-            cx = _cell_of(p[i, 0], ox0, ocell, onx)
-            cy = _cell_of(p[i, 1], oy0, ocell, ony)
-            for gy in range(max(cy - 1, 0), min(cy + 2, ony)):
-                for gx in range(max(cx - 1, 0), min(cx + 2, onx)):
-                    c = gy * onx + gx
-                    for s in range(occ[c], occ[c + 1]):
-                        obuf[ocnt] = oit[s]
-                        ocnt += 1
-            if ocnt > 1:
-                _insertion_sort(obuf, ocnt)
-            for t in range(ocnt):
-                m = obuf[t]
-                e0 = obs[b, m, 0] - p[i, 0]
-                e1 = obs[b, m, 1] - p[i, 1]
-                e2 = 0.0
-                r2 = e0 * e0 + e1 * e1
-                if dim == 3:
-                    e2 = obs[b, m, 2] - p[i, 2]
-                    r2 = r2 + e2 * e2
-                sense = rad[b, m] + margin
-                if r2 > sense * sense * _PREFILTER:
-                    continue
-                rn = math.sqrt(r2)
-                if not (rn <= sense):
-                    continue
-                if noisy:
-                    fac = _noise_factor(seed, i, tick, P_SENSOR_OBSTACLE, m, noise_sensor)
-                    e0 = e0 * fac
-                    e1 = e1 * fac
-                    e2 = e2 * fac
-                    rn2 = e0 * e0 + e1 * e1
-                    if dim == 3:
-                        rn2 = rn2 + e2 * e2
-                    rn = math.sqrt(rn2)
-                if rn > 0.0:
-                    inner = rad[b, m] + 10.0 if safety else 0.0
-                    s = obstacle_robot(law, g, rn, sense, inner) * (1.0 / rn)
-                    f0 = f0 - s * e0
-                    f1 = f1 - s * e1
-                    f2 = f2 - s * e2
-            # walls: obstacles M + w of radius half at the nearest axis point
+            ocnt = obstacle_candidates(p[i, 0], p[i, 1], ometa[b], ocells[b], oitems[b], obuf)
+            f0, f1, f2 = _obstacle_forces(f0, f1, f2, i, p, dim, g, law, obs_b, rad_b, obuf,
+                                          ocnt, margin, safety, noisy, seed, tick,
+                                          noise_sensor)
             wcnt = wcnt_all[i]
-            for t in range(wcnt):
-                w = wnear[i, t]
-                sense = whalf[b, w] + margin
-                e0 = wpoint[i, t, 0] - p[i, 0]  # the nearest axis point, from the near list
-                e1 = wpoint[i, t, 1] - p[i, 1]
-                r2 = e0 * e0 + e1 * e1
-                if r2 > sense * sense * _PREFILTER:
-                    continue
-                rn = math.sqrt(r2)
-                if not (rn <= sense):
-                    continue
-                if noisy:
-                    fac = _noise_factor(seed, i, tick, P_SENSOR_OBSTACLE, nobs + w, noise_sensor)
-                    e0 = e0 * fac
-                    e1 = e1 * fac
-                    rn = math.sqrt(e0 * e0 + e1 * e1)
-                if rn > 0.0:
-                    inner = whalf[b, w] + 10.0 if safety else 0.0
-                    s = obstacle_robot(law, g, rn, sense, inner) * (1.0 / rn)
-                    f0 = f0 - s * e0
-                    f1 = f1 - s * e1
-            # goal
-            e0 = goal[b, i, 0] - p[i, 0]
-            e1 = goal[b, i, 1] - p[i, 1]
-            e2 = goal[b, i, 2] - p[i, 2] if dim == 3 else 0.0
-            if noisy:
-                fac = _noise_factor(seed, i, tick, P_SENSOR_GOAL, 0, noise_sensor)
-                e0 = e0 * fac
-                e1 = e1 * fac
-                e2 = e2 * fac
-            rn2 = e0 * e0 + e1 * e1
-            if dim == 3:
-                rn2 = rn2 + e2 * e2
-            rn = math.sqrt(rn2)
-            if rn > 0.0:
-                s = goal_robot(law, g, rn, desired, goal_model) * (1.0 / rn)
-                f0 = f0 - s * e0
-                f1 = f1 - s * e1
-                f2 = f2 - s * e2
-            # controller (Fig 3.4)
-            fr = g[fri]
-            v0 = (1.0 - fr) * vel[b, i, 0]
-            v1 = (1.0 - fr) * vel[b, i, 1]
-            v2 = (1.0 - fr) * vel[b, i, 2] if dim == 3 else 0.0
-            v0 = v0 + dt * f0 / mass
-            v1 = v1 + dt * f1 / mass
-            sp2 = v0 * v0 + v1 * v1
-            if dim == 3:
-                v2 = v2 + dt * f2 / mass
-                sp2 = sp2 + v2 * v2
-            speed = math.sqrt(sp2)
-            if speed > vmax:
-                v0 = v0 * vmax / speed
-                v1 = v1 * vmax / speed
-                v2 = v2 * vmax / speed
-            if not active[b, i]:
-                v0 = 0.0
-                v1 = 0.0
-                v2 = 0.0
-            # body (world.body.move): actuation noise, speed limit, walls
-            if noise_act > 0.0:
-                ka = key(seed, i, tick, P_ACTUATION, 0)
-                v0 = v0 + noise_act * vmax * SQRT3 * (2.0 * uniform1(ka, 1) - 1.0)
-                v1 = v1 + noise_act * vmax * SQRT3 * (2.0 * uniform1(ka, 2) - 1.0)
-                if dim == 3:
-                    v2 = v2 + noise_act * vmax * SQRT3 * (2.0 * uniform1(ka, 3) - 1.0)
-            sp2 = v0 * v0 + v1 * v1
-            if dim == 3:
-                sp2 = sp2 + v2 * v2
-            speed = math.sqrt(sp2)
-            if speed > vmax:
-                v0 = v0 * vmax / speed
-                v1 = v1 * vmax / speed
-                v2 = v2 * vmax / speed
-            q0 = p[i, 0] + v0 * dt
-            q1 = p[i, 1] + v1 * dt
-            q2 = p[i, 2] + v2 * dt if dim == 3 else 0.0
-            if walls:
-                if q1 < wall_low[1]:
-                    q1 = wall_low[1]
-                    v1 = 0.0
-                elif q1 > wall_high[1]:
-                    q1 = wall_high[1]
-                    v1 = 0.0
-                if dim == 3:
-                    if q2 < wall_low[2]:
-                        q2 = wall_low[2]
-                        v2 = 0.0
-                    elif q2 > wall_high[2]:
-                        q2 = wall_high[2]
-                        v2 = 0.0
+            f0, f1 = _wall_forces(f0, f1, i, p, g, law, whalf[b], wnear[i], wpoint[i], wcnt,
+                                  margin, safety, noisy, seed, tick, noise_sensor, nobs)
+            f0, f1, f2 = _goal_force(f0, f1, f2, i, p, goal[b, i], dim, g, law, desired,
+                                     goal_model, noisy, seed, tick, noise_sensor)
+            v0, v1, v2 = control(f0, f1, f2, vel[b, i, 0], vel[b, i, 1],
+                                 vel[b, i, 2] if dim == 3 else 0.0, g[fri], dt, mass, vmax,
+                                 dim, active[b, i])
+            v0, v1, v2, q0, q1, q2 = move(v0, v1, v2, p[i, 0], p[i, 1],
+                                          p[i, 2] if dim == 3 else 0.0, seed, i, tick,
+                                          noise_act, vmax, dt, dim, walls, wall_low,
+                                          wall_high)
             out_vel[b, i, 0] = v0
             out_vel[b, i, 1] = v1
             out_pos[b, i, 0] = q0
@@ -448,55 +363,13 @@ def fused_step(
             if dim == 3:
                 out_vel[b, i, 2] = v2
                 out_pos[b, i, 2] = q2
-            # collisions and goal on the new position; the candidates of the old position
-            # cover it because the grid cell is >= max radius + robot radius + vmax dt
-            inside = False
-            for t in range(ocnt):
-                m = obuf[t]
-                e0 = q0 - obs[b, m, 0]
-                e1 = q1 - obs[b, m, 1]
-                r2 = e0 * e0 + e1 * e1
-                if dim == 3:
-                    e2 = q2 - obs[b, m, 2]
-                    r2 = r2 + e2 * e2
-                reach_m = rad[b, m] + robot_radius
-                if r2 > reach_m * reach_m * _PREFILTER:
-                    continue  # sqrt(r2) > reach_m for sure
-                if math.sqrt(r2) < reach_m:
-                    inside = True
-            for t in range(wcnt):
-                w = wnear[i, t]
-                reach_w = whalf[b, w] + robot_radius
-                e0 = wpoint[i, t, 0] - p[i, 0]
-                e1 = wpoint[i, t, 1] - p[i, 1]
-                far_w = (reach_w + travel) * (1.0 + 1e-9) + 1e-9
-                if inside or e0 * e0 + e1 * e1 > far_w * far_w:
-                    continue  # farther than reach + one step's travel before the move
-                ax = wseg[b, w, 0]
-                ay = wseg[b, w, 1]
-                bx = wseg[b, w, 2]
-                by = wseg[b, w, 3]
-                if point_segment_distance(ax, ay, bx, by, q0, q1) < reach_w:
-                    inside = True
+            inside = inside_after_move(q0, q1, q2, p[i, 0], p[i, 1], dim, obs_b, rad_b, obuf,
+                                       ocnt, wseg[b], whalf[b], wnear[i], wpoint[i], wcnt,
+                                       robot_radius, travel)
             out_inside[b, i] = inside
             out_hit[b, i] = inside and not was_inside[b, i]
-            e0 = goal[b, i, 0] - q0
-            e1 = goal[b, i, 1] - q1
-            r2 = e0 * e0 + e1 * e1
-            if dim == 3:
-                e2 = goal[b, i, 2] - q2
-                r2 = r2 + e2 * e2
-            out_at_goal[b, i] = math.sqrt(r2) <= reach
-        # largest connected component among active robots
-        sizes = np.zeros(n, np.int64)
-        best = 0
-        for i in range(n):
-            if active[b, i]:
-                root = _find(parent, i)
-                sizes[root] += 1
-                if sizes[root] > best:
-                    best = sizes[root]
-        out_lcc[b] = best
+            out_at_goal[b, i] = at_goal(q0, q1, q2, goal[b, i], dim, reach)
+        out_lcc[b] = largest_component(parent, active[b], n)
 
 
 @nb.njit(cache=True, error_model="numpy")

@@ -11,7 +11,8 @@ import numpy as np
 from agents import rng
 from agents.perception import Perception
 from world import medium
-from world.kernels import P_SENSOR_GOAL, P_SENSOR_OBSTACLE, P_SENSOR_ROBOT, SQRT3
+from world.kernel_parts import SQRT3
+from world.kernels import P_SENSOR_GOAL, P_SENSOR_OBSTACLE, P_SENSOR_ROBOT
 
 
 def _pad_lists(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
