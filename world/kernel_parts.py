@@ -16,9 +16,11 @@ import math
 import numba as nb
 import numpy as np
 
-from world.kernel_geometry import _cell_of, point_segment_distance
-from world.kernel_grids import _find, _insertion_sort
+from world.kernel_geometry import _blocked, _cell_of, point_segment_distance
+from world.kernel_grids import _find, _homogeneous, _insertion_sort, build_grid, grid_shape
 from world.kernel_laws import key, uniform1
+from world.kernel_sight import _walls_between, sight_blocked
+from world.kernel_walls import _near_walls, _near_width
 
 SQRT3 = math.sqrt(3.0)
 P_ACTUATION = 5
@@ -46,6 +48,45 @@ def sensed(e0, e1, e2, rn, dim, noisy, seed, i, tick, purpose, extra, sigma):
             rn2 = rn2 + e2 * e2
         rn = math.sqrt(rn2)
     return e0, e1, e2, rn
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def push(f0, f1, f2, s, e0, e1, e2):
+    """The force ``f`` after a magnitude ``s`` per unit length along the offset ``e``
+    (positive ``s`` pushes away from what ``e`` points at)."""
+    return f0 - s * e0, f1 - s * e1, f2 - s * e2
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def saw(vis_ids_i, nvis, kout, j):
+    """Robot ``j`` seen: the first ``kout`` ids kept; the new count."""
+    if nvis < kout:
+        vis_ids_i[nvis] = j
+    return nvis + 1
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def link(parent, i, j):
+    """Join robots ``i`` and ``j`` in the union-find ``parent`` (the lower root wins)."""
+    ri = _find(parent, i)
+    rj = _find(parent, j)
+    if ri != rj:
+        parent[max(ri, rj)] = min(ri, rj)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def occluded(p, i, j, dim, certify, geo, sight):
+    """Whether an obstacle or a wall blocks the line of sight between robots ``i`` and
+    ``j`` (tested from the lower id): through the certificates (``world.kernel_sight``)
+    or directly. geo, sight: as :func:`world.kernels._robot_forces` groups them."""
+    obs_b, rad_b, occ, oit, meta_b, wseg_b, whalf_b, wcnt_all, wnear, wreach, nobs, nwall = geo
+    lo, hi = min(i, j), max(i, j)
+    if certify:
+        sst, sm2, sat, sight_cap = sight
+        return sight_blocked(p, lo, hi, obs_b, rad_b, occ, oit, meta_b, wseg_b, whalf_b,
+                             wcnt_all, wnear, wreach, sst, sm2, sat, sight_cap)
+    return ((nobs > 0 and _blocked(p, lo, hi, obs_b, rad_b, occ, oit, meta_b, dim))
+            or (nwall > 0 and _walls_between(p, lo, hi, wseg_b, whalf_b, wcnt_all, wnear)))
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -231,3 +272,92 @@ def largest_component(parent, active_b, n):
             if sizes[root] > best:
                 best = sizes[root]
     return best
+
+
+# ----------------------------------------------------------------- per step
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def reaches(sensor_range, conn_range, margin, robot_radius, vmax, dt, occlusion):
+    """(the robot grid's cell, its squared reach x prefilter, the walls' reach, one
+    step's travel), units: a robot's near list holds every wall within reach of its
+    sensing, of a collision after its move and, with occlusion, of a line of sight; a
+    step moves a robot at most ``travel``, so walls beyond reach + travel cannot be hit."""
+    reach_cell = max(sensor_range, conn_range)
+    wreach = max(margin, robot_radius + vmax * dt)
+    if occlusion:
+        wreach = max(wreach, sensor_range)
+    return (reach_cell, reach_cell * reach_cell * _PREFILTER, wreach,
+            vmax * dt * (1.0 + 1e-9) + 1e-9)
+
+
+# ----------------------------------------------------------------- per environment
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def robot_columns(p, n, dim, brute):
+    """Brute force: the coordinates in contiguous columns ``px, py, pz (N,)`` and room
+    for the squared distances ``d2 (N,)``, so the distance pass over all robots is a
+    straight loop LLVM vectorizes (the same operations per element); else 1-slot stubs."""
+    cols = n if brute else 1
+    px = np.empty(cols)
+    py = np.empty(cols)
+    pz = np.zeros(cols)
+    d2 = np.empty(cols)
+    if brute:
+        for j in range(n):
+            px[j] = p[j, 0]
+            py[j] = p[j, 1]
+            if dim == 3:
+                pz[j] = p[j, 2]
+    return px, py, pz, d2
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def robot_grid(p, n, brute, reach):
+    """The robots binned into cells of at least ``reach``: (x0, y0, cell, nx, ny, start,
+    items) of :func:`world.kernel_grids.build_grid` (stubs when brute force)."""
+    x0, y0, cell, nx, ny = grid_shape(p, n, reach)
+    if brute:
+        return x0, y0, cell, nx, ny, np.empty(1, np.int64), np.empty(1, np.int64)
+    cstart = np.empty(nx * ny + 1, np.int64)
+    citems = np.empty(n, np.int64)
+    build_grid(p, n, cell, x0, y0, nx, ny, cstart, citems)
+    return x0, y0, cell, nx, ny, cstart, citems
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def near_walls(p, n, wseg_b, whalf_b, grid, wreach):
+    """Each robot's near list of walls within ``wreach`` (sensing, a collision after its
+    move and, with occlusion, a line of sight): counts ``(N,)``, ids ``(N, K)`` and
+    nearest axis points ``(N, K, 2)``, found in ``grid`` (cells, items, meta of
+    ``wall_grids``), or among all walls if that grid was built for less than the reach."""
+    gcells, gitems, gmeta = grid
+    nwall = wseg_b.shape[0]
+    wgrid = gmeta[5] >= wreach
+    wcnt = np.zeros(n, np.int64)
+    wk = _near_width(gcells, nwall, wgrid)
+    wnear = np.empty((n, wk), np.int64)
+    wpoint = np.empty((n, wk, 2))
+    if nwall > 0:
+        _near_walls(p, n, wseg_b, whalf_b, gcells, gitems, gmeta, wgrid, wreach, wcnt,
+                    wnear, wpoint)
+    return wcnt, wnear, wpoint
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def pair_cache(genomes_b, n, brute, noisy):
+    """The pair cache of ``world.kernels._robot_forces``: (on, state ``(N, N)`` int8,
+    distance, force), on with one genome for the whole swarm and no sensor noise."""
+    cached = brute and not noisy and _homogeneous(genomes_b, n)
+    side = n if cached else 1
+    return (cached, np.zeros((side, side), np.int8), np.empty((side, side)),
+            np.empty((side, side)))
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def settle(i, q0, q1, q2, v0, v1, v2, dim, out_pos_b, out_vel_b):
+    """Write robot ``i``'s new position ``q`` and velocity ``v``."""
+    out_vel_b[i, 0] = v0
+    out_vel_b[i, 1] = v1
+    out_pos_b[i, 0] = q0
+    out_pos_b[i, 1] = q1
+    if dim == 3:
+        out_vel_b[i, 2] = v2
+        out_pos_b[i, 2] = q2

@@ -15,7 +15,28 @@ for the whole swarm and no sensor noise (offline evolution), a pair's distance, 
 sight and force magnitude are computed once and reused from the other side. Lines of
 sight are reused across steps while their certificate holds (``world.kernel_sight``).
 
-No fastmath: contraction into FMA would change the last bit.
+No fastmath: contraction into FMA would change the last bit. The step's pieces are in
+``world.kernel_parts`` (and, those that call a force law, here).
+
+The step (:func:`fused_step`). Inputs: pos, vel ``(B, N, D)``; active ``(B, N)`` bool;
+goal ``(B, N, D)`` each robot's current goal; genomes ``(B, N, 13)`` (padded); spin
+``(B, N)`` int8; was_inside ``(B, N)`` bool (inside an obstacle after the previous
+move); seeds ``(B,)`` int64;
+obs ``(B, M, D)``, rad ``(B, M)``; ocells/oitems/ometa: static obstacle grids
+(:func:`obstacle_grids`) whose cell is >= max(radius + margin, radius + robot_radius +
+vmax dt); wseg ``(B, W, 4)`` drawn walls (2D: ax, ay, bx, by) with half thicknesses
+whalf ``(B, W)``, sensed and hit as obstacles ``M + w`` (``world.medium``), found
+through two static cell lists of :func:`wall_grids`: ``wcells/witems/wmeta`` built
+for lines of sight (expand >= the sensor range), ``ncells/nitems/nmeta`` for sensing
+and collisions (expand >= max(margin, robot_radius + vmax dt));
+wall_low/high ``(D,)`` (y, z kept inside when walls).
+Outputs (written): out_pos/out_vel ``(B, N, D)``; out_inside/out_hit/out_at_goal
+``(B, N)``; out_dist_nbrs ``(B, N)`` robots within conn_range (active pairs);
+out_lcc ``(B,)`` largest connected component of active robots; out_vis_count
+``(B, N)`` and out_vis_ids ``(B, N, K)`` visible robots (ids ascending, first K).
+sight_*: the line-of-sight certificates of ``world.kernel_sight`` (``sight_cache``;
+used when occlusion is on and ``sight_state`` is ``(B, N, N)``), updated.
+goal_model: 0 particle (default), 1 constant pull, 2 true distance (``agents.laws``).
 """
 
 from __future__ import annotations
@@ -56,10 +77,20 @@ from world.kernel_parts import (
     control,
     inside_after_move,
     largest_component,
+    link,
     move,
+    near_walls,
     obstacle_candidates,
+    occluded,
+    pair_cache,
+    push,
+    reaches,
     robot_candidates,
+    robot_columns,
+    robot_grid,
+    saw,
     sensed,
+    settle,
 )
 from world.kernel_sight import _walls_between, sight_blocked
 from world.kernel_walls import _near_walls, _near_width
@@ -69,6 +100,78 @@ BRUTE_FORCE_MAX = 64
 # ----------------------------------------------------------------------------- step
 SQRT2 = math.sqrt(2.0)
 P_SENSOR_ROBOT, P_SENSOR_OBSTACLE, P_SENSOR_GOAL = 4, 14, 15
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _robot_forces(i, buf, cnt, p, dim, g, active_b, spin_b, law, square, desired, ranges,
+                  brute, d2, cache, parent, occlusion, certify, geo, sight, noise,
+                  vis_ids_i, kout):
+    """Robot ``i`` and the ``cnt`` robots of ``buf`` (ascending): its robot-robot force
+    ``(f0, f1, f2)``, how many it sees (the first ``kout`` into ``vis_ids_i``) and how
+    many are within the connection range (both active; the pairs joined in ``parent``).
+
+    Grouped (a call of more than 30 arguments cannot be inlined): ranges (sensor range,
+    connection range, squared reach x prefilter); cache (the pair cache: on, state,
+    distance, force; with one genome and no sensor noise a pair (j, i), j < i, reuses
+    what (i, j)'s visit stored: 0 out of reach, 1 not visible, 2 visible without force,
+    3 visible with the force, a - b == -(b - a) exactly); geo (the environment's
+    obstacles, their grid, walls, near lists, wall reach, counts); sight (the
+    line-of-sight certificates, world.kernel_sight); noise (noisy, seed, tick, sigma).
+    """
+    sensor_range, conn_range, pre2 = ranges
+    cached, cstate, cdist, cforce = cache
+    noisy, seed, tick, noise_sensor = noise
+    f0 = 0.0
+    f1 = 0.0
+    f2 = 0.0
+    nvis = 0
+    ndist = 0
+    for t in range(cnt):
+        j = buf[t]
+        e0 = p[j, 0] - p[i, 0]
+        e1 = p[j, 1] - p[i, 1]
+        e2 = p[j, 2] - p[i, 2] if dim == 3 else 0.0
+        if cached and j < i:  # what (j, i)'s visit found
+            st = cstate[j, i]
+            if st != 0 and active_b[i] and active_b[j] and cdist[j, i] <= conn_range:
+                ndist += 1
+            if st >= 2:
+                nvis = saw(vis_ids_i, nvis, kout, j)
+            if st == 3:
+                f0, f1, f2 = push(f0, f1, f2, cforce[j, i], e0, e1, e2)
+            continue
+        if brute:
+            r2 = d2[j]
+        else:
+            r2 = e0 * e0 + e1 * e1
+            if dim == 3:
+                r2 = r2 + e2 * e2
+        if r2 > pre2:
+            continue  # cstate stays 0
+        r = math.sqrt(r2)
+        if cached:
+            cdist[i, j] = r
+            cstate[i, j] = 1
+        if active_b[i] and active_b[j] and r <= conn_range:
+            ndist += 1
+            if i < j:
+                link(parent, i, j)
+        if not (r <= sensor_range) or (occlusion and occluded(p, i, j, dim, certify, geo,
+                                                               sight)):
+            continue
+        nvis = saw(vis_ids_i, nvis, kout, j)
+        if cached:
+            cstate[i, j] = 2
+        e0, e1, e2, rn = sensed(e0, e1, e2, r, dim, noisy, seed, i, tick, P_SENSOR_ROBOT, j,
+                                noise_sensor)
+        if rn > 0.0:
+            want = SQRT2 * desired if square and spin_b[j] == spin_b[i] else desired
+            s = robot_robot(law, g, rn, want) * (1.0 / rn)
+            if cached:
+                cforce[i, j] = s
+                cstate[i, j] = 3
+            f0, f1, f2 = push(f0, f1, f2, s, e0, e1, e2)
+    return f0, f1, f2, nvis, ndist
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -96,9 +199,7 @@ def _obstacle_forces(f0, f1, f2, i, p, dim, g, law, obs_b, rad_b, obuf, ocnt, ma
         if rn > 0.0:
             inner = rad_b[m] + 10.0 if safety else 0.0
             s = obstacle_robot(law, g, rn, sense, inner) * (1.0 / rn)
-            f0 = f0 - s * e0
-            f1 = f1 - s * e1
-            f2 = f2 - s * e2
+            f0, f1, f2 = push(f0, f1, f2, s, e0, e1, e2)
     return f0, f1, f2
 
 
@@ -142,15 +243,13 @@ def _goal_force(f0, f1, f2, i, p, goal_i, dim, g, law, desired, goal_model, nois
                             P_SENSOR_GOAL, 0, noise_sensor)
     if rn > 0.0:
         s = goal_robot(law, g, rn, desired, goal_model) * (1.0 / rn)
-        f0 = f0 - s * e0
-        f1 = f1 - s * e1
-        f2 = f2 - s * e2
+        f0, f1, f2 = push(f0, f1, f2, s, e0, e1, e2)
     return f0, f1, f2
 
 
 # The pieces of the step that call a force law: a user law's step (world.kernel_factory)
 # is compiled from their source with its own magnitude.
-LAW_PIECES = (_obstacle_forces, _wall_forces, _goal_force)
+LAW_PIECES = (_robot_forces, _obstacle_forces, _wall_forces, _goal_force)
 
 
 @nb.njit(cache=True, parallel=True, error_model="numpy")
@@ -164,26 +263,7 @@ def fused_step(
     out_vis_count, out_vis_ids, sight_state, sight_margin2, sight_at, sight_cap,
     goal_model=0,
 ):
-    """One step of B environments; see the module docstring.
-
-    Inputs: pos, vel ``(B, N, D)``; active ``(B, N)`` bool; goal ``(B, N, D)`` each robot's
-    current goal; genomes ``(B, N, 13)`` (padded); spin ``(B, N)`` int8; was_inside
-    ``(B, N)`` bool (inside an obstacle after the previous move); seeds ``(B,)`` int64;
-    obs ``(B, M, D)``, rad ``(B, M)``; ocells/oitems/ometa: static obstacle grids
-    (:func:`obstacle_grids`) whose cell is >= max(radius + margin, radius + robot_radius +
-    vmax dt); wseg ``(B, W, 4)`` drawn walls (2D: ax, ay, bx, by) with half thicknesses
-    whalf ``(B, W)``, sensed and hit as obstacles ``M + w`` (``world.medium``), found
-    through two static cell lists of :func:`wall_grids`: ``wcells/witems/wmeta`` built
-    for lines of sight (expand >= the sensor range), ``ncells/nitems/nmeta`` for sensing
-    and collisions (expand >= max(margin, robot_radius + vmax dt));
-    wall_low/high ``(D,)`` (y, z kept inside when walls).
-    Outputs (written): out_pos/out_vel ``(B, N, D)``; out_inside/out_hit/out_at_goal
-    ``(B, N)``; out_dist_nbrs ``(B, N)`` robots within conn_range (active pairs);
-    out_lcc ``(B,)`` largest connected component of active robots; out_vis_count
-    ``(B, N)`` and out_vis_ids ``(B, N, K)`` visible robots (ids ascending, first K).
-    sight_*: the line-of-sight certificates of ``world.kernel_sight`` (``sight_cache``;
-    used when occlusion is on and ``sight_state`` is ``(B, N, N)``), updated.
-    goal_model: 0 particle (default), 1 constant pull, 2 true distance (``agents.laws``).
+    """One step of B environments (the arguments: the module docstring, "The step").
 
     Per robot, in order: the robots it considers, their forces (and who it sees and is
     linked to), the obstacles', the walls', the goal's, the controller, the move, the
@@ -192,152 +272,40 @@ def fused_step(
     nb_env, n, dim = pos.shape
     kout = out_vis_ids.shape[2]
     fri = 3 * law_block(law)  # the friction allele follows the three blocks
-    reach_cell = max(sensor_range, conn_range)
-    pre2 = reach_cell * reach_cell * _PREFILTER
+    reach_cell, pre2, wreach, travel = reaches(sensor_range, conn_range, margin, robot_radius,
+                                               vmax, dt, occlusion)
     noisy = noise_sensor > 0.0
     nobs = obs.shape[1]
     nwall = wseg.shape[1]
     brute = n <= BRUTE_FORCE_MAX
-    # walls: a robot's near list holds every wall within reach of its sensing, of a
-    # collision after its move and, with occlusion, of a line of sight
-    wreach = max(margin, robot_radius + vmax * dt)
-    if occlusion:
-        wreach = max(wreach, sensor_range)
-    # a step moves a robot at most this far: walls beyond reach + travel cannot be hit
-    travel = vmax * dt * (1.0 + 1e-9) + 1e-9
     for b in nb.prange(nb_env):
         p = pos[b]
         seed = seeds[b]
         buf = np.empty(max(n, 1), np.int64)
         obuf = np.empty(max(oitems.shape[1], 1), np.int64)
         parent = np.arange(n)
-        # Brute force: coordinates in contiguous columns, so the distance pass over all
-        # robots is a straight loop LLVM vectorizes (the same operations per element).
-        nb_col = n if brute else 1
-        px = np.empty(nb_col)
-        py = np.empty(nb_col)
-        pz = np.zeros(nb_col)
-        d2 = np.empty(nb_col)
-        if brute:
-            for j in range(n):
-                px[j] = p[j, 0]
-                py[j] = p[j, 1]
-                if dim == 3:
-                    pz[j] = p[j, 2]
-        x0, y0, cell, nx, ny = grid_shape(p, n, reach_cell)
-        if brute:
-            cstart = np.empty(1, np.int64)
-            citems = np.empty(1, np.int64)
-        else:
-            cstart = np.empty(nx * ny + 1, np.int64)
-            citems = np.empty(n, np.int64)
-            build_grid(p, n, cell, x0, y0, nx, ny, cstart, citems)
-        # the walls' cell lists: the short grid (``ncells``) or, with occlusion, the long
-        # one (``wcells``); a grid built for less than the reach is not used: all walls are
+        px, py, pz, d2 = robot_columns(p, n, dim, brute)
+        x0, y0, cell, nx, ny, cstart, citems = robot_grid(p, n, brute, reach_cell)
+        # the walls' lists: the short grid (``ncells``) or, with occlusion, the long one
+        grid = ((wcells[b], witems[b], wmeta[b]) if occlusion
+                else (ncells[b], nitems[b], nmeta[b]))
+        wcnt_all, wnear, wpoint = near_walls(p, n, wseg[b], whalf[b], grid, wreach)
         certify = occlusion and sight_state.shape[1] == n
-        gcells, gitems, gmeta = ncells[b], nitems[b], nmeta[b]
-        if occlusion:
-            gcells, gitems, gmeta = wcells[b], witems[b], wmeta[b]
-        wgrid = gmeta[5] >= wreach
-        wcnt_all = np.zeros(n, np.int64)
-        wk = _near_width(gcells, nwall, wgrid)
-        wnear = np.empty((n, wk), np.int64)
-        wpoint = np.empty((n, wk, 2))
-        if nwall > 0:
-            _near_walls(p, n, wseg[b], whalf[b], gcells, gitems, gmeta, wgrid, wreach,
-                        wcnt_all, wnear, wpoint)
-        # the pair cache (see _robot_forces): one genome for the whole swarm, no noise
-        cached = brute and not noisy and _homogeneous(genomes[b], n)
-        side = n if cached else 1
-        cstate = np.zeros((side, side), np.int8)
-        cdist = np.empty((side, side))
-        cforce = np.empty((side, side))
         obs_b = obs[b]  # views made once per environment, not once per pair
         rad_b = rad[b]
-        occ, oit, meta_b = ocells[b], oitems[b], ometa[b]
-        wseg_b, whalf_b = wseg[b], whalf[b]
-        sst, sm2, sat = sight_state[b], sight_margin2[b], sight_at[b]
+        cache = pair_cache(genomes[b], n, brute, noisy)
+        geo = (obs_b, rad_b, ocells[b], oitems[b], ometa[b], wseg[b], whalf[b], wcnt_all,
+               wnear, wreach, nobs, nwall)
+        sight = (sight_state[b], sight_margin2[b], sight_at[b], sight_cap)
+        noise = (noisy, seed, tick, noise_sensor)
         for i in range(n):
             g = genomes[b, i]
             cnt = robot_candidates(i, n, brute, px, py, pz, d2, dim, pre2, p, x0, y0, cell,
                                    nx, ny, cstart, citems, buf)
-            f0 = 0.0
-            f1 = 0.0
-            f2 = 0.0
-            nvis = 0
-            ndist = 0
-            for t in range(cnt):
-                j = buf[t]
-                e0 = p[j, 0] - p[i, 0]
-                e1 = p[j, 1] - p[i, 1]
-                e2 = 0.0
-                if dim == 3:
-                    e2 = p[j, 2] - p[i, 2]
-                if cached and j < i:
-                    st = cstate[j, i]
-                    if st == 0:
-                        continue
-                    if active[b, i] and active[b, j] and cdist[j, i] <= conn_range:
-                        ndist += 1
-                    if st == 1:
-                        continue
-                    if nvis < kout:
-                        out_vis_ids[b, i, nvis] = j
-                    nvis += 1
-                    if st == 3:
-                        s = cforce[j, i]
-                        f0 = f0 - s * e0
-                        f1 = f1 - s * e1
-                        f2 = f2 - s * e2
-                    continue
-                if brute:
-                    r2 = d2[j]
-                else:
-                    r2 = e0 * e0 + e1 * e1
-                    if dim == 3:
-                        r2 = r2 + e2 * e2
-                if r2 > pre2:
-                    continue  # cstate stays 0
-                r = math.sqrt(r2)
-                if cached:
-                    cdist[i, j] = r
-                    cstate[i, j] = 1
-                if active[b, i] and active[b, j] and r <= conn_range:
-                    ndist += 1
-                    if i < j:
-                        ri = _find(parent, i)
-                        rj = _find(parent, j)
-                        if ri != rj:
-                            parent[max(ri, rj)] = min(ri, rj)
-                if not (r <= sensor_range):
-                    continue
-                if occlusion and (
-                        sight_blocked(p, min(i, j), max(i, j), obs_b, rad_b, occ, oit, meta_b,
-                                      wseg_b, whalf_b, wcnt_all, wnear, wreach, sst, sm2, sat,
-                                      sight_cap) if certify else (
-                        (nobs > 0 and _blocked(p, min(i, j), max(i, j), obs_b, rad_b, occ, oit,
-                                               meta_b, dim))
-                        or (nwall > 0 and _walls_between(p, min(i, j), max(i, j), wseg_b, whalf_b,
-                                                         wcnt_all, wnear)))):
-                    continue
-                if nvis < kout:
-                    out_vis_ids[b, i, nvis] = j
-                nvis += 1
-                if cached:
-                    cstate[i, j] = 2
-                e0, e1, e2, rn = sensed(e0, e1, e2, r, dim, noisy, seed, i, tick, P_SENSOR_ROBOT, j,
-                                        noise_sensor)
-                if rn > 0.0:
-                    want = desired
-                    if square and spin[b, j] == spin[b, i]:
-                        want = SQRT2 * desired
-                    s = robot_robot(law, g, rn, want) * (1.0 / rn)
-                    if cached:
-                        cforce[i, j] = s
-                        cstate[i, j] = 3
-                    f0 = f0 - s * e0
-                    f1 = f1 - s * e1
-                    f2 = f2 - s * e2
+            f0, f1, f2, nvis, ndist = _robot_forces(
+                i, buf, cnt, p, dim, g, active[b], spin[b], law, square, desired,
+                (sensor_range, conn_range, pre2), brute, d2, cache, parent, occlusion,
+                certify, geo, sight, noise, out_vis_ids[b, i], kout)
             out_vis_count[b, i] = nvis
             out_dist_nbrs[b, i] = ndist
             ocnt = obstacle_candidates(p[i, 0], p[i, 1], ometa[b], ocells[b], oitems[b], obuf)
@@ -356,13 +324,7 @@ def fused_step(
                                           p[i, 2] if dim == 3 else 0.0, seed, i, tick,
                                           noise_act, vmax, dt, dim, walls, wall_low,
                                           wall_high)
-            out_vel[b, i, 0] = v0
-            out_vel[b, i, 1] = v1
-            out_pos[b, i, 0] = q0
-            out_pos[b, i, 1] = q1
-            if dim == 3:
-                out_vel[b, i, 2] = v2
-                out_pos[b, i, 2] = q2
+            settle(i, q0, q1, q2, v0, v1, v2, dim, out_pos[b], out_vel[b])
             inside = inside_after_move(q0, q1, q2, p[i, 0], p[i, 1], dim, obs_b, rad_b, obuf,
                                        ocnt, wseg[b], whalf[b], wnear[i], wpoint[i], wcnt,
                                        robot_radius, travel)
