@@ -3,10 +3,14 @@ time: which robots and obstacles it considers, its sensed offsets, its move, its
 contacts, and the swarm's largest connected component.
 
 Each piece does, in the same order, what the step did inline, so the step stays equal
-bit for bit to the reference path (tests/test_kernel_equivalence.py). They are plain
-``@njit`` functions: LLVM inlines them when the step is linked (numba's own IR inlining
-made every cold compile several times longer). No fastmath: contraction into FMA would
-change the last bit.
+bit for bit to the reference path (tests/test_kernel_equivalence.py). Each is called
+once per robot or environment and inlined by numba (``inline="always"``): a call that
+is not inlined passes every array as a struct of its fields, which cost more than the
+work (the step measured several times slower). A call of more than 30 arguments cannot
+be inlined (Python passes them as ``*args``), hence the grouped arguments. The geometry
+helpers, called from many places, are plain ``@njit`` functions that LLVM inlines: numba's
+inlining of those made every cold compile several times longer. No fastmath:
+contraction into FMA would change the last bit.
 """
 
 from __future__ import annotations
