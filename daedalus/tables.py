@@ -77,6 +77,11 @@ def _engine(raw: dict) -> list[str]:
         return (f"| kernel, {label} | {envs} envs x {robots} robots x {steps} steps | "
                 f"{_num(rate, ',.0f')}{note} |")
 
+    every = raw.get("all_threads")
+    if every:
+        lines.append(row(f"all {every.get('threads')} threads", n,
+                         every.get("robot_steps_per_s"),
+                         f" ({_num(every.get('vs_beside'), '.2f', 'x')} one thread's beside it)"))
     rooms = raw.get("rooms")
     if rooms:  # artifacts older than the walls have no rooms row
         lines.append(row(f"rooms world ({rooms.get('walls')} walls, {rooms.get('obstacles')} "

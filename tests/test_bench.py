@@ -41,6 +41,9 @@ def test_bench_engine_tiny(engine_run):
         assert k["live"] and k["window"]["live_steps"] == 10 and k["rest"]["live_steps"] == 20
         assert k["window"]["mean_displacement"] > 0 and k["rest"]["last_step_displacement"] > 0
     assert all(c["live"] and c["live_steps"] == 10 for c in res["reference_repeats"])
+    every = res["all_threads"]  # the same field on every numba thread, beside one thread
+    assert every["threads"] >= 1 and every["robot_steps_per_s"] > 0 and every["live"]
+    assert every["vs_beside"] > 0 and len(every["repeats"]) == 3
     assert [s["robots"] for s in res["scale"]] == [200, 400]
     for s in res["scale"]:
         assert s["robot_steps_per_s"] > 0 and s["live"] and len(s["repeats"]) == 3

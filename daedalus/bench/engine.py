@@ -119,6 +119,7 @@ def bench_engine(envs: int = 20, steps: int = 2000, ref_steps: int = 100,
            "obstacles": s.sc.obstacles_count, "steps": steps, "envs": envs,
            "repeats": repeats}
     out.update(_kernel_and_rooms(s))
+    out["all_threads"] = _all_threads(s, threads)
     out["rooms_variants"] = _rooms_variants(s)
     out["field_occluded"] = _field_occluded(s)
     out.update(_reference(s, out["window_robot_steps_per_s"]))
@@ -126,7 +127,7 @@ def bench_engine(envs: int = 20, steps: int = 2000, ref_steps: int = 100,
     out["live"] = bool(all(k["live"] for k in out["kernel_repeats"])
                        and all(c["live"] for c in out["reference_repeats"])
                        and all(r["live"] for r in out["scale"]) and out["rooms"]["live"]
-                       and out["rooms40"]["live"]
+                       and out["rooms40"]["live"] and out["all_threads"]["live"]
                        and all(v["live"] for v in out["rooms_variants"]))
     report(f"every timed window live: {out['live']}")
     return out
@@ -179,6 +180,30 @@ def _kernel_and_rooms(s: _Setup) -> dict:
                     "live": all(c["live"] for c in rooms40_rep)},
         "rooms40_vs_field": rooms40_rate / full_rate,
     }
+
+
+def _all_threads(s: _Setup, threads: int) -> dict:
+    """The training field on every numba thread (environments in parallel), each repeat
+    beside a run on ``threads`` threads."""
+    import numba
+
+    every = numba.config.NUMBA_NUM_THREADS
+    many, one = [], []
+    try:
+        for _ in range(s.repeats):
+            numba.set_num_threads(threads)
+            one.append(_live_window(_engine(s.sc, s.envs, s.rules), s.steps)[0])
+            numba.set_num_threads(every)
+            many.append(_live_window(_engine(s.sc, s.envs, s.rules), s.steps)[1])
+    finally:
+        numba.set_num_threads(threads)
+    rate = s.rate(s.n, min(c["seconds"] for c in many))
+    beside = s.rate(s.n, min(one))
+    s.report(f"kernel on {every} threads: {rate / 1e6:.2f} M robot-steps/s, "
+             f"{rate / beside:.2f}x {threads} thread(s) beside it")
+    return {"threads": every, "robot_steps_per_s": rate, "beside_robot_steps_per_s": beside,
+            "vs_beside": rate / beside, "repeats": many,
+            "live": all(c["live"] for c in many)}
 
 
 def _rooms_variants(s: _Setup) -> list[dict]:
