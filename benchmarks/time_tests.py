@@ -29,6 +29,7 @@ from daedalus import artifacts  # noqa: E402
 TIMEOUT = 5400.0  # s: CI's budget
 WARM = re.compile(r"numba kernels ready for \d+ scenarios in [\d.]+ s \((\d+) s with start-up\)")
 LAST = re.compile(r"=+ (.*) in ([\d.]+)s")
+SLOW = re.compile(r"^([\d.]+)s (call|setup|teardown) +(\S+)$", re.M)
 
 
 def readme_test_line() -> str:
@@ -64,6 +65,9 @@ def measure(log_path: Path) -> dict:
         "install_seconds": (round(total - pytest_s - (warm_s or 0.0), 1)
                             if pytest_s is not None else None),
         "counts": counts(last[-1][0]) if last else {},
+        # pytest's --durations (pyproject.toml): the slowest phases, seconds
+        "slowest": [{"seconds": float(sec), "phase": phase, "test": test}
+                    for sec, phase, test in SLOW.findall(out)],
     }
 
 
