@@ -72,10 +72,12 @@ def bench_start(counts: list[int], ticks: int = 20, repeats: int = 2, report=pri
                 for kind in ("cold", "warm"):
                     res = one_run(n, ticks, tmp / "cache", tmp / f"run-{kind}")
                     runs[kind].append(res)
+                    ready = (f"kernels compiled in {res['kernels_ready_s']:.0f} s"
+                             if res["kernels_ready_s"] is not None
+                             else "kernels from the cache")
                     report(f"{n} agents, round {r + 1}, {kind}: first tick "
-                           f"{res['command_to_first_tick_s']} s after the command "
-                           f"(kernels ready in {res['kernels_ready_s']} s; agents that "
-                           f"logged 'world silent': {res['agents_world_silent']})")
+                           f"{res['command_to_first_tick_s']} s after the command ({ready}; "
+                           f"agents that logged 'world silent': {res['agents_world_silent']})")
         rows.append({"agents": n, "ticks": ticks, "runs": runs,
                      **{f"{k}_first_tick_s": _median(runs[k], "command_to_first_tick_s")
                         for k in runs},
