@@ -26,6 +26,7 @@ from world import kernels, medium, stages
 from world.body import BodyConfig, contacts, move
 from world.generator import Layout, generate
 from world.kernel_factory import fused_step_for
+from world.kernel_grids import connectivity
 from world.kernel_sight import SIGHT_CAP_R, sight_cache, sight_cache_fits
 from world.metrics_core import connectivity_stats
 from world.perceive import perceive
@@ -259,8 +260,6 @@ class BatchEngine:
         external: ``(B, N)`` bodies whose pose comes from outside (hardware) with
         ``external_pos``/``external_vel`` ``(B, N, D)`` instead of integration.
         """
-        from world.kernel_grids import connectivity
-
         # the grid twin of metrics_core.connectivity_stats (O(N k), equal: tests)
         linked = connectivity if self.compiled_medium else connectivity_stats
         goal = self._goal()

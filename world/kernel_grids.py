@@ -152,10 +152,23 @@ def connectivity(pos, active, rng):
                         r2 = e * e if k == 0 else r2 + e * e
                     if math.sqrt(r2) <= rng:
                         counts[i] += 1
-                        ri = _find(parent, i)
-                        rj = _find(parent, j)
-                        if ri != rj:
-                            parent[max(ri, rj)] = min(ri, rj)
+                        link(parent, i, j)
+    return counts, largest_component(parent, active, n)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def link(parent, i, j):
+    """Join robots ``i`` and ``j`` in the union-find ``parent`` (the lower root wins)."""
+    ri = _find(parent, i)
+    rj = _find(parent, j)
+    if ri != rj:
+        parent[max(ri, rj)] = min(ri, rj)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def largest_component(parent, active, n):
+    """The largest connected component among the active robots ``(N,)`` (union-find
+    ``parent``)."""
     sizes = np.zeros(n, np.int64)
     best = 0
     for i in range(n):
@@ -164,4 +177,4 @@ def connectivity(pos, active, rng):
             sizes[root] += 1
             if sizes[root] > best:
                 best = sizes[root]
-    return counts, best
+    return best

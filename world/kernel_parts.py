@@ -21,7 +21,7 @@ import numba as nb
 import numpy as np
 
 from world.kernel_geometry import _blocked, _cell_of, point_segment_distance
-from world.kernel_grids import _find, _homogeneous, _insertion_sort, build_grid, grid_shape
+from world.kernel_grids import _homogeneous, _insertion_sort, build_grid, grid_shape
 from world.kernel_laws import key, uniform1
 from world.kernel_sight import _walls_between, sight_blocked
 from world.kernel_walls import _near_walls, _near_width
@@ -67,15 +67,6 @@ def saw(vis_ids_i, nvis, kout, j):
     if nvis < kout:
         vis_ids_i[nvis] = j
     return nvis + 1
-
-
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def link(parent, i, j):
-    """Join robots ``i`` and ``j`` in the union-find ``parent`` (the lower root wins)."""
-    ri = _find(parent, i)
-    rj = _find(parent, j)
-    if ri != rj:
-        parent[max(ri, rj)] = min(ri, rj)
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -202,20 +193,20 @@ def move(v0, v1, v2, x0, x1, x2, seed, i, tick, noise_act, vmax, dt, dim, walls,
     q1 = x1 + v1 * dt
     q2 = x2 + v2 * dt if dim == 3 else 0.0
     if walls:
-        if q1 < wall_low[1]:
-            q1 = wall_low[1]
-            v1 = 0.0
-        elif q1 > wall_high[1]:
-            q1 = wall_high[1]
-            v1 = 0.0
+        q1, v1 = _inside(q1, v1, wall_low[1], wall_high[1])
         if dim == 3:
-            if q2 < wall_low[2]:
-                q2 = wall_low[2]
-                v2 = 0.0
-            elif q2 > wall_high[2]:
-                q2 = wall_high[2]
-                v2 = 0.0
+            q2, v2 = _inside(q2, v2, wall_low[2], wall_high[2])
     return v0, v1, v2, q0, q1, q2
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _inside(q, v, low, high):
+    """A coordinate kept within the world's walls ``[low, high]``: stopped at a wall."""
+    if q < low:
+        return low, 0.0
+    if q > high:
+        return high, 0.0
+    return q, v
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -262,20 +253,6 @@ def at_goal(q0, q1, q2, g, dim, reach):
         e2 = g[2] - q2
         r2 = r2 + e2 * e2
     return math.sqrt(r2) <= reach
-
-
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def largest_component(parent, active_b, n):
-    """The largest connected component among the active robots (union-find ``parent``)."""
-    sizes = np.zeros(n, np.int64)
-    best = 0
-    for i in range(n):
-        if active_b[i]:
-            root = _find(parent, i)
-            sizes[root] += 1
-            if sizes[root] > best:
-                best = sizes[root]
-    return best
 
 
 # ----------------------------------------------------------------- per step

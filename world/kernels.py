@@ -46,24 +46,17 @@ import math
 import numba as nb
 import numpy as np
 
-from world.kernel_geometry import (  # noqa: F401  (wall_grids: part of this API)
+# (noqa: wall_grids, obstacle_grids, key, uniform1 are used from here by the engine and tests)
+from world.kernel_geometry import (
     _blocked,
-    _cell_of,
-    box_far,
-    nearest_on_segment,
-    point_segment_distance,
-    wall_blocks,
-    wall_grids,
+    wall_grids,  # noqa: F401
 )
-from world.kernel_grids import (  # noqa: F401  (obstacle_grids: part of this API)
-    _find,
-    _homogeneous,
-    _insertion_sort,
-    build_grid,
-    grid_shape,
-    obstacle_grids,
+from world.kernel_grids import (
+    largest_component,
+    link,
+    obstacle_grids,  # noqa: F401
 )
-from world.kernel_laws import (  # noqa: F401  (key, uniform1: part of this API)
+from world.kernel_laws import (  # noqa: F401
     goal_robot,
     key,
     law_block,
@@ -76,8 +69,6 @@ from world.kernel_parts import (
     at_goal,
     control,
     inside_after_move,
-    largest_component,
-    link,
     move,
     near_walls,
     obstacle_candidates,
