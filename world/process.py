@@ -55,7 +55,13 @@ from world.options import WorldOptions, WorldStats
 from world.output import WorldOutput
 from world.record import RecordWriter
 from world.traffic import MAX_MISSED, TickTraffic
-from world.warm import await_kernels, kernels_cached, start_warm
+from world.warm import (
+    await_kernels,
+    kernels_cached,
+    settle_kernels,
+    start_warm,
+    take_compiled_medium,
+)
 
 log = logging.getLogger("daedalus.world")
 
@@ -69,7 +75,7 @@ class World(TickTraffic, WorldOutput):
                                   else opts.rules, mode="reference", learner=None)
         self.N, self.D = self.engine.N, self.engine.D
         # numpy visibility and connectivity (equal bit for bit) until the compiled ones are
-        # ready (:meth:`_take_compiled_medium`): a cold numba cache costs no wait
+        # ready (world.warm.take_compiled_medium): a cold numba cache costs no wait
         # (a filled cache needs no child: the first tick loads the kernels, in a second)
         self._cached = opts.bare or kernels_cached() is True
         self.engine.compiled_medium = self._cached or not self.engine.numpy_medium_fits()
@@ -203,7 +209,7 @@ class World(TickTraffic, WorldOutput):
             self.stats.finished = time.monotonic()
             self._set_state("aborted" if self.abort_reason == "abort" else "ended")
             self._close_record()
-            await self._settle_kernels()  # the agents have left on "ended"
+            await settle_kernels(self, log)  # the agents have left on "ended"
             for d in decls:
                 d.undeclare()
             token.undeclare()
@@ -408,7 +414,7 @@ class World(TickTraffic, WorldOutput):
         while not self._stop.is_set() and not eng.done[0]:
             if self.o.max_ticks is not None and eng.tick >= self.o.max_ticks:
                 break
-            self._take_compiled_medium()
+            take_compiled_medium(self, log)
             if self.paused:
                 await self._hold_paused()
                 rate_t0, rate_ticks, next_tick = time.monotonic(), 0, time.monotonic()
@@ -571,37 +577,6 @@ class World(TickTraffic, WorldOutput):
         self.stats.state = state
         self._status_state = state
         self._publish_status()
-
-    async def _settle_kernels(self, timeout: float = 300.0) -> None:
-        """At the end: a run that ended by itself lets its compile finish (so the next run
-        starts warm), at most ``timeout`` s; a stopped one kills it."""
-        k = self._kernels
-        if k is None or k.done():
-            return
-        if not self.abort_reason:
-            log.warning("the run has ended; finishing the kernels' compile for the next run "
-                        "(Ctrl-C skips it)")
-            stopped = asyncio.ensure_future(self._stop.wait())
-            try:
-                await asyncio.wait({k, stopped}, timeout=timeout,
-                                   return_when=asyncio.FIRST_COMPLETED)
-            finally:
-                stopped.cancel()
-        if not k.done():
-            k.cancel()
-            await asyncio.wait({k}, timeout=15)
-
-    def _take_compiled_medium(self) -> None:
-        """Between ticks: switch to the compiled visibility once its child has cached it
-        (if that child failed, the numpy medium serves the whole run: compiling here
-        would stall the tick loop for as long as the compile takes)."""
-        k = self._kernels
-        if self.engine.compiled_medium or k is None or not k.done():
-            return
-        self._kernels = None
-        if not k.cancelled() and k.exception() is None and k.result():
-            self.engine.compiled_medium = True
-            log.info("compiled kernels in use from tick %d", self.engine.tick)
 
     def _publish_status(self) -> None:
         self._last_status = time.monotonic()

@@ -131,6 +131,42 @@ async def await_kernels(world, warming, log, timeout: float = 3600.0) -> bool:
     return True
 
 
+async def settle_kernels(world, log, timeout: float = 300.0) -> None:
+    """At a world's end: a run that ended by itself lets its compile (``world._kernels``,
+    the :func:`await_kernels` task) finish, so the next run starts warm, at most
+    ``timeout`` s; a stopped one (Ctrl-C, an operator) kills it."""
+    import asyncio
+
+    k = world._kernels
+    if k is None or k.done():
+        return
+    if not world.abort_reason:
+        log.warning("the run has ended; finishing the kernels' compile for the next run "
+                    "(Ctrl-C skips it)")
+        stopped = asyncio.ensure_future(world._stop.wait())
+        try:
+            await asyncio.wait({k, stopped}, timeout=timeout,
+                               return_when=asyncio.FIRST_COMPLETED)
+        finally:
+            stopped.cancel()
+    if not k.done():
+        k.cancel()
+        await asyncio.wait({k}, timeout=15)
+
+
+def take_compiled_medium(world, log) -> None:
+    """Between two ticks: switch the world's engine to the compiled visibility once the
+    child has cached it (if that child failed, the numpy medium serves the whole run:
+    compiling in the world would stall its tick loop for as long as the compile takes)."""
+    k = world._kernels
+    if world.engine.compiled_medium or k is None or not k.done():
+        return
+    world._kernels = None
+    if not k.cancelled() and k.exception() is None and k.result():
+        world.engine.compiled_medium = True
+        log.info("compiled kernels in use from tick %d", world.engine.tick)
+
+
 def warm_builtin(report=print) -> float:
     """Warm every built-in scenario (at a small robot count: the kernels are the same)."""
     from world import scenario
