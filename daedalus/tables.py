@@ -275,7 +275,7 @@ def _tests(raw: dict) -> list[str]:
 BLOCKS = [
     Block("start", "bench-start.json", "daedalus bench start --artifact "
           "docs/artifacts/bench-start.json", _start),
-    Block("tests", "test-suite.json", ".venv/bin/python benchmarks/time_tests.py --artifact "
+    Block("tests", "test-suite.json", "daedalus bench tests --artifact "
           "docs/artifacts/test-suite.json", _tests),
     Block("engine", "bench-engine.json", "daedalus bench engine --artifact "
           "docs/artifacts/bench-engine.json", _engine),

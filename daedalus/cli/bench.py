@@ -20,14 +20,15 @@ DEFAULT_COUNTS = {"distributed": "20,60,100", "scale": "1000", "start": "4,60"}
 DEFAULT_TICKS = {"distributed": 300, "scale": 300, "start": 20}
 DEFAULT_SCALE = "1000,10000"
 KINDS = {"engine": "bench-engine", "distributed": "bench-distributed", "scale": "bench-scale",
-         "start": "bench-start"}
+         "start": "bench-start", "tests": "test-suite"}
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser("bench", help="benchmarks (engine: batch kernel vs reference mind step)")
     p.add_argument("what", choices=list(KINDS),
                    help="what to measure (start: command to first tick of daedalus run, on "
-                        "an empty numba cache and on a filled one)")
+                        "an empty numba cache and on a filled one; tests: the README's test "
+                        "command on a fresh clone of HEAD, a quarter of an hour)")
     p.add_argument("--counts", default=None,
                    help="distributed, scale, start: agent counts (default: distributed "
                         f"{DEFAULT_COUNTS['distributed']}, scale {DEFAULT_COUNTS['scale']}, "
@@ -106,6 +107,13 @@ def main(args) -> int:
                                scale=parse_counts(args.scale, "--scale"),
                                scale_steps=args.scale_steps, threads=args.threads,
                                repeats=args.repeats or 3, report=report)
+        elif args.what == "tests":
+            import tempfile
+            from pathlib import Path
+
+            from daedalus.bench.suite import bench_tests
+
+            out = bench_tests(Path(tempfile.gettempdir()) / "daedalus-bench-tests.log", report)
         elif args.what == "start":
             from daedalus.bench.start import bench_start
 
@@ -148,6 +156,9 @@ def main(args) -> int:
     path = write_artifact(args, kind, out)
     if path is not None:
         print(f"artifact: {path}", file=sys.stderr, flush=True)
+    if args.what == "tests":  # measured either way; the exit code says whether they passed
+        report(f"{out['seconds']:.0f} s in all: {out['counts']}")
+        return 0 if out["returncode"] == 0 else 1
     return 0
 
 

@@ -1,30 +1,25 @@
-"""How long the README's test command takes on a fresh clone, as an artifact.
+"""``daedalus bench tests``: how long the README's test command takes on a fresh clone.
 
 Clones this checkout's HEAD into a temporary directory (a fresh machine's view: no
-venv, no numba cache), runs the README's test line there verbatim (the same line as
-``.ci/run``), and writes what it measured::
-
-    .venv/bin/python benchmarks/time_tests.py --artifact docs/artifacts/test-suite.json
-
-``raw``: the whole command's seconds, pytest's own (from its last line), the kernel
+venv, no numba cache; the directory readable by every user, as a clone is), runs the
+README's test line there verbatim (the same line as ``.ci/run``) and returns what it
+measured: the whole command's seconds, pytest's own (from its last line), the kernel
 warm-up's (tests/conftest.py prints it), the install's (the rest), the counts of
-passed/failed/skipped tests and the exit code. Takes as long as the suite (about a
-quarter of an hour on a 2-core machine).
+passed/failed/skipped tests, the exit code and the slowest tests (pytest's
+``--durations``). Takes as long as the suite (about a quarter of an hour on a 2-core
+machine).
 """
 
 from __future__ import annotations
 
-import argparse
+import os
 import re
 import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-from daedalus import artifacts  # noqa: E402
+from daedalus.artifacts import ROOT
 
 TIMEOUT = 5400.0  # s: CI's budget
 WARM = re.compile(r"numba kernels ready for \d+ scenarios in [\d.]+ s \((\d+) s with start-up\)")
@@ -44,10 +39,14 @@ def counts(summary: str) -> dict:
     return {k: int(n) for n, k in re.findall(r"(\d+) (\w+)", summary)}
 
 
-def measure(log_path: Path) -> dict:
+def bench_tests(log_path: Path, report=print) -> dict:
+    """Run the README's test line on a fresh clone of HEAD; what it measured. The test
+    command's output goes to ``log_path``."""
     line = readme_test_line()
     with tempfile.TemporaryDirectory(prefix="daedalus-tests-") as tmp:
+        os.chmod(tmp, 0o755)  # as a clone's directory: the tests act as other users too
         clone = Path(tmp) / "daedalus"
+        report(f"cloning {ROOT} into {clone}; running: {line} (output: {log_path})")
         subprocess.run(["git", "clone", "-q", str(ROOT), str(clone)], check=True, timeout=300)
         t0 = time.monotonic()
         with open(log_path, "w") as log:
@@ -71,22 +70,3 @@ def measure(log_path: Path) -> dict:
     }
 
 
-def main() -> int:
-    p = argparse.ArgumentParser(prog="time_tests.py", description=__doc__.split("\n")[0])
-    p.add_argument("--artifact", type=Path, default=Path("docs/artifacts/test-suite.json"),
-                   help="where to write it (relative: to the repository)")
-    p.add_argument("--log", type=Path, default=Path(tempfile.gettempdir()) / "time_tests.log",
-                   help="the test command's output")
-    args = p.parse_args()
-    artifacts.begin()
-    raw = measure(args.log)
-    dest = args.artifact if args.artifact.is_absolute() else ROOT / args.artifact
-    path = artifacts.write(dest, "test-suite", raw,
-                           argv=[".venv/bin/python", "benchmarks/time_tests.py",
-                                 "--artifact", str(args.artifact)])
-    print(f"{raw['seconds']:.0f} s in all ({raw['counts']}); artifact: {path}")
-    return 0 if raw["returncode"] == 0 else 1
-
-
-if __name__ == "__main__":
-    sys.exit(main())
