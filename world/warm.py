@@ -24,7 +24,7 @@ import time
 
 import numpy as np
 
-QUIET_LOAD_S = 10.0  # s: a child still busy this long on a filled cache is compiling
+QUIET_LOAD_S = 3.0  # s: a child still busy this long when the cache could not be read
 
 
 def kernels_cached() -> bool | None:
@@ -91,15 +91,16 @@ async def await_kernels(world, warming, log, timeout: float = 3600.0) -> bool:
     if warming is None:
         return False
     t0 = time.monotonic()
-    quiet = {False: 0.0, None: 3.0}.get(kernels_cached(), QUIET_LOAD_S)
+    # (a world on a filled cache starts no child: here the cache is empty, or unreadable)
+    quiet = 0.0 if kernels_cached() is False else QUIET_LOAD_S
     proc = await warming
     waiter = asyncio.ensure_future(proc.communicate())
     said = False
     try:
         while not waiter.done() and not world._stop.is_set() \
                 and time.monotonic() - t0 < timeout:
-            # An empty cache says so at once; a filled one loads quietly (a longer wait
-            # than loading takes means it was stale after all, and compiles).
+            # An empty cache says so at once; an unreadable one only if loading takes
+            # longer than loading does (then it compiles).
             if time.monotonic() - t0 >= quiet and not said:
                 log.warning("compiling the numba kernels (the first run of this code on "
                             "this machine); %s", "until they are ready, the world ticks on "
