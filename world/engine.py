@@ -26,7 +26,7 @@ from world import kernels, medium, stages
 from world.body import BodyConfig, contacts, move
 from world.generator import Layout, generate
 from world.kernel_factory import fused_step_for
-from world.kernel_grids import connectivity
+from world.kernel_grids import connectivity, obstacle_hoods
 from world.kernel_sight import SIGHT_CAP_R, sight_cache, sight_cache_fits
 from world.metrics_core import connectivity_stats
 from world.perceive import perceive
@@ -172,6 +172,11 @@ class BatchEngine:
         rmax = self.radii.max() if self.radii.size else 0.0
         return kernels.obstacle_grids(self.obstacles, self.radii, self._grid_reach[0],
                                       self.sc.sensor_range + rmax)
+
+    @cached_property
+    def ohood(self):
+        """The 3 x 3 neighbourhoods of :attr:`ogrid` (``world.kernel_grids.obstacle_hoods``)."""
+        return obstacle_hoods(*self.ogrid)
 
     @cached_property
     def wgrid(self):
@@ -341,7 +346,7 @@ class BatchEngine:
         cells, items, meta = self.ogrid
         self._fused_step(
             self.pos, self.vel, self.active, goal, self._genomes, self.spin, self.inside,
-            self.seeds, self.tick, self.obstacles, self.radii, cells, items, meta,
+            self.seeds, self.tick, self.obstacles, self.radii, cells, items, meta, *self.ohood,
             self.walls, self.wall_half, *self.wgrid, *self.wgrid_near,
             self.cfg.law, self.cfg.formation == SQUARE, sc.R, sc.sensor_range, 1.5 * sc.R,
             sc.obstacles_occlusion, sc.obstacle_margin, sc.obstacles_safety_zone, sc.robots_vmax,

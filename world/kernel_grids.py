@@ -118,6 +118,41 @@ def obstacle_grids(obs: np.ndarray, rad: np.ndarray, cell: float, occlusion_reac
 
 
 @nb.njit(cache=True, error_model="numpy")
+def _hoods(start, items, nx, ny, hstart, hitems):
+    """Each cell's 3 x 3 neighbourhood: the items of the cells around it (itself
+    included), ascending, ``hitems[hstart[c]:hstart[c + 1]]``."""
+    k = 0
+    for cy in range(ny):
+        for cx in range(nx):
+            hstart[cy * nx + cx] = k
+            first = k
+            for gy in range(max(cy - 1, 0), min(cy + 2, ny)):
+                for gx in range(max(cx - 1, 0), min(cx + 2, nx)):
+                    g = gy * nx + gx
+                    for s in range(start[g], start[g + 1]):
+                        hitems[k] = items[s]
+                        k += 1
+            _insertion_sort(hitems[first:k], k - first)
+    hstart[nx * ny] = k
+
+
+def obstacle_hoods(cells: np.ndarray, items: np.ndarray, meta: np.ndarray):
+    """The 3 x 3 neighbourhoods of the static obstacle grids of :func:`obstacle_grids`:
+    ``(hcells (B, C+1) int64, hitems (B, 9M) int64)``; cell ``c`` of environment ``e``
+    (``meta`` x0, y0, cell, nx, ny) senses and hits, ascending, the obstacles
+    ``hitems[e, hcells[e, c]:hcells[e, c + 1]]``: a robot reads one slice, not nine
+    cells and a sort."""
+    b = cells.shape[0]
+    hcells = np.zeros(cells.shape, np.int64)
+    hitems = np.zeros((b, max(9 * items.shape[1], 1)), np.int64)
+    for e in range(b):
+        nx, ny = int(meta[e, 3]), int(meta[e, 4])
+        _hoods(cells[e], items[e], nx, ny, hcells[e], hitems[e])
+        hcells[e, nx * ny + 1:] = hcells[e, nx * ny]
+    return hcells, hitems
+
+
+@nb.njit(cache=True, error_model="numpy")
 def connectivity(pos, active, rng):
     """``(neighbour counts (N,) int32, largest connected component)`` of one environment,
     equal to ``world.metrics_core.connectivity_stats`` (same distance arithmetic) in

@@ -21,7 +21,7 @@ import numba as nb
 import numpy as np
 
 from world.kernel_geometry import _blocked, _cell_of, point_segment_distance
-from world.kernel_grids import _homogeneous, _insertion_sort, build_grid, grid_shape
+from world.kernel_grids import _insertion_sort, build_grid, grid_shape
 from world.kernel_laws import key, uniform1
 from world.kernel_sight import _walls_between, sight_blocked
 from world.kernel_walls import _near_walls, _near_width
@@ -62,11 +62,13 @@ def push(f0, f1, f2, s, e0, e1, e2):
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def saw(vis_ids_i, nvis, kout, j):
-    """Robot ``j`` seen: the first ``kout`` ids kept; the new count."""
-    if nvis < kout:
-        vis_ids_i[nvis] = j
-    return nvis + 1
+def saw(vis_ids, nvis, i, j):
+    """Robot ``i`` saw robot ``j``: counted in ``nvis (N,)``, the first K ids kept in
+    ``vis_ids (N, K)``."""
+    c = nvis[i]
+    if c < vis_ids.shape[1]:
+        vis_ids[i, c] = j
+    nvis[i] = c + 1
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -85,34 +87,35 @@ def occluded(p, i, j, dim, certify, geo, sight):
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def robot_candidates(i, n, brute, px, py, pz, d2, dim, pre2, p, x0, y0, cell, nx, ny,
-                     cstart, citems, buf):
-    """The robots robot ``i`` considers, ascending, into ``buf``; how many.
+def later_robots(i, n, brute, cols, dim, pre2, p, rgrid, buf, rbuf):
+    """The robots ``j > i`` within ``sqrt(pre2)`` of robot ``i``, ascending, into
+    ``buf``, their squared distances into ``rbuf``; how many.
 
-    brute (n <= BRUTE_FORCE_MAX): every robot within ``sqrt(pre2)``, from the squared
-    distances ``d2 (N,)`` of one contiguous pass over the columns ``px, py, pz`` (LLVM
-    vectorizes it); else the 3 x 3 cells of the robot grid around ``i`` (``cstart``,
-    ``citems``), sorted.
+    brute (n <= BRUTE_FORCE_MAX): from the squared distances of one contiguous pass over
+    the columns ``cols`` (px, py, pz, d2 ``(N,)``; LLVM vectorizes it); else the 3 x 3
+    cells of the robot grid around ``i`` (``rgrid``: x0, y0, cell, nx, ny, start, items),
+    sorted. The far pairs are dropped without a branch per robot.
     """
+    px, py, pz, d2 = cols
     cnt = 0
     if brute:
         xi = px[i]
         yi = py[i]
-        for j in range(n):
+        for j in range(i + 1, n):
             dx = px[j] - xi
             dy = py[j] - yi
             d2[j] = dx * dx + dy * dy
         if dim == 3:
             zi = pz[i]
-            for j in range(n):
+            for j in range(i + 1, n):
                 dz = pz[j] - zi
                 d2[j] = d2[j] + dz * dz
-        # the others within reach, ascending, without a branch per robot (far pairs stay
-        # out of reach from j too: the squares are equal)
-        for j in range(n):
+        for j in range(i + 1, n):
             buf[cnt] = j
-            cnt += (j != i) & (not (d2[j] > pre2))
+            rbuf[cnt] = d2[j]
+            cnt += not (d2[j] > pre2)
         return cnt
+    x0, y0, cell, nx, ny, cstart, citems = rgrid
     cx = _cell_of(p[i, 0], x0, cell, nx)
     cy = _cell_of(p[i, 1], y0, cell, ny)
     for gy in range(max(cy - 1, 0), min(cy + 2, ny)):
@@ -120,31 +123,33 @@ def robot_candidates(i, n, brute, px, py, pz, d2, dim, pre2, p, x0, y0, cell, nx
             c = gy * nx + gx
             for s in range(cstart[c], cstart[c + 1]):
                 j = citems[s]
-                if j != i:
+                if j > i:
                     buf[cnt] = j
                     cnt += 1
     _insertion_sort(buf, cnt)
-    return cnt
+    kept = 0
+    for t in range(cnt):
+        j = buf[t]
+        e0 = p[j, 0] - p[i, 0]
+        e1 = p[j, 1] - p[i, 1]
+        r2 = e0 * e0 + e1 * e1
+        if dim == 3:
+            e2 = p[j, 2] - p[i, 2]
+            r2 = r2 + e2 * e2
+        buf[kept] = j
+        rbuf[kept] = r2
+        kept += not (r2 > pre2)
+    return kept
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def obstacle_candidates(x, y, meta, occ, oit, obuf):
-    """The obstacles of the 3 x 3 static cells around ``(x, y)``, ascending index, into
-    ``obuf``; how many. meta: the environment's ``ometa`` row (x0, y0, cell, nx, ny)."""
-    ocnt = 0
+def obstacle_hood(x, y, meta, hcells):
+    """``(lo, hi)``: the obstacles around ``(x, y)`` are ``hitems[lo:hi]``, ascending
+    (:func:`world.kernel_grids.obstacle_hoods`). meta: the environment's ``ometa`` row
+    (x0, y0, cell, nx, ny)."""
     onx = int(meta[3])
-    ony = int(meta[4])
-    cx = _cell_of(x, meta[0], meta[2], onx)
-    cy = _cell_of(y, meta[1], meta[2], ony)
-    for gy in range(max(cy - 1, 0), min(cy + 2, ony)):
-        for gx in range(max(cx - 1, 0), min(cx + 2, onx)):
-            c = gy * onx + gx
-            for s in range(occ[c], occ[c + 1]):
-                obuf[ocnt] = oit[s]
-                ocnt += 1
-    if ocnt > 1:
-        _insertion_sort(obuf, ocnt)
-    return ocnt
+    c = _cell_of(y, meta[1], meta[2], int(meta[4])) * onx + _cell_of(x, meta[0], meta[2], onx)
+    return hcells[c], hcells[c + 1]
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -210,14 +215,14 @@ def _inside(q, v, low, high):
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def inside_after_move(q0, q1, q2, x0, x1, dim, obs_b, rad_b, obuf, ocnt, wseg_b, whalf_b,
+def inside_after_move(q0, q1, q2, x0, x1, dim, obs_b, rad_b, hood, lo, hi, wseg_b, whalf_b,
                       wnear_i, wpoint_i, wcnt, robot_radius, travel):
     """Whether the robot at its new position ``q`` is inside an obstacle (of the
     candidates of its old position ``x``: the grid cell is >= max radius + robot radius
     + vmax dt) or a wall of its near list."""
     inside = False
-    for t in range(ocnt):
-        m = obuf[t]
+    for t in range(lo, hi):
+        m = hood[t]
         e0 = q0 - obs_b[m, 0]
         e1 = q1 - obs_b[m, 1]
         r2 = e0 * e0 + e1 * e1
@@ -320,16 +325,6 @@ def near_walls(p, n, wseg_b, whalf_b, grid, wreach):
         _near_walls(p, n, wseg_b, whalf_b, gcells, gitems, gmeta, wgrid, wreach, wcnt,
                     wnear, wpoint)
     return wcnt, wnear, wpoint
-
-
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def pair_cache(genomes_b, n, brute, noisy):
-    """The pair cache of ``world.kernels._robot_forces``: (on, state ``(N, N)`` int8,
-    distance, force), on with one genome for the whole swarm and no sensor noise."""
-    cached = brute and not noisy and _homogeneous(genomes_b, n)
-    side = n if cached else 1
-    return (cached, np.zeros((side, side), np.int8), np.empty((side, side)),
-            np.empty((side, side)))
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")

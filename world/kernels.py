@@ -52,6 +52,7 @@ from world.kernel_geometry import (
     wall_grids,  # noqa: F401
 )
 from world.kernel_grids import (
+    _homogeneous,
     largest_component,
     link,
     obstacle_grids,  # noqa: F401
@@ -71,12 +72,11 @@ from world.kernel_parts import (
     inside_after_move,
     move,
     near_walls,
-    obstacle_candidates,
+    obstacle_hood,
     occluded,
-    pair_cache,
     push,
     reaches,
-    robot_candidates,
+    later_robots,
     robot_columns,
     robot_grid,
     saw,
@@ -94,84 +94,73 @@ P_SENSOR_ROBOT, P_SENSOR_OBSTACLE, P_SENSOR_GOAL = 4, 14, 15
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def _robot_forces(i, buf, cnt, p, dim, g, active_b, spin_b, law, square, desired, ranges,
-                  brute, d2, cache, parent, occlusion, certify, geo, sight, noise,
-                  vis_ids_i, kout):
-    """Robot ``i`` and the ``cnt`` robots of ``buf`` (ascending): its robot-robot force
-    ``(f0, f1, f2)``, how many it sees (the first ``kout`` into ``vis_ids_i``) and how
-    many are within the connection range (both active; the pairs joined in ``parent``).
-
-    Grouped (a call of more than 30 arguments cannot be inlined): ranges (sensor range,
-    connection range, squared reach x prefilter); cache (the pair cache: on, state,
-    distance, force; with one genome and no sensor noise a pair (j, i), j < i, reuses
-    what (i, j)'s visit stored: 0 out of reach, 1 not visible, 2 visible without force,
-    3 visible with the force, a - b == -(b - a) exactly); geo (the environment's
-    obstacles, their grid, walls, near lists, wall reach, counts); sight (the
-    line-of-sight certificates, world.kernel_sight); noise (noisy, seed, tick, sigma).
-    """
-    sensor_range, conn_range, pre2 = ranges
-    cached, cstate, cdist, cforce = cache
+def _side(i, j, e0, e1, e2, r, dim, genomes_b, spin_b, law, square, desired, noise, force):
+    """Robot ``i``'s side of the visible pair (i, j) at the true offset ``e`` (to ``j``)
+    and distance ``r``: its robot-robot force pushed into ``force[i]``; the magnitude per
+    unit length (0.0 when the sensed distance is 0)."""
     noisy, seed, tick, noise_sensor = noise
-    f0 = 0.0
-    f1 = 0.0
-    f2 = 0.0
-    nvis = 0
-    ndist = 0
-    for t in range(cnt):
-        j = buf[t]
-        e0 = p[j, 0] - p[i, 0]
-        e1 = p[j, 1] - p[i, 1]
-        e2 = p[j, 2] - p[i, 2] if dim == 3 else 0.0
-        if cached and j < i:  # what (j, i)'s visit found
-            st = cstate[j, i]
-            if st != 0 and active_b[i] and active_b[j] and cdist[j, i] <= conn_range:
-                ndist += 1
-            if st >= 2:
-                nvis = saw(vis_ids_i, nvis, kout, j)
-            if st == 3:
-                f0, f1, f2 = push(f0, f1, f2, cforce[j, i], e0, e1, e2)
-            continue
-        if brute:
-            r2 = d2[j]
-        else:
-            r2 = e0 * e0 + e1 * e1
-            if dim == 3:
-                r2 = r2 + e2 * e2
-        if r2 > pre2:
-            continue  # cstate stays 0
-        r = math.sqrt(r2)
-        if cached:
-            cdist[i, j] = r
-            cstate[i, j] = 1
-        if active_b[i] and active_b[j] and r <= conn_range:
-            ndist += 1
-            if i < j:
-                link(parent, i, j)
-        if not (r <= sensor_range) or (occlusion and occluded(p, i, j, dim, certify, geo,
-                                                               sight)):
-            continue
-        nvis = saw(vis_ids_i, nvis, kout, j)
-        if cached:
-            cstate[i, j] = 2
-        e0, e1, e2, rn = sensed(e0, e1, e2, r, dim, noisy, seed, i, tick, P_SENSOR_ROBOT, j,
-                                noise_sensor)
-        if rn > 0.0:
-            want = SQRT2 * desired if square and spin_b[j] == spin_b[i] else desired
-            s = robot_robot(law, g, rn, want) * (1.0 / rn)
-            if cached:
-                cforce[i, j] = s
-                cstate[i, j] = 3
-            f0, f1, f2 = push(f0, f1, f2, s, e0, e1, e2)
-    return f0, f1, f2, nvis, ndist
+    e0, e1, e2, rn = sensed(e0, e1, e2, r, dim, noisy, seed, i, tick, P_SENSOR_ROBOT, j,
+                            noise_sensor)
+    if not rn > 0.0:
+        return 0.0
+    want = SQRT2 * desired if square and spin_b[j] == spin_b[i] else desired
+    s = robot_robot(law, genomes_b[i], rn, want) * (1.0 / rn)
+    force[i, 0], force[i, 1], force[i, 2] = push(force[i, 0], force[i, 1], force[i, 2], s,
+                                                 e0, e1, e2)
+    return s
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def _obstacle_forces(f0, f1, f2, i, p, dim, g, law, obs_b, rad_b, obuf, ocnt, margin,
+def _robot_pair(i, j, r2, p, dim, genomes_b, same, active_b, spin_b, law, square, desired,
+                ranges, parent, occlusion, certify, geo, sight, noise, force, nvis, ndist,
+                vis_ids):
+    """Robots ``i < j`` at squared distance ``r2`` (within the prefilter's reach), both
+    sides at once: linked and counted within the connection range (both active), each
+    seen by the other within the sensor range and line of sight, and each one's force
+    from the other pushed into ``force``.
+
+    Pairs come in ascending (i, j), so every robot meets its partners in ascending id
+    (the lower ones while they are visited, then its own), the order the reference sums
+    in. ``same`` (one genome, no sensor noise): ``j``'s magnitude is ``i``'s (the same
+    distance, ``p[i] - p[j] == -(p[j] - p[i])`` exactly). Grouped (a call of more than 30
+    arguments cannot be inlined): ranges (sensor range, connection range); geo, sight:
+    as :func:`world.kernel_parts.occluded`; noise (noisy, seed, tick, sigma). Written:
+    force ``(N, 3)``, seen counts ``nvis (N,)``, linked counts ``ndist (N,)``, seen ids
+    ``vis_ids (N, K)``, passed one by one: numba's parallel loop lost the writes of an
+    inlined piece to arrays it took from a tuple built in the loop.
+    """
+    sensor_range, conn_range = ranges
+    r = math.sqrt(r2)
+    if active_b[i] and active_b[j] and r <= conn_range:
+        ndist[i] += 1
+        ndist[j] += 1
+        link(parent, i, j)
+    if not (r <= sensor_range) or (occlusion and occluded(p, i, j, dim, certify, geo,
+                                                           sight)):
+        return
+    saw(vis_ids, nvis, i, j)
+    saw(vis_ids, nvis, j, i)
+    e0 = p[j, 0] - p[i, 0]
+    e1 = p[j, 1] - p[i, 1]
+    e2 = p[j, 2] - p[i, 2] if dim == 3 else 0.0
+    s = _side(i, j, e0, e1, e2, r, dim, genomes_b, spin_b, law, square, desired, noise,
+              force)
+    if same:
+        if r > 0.0:  # no noise: the sensed distance is the true one
+            force[j, 0], force[j, 1], force[j, 2] = push(force[j, 0], force[j, 1],
+                                                         force[j, 2], s, -e0, -e1, -e2)
+    else:
+        _side(j, i, -e0, -e1, -e2, r, dim, genomes_b, spin_b, law, square, desired, noise,
+              force)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _obstacle_forces(f0, f1, f2, i, p, dim, g, law, obs_b, rad_b, hood, lo, hi, margin,
                      safety, noisy, seed, tick, noise_sensor):
-    """``f`` plus the obstacle-robot forces on robot ``i`` from the ``ocnt`` candidates
-    of ``obuf`` (ascending index) it senses within ``margin`` of their surface."""
-    for t in range(ocnt):
-        m = obuf[t]
+    """``f`` plus the obstacle-robot forces on robot ``i`` from the candidates
+    ``hood[lo:hi]`` (ascending index) it senses within ``margin`` of their surface."""
+    for t in range(lo, hi):
+        m = hood[t]
         e0 = obs_b[m, 0] - p[i, 0]
         e1 = obs_b[m, 1] - p[i, 1]
         e2 = 0.0
@@ -240,13 +229,13 @@ def _goal_force(f0, f1, f2, i, p, goal_i, dim, g, law, desired, goal_model, nois
 
 # The pieces of the step that call a force law: a user law's step (world.kernel_factory)
 # is compiled from their source with its own magnitude.
-LAW_PIECES = (_robot_forces, _obstacle_forces, _wall_forces, _goal_force)
+LAW_PIECES = (_side, _robot_pair, _obstacle_forces, _wall_forces, _goal_force)
 
 
 @nb.njit(cache=True, parallel=True, error_model="numpy")
 def fused_step(
     pos, vel, active, goal, genomes, spin, was_inside, seeds, tick,
-    obs, rad, ocells, oitems, ometa, wseg, whalf, wcells, witems, wmeta, ncells, nitems,
+    obs, rad, ocells, oitems, ometa, hcells, hitems, wseg, whalf, wcells, witems, wmeta, ncells, nitems,
     nmeta, law, square, desired, sensor_range, conn_range, occlusion,
     margin, safety, vmax, dt, mass, robot_radius, reach,
     walls, wall_low, wall_high, noise_sensor, noise_act,
@@ -273,56 +262,65 @@ def fused_step(
         p = pos[b]
         seed = seeds[b]
         buf = np.empty(max(n, 1), np.int64)
-        obuf = np.empty(max(oitems.shape[1], 1), np.int64)
+        rbuf = np.empty(max(n, 1))
         parent = np.arange(n)
-        px, py, pz, d2 = robot_columns(p, n, dim, brute)
-        x0, y0, cell, nx, ny, cstart, citems = robot_grid(p, n, brute, reach_cell)
+        force = np.zeros((n, 3))
+        cols = robot_columns(p, n, dim, brute)
+        rgrid = robot_grid(p, n, brute, reach_cell)
         # the walls' lists: the short grid (``ncells``) or, with occlusion, the long one
         grid = ((wcells[b], witems[b], wmeta[b]) if occlusion
                 else (ncells[b], nitems[b], nmeta[b]))
         wcnt_all, wnear, wpoint = near_walls(p, n, wseg[b], whalf[b], grid, wreach)
         certify = occlusion and sight_state.shape[1] == n
-        obs_b = obs[b]  # views made once per environment, not once per pair
-        rad_b = rad[b]
-        cache = pair_cache(genomes[b], n, brute, noisy)
-        geo = (obs_b, rad_b, ocells[b], oitems[b], ometa[b], wseg[b], whalf[b], wcnt_all,
-               wnear, wreach, nobs, nwall)
+        # views made once per environment, not once per robot
+        obs_b, rad_b, ocells_b, oitems_b, ometa_b = obs[b], rad[b], ocells[b], oitems[b], ometa[b]
+        wseg_b, whalf_b, active_b, genomes_b, goal_b = wseg[b], whalf[b], active[b], genomes[b], goal[b]
+        vel_b, out_pos_b, out_vel_b = vel[b], out_pos[b], out_vel[b]
+        hcells_b, hood_b = hcells[b], hitems[b]
+        nvis, ndist = out_vis_count[b], out_dist_nbrs[b]
+        nvis[:] = 0
+        ndist[:] = 0
+        geo = (obs_b, rad_b, ocells_b, oitems_b, ometa_b, wseg_b, whalf_b, wcnt_all, wnear,
+               wreach, nobs, nwall)
         sight = (sight_state[b], sight_margin2[b], sight_at[b], sight_cap)
         noise = (noisy, seed, tick, noise_sensor)
+        vis_ids = out_vis_ids[b]
+        same = not noisy and _homogeneous(genomes_b, n)
+        for i in range(n):  # every pair within reach once, ascending (i, j)
+            cnt = later_robots(i, n, brute, cols, dim, pre2, p, rgrid, buf, rbuf)
+            for t in range(cnt):
+                _robot_pair(i, buf[t], rbuf[t], p, dim, genomes_b, same, active_b, spin[b],
+                            law, square, desired, (sensor_range, conn_range), parent,
+                            occlusion, certify, geo, sight, noise, force, nvis, ndist,
+                            vis_ids)
         for i in range(n):
-            g = genomes[b, i]
-            cnt = robot_candidates(i, n, brute, px, py, pz, d2, dim, pre2, p, x0, y0, cell,
-                                   nx, ny, cstart, citems, buf)
-            f0, f1, f2, nvis, ndist = _robot_forces(
-                i, buf, cnt, p, dim, g, active[b], spin[b], law, square, desired,
-                (sensor_range, conn_range, pre2), brute, d2, cache, parent, occlusion,
-                certify, geo, sight, noise, out_vis_ids[b, i], kout)
-            out_vis_count[b, i] = nvis
-            out_dist_nbrs[b, i] = ndist
-            ocnt = obstacle_candidates(p[i, 0], p[i, 1], ometa[b], ocells[b], oitems[b], obuf)
-            f0, f1, f2 = _obstacle_forces(f0, f1, f2, i, p, dim, g, law, obs_b, rad_b, obuf,
-                                          ocnt, margin, safety, noisy, seed, tick,
-                                          noise_sensor)
+            g = genomes_b[i]
+            lo, hi = obstacle_hood(p[i, 0], p[i, 1], ometa_b, hcells_b)
+            f0, f1, f2 = _obstacle_forces(force[i, 0], force[i, 1], force[i, 2], i, p, dim, g,
+                                          law, obs_b, rad_b, hood_b, lo, hi, margin, safety,
+                                          noisy, seed, tick, noise_sensor)
             wcnt = wcnt_all[i]
-            f0, f1 = _wall_forces(f0, f1, i, p, g, law, whalf[b], wnear[i], wpoint[i], wcnt,
-                                  margin, safety, noisy, seed, tick, noise_sensor, nobs)
-            f0, f1, f2 = _goal_force(f0, f1, f2, i, p, goal[b, i], dim, g, law, desired,
+            if wcnt > 0:
+                f0, f1 = _wall_forces(f0, f1, i, p, g, law, whalf_b, wnear[i], wpoint[i],
+                                      wcnt, margin, safety, noisy, seed, tick, noise_sensor,
+                                      nobs)
+            f0, f1, f2 = _goal_force(f0, f1, f2, i, p, goal_b[i], dim, g, law, desired,
                                      goal_model, noisy, seed, tick, noise_sensor)
-            v0, v1, v2 = control(f0, f1, f2, vel[b, i, 0], vel[b, i, 1],
-                                 vel[b, i, 2] if dim == 3 else 0.0, g[fri], dt, mass, vmax,
-                                 dim, active[b, i])
+            v0, v1, v2 = control(f0, f1, f2, vel_b[i, 0], vel_b[i, 1],
+                                 vel_b[i, 2] if dim == 3 else 0.0, g[fri], dt, mass, vmax,
+                                 dim, active_b[i])
             v0, v1, v2, q0, q1, q2 = move(v0, v1, v2, p[i, 0], p[i, 1],
                                           p[i, 2] if dim == 3 else 0.0, seed, i, tick,
                                           noise_act, vmax, dt, dim, walls, wall_low,
                                           wall_high)
-            settle(i, q0, q1, q2, v0, v1, v2, dim, out_pos[b], out_vel[b])
-            inside = inside_after_move(q0, q1, q2, p[i, 0], p[i, 1], dim, obs_b, rad_b, obuf,
-                                       ocnt, wseg[b], whalf[b], wnear[i], wpoint[i], wcnt,
+            settle(i, q0, q1, q2, v0, v1, v2, dim, out_pos_b, out_vel_b)
+            inside = inside_after_move(q0, q1, q2, p[i, 0], p[i, 1], dim, obs_b, rad_b, hood_b,
+                                       lo, hi, wseg_b, whalf_b, wnear[i], wpoint[i], wcnt,
                                        robot_radius, travel)
             out_inside[b, i] = inside
             out_hit[b, i] = inside and not was_inside[b, i]
-            out_at_goal[b, i] = at_goal(q0, q1, q2, goal[b, i], dim, reach)
-        out_lcc[b] = largest_component(parent, active[b], n)
+            out_at_goal[b, i] = at_goal(q0, q1, q2, goal_b[i], dim, reach)
+        out_lcc[b] = largest_component(parent, active_b, n)
 
 
 @nb.njit(cache=True, error_model="numpy")
