@@ -26,7 +26,7 @@ from world import kernels, medium, stages
 from world.body import BodyConfig, contacts, move
 from world.generator import Layout, generate
 from world.kernel_factory import fused_step_for
-from world.kernel_grids import connectivity, obstacle_hoods
+from world.kernel_grids import connectivity, obstacle_hoods, same_rules
 from world.kernel_sight import SIGHT_CAP_R, sight_cache, sight_cache_fits
 from world.metrics_core import connectivity_stats
 from world.perceive import perceive
@@ -325,11 +325,27 @@ class BatchEngine:
             closed=closed, done=self.done.copy(),
         )
 
+    @cached_property
+    def _kernel_world(self) -> tuple:
+        """The fused step's arguments that stay fixed for the engine's life: the
+        obstacles, walls and their grids, and the law's and body's constants (read once:
+        the scenario's are properties)."""
+        sc = self.sc
+        return (
+            (self.obstacles, self.radii, *self.ogrid, *self.ohood, self.walls,
+             self.wall_half, *self.wgrid, *self.wgrid_near),
+            (self.cfg.law, self.cfg.formation == SQUARE, sc.R, sc.sensor_range, 1.5 * sc.R,
+             sc.obstacles_occlusion, sc.obstacle_margin, sc.obstacles_safety_zone,
+             sc.robots_vmax, sc.robots_dt, sc.robots_mass, sc.robots_radius, sc.goal_radius,
+             sc.world_walls, self.body.wall_low, self.body.wall_high, sc.noise_sensor,
+             sc.noise_actuation),
+        )
+
     def _kernel_step(self, goal):
         b, n, d = self.B, self.N, self.D
-        sc = self.sc
         if self._genomes is None:
             self._genomes = pad(self.rules())
+            self._same_rules = same_rules(self._genomes)
         if self._spare is not None and self._spare[0].shape == (b, n, d):
             out_pos, out_vel = self._spare
         else:
@@ -343,15 +359,10 @@ class BatchEngine:
         self.vis_ids = np.empty((b, n, self.visible_k), np.int64)
         if self._sight is None:  # line-of-sight certificates (world.kernel_sight)
             self._sight = self._new_sight()
-        cells, items, meta = self.ogrid
+        world, consts = self._kernel_world
         self._fused_step(
-            self.pos, self.vel, self.active, goal, self._genomes, self.spin, self.inside,
-            self.seeds, self.tick, self.obstacles, self.radii, cells, items, meta, *self.ohood,
-            self.walls, self.wall_half, *self.wgrid, *self.wgrid_near,
-            self.cfg.law, self.cfg.formation == SQUARE, sc.R, sc.sensor_range, 1.5 * sc.R,
-            sc.obstacles_occlusion, sc.obstacle_margin, sc.obstacles_safety_zone, sc.robots_vmax,
-            sc.robots_dt, sc.robots_mass, sc.robots_radius, sc.goal_radius, sc.world_walls,
-            self.body.wall_low, self.body.wall_high, sc.noise_sensor, sc.noise_actuation,
+            self.pos, self.vel, self.active, goal, self._genomes, self._same_rules, self.spin,
+            self.inside, self.seeds, self.tick, *world, *consts,
             out_pos, out_vel, out_inside, out_hit, out_at_goal, out_dist, out_lcc,
             self.vis_count, self.vis_ids, *self._sight, self.sight_cap, self.cfg.goal_model,
         )

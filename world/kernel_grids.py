@@ -77,14 +77,13 @@ def _find(parent, i):
     return i
 
 
-@nb.njit(cache=True, error_model="numpy")
-def _homogeneous(genomes, n):
-    """True if the ``n`` genome rows ``(N, G)`` are all equal (one force law for all)."""
-    for i in range(1, n):
-        for k in range(genomes.shape[1]):
-            if genomes[i, k] != genomes[0, k]:
-                return False
-    return True
+def same_rules(genomes: np.ndarray) -> np.ndarray:
+    """``(B,)`` bool: whether every robot of an environment carries the same genome
+    (``genomes (B, N, G)``; a NaN allele is unequal to itself), computed once when the
+    rules change rather than in every step."""
+    if genomes.shape[1] == 0:
+        return np.ones(genomes.shape[0], bool)
+    return (genomes == genomes[:, :1]).all(axis=(1, 2))
 
 
 def obstacle_grids(obs: np.ndarray, rad: np.ndarray, cell: float, occlusion_reach: float):

@@ -99,21 +99,24 @@ def later_robots(i, n, brute, cols, dim, pre2, p, rgrid, buf, rbuf):
     px, py, pz, d2 = cols
     cnt = 0
     if brute:
+        # over t = j - i - 1 from 0: indices LLVM sees are not negative (no wraparound
+        # arithmetic per element, contiguous vector loads)
         xi = px[i]
         yi = py[i]
-        for j in range(i + 1, n):
-            dx = px[j] - xi
-            dy = py[j] - yi
-            d2[j] = dx * dx + dy * dy
+        later = n - i - 1
+        for t in range(later):
+            dx = px[i + 1 + t] - xi
+            dy = py[i + 1 + t] - yi
+            d2[t] = dx * dx + dy * dy
         if dim == 3:
             zi = pz[i]
-            for j in range(i + 1, n):
-                dz = pz[j] - zi
-                d2[j] = d2[j] + dz * dz
-        for j in range(i + 1, n):
-            buf[cnt] = j
-            rbuf[cnt] = d2[j]
-            cnt += not (d2[j] > pre2)
+            for t in range(later):
+                dz = pz[i + 1 + t] - zi
+                d2[t] = d2[t] + dz * dz
+        for t in range(later):
+            buf[cnt] = i + 1 + t
+            rbuf[cnt] = d2[t]
+            cnt += not (d2[t] > pre2)
         return cnt
     x0, y0, cell, nx, ny, cstart, citems = rgrid
     cx = _cell_of(p[i, 0], x0, cell, nx)

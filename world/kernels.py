@@ -7,12 +7,15 @@ order (robots by ascending id, obstacles by ascending index, then the goal), sam
 expressions, so the results are bit-identical (tests/test_kernel_equivalence.py).
 
 Cost grows with neighbours, not N^2: robots are binned into a uniform grid (cell >=
-the largest interaction range) each step, obstacles into a static grid per
-environment; each robot scans the 3 x 3 cells around it (x, y; z is checked by
-distance). Swarms of at most ``BRUTE_FORCE_MAX`` robots skip the robot grid and take
-every squared distance in one contiguous pass, which LLVM vectorizes. With one genome
-for the whole swarm and no sensor noise (offline evolution), a pair's distance, line of
-sight and force magnitude are computed once and reused from the other side. Lines of
+the largest interaction range) each step; each robot scans the 3 x 3 cells around it
+(x, y; z is checked by distance). Swarms of at most ``BRUTE_FORCE_MAX`` robots skip the
+robot grid and take the squared distances in one contiguous pass, which LLVM
+vectorizes. Every pair within reach is visited once, from its lower id, for both sides
+(distance, link, line of sight, and each side's force); with one genome for the whole
+swarm and no sensor noise (offline evolution) the force magnitude is computed once. The
+pairs come in ascending (i, j), so each robot still meets its partners in ascending id.
+Obstacles come from static per-cell lists of the 3 x 3 cells around each cell
+(``world.kernel_grids.obstacle_hoods``): one slice per robot, already sorted. Lines of
 sight are reused across steps while their certificate holds (``world.kernel_sight``).
 
 No fastmath: contraction into FMA would change the last bit. The step's pieces are in
@@ -20,11 +23,12 @@ No fastmath: contraction into FMA would change the last bit. The step's pieces a
 
 The step (:func:`fused_step`). Inputs: pos, vel ``(B, N, D)``; active ``(B, N)`` bool;
 goal ``(B, N, D)`` each robot's current goal; genomes ``(B, N, 13)`` (padded); spin
-``(B, N)`` int8; was_inside ``(B, N)`` bool (inside an obstacle after the previous
+``(B, N)`` int8; same_rules ``(B,)`` bool, the environment's genome rows all equal
+(``world.kernel_grids.same_rules``); was_inside ``(B, N)`` bool (inside an obstacle after the previous
 move); seeds ``(B,)`` int64;
 obs ``(B, M, D)``, rad ``(B, M)``; ocells/oitems/ometa: static obstacle grids
 (:func:`obstacle_grids`) whose cell is >= max(radius + margin, radius + robot_radius +
-vmax dt); wseg ``(B, W, 4)`` drawn walls (2D: ax, ay, bx, by) with half thicknesses
+vmax dt), and hcells/hitems their 3 x 3 neighbourhoods (``obstacle_hoods``); wseg ``(B, W, 4)`` drawn walls (2D: ax, ay, bx, by) with half thicknesses
 whalf ``(B, W)``, sensed and hit as obstacles ``M + w`` (``world.medium``), found
 through two static cell lists of :func:`wall_grids`: ``wcells/witems/wmeta`` built
 for lines of sight (expand >= the sensor range), ``ncells/nitems/nmeta`` for sensing
@@ -52,7 +56,6 @@ from world.kernel_geometry import (
     wall_grids,  # noqa: F401
 )
 from world.kernel_grids import (
-    _homogeneous,
     largest_component,
     link,
     obstacle_grids,  # noqa: F401
@@ -234,7 +237,7 @@ LAW_PIECES = (_side, _robot_pair, _obstacle_forces, _wall_forces, _goal_force)
 
 @nb.njit(cache=True, parallel=True, error_model="numpy")
 def fused_step(
-    pos, vel, active, goal, genomes, spin, was_inside, seeds, tick,
+    pos, vel, active, goal, genomes, same_rules, spin, was_inside, seeds, tick,
     obs, rad, ocells, oitems, ometa, hcells, hitems, wseg, whalf, wcells, witems, wmeta, ncells, nitems,
     nmeta, law, square, desired, sensor_range, conn_range, occlusion,
     margin, safety, vmax, dt, mass, robot_radius, reach,
@@ -285,7 +288,7 @@ def fused_step(
         sight = (sight_state[b], sight_margin2[b], sight_at[b], sight_cap)
         noise = (noisy, seed, tick, noise_sensor)
         vis_ids = out_vis_ids[b]
-        same = not noisy and _homogeneous(genomes_b, n)
+        same = not noisy and same_rules[b]
         for i in range(n):  # every pair within reach once, ascending (i, j)
             cnt = later_robots(i, n, brute, cols, dim, pre2, p, rgrid, buf, rbuf)
             for t in range(cnt):

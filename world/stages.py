@@ -27,8 +27,11 @@ def apply(engine) -> list[tuple[int, int, int, int]]:
     sc = engine.sc
     closed = []
     last = sc.world_stages - 1
+    field = sc.world_kind == "field"
+    if field and engine.stage_tick.max() < sc.world_steps:
+        return closed  # the common step: no field is due
     timeout_any = (engine.stage_tick >= sc.world_steps) & ~engine.done
-    if sc.world_kind == "field":
+    if field:
         due = timeout_any
     else:
         act = engine.active
