@@ -24,22 +24,22 @@ No fastmath: contraction into FMA would change the last bit. The step's pieces a
 The step (:func:`fused_step`). Inputs: pos, vel ``(B, N, D)``; active ``(B, N)`` bool;
 goal ``(B, N, D)`` each robot's current goal; genomes ``(B, N, 13)`` (padded); spin
 ``(B, N)`` int8; same_rules ``(B,)`` bool, the environment's genome rows all equal
-(``world.kernel_grids.same_rules``); was_inside ``(B, N)`` bool (inside an obstacle after the previous
-move); seeds ``(B,)`` int64;
-obs ``(B, M, D)``, rad ``(B, M)``; ocells/oitems/ometa: static obstacle grids
-(:func:`obstacle_grids`) whose cell is >= max(radius + margin, radius + robot_radius +
-vmax dt), and hcells/hitems their 3 x 3 neighbourhoods (``obstacle_hoods``); wseg ``(B, W, 4)`` drawn walls (2D: ax, ay, bx, by) with half thicknesses
-whalf ``(B, W)``, sensed and hit as obstacles ``M + w`` (``world.medium``), found
-through two static cell lists of :func:`wall_grids`: ``wcells/witems/wmeta`` built
-for lines of sight (expand >= the sensor range), ``ncells/nitems/nmeta`` for sensing
-and collisions (expand >= max(margin, robot_radius + vmax dt));
-wall_low/high ``(D,)`` (y, z kept inside when walls).
-Outputs (written): out_pos/out_vel ``(B, N, D)``; out_inside/out_hit/out_at_goal
-``(B, N)``; out_dist_nbrs ``(B, N)`` robots within conn_range (active pairs);
-out_lcc ``(B,)`` largest connected component of active robots; out_vis_count
-``(B, N)`` and out_vis_ids ``(B, N, K)`` visible robots (ids ascending, first K).
-sight_*: the line-of-sight certificates of ``world.kernel_sight`` (``sight_cache``;
-used when occlusion is on and ``sight_state`` is ``(B, N, N)``), updated.
+(``world.kernel_grids.same_rules``); was_inside ``(B, N)`` bool (inside an obstacle
+after the previous move); seeds ``(B,)`` int64; obs ``(B, M, D)``, rad ``(B, M)``;
+ocells/oitems/ometa: static obstacle grids (:func:`obstacle_grids`) whose cell is >=
+max(radius + margin, radius + robot_radius + vmax dt), and hcells/hitems their 3 x 3
+neighbourhoods (``obstacle_hoods``); wseg ``(B, W, 4)`` drawn walls (2D: ax, ay, bx, by)
+with half thicknesses whalf ``(B, W)``, sensed and hit as obstacles ``M + w``
+(``world.medium``), found through two static cell lists of :func:`wall_grids`:
+``wcells/witems/wmeta`` built for lines of sight (expand >= the sensor range),
+``ncells/nitems/nmeta`` for sensing and collisions (expand >= max(margin, robot_radius +
+vmax dt)); wall_low/high ``(D,)`` (y, z kept inside when walls).
+Outputs (written): out_pos/out_vel ``(B, N, D)``; out_inside/out_hit/out_at_goal ``(B,
+N)``; out_dist_nbrs ``(B, N)`` robots within conn_range (active pairs); out_lcc ``(B,)``
+largest connected component of active robots; out_vis_count ``(B, N)`` and out_vis_ids
+``(B, N, K)`` visible robots (ids ascending, first K). sight_*: the line-of-sight
+certificates of ``world.kernel_sight`` (``sight_cache``; used when occlusion is on and
+``sight_state`` is ``(B, N, N)``), updated.
 goal_model: 0 particle (default), 1 constant pull, 2 true distance (``agents.laws``).
 """
 
@@ -73,13 +73,13 @@ from world.kernel_parts import (
     at_goal,
     control,
     inside_after_move,
+    later_robots,
     move,
     near_walls,
     obstacle_hood,
     occluded,
     push,
     reaches,
-    later_robots,
     robot_columns,
     robot_grid,
     saw,
@@ -238,8 +238,8 @@ LAW_PIECES = (_side, _robot_pair, _obstacle_forces, _wall_forces, _goal_force)
 @nb.njit(cache=True, parallel=True, error_model="numpy")
 def fused_step(
     pos, vel, active, goal, genomes, same_rules, spin, was_inside, seeds, tick,
-    obs, rad, ocells, oitems, ometa, hcells, hitems, wseg, whalf, wcells, witems, wmeta, ncells, nitems,
-    nmeta, law, square, desired, sensor_range, conn_range, occlusion,
+    obs, rad, ocells, oitems, ometa, hcells, hitems, wseg, whalf, wcells, witems, wmeta,
+    ncells, nitems, nmeta, law, square, desired, sensor_range, conn_range, occlusion,
     margin, safety, vmax, dt, mass, robot_radius, reach,
     walls, wall_low, wall_high, noise_sensor, noise_act,
     out_pos, out_vel, out_inside, out_hit, out_at_goal, out_dist_nbrs, out_lcc,
@@ -253,7 +253,6 @@ def fused_step(
     contacts at the new position; per environment then the largest component.
     """
     nb_env, n, dim = pos.shape
-    kout = out_vis_ids.shape[2]
     fri = 3 * law_block(law)  # the friction allele follows the three blocks
     reach_cell, pre2, wreach, travel = reaches(sensor_range, conn_range, margin, robot_radius,
                                                vmax, dt, occlusion)
@@ -276,8 +275,10 @@ def fused_step(
         wcnt_all, wnear, wpoint = near_walls(p, n, wseg[b], whalf[b], grid, wreach)
         certify = occlusion and sight_state.shape[1] == n
         # views made once per environment, not once per robot
-        obs_b, rad_b, ocells_b, oitems_b, ometa_b = obs[b], rad[b], ocells[b], oitems[b], ometa[b]
-        wseg_b, whalf_b, active_b, genomes_b, goal_b = wseg[b], whalf[b], active[b], genomes[b], goal[b]
+        obs_b, rad_b, ocells_b, oitems_b, ometa_b = (obs[b], rad[b], ocells[b], oitems[b],
+                                                     ometa[b])
+        wseg_b, whalf_b, active_b, genomes_b, goal_b = (wseg[b], whalf[b], active[b],
+                                                        genomes[b], goal[b])
         vel_b, out_pos_b, out_vel_b = vel[b], out_pos[b], out_vel[b]
         hcells_b, hood_b = hcells[b], hitems[b]
         nvis, ndist = out_vis_count[b], out_dist_nbrs[b]

@@ -19,14 +19,16 @@ from daedalus.cli.errors import UserError
 DEFAULT_COUNTS = {"distributed": "20,60,100", "scale": "1000", "start": "4,60"}
 DEFAULT_TICKS = {"distributed": 300, "scale": 300, "start": 20}
 DEFAULT_SCALE = "1000,10000"
-KINDS = {"engine": "bench-engine", "distributed": "bench-distributed", "scale": "bench-scale",
-         "start": "bench-start", "tests": "test-suite"}
+KINDS = {"engine": "bench-engine", "kernel": "bench-kernel", "distributed": "bench-distributed",
+         "scale": "bench-scale", "start": "bench-start", "tests": "test-suite"}
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser("bench", help="benchmarks (engine: batch kernel vs reference mind step)")
     p.add_argument("what", choices=list(KINDS),
-                   help="what to measure (start: command to first tick of daedalus run, on "
+                   help="what to measure (kernel: this tree's fused step against the one "
+                        "of --against REV, paired in one process; start: command to first "
+                        "tick of daedalus run, on "
                         "an empty numba cache and on a filled one; tests: the README's test "
                         "command on a fresh clone of HEAD, a quarter of an hour)")
     p.add_argument("--counts", default=None,
@@ -56,6 +58,9 @@ def add_parser(sub) -> None:
     p.add_argument("--repeats", type=positive_int, default=None,
                    help="repetitions (engine: best of 3, both sides; distributed, start: "
                         "median of 2 alternated rounds)")
+    p.add_argument("--against", default=None, metavar="REV",
+                   help="kernel: the git commit (or tag, branch) whose world/kernel*.py to "
+                        "time beside this tree's")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     add_artifact_option(p)
     p.add_argument("--netns", action="store_true",
@@ -107,6 +112,16 @@ def main(args) -> int:
                                scale=parse_counts(args.scale, "--scale"),
                                scale_steps=args.scale_steps, threads=args.threads,
                                repeats=args.repeats or 3, report=report)
+        elif args.what == "kernel":
+            from daedalus.bench.kernel_rev import RevError, compare
+
+            if not args.against:
+                raise UserError("bench kernel: give --against REV (a commit, tag or branch)")
+            try:
+                out = compare(args.against, envs=args.envs, repeats=args.repeats or 7,
+                              report=report)
+            except RevError as exc:
+                raise UserError(f"bench kernel: {exc}") from None
         elif args.what == "tests":
             import tempfile
             from pathlib import Path

@@ -40,6 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from agents.learner import LearnerConfig
+from observer.experiments.layer import binomial
 
 GOAL_MODELS = ("particle", "constant", "true-distance")
 READINGS = ("range", "per-allele")
@@ -152,14 +153,6 @@ def cell_scenario(cell: Cell, grid: Grid):
     return sc
 
 
-def _rate(k: int, n: int) -> tuple[float | None, float | None]:
-    """A binomial proportion and its standard error, sqrt(p (1 - p) / n)."""
-    if n == 0:
-        return None, None
-    p = k / n
-    return p, math.sqrt(p * (1.0 - p) / n)
-
-
 def run_cell(task: tuple) -> dict:
     """``task = (index, cell, grid)``: the cell on the grid's seeds (picklable)."""
     import numba
@@ -210,17 +203,17 @@ def run_cell(task: tuple) -> dict:
     row = {"cell": index, "goal_model": cell.goal_model, "escape": cell.escape,
            "reading": cell.reading or "-", "patience": "-" if cell.patience is None
            else cell.patience, "seeds": n, "ticks": grid.ticks, "escaped": k}
-    row["escape_rate"], row["escape_se"] = _rate(k, n)
+    row["escape_rate"], row["escape_se"] = binomial(k, n)
     reached = int((goal_tick >= 0).sum())
     row["reached_goal"] = reached
-    row["goal_rate"], row["goal_se"] = _rate(reached, n)
+    row["goal_rate"], row["goal_se"] = binomial(reached, n)
     row["mean_escape_tick"] = float(times.mean()) if k else None
     row["escape_tick_se"] = float(times.std(ddof=1) / math.sqrt(k)) if k > 1 else None
     row["around"], row["through"] = int((esc & ~through).sum()), int((esc & through).sum())
-    row["through_share"], row["through_se"] = _rate(row["through"], k)
+    row["through_share"], row["through_se"] = binomial(row["through"], k)
     row["exits"] = {s: int((side[esc] == j).sum()) for j, s in enumerate(SIDES[:2 * d])}
     row["collided"] = int(collided.sum())
-    row["collided_rate"], row["collided_se"] = _rate(row["collided"], n)
+    row["collided_rate"], row["collided_se"] = binomial(row["collided"], n)
     row["mutation_events"] = (float(oe.state.rules_version.mean()) if oe.learning else 0.0)
     row["seconds"] = round(time.monotonic() - t0, 2)
     return row

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from observer.experiments.layer import paired
 from observer.thesis_offline import COUNTS, thesis_value
 
 # Figs 5.4/5.5 (and 5.7/5.8 with the safety zone): 20 and 100 robots through 100 obstacles.
@@ -123,9 +124,9 @@ def paired_differences(rows: list[dict], law: str = "lj", baseline: str = "newto
             b = np.asarray(base["runs_values"][m], np.float64)
             if a.shape != b.shape or a.size < 2:
                 break
-            d = a - b
-            entry[f"{m}_difference"] = float(d.mean())
-            entry[f"{m}_se"] = float(d.std(ddof=1) / np.sqrt(d.size))
+            d = paired(a, b)
+            entry[f"{m}_difference"] = d["difference"]
+            entry[f"{m}_se"] = d["se"]
         else:
             out.append(entry)
     return out

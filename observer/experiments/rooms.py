@@ -30,6 +30,7 @@ import time
 
 import numpy as np
 
+from observer.experiments.layer import mean_se, paired
 from observer.experiments.online import Curve
 
 CURVES = (
@@ -143,29 +144,20 @@ def _through_wall(a: np.ndarray, b: np.ndarray, walls: np.ndarray,
     return hit.any(axis=1)
 
 
-def _mean_se(x: np.ndarray) -> tuple[float | None, float | None]:
-    x = np.asarray(x, np.float64)
-    x = x[np.isfinite(x)]
-    if x.size == 0:
-        return None, None
-    se = float(x.std(ddof=1) / np.sqrt(x.size)) if x.size > 1 else None
-    return float(x.mean()), se
-
-
 def summarise(parts: list[dict]) -> dict:
     """One curve's row from its chunks: means with standard errors, runs in seed order."""
     cat = {k: np.concatenate([p[k] for p in parts]) for k in
            ("survivors", "clean", "rooms", "first_arrival", "mean_arrival", "collided",
             "by_door", "by_wall")}
     runs = int(cat["survivors"].shape[0])
-    s, s_se = _mean_se(cat["survivors"])
+    s, s_se = mean_se(cat["survivors"])
     first = np.where(cat["first_arrival"] >= 0, cat["first_arrival"], np.nan).astype(float)
-    f, f_se = _mean_se(first)
-    m, m_se = _mean_se(cat["mean_arrival"])
-    c, c_se = _mean_se(cat["collided"])
-    k, k_se = _mean_se(cat["clean"])
-    door, door_se = _mean_se(cat["by_door"])
-    wall, wall_se = _mean_se(cat["by_wall"])
+    f, f_se = mean_se(first)
+    m, m_se = mean_se(cat["mean_arrival"])
+    c, c_se = mean_se(cat["collided"])
+    k, k_se = mean_se(cat["clean"])
+    door, door_se = mean_se(cat["by_door"])
+    wall, wall_se = mean_se(cat["by_wall"])
     total = cat["by_door"].sum() + cat["by_wall"].sum()
     rooms = cat["rooms"].astype(np.float64)
     room_se = (rooms.std(axis=0, ddof=1) / np.sqrt(runs)) if runs > 1 else np.full(
@@ -194,13 +186,11 @@ def add_paired(rows: list[dict]) -> list[dict]:
     for r in rows:
         if base is None or r is base:
             continue
-        d = np.asarray(r["survivors_runs"], float) - np.asarray(base["survivors_runs"], float)
-        se = float(d.std(ddof=1) / np.sqrt(d.size)) if d.size > 1 else None
-        dc = np.asarray(r["clean_runs"], float) - np.asarray(base["clean_runs"], float)
-        se_c = float(dc.std(ddof=1) / np.sqrt(dc.size)) if dc.size > 1 else None
-        r.update(paired_difference=float(d.mean()), paired_se=se, baseline=BASELINE,
-                 better_runs=int((d > 0).sum()), worse_runs=int((d < 0).sum()),
-                 paired_clean_difference=float(dc.mean()), paired_clean_se=se_c)
+        d = paired(r["survivors_runs"], base["survivors_runs"])
+        dc = paired(r["clean_runs"], base["clean_runs"])
+        r.update(paired_difference=d["difference"], paired_se=d["se"], baseline=BASELINE,
+                 better_runs=d["better_runs"], worse_runs=d["worse_runs"],
+                 paired_clean_difference=dc["difference"], paired_clean_se=dc["se"])
     return rows
 
 

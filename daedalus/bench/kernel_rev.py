@@ -1,0 +1,149 @@
+"""This tree's fused step against the one of an earlier commit, in one process, paired.
+
+The machines this runs on are shared: two runs minutes apart differ by 2x. So both
+kernels run here, on the same captured inputs, call after call in alternation, and the
+figure is the median of the paired ratios (old / new time), beside each side's best.
+
+How: ``git show REV:world/kernel*.py`` into a package of its own under the user cache
+(``$XDG_CACHE_HOME/daedalus/rev-kernels/REV``, compiled once, then loaded from numba's
+cache), its ``world.kernel*`` imports renamed to that package. Inputs: an engine of this
+tree steps each world for ``warm`` steps, and its last call of the fused step is kept;
+the earlier kernel gets the same arguments by parameter name (the ones it does not know
+are dropped). Both kernels are bit-identical to the reference, so they also must give
+the same outputs, which is checked.
+"""
+
+from __future__ import annotations
+
+import inspect
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+WORLDS = (
+    ("field", "field", {"robots_count": 40, "obstacles_count": 90, "controller_law": "lj"}),
+    ("rooms", "rooms", {}),
+    ("field, 1,000 robots", "field", {"robots_count": 1000, "obstacles_count": 100,
+                                      "controller_law": "lj"}),
+)
+OUTPUTS = ("out_pos", "out_vel", "out_inside", "out_hit", "out_at_goal", "out_dist_nbrs",
+           "out_lcc", "out_vis_count")
+
+
+class RevError(RuntimeError):
+    """The earlier commit's kernel cannot be read: one line for the user."""
+
+
+def _git(root: Path, *args: str) -> str:
+    out = subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True,
+                         timeout=60)
+    if out.returncode != 0:
+        raise RevError(f"git {' '.join(args)}: {out.stderr.strip() or 'failed'}")
+    return out.stdout
+
+
+def rev_kernel(rev: str, root: Path | None = None):
+    """The ``fused_step`` of commit ``rev`` (imported from its own package) and the full
+    commit id."""
+    root = root or Path(__file__).resolve().parents[2]
+    commit = _git(root, "rev-parse", "--verify", f"{rev}^{{commit}}").strip()
+    files = [f for f in _git(root, "ls-tree", "--name-only", commit, "world/").split()
+             if Path(f).name.startswith("kernel") and f.endswith(".py")]
+    if "world/kernels.py" not in files:
+        raise RevError(f"{rev}: no world/kernels.py in that commit")
+    pkg = f"daedalus_rev_{commit[:12]}"
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    folder = base / "daedalus" / "rev-kernels" / commit[:12]
+    (folder / pkg).mkdir(parents=True, exist_ok=True)
+    (folder / pkg / "__init__.py").write_text("")
+    for f in files:
+        text = _git(root, "show", f"{commit}:{f}").replace("from world.kernel",
+                                                          f"from {pkg}.kernel")
+        text = text.replace("import world.kernels", f"import {pkg}.kernels")
+        target = folder / pkg / Path(f).name
+        if not target.exists() or target.read_text() != text:  # keep numba's cache valid
+            target.write_text(text)
+    if str(folder) not in sys.path:
+        sys.path.insert(0, str(folder))
+    module = __import__(f"{pkg}.kernels", fromlist=["fused_step"])
+    return module.fused_step, commit
+
+
+def _captured(name: str, over: dict, envs: int, warm: int):
+    """(the fused step's arguments by name, robot-steps per call) after ``warm`` steps."""
+    from agents import params
+    from world import scenario
+    from world.engine import BatchEngine
+
+    sc = scenario.load(name, **over)
+    eng = BatchEngine(sc, list(range(1, envs + 1)), params.load(sc.controller_law))
+    names = list(inspect.signature(eng._fused_step.py_func).parameters)
+    kept = {}
+    step = eng._fused_step
+
+    def grab(*a):
+        kept["args"] = a
+        return step(*a)
+
+    eng._fused_step = grab
+    for _ in range(warm):
+        eng.step()
+    return dict(zip(names, kept["args"])), eng.B * eng.N
+
+
+def _call(fn, by_name: dict) -> tuple:
+    names = list(inspect.signature(fn.py_func).parameters)
+    missing = [n for n in names if n not in by_name]
+    if missing:
+        raise RevError(f"the earlier kernel takes arguments this tree has not: {missing}")
+    return tuple(by_name[n] for n in names)
+
+
+def _outputs(fn, args: tuple, by_name: dict) -> list[np.ndarray]:
+    fn(*args)
+    return [by_name[k].copy() for k in OUTPUTS if k in by_name]
+
+
+def compare(rev: str, envs: int = 20, warm: int = 300, repeats: int = 7, calls: int = 20,
+            report=print) -> dict:
+    """Time this tree's kernel and ``rev``'s on each world of :data:`WORLDS`."""
+    import numba
+
+    from world.kernels import fused_step
+
+    numba.set_num_threads(1)
+    old, commit = rev_kernel(rev)
+    report(f"against {commit[:12]} ({rev}); compiling or loading both kernels ...")
+    rows = []
+    for label, name, over in WORLDS:
+        by_name, robots = _captured(name, over, envs, warm)
+        new_args, old_args = _call(fused_step, by_name), _call(old, by_name)
+        same = all(np.array_equal(a, b) for a, b in zip(_outputs(old, old_args, by_name),
+                                                          _outputs(fused_step, new_args,
+                                                                   by_name)))
+        t_old, t_new = [], []
+        for _ in range(repeats):
+            for fn, args, out in ((old, old_args, t_old), (fused_step, new_args, t_new)):
+                t0 = time.perf_counter()
+                for _ in range(calls):
+                    fn(*args)
+                out.append((time.perf_counter() - t0) / calls)
+        ratios = sorted(a / b for a, b in zip(t_old, t_new))
+        row = {"world": label, "robot_steps_per_call": robots, "old_best_s": min(t_old),
+               "new_best_s": min(t_new), "old_s": t_old, "new_s": t_new,
+               "speedup_median_paired": ratios[len(ratios) // 2],
+               "old_robot_steps_per_s": robots / min(t_old),
+               "new_robot_steps_per_s": robots / min(t_new), "same_outputs": same}
+        rows.append(row)
+        report(f"{label}: {row['old_robot_steps_per_s'] / 1e6:.2f} -> "
+               f"{row['new_robot_steps_per_s'] / 1e6:.2f} M robot-steps/s (best of {repeats}), "
+               f"{row['speedup_median_paired']:.2f}x (median of the paired ratios); "
+               f"same outputs: {same}")
+    return {"against": commit, "rev": rev, "envs": envs, "warm_steps": warm,
+            "repeats": repeats, "calls": calls, "threads": 1, "worlds": rows,
+            "timing": "kernel call alone (no Python step around it), one thread; "
+                      f"{repeats} alternated rounds of {calls} calls each side"}
