@@ -61,6 +61,22 @@ def _yes(x) -> str:
     return {True: "yes", False: "**no**"}.get(x, NOT_RECORDED)
 
 
+def _kernel(raw: dict) -> list[str]:
+    against = raw.get("against")
+    lines = [f"Against commit {against[:7] if isinstance(against, str) else NOT_RECORDED}; "
+             f"timing: {raw.get('timing', NOT_RECORDED)}; {raw.get('envs')} environments.", "",
+             "| world | robot-steps per call | earlier kernel, robot-steps/s | this kernel, "
+             "robot-steps/s | speed-up (median of paired ratios) | same outputs |",
+             "|---|---|---|---|---|---|"]
+    for w in raw.get("worlds", []):
+        lines.append(f"| {w.get('world')} | {w.get('robot_steps_per_call')} | "
+                     f"{_num(w.get('old_robot_steps_per_s'), ',.0f')} | "
+                     f"{_num(w.get('new_robot_steps_per_s'), ',.0f')} | "
+                     f"{_num(w.get('speedup_median_paired'), '.2f', 'x')} | "
+                     f"{_yes(w.get('same_outputs'))} |")
+    return lines
+
+
 def _engine(raw: dict) -> list[str]:
     envs, n, steps = raw.get("envs"), raw.get("robots"), raw.get("steps")
     win = raw.get("window_steps")
@@ -279,6 +295,8 @@ BLOCKS = [
           "docs/artifacts/test-suite.json", _tests),
     Block("engine", "bench-engine.json", "daedalus bench engine --artifact "
           "docs/artifacts/bench-engine.json", _engine),
+    Block("kernel", "bench-kernel.json", "daedalus bench kernel --against 8541295 --artifact "
+          "docs/artifacts/bench-kernel.json", _kernel),
     Block("distributed", "bench-distributed.json", "daedalus bench distributed --counts "
           "60,100 --ticks 300 --artifact docs/artifacts/bench-distributed.json", _distributed),
     Block("scale", "bench-scale.json", "daedalus bench scale --robots 1000 --per-process "
