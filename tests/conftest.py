@@ -29,19 +29,14 @@ def small_field(**over):
     return scenario.load("field", **over)
 
 
-@pytest.hookimpl(tryfirst=True)
 def pytest_sessionstart(session):
     """Compile the numba kernels once, before the first test (``world.warm``): on a cold
     cache (a fresh clone) compiling takes minutes on a loaded 2-core machine, and a test
     that happened to compile first would spend its timeout on it. Warm, this takes a
-    second or two. Under pytest-xdist the controller does it (first, before it starts
-    the workers); the workers find the cache filled."""
+    second or two."""
     import subprocess
     import sys
     import time
-
-    if hasattr(session.config, "workerinput"):
-        return
 
     t0 = time.monotonic()
     sys.stderr.write("warming the numba kernel cache (minutes on a cold cache, once)...\n")

@@ -54,10 +54,11 @@ def binomial(k: int, n: int) -> tuple[float | None, float | None]:
 def paired(values, baseline) -> dict:
     """``values - baseline`` run by run (the same seeds, in the same order): the mean
     difference, its standard error, and how many runs came out better and worse."""
-    d = np.asarray(values, np.float64) - np.asarray(baseline, np.float64)
-    if d.shape != np.shape(baseline) or d.ndim != 1:
-        raise ValueError(f"paired: {np.shape(values)} against {np.shape(baseline)} runs; "
-                         "both sides must hold one value per seed")
+    a, b = np.asarray(values, np.float64), np.asarray(baseline, np.float64)
+    if a.shape != b.shape or a.ndim != 1:
+        raise ValueError(f"paired: {a.shape} against {b.shape} runs; both sides must hold "
+                         "one value per seed")
+    d = a - b
     se = float(d.std(ddof=1) / np.sqrt(d.size)) if d.size > 1 else None
     return {"difference": float(d.mean()) if d.size else None, "se": se,
             "better_runs": int((d > 0).sum()), "worse_runs": int((d < 0).sum())}
