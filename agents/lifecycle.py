@@ -13,6 +13,7 @@ import asyncio
 import logging
 import os
 import signal
+import threading
 from collections.abc import Awaitable, Callable
 
 from agents.discovery import NoWorld, find_run, zenoh_error
@@ -92,8 +93,6 @@ class TickGate:
     bounded by Zenoh's wait_before_close) before it undeclares anything."""
 
     def __init__(self) -> None:
-        import threading
-
         self._lock = threading.Lock()
         self.closed = False
 

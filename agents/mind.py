@@ -26,6 +26,7 @@ import numpy as np
 from agents import laws
 from agents.genome import LENNARD_JONES
 from agents.law_registry import spec_for
+from agents.mind_one import control_one
 from agents.perception import Perception
 
 SQRT2 = float(np.sqrt(2.0))
@@ -193,8 +194,6 @@ def net_force(cfg: MindConfig, rules: np.ndarray, spin: np.ndarray, p: Perceptio
 def control(cfg: MindConfig, rules: np.ndarray, spin: np.ndarray, p: Perception) -> np.ndarray:
     """Velocity command ``(N, D)`` in units/tick (Fig 3.4). Inactive robots stop."""
     if p.velocity.shape[0] == 1:  # an agent process: the same arithmetic, Python floats
-        from agents.mind_one import control_one
-
         return control_one(cfg, rules, spin, p)
     force = net_force(cfg, rules, spin, p)
     fr = rules[:, spec_for(cfg.law).friction_index]
@@ -214,6 +213,7 @@ def mind_step(state: MindState, perception: Perception, inbox, tick: int, cfg: M
     """
     outbox = None
     if cfg.learner is not None:
+        # lazy: the learner (about 25 ms) loads only when a world names one
         from agents.learner_registry import learn  # dispatches by cfg.learner
 
         state, outbox = learn(state, perception, inbox, tick, cfg)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
 from agents.law_registry import get_law, is_known, law_name
@@ -59,8 +61,6 @@ def allowed_imports(env: str = ALLOW_ENV) -> set[str]:
     """The ``module:attr`` names this agent may import when a world names them: the
     comma-separated list in ``$DAEDALUS_LAWS`` (laws) or ``$DAEDALUS_LEARNERS``
     (learners) (docs/security.md)."""
-    import os
-
     return {v.strip() for v in os.environ.get(env, "").split(",") if v.strip()}
 
 
@@ -68,8 +68,6 @@ def allow_for_children(name: str, env: str = ALLOW_LEARNERS_ENV) -> None:
     """Add a ``module:attr`` name to ``$env`` of this process, so the agent processes it
     starts may import it: its user named this code on this machine (a registered name or
     an entry point needs no allowing and is left out)."""
-    import os
-
     if ":" not in name:
         return
     allowed = [v for v in os.environ.get(env, "").split(",") if v]
@@ -86,9 +84,11 @@ def _learner(mind: dict):
     if settings is None:
         return None
     if name == "daedalus":
+        # lazy: the learner (about 25 ms) loads only when a world names one
         from agents.learner import LearnerConfig
 
         return LearnerConfig.from_dict(settings)
+    # lazy: the learner (about 25 ms) loads only when a world names one
     from agents.learner_registry import is_known, learner_config
 
     name = str(name)
@@ -136,6 +136,7 @@ def _learner_map(lc) -> dict:
     """``learner`` (settings map) and, with a learner, ``learner_name``."""
     if lc is None:
         return {"learner": None}
+    # lazy: the learner (about 25 ms) loads only when a run has one
     from agents.learner_registry import name_of
 
     return {"learner": lc.to_dict(), "learner_name": name_of(lc)}

@@ -16,14 +16,13 @@ import numpy as np
 
 from agents.genome import LENNARD_JONES, NEWTONIAN
 from agents.law_registry import spec_for
+from agents.laws import pair_magnitude
 
 SQRT2 = math.sqrt(2.0)
 
 
 def _pair(law: int, g: list, base: int, r: float, desired: float) -> float:
     if law != LENNARD_JONES and law != NEWTONIAN:  # a registered law (agents.law_registry)
-        from agents.laws import pair_magnitude
-
         return float(pair_magnitude(law, np.array(g), base, np.float64(r), np.float64(desired)))
     if law == LENNARD_JONES:
         eps, c, d, fmax = g[base], g[base + 1], g[base + 2], g[base + 3]

@@ -8,12 +8,12 @@ only finds it, with one-line errors of the caller's kind.
 
 from __future__ import annotations
 
+import importlib
+
 
 def import_path(name: str, what: str, error: type[Exception]) -> object:
     """The object ``package.module:attr`` names; ``error`` (one line) if it cannot be
     imported. ``what`` is the kind of thing, for the message ("law", "learner", ...)."""
-    import importlib
-
     mod, _, attr = name.partition(":")
     try:
         return getattr(importlib.import_module(mod), attr)
@@ -23,6 +23,7 @@ def import_path(name: str, what: str, error: type[Exception]) -> object:
 
 def entry_point(group: str, name: str) -> object | None:
     """The object installed as entry point ``name`` of ``group``, or None."""
+    # lazy: importlib.metadata (about 20 ms) only for an entry-point name
     from importlib.metadata import entry_points
 
     for ep in entry_points(group=group):

@@ -307,6 +307,7 @@ class Agent:
                                    reply.worthiness)
         self.state.rules_version[:] = reply.rules_version
         if self.cfg.learner is not None:
+            # lazy: the learner (about 25 ms) loads only when a world names one
             from agents.learner_registry import init_learner
 
             self.state = init_learner(self.state, self.cfg)
@@ -492,6 +493,7 @@ class Agent:
 def _outbox_list(outbox) -> list:
     if outbox is None:
         return []
+    # lazy: the learner (about 25 ms) loads only when a world names one
     from agents.learner import outbox_to_messages
 
     return outbox_to_messages(outbox)

@@ -19,6 +19,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from agents.host import host_name
 from agents.protocol.transport import PASSWORD_ENV, agent_env
 
 
@@ -115,8 +116,6 @@ class Launcher:
         """The Zenoh user of the process whose first robot is ``k``."""
         if self.per_process == 1:
             return f"agent-{k}"
-        from agents.host import host_name
-
         return host_name(self.groups[k])
 
     def command(self, k: int) -> list[str]:

@@ -16,16 +16,27 @@ from pathlib import Path
 import numpy as np
 
 from agents.learner import HETEROGENEOUS_RATES
+from agents.mind_config import allow_for_children
+from agents.protocol.transport import free_port
+from daedalus.launcher import Launcher
+from daedalus.security import credentials
+from observer.batch import env_seeds
+from observer.experiments.online import (
+    FIGURES,
+    _learner_name,
+    add_paired,
+    curve_setup,
+    rules_provenance,
+    summarise,
+)
+from observer.metrics import from_record
+from world.online import start_rules
+from world.process import World, WorldOptions
+from world.record import read
 
 
 async def _one_run(sc, setup, seed: int, run_dir: Path):
     """One world and its agents to the end of the run; the world's ``WorldStats``."""
-    from agents.protocol.transport import free_port
-    from daedalus.launcher import Launcher
-    from daedalus.security import credentials
-    from world.online import start_rules
-    from world.process import World, WorldOptions
-
     rules, rates = start_rules(sc, setup, seed)
     listen = f"tcp/127.0.0.1:{free_port()}"
     run = f"x{seed % 10**8}"
@@ -60,12 +71,6 @@ def run_curve_distributed(task: tuple) -> dict:
     ``ticks`` is the longest run's tick count from its world's stats, as ``run_curve``'s
     is the batch engine's lockstep tick (its environments run until the last is done);
     ``ticks_per_run`` has every run's."""
-    from agents.mind_config import allow_for_children
-    from observer.experiments.online import _learner_name, curve_setup, rules_provenance
-    from observer.metrics import from_record
-    from world.online import start_rules
-    from world.record import read
-
     curve, seeds, steps, robots = task
     if curve.plugin:  # the user named this learner: the agent processes started here may use it
         allow_for_children(curve.plugin)
@@ -112,9 +117,6 @@ def run_figure_distributed(figure: str, runs: int, seed: int, steps: int | None 
     """``run_figure`` through processes: every curve of the figure (or ``curves``, from
     ``figure_curves``: learner options, a user's learner, ...) on the same ``runs``
     environment seeds, one run after another; the rows ``summarise`` makes."""
-    from observer.batch import env_seeds
-    from observer.experiments.online import FIGURES, add_paired, summarise
-
     seeds = env_seeds(seed, runs)
     curves = FIGURES[figure] if curves is None else curves
     return add_paired(figure, [summarise(run_curve_distributed((c, seeds, steps, robots)))

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from daedalus import artifacts
+from observer.experiments.rooms_table import markdown, title
 
 ROOT = artifacts.ROOT
 README = ROOT / "README.md"
@@ -321,8 +322,6 @@ DOCS = ROOT / "docs" / "distributed.md"
 
 def _rooms(raw: dict) -> list[str]:
     """The rooms experiment's table (the same text as the rooms.md it wrote)."""
-    from observer.experiments.rooms_table import markdown, title
-
     rows = raw.get("curves") or []
     if not rows:
         return [f"The artifact has no curves ({NOT_RECORDED})."]

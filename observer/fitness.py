@@ -25,6 +25,7 @@ import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 
+import numba
 import numpy as np
 
 from agents.plugins import entry_point, import_path
@@ -51,8 +52,6 @@ def evaluate(scenario: Scenario, genomes: np.ndarray, env_seeds: list[int],
     environment j); every run's result depends only on its genome and its seed.
     """
     if threads is not None:
-        import numba
-
         numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
     genomes = np.atleast_2d(np.asarray(genomes, dtype=np.float64))
     k, n = genomes.shape[0], len(env_seeds)

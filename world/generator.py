@@ -29,6 +29,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from agents import rng
+from world.maps import walls_from_png
+from world.medium import segment_distance
 from world.scenario import Scenario, ScenarioError
 
 
@@ -59,8 +61,6 @@ def drawn_walls(sc: Scenario) -> np.ndarray:
     """``(W, 5)`` the scenario's walls ``x1, y1, x2, y2, thickness``: segments, then map."""
     rows = np.array(sc.walls_segments, dtype=np.float64).reshape(-1, 5)
     if sc.walls_map:
-        from world.maps import walls_from_png
-
         rows = np.concatenate([rows, walls_from_png(sc.walls_map, sc.walls_map_scale,
                                                     sc.walls_map_threshold,
                                                     source=f"{sc.source}: [walls] map")])
@@ -69,8 +69,6 @@ def drawn_walls(sc: Scenario) -> np.ndarray:
 
 def _wall_distance(walls: np.ndarray, point: np.ndarray) -> np.ndarray:
     """``(W,)`` distance from ``point (2,)`` to each wall's axis."""
-    from world.medium import segment_distance
-
     return segment_distance(walls[:, 0:2], walls[:, 2:4], point[None, :])
 
 

@@ -53,6 +53,7 @@ from world import medium
 from world.engine import BatchEngine
 from world.options import WorldOptions, WorldStats
 from world.output import WorldOutput
+from world.perceive import perceive
 from world.record import RecordWriter
 from world.traffic import MAX_MISSED, TickTraffic
 from world.warm import (
@@ -586,8 +587,6 @@ class World(TickTraffic, WorldOutput):
 
 def _with_visible(eng: BatchEngine, vis: np.ndarray):
     """The reference perception of env 0 with a precomputed visibility matrix."""
-    from world.perceive import perceive
-
     sc = eng.sc
     return perceive(
         eng.pos[0], eng.vel[0], eng.goal_of_robots()[0], eng.spin[0], eng.obstacles[0],

@@ -18,6 +18,7 @@ from typing import Any
 
 import tomllib
 
+from agents.law_registry import LawError, get_law
 from world.errors import ScenarioError  # noqa: F401  (raised here; this module's API)
 
 
@@ -235,8 +236,6 @@ def _check(source: str, knob: Knob, value: Any) -> Any:
 
 def _user_law(where: str, value: str) -> str:
     """A law of ``agents.law_registry`` (registered name or ``module:attr``), kept by name."""
-    from agents.law_registry import LawError, get_law
-
     try:
         get_law(value)
     except LawError as exc:
@@ -295,8 +294,7 @@ def from_dict(data: dict[str, Any], source: str = "<scenario>") -> Scenario:
         raise ScenarioError(f"{source}: [walls] are 2D only (the world has dimension "
                             f"{scenario.world_dimension})")
     if scenario.walls_map:
-        # imported here: Pillow costs every process that reads a scenario (sixty agents
-        # at once) start-up time, and only a scenario with a floor plan needs it
+        # lazy: Pillow costs every process that reads a scenario (sixty agents) start-up time
         from world.maps import walls_from_png  # a bad file is caught here, before a run
 
         walls_from_png(scenario.walls_map, scenario.walls_map_scale,

@@ -17,12 +17,16 @@ is then never counted in a test's timeout).
 
 from __future__ import annotations
 
+import asyncio
 import json
 import os
 import sys
 import time
 
 import numpy as np
+
+from agents import params
+from world import scenario
 
 QUIET_LOAD_S = 3.0  # s: a child still busy this long when the cache could not be read
 
@@ -32,7 +36,7 @@ def kernels_cached() -> bool | None:
     (a stale entry does not count); None if numba's cache cannot be asked (its layout is
     numba's own: then the wait itself tells)."""
     try:
-        from world import kernels
+        from world import kernels  # lazy: numba loads in the warm child after its os.nice(10)
 
         return bool(kernels.visibility._cache._cache_file._load_index())
     except Exception:  # noqa: BLE001  (any change of numba's internals: cannot tell)
@@ -45,9 +49,8 @@ def warm(sc, seed: int = 1, fused: bool = True) -> float:
     ``fused=False`` leaves out the batch engine's fused step, which a world process
     never calls (it integrates its agents' actions on the reference path): its compile
     is the longest, and a world waiting for its first tick need not pay for it."""
-    from agents import params
-    from world.engine import BatchEngine
-    from world.perceive import perceive
+    from world.engine import BatchEngine  # lazy: numba loads in the warm child after os.nice(10)
+    from world.perceive import perceive  # lazy: numba loads in the warm child after os.nice(10)
 
     t0 = time.perf_counter()
     rules = params.load(sc.controller_law, sc.controller_rules)
@@ -73,8 +76,6 @@ def start_warm(sc):
     """Compile scenario ``sc``'s kernels in a child process (``python -m world.warm``),
     so that a world keeps answering joins and publishing its status meanwhile and
     nobody takes a compiling world for a silent one. A future of the process."""
-    import asyncio
-
     return asyncio.ensure_future(asyncio.create_subprocess_exec(
         sys.executable, "-m", "world.warm", "--world", json.dumps(sc.to_dict()),
         stdin=asyncio.subprocess.DEVNULL, stdout=asyncio.subprocess.PIPE,
@@ -86,8 +87,6 @@ async def await_kernels(world, warming, log, timeout: float = 3600.0) -> bool:
     world's status once a second until it ticks and saying in the log that it compiles.
     True if the kernels are in the cache; a child that fails costs only the compile at
     the first call, as without it."""
-    import asyncio
-
     if warming is None:
         return False
     t0 = time.monotonic()
@@ -136,8 +135,6 @@ async def settle_kernels(world, log, timeout: float = 300.0) -> None:
     """At a world's end: a run that ended by itself lets its compile (``world._kernels``,
     the :func:`await_kernels` task) finish, so the next run starts warm, at most
     ``timeout`` s; a stopped one (Ctrl-C, an operator) kills it."""
-    import asyncio
-
     k = world._kernels
     if k is None or k.done():
         return
@@ -170,8 +167,6 @@ def take_compiled_medium(world, log) -> None:
 
 def warm_builtin(report=print) -> float:
     """Warm every built-in scenario (at a small robot count: the kernels are the same)."""
-    from world import scenario
-
     total = 0.0
     for name in scenario.builtin_names():
         sc = scenario.load(name)
@@ -182,8 +177,6 @@ def warm_builtin(report=print) -> float:
 
 
 def main(argv: list[str]) -> int:
-    from world import scenario
-
     if argv == ["--all"]:
         warm_builtin()
         return 0

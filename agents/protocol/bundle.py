@@ -13,8 +13,21 @@ ids), each item by its receiver, which also checks the item names the same robot
 from __future__ import annotations
 
 import msgpack
+import numpy as np
 
-from agents.protocol.codec import MAX_ID, SCHEMA_VERSION, ProtocolError, _int, _str, _unpack
+from agents.protocol.codec import (
+    MAX_ID,
+    MAX_OUTBOX,
+    SCHEMA_VERSION,
+    ProtocolError,
+    _arr,
+    _int,
+    _pack_radio,
+    _radio_list,
+    _str,
+    _unpack,
+)
+from agents.protocol.tick import ActionMsg
 
 KINDS = ("perceptions", "actions")
 MAX_ROBOTS = 4096  # robots of one host
@@ -60,10 +73,6 @@ def encode_actions(run: str, tick: int, host: str, actions: list) -> bytes:
     """``actions``: ``ActionMsg`` of the host's robots (ascending ids, one tick) as one
     columnar bundle: ids int32, cmd float64 (K, D), w and mu float64, rv int64, stuck
     uint8, and the outboxes of the robots that have one as ``[[id, [radio...]], ...]``."""
-    import numpy as np
-
-    from agents.protocol.codec import _pack_radio
-
     ids = [a.id for a in actions]
     cmd = np.array([a.command for a in actions], "<f8").reshape(len(actions), -1)
     return msgpack.packb({
@@ -83,11 +92,6 @@ def decode_actions(data: bytes, run: str, host: str, n_robots: int, dim: int,
     ``(id, reason)`` per row refused by the per-robot rules of ``ActionMsg.decode``
     (finite command within vmax, worthiness, mutation rate, rules version, outbox).
     ProtocolError if the envelope is malformed (the whole bundle is then dropped)."""
-    import numpy as np
-
-    from agents.protocol.codec import MAX_OUTBOX, _arr, _radio_list
-    from agents.protocol.tick import ActionMsg
-
     m = _unpack(data, "actions")
     if _str(m, "run") != run:
         raise ProtocolError("wrong run")

@@ -20,10 +20,12 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import collections
 import json
 import os
 import re
 import socket
+import threading
 from collections.abc import Callable
 from pathlib import Path
 
@@ -191,9 +193,6 @@ class Coalescer:
     """
 
     def __init__(self, loop: asyncio.AbstractEventLoop, handler: Callable[[str, bytes], None]):
-        import collections
-        import threading
-
         self.loop = loop
         self.handler = handler
         self.items: collections.deque = collections.deque()

@@ -29,6 +29,7 @@ from pathlib import Path
 
 from daedalus.security.acl import access_control
 from daedalus.security.files import CredentialsError, private_dir, read_private, write_private
+from daedalus.security.tls import make_run_pki
 from world.options import OPEN_WARNING  # noqa: F401 (said by every open run)
 
 DIR = "credentials"
@@ -128,8 +129,6 @@ def create(run_dir: Path, run: str, agents, *, listen: str,
     (see the module docstring); ``groups``: host users (name -> robot ids) for processes
     of several robots; ``own_tls``: (certificate, key, CA) files of the operator's own
     instead of a run-local CA. Replaces any credentials the directory held."""
-    from daedalus.security.tls import make_run_pki
-
     d = private_dir(Path(run_dir) / DIR)
     agents = sorted(set(int(k) for k in agents))
     groups = {name: sorted(set(ids)) for name, ids in (groups or {}).items()}

@@ -37,10 +37,16 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import numba
 import numpy as np
 
+from agents import params
 from agents.learner import LearnerConfig
+from observer.evaluators import SerialEvaluator
 from observer.experiments.layer import binomial
+from world import scenario
+from world.online import OnlineEngine, OnlineSetup
+from world.scenario import ScenarioError
 
 GOAL_MODELS = ("particle", "constant", "true-distance")
 READINGS = ("range", "per-allele")
@@ -131,8 +137,6 @@ class Grid:
 def trap_box(sc) -> tuple[np.ndarray, np.ndarray]:
     """``(low (D,), high (D,))``: the bounding box of the placed obstacles' discs grown by
     the robot radius (the region in which the engine can flag a collision)."""
-    from world.scenario import ScenarioError
-
     if not sc.obstacles_placed:
         raise ScenarioError(f"{sc.source}: the cul-de-sac experiment needs [obstacles] placed "
                             "(the trap)")
@@ -143,9 +147,6 @@ def trap_box(sc) -> tuple[np.ndarray, np.ndarray]:
 
 
 def cell_scenario(cell: Cell, grid: Grid):
-    from world import scenario
-    from world.scenario import ScenarioError
-
     sc = scenario.load(grid.scenario, world_steps=grid.ticks, goal_model=cell.goal_model)
     if sc.robots_count != 1 or sc.world_stages != 1:
         raise ScenarioError(f"{sc.source}: the cul-de-sac experiment runs one robot in one "
@@ -155,11 +156,6 @@ def cell_scenario(cell: Cell, grid: Grid):
 
 def run_cell(task: tuple) -> dict:
     """``task = (index, cell, grid)``: the cell on the grid's seeds (picklable)."""
-    import numba
-
-    from agents import params
-    from world.online import OnlineEngine, OnlineSetup
-
     index, cell, grid = task
     numba.set_num_threads(1)
     t0 = time.monotonic()
@@ -172,8 +168,6 @@ def run_cell(task: tuple) -> dict:
     start = oe.eng.pos[:, 0]
     outside = ((start <= lo) | (start >= hi)).any(axis=1)
     if outside.any():
-        from world.scenario import ScenarioError
-
         raise ScenarioError(f"{sc.source}: the robot starts outside the trap box "
                             f"{lo.tolist()} .. {hi.tolist()} in {int(outside.sum())} of "
                             f"{b} seeds; the placed obstacles must enclose the start")
@@ -221,8 +215,6 @@ def run_cell(task: tuple) -> dict:
 
 def run_grid(grid: Grid, evaluator=None, progress=None) -> list[dict]:
     """Every cell of the grid (in cell order); ``progress(row, done, total)`` per cell."""
-    from observer.evaluators import SerialEvaluator
-
     cells = grid.cells()
     cell_scenario(cells[0], grid)  # fail now, with the file's name, not inside a worker
     evaluator = evaluator or SerialEvaluator()

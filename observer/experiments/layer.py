@@ -31,6 +31,9 @@ from pathlib import Path
 
 import numpy as np
 
+from observer.batch import env_seeds
+from observer.evaluators import SerialEvaluator
+
 
 # ----------------------------------------------------------------- statistics
 def mean_se(values) -> tuple[float | None, float | None]:
@@ -128,9 +131,6 @@ def _task(task: tuple) -> tuple:
 def run(exp: Experiment, evaluator=None, progress: Callable[[str], None] | None = None
         ) -> Result:
     """Every curve of ``exp`` on its seeds; ``progress(line)`` after each finished chunk."""
-    from observer.batch import env_seeds
-    from observer.evaluators import SerialEvaluator
-
     if exp.runs < 1 or not exp.curves:
         raise ValueError(f"experiment {exp.name!r}: give at least one curve and one run")
     labels = [exp.label(c) for c in exp.curves]

@@ -16,10 +16,15 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numba
 import numpy as np
 
+from agents import params
+from observer.batch import run_batch
 from observer.experiments.layer import paired
+from observer.metrics import aggregate
 from observer.thesis_offline import COUNTS, thesis_value
+from world import scenario
 
 # Figs 5.4/5.5 (and 5.7/5.8 with the safety zone): 20 and 100 robots through 100 obstacles.
 SERIES_CELLS = {(20, 100), (100, 100)}
@@ -53,13 +58,6 @@ class OfflineGrid:
 
 def run_cell(task: tuple) -> dict:
     """One cell; picklable for pools. ``task = (law, safety, robots, obstacles, grid)``."""
-    import numba
-
-    from agents import params
-    from observer.batch import run_batch
-    from observer.metrics import aggregate
-    from world import scenario
-
     law, safety, robots, obstacles, grid = task
     numba.set_num_threads(1)
     t0 = time.monotonic()

@@ -10,13 +10,20 @@ rate, both the rate they carry on arrival and the group they started in.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
+import numba
 import numpy as np
 
+from agents import params
 from agents.learner import HETEROGENEOUS_RATES, LearnerConfig
-from observer.experiments.losses import KEEP_POSITIONS
+from agents.learner_registry import learner_config
+from observer.batch import env_seeds
+from observer.experiments.losses import KEEP_POSITIONS, LossTracker
 from observer.experiments.losses import summary as loss_summary
+from observer.metrics import Accumulator
+from world import scenario
+from world.online import OnlineEngine, OnlineSetup
 
 # The parameter sets the curves start from (agents/params/; docs/results.md says which
 # curve uses which, each file's provenance says how it was evolved):
@@ -51,8 +58,6 @@ class Curve:
         if self.learner == "none":
             return None
         if self.plugin:
-            from agents.learner_registry import learner_config
-
             return learner_config(self.plugin, self.plugin_settings)
         return LearnerConfig(
             copy_obstacle=self.learner == "obstacle",
@@ -95,10 +100,6 @@ FIGURES: dict[str, list[Curve]] = {
 def curve_setup(curve: Curve, steps: int | None, robots: int | None):
     """``(scenario, OnlineSetup)`` of a curve: the corridor with its overrides, the base
     rules, the learner, the mutation rates; the initial 1% mutation only when learning."""
-    from agents import params
-    from world import scenario
-    from world.online import OnlineSetup
-
     over = dict(curve.overrides)
     if steps:
         over["world_steps"] = steps
@@ -112,12 +113,6 @@ def curve_setup(curve: Curve, steps: int | None, robots: int | None):
 
 def run_curve(task: tuple) -> dict:
     """``task = (curve, seeds, steps, robots)``: the curve on those environments (picklable)."""
-    import numba
-
-    from observer.experiments.losses import LossTracker
-    from observer.metrics import Accumulator
-    from world.online import OnlineEngine
-
     curve, seeds, steps, robots = task
     numba.set_num_threads(1)
     t0 = time.monotonic()
@@ -164,9 +159,6 @@ def rules_provenance(law: str, name: str) -> dict:
     """Where a curve's parameter set comes from: ``{file, kind, scenario, occlusion,
     obstacle_radius, vmax, population, generations, envs, seed, commit, dirty}`` (None where the
     file does not say; ``occlusion`` from the file's world, else from its scenario)."""
-    from agents import params
-    from world import scenario
-
     path = params.resolve(law, name)
     prov = params.read(path).get("provenance") or {}
     cfg = prov.get("config") or {}
@@ -276,8 +268,6 @@ def figure_curves(figure: str, learner_options: dict | None = None,
     with a set of their own keep it); ``plugin``: a learner of the user's on every
     learning curve instead of DAEDALUS (labels stay, so the figure's pairs still
     compare; each row's ``learner`` names it). Bad options raise ``ValueError``."""
-    from dataclasses import replace
-
     curves = FIGURES[figure]
     if overrides:
         curves = [replace(c, overrides={**c.overrides, **overrides}) for c in curves]
@@ -308,8 +298,6 @@ def run_figure(figure: str, runs: int, seed: int, evaluator, steps: int | None =
                rules: str | None = None, plugin: str = "",
                plugin_settings: dict | None = None) -> list[dict]:
     """Every curve of one figure (see :func:`figure_curves`) on the same ``runs`` seeds."""
-    from observer.batch import env_seeds
-
     seeds = env_seeds(seed, runs)
     chunk = max(1, int(np.ceil(runs / max(1, evaluator.workers))))
     chunks = [seeds[i:i + chunk] for i in range(0, runs, chunk)]

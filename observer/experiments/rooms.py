@@ -28,10 +28,16 @@ from __future__ import annotations
 
 import time
 
+import numba
 import numpy as np
 
+from agents import params
+from observer.batch import env_seeds
 from observer.experiments.layer import mean_se, paired
 from observer.experiments.online import Curve
+from world import scenario
+from world.medium import wall_blocks
+from world.online import OnlineEngine, OnlineSetup
 
 CURVES = (
     Curve("offline rules"),
@@ -44,10 +50,6 @@ ROOM = 400.0  # side of a room of the rooms scenario, units
 
 def setup(curve: Curve, scenario_name: str, steps: int | None, robots: int | None):
     """``(scenario, OnlineSetup)``: as Fig 7.2's curves, in ``scenario_name``."""
-    from agents import params
-    from world import scenario
-    from world.online import OnlineSetup
-
     over = {}
     if steps:
         over["world_steps"] = steps
@@ -72,10 +74,6 @@ def run_curve(task: tuple) -> dict:
     """``task = (curve, seeds, steps, robots, scenario_name, keep_every)``: one curve on
     those environments (picklable). ``keep_every`` > 0 also returns the positions of
     every ``keep_every``-th tick (``(T, B, N, 2)``) for pictures."""
-    import numba
-
-    from world.online import OnlineEngine
-
     curve, seeds, steps, robots, name, keep_every = task
     numba.set_num_threads(1)
     t0 = time.monotonic()
@@ -136,8 +134,6 @@ def _through_wall(a: np.ndarray, b: np.ndarray, walls: np.ndarray,
     """``(K,)`` True where the step a -> b (``(K, 2)``) passed through a wall: the path
     came within a wall's half thickness of its axis (``world.medium.wall_blocks``) with
     walls ``(K, W, 4)``, half ``(K, W)``; else the robot changed rooms by a door."""
-    from world.medium import wall_blocks
-
     if walls.shape[1] == 0:
         return np.zeros(len(a), bool)
     hit = wall_blocks(a[:, None, :], b[:, None, :], walls[..., 0:2], walls[..., 2:4], half)
@@ -198,8 +194,6 @@ def run_rooms(runs: int, seed: int, evaluator, steps: int | None = None,
               robots: int | None = None, scenario_name: str = "rooms", progress=None,
               curves=CURVES) -> list[dict]:
     """Every curve on the same ``runs`` seeds; rows as :func:`summarise` + paired."""
-    from observer.batch import env_seeds
-
     seeds = env_seeds(seed, runs)
     chunk = max(1, int(np.ceil(runs / max(1, evaluator.workers))))
     chunks = [seeds[i:i + chunk] for i in range(0, runs, chunk)]

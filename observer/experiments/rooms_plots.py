@@ -13,10 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
+from observer.batch import env_seeds
+from observer.experiments.rooms import run_curve, setup
+from observer.report import _wall_patches
+from world.generator import generate
+
 
 def _layout(sc, seed: int):
-    from world.generator import generate
-
     return generate(sc, int(seed))
 
 
@@ -30,10 +33,6 @@ def plot_runs(curves, seed: int, out: Path, steps: int | None = None,
     import matplotlib.pyplot as plt
     from matplotlib.collections import LineCollection, PatchCollection
     from matplotlib.patches import Circle
-
-    from observer.batch import env_seeds
-    from observer.experiments.rooms import run_curve, setup
-    from observer.report import _wall_patches
 
     env = env_seeds(seed, 1)
     fig, axes = plt.subplots(len(curves), 1, figsize=(9.0, 3.9 * len(curves)), squeeze=False)
