@@ -1,8 +1,10 @@
 """The code stays lint-clean (ruff, the rules in pyproject.toml) and its packages keep
-their dependency order (import-linter, the contract in pyproject.toml)."""
+their dependency order (import-linter, the contract in pyproject.toml); an import inside
+a function says why it is not at the top."""
 
 from __future__ import annotations
 
+import ast
 import shutil
 import subprocess
 import sys
@@ -32,3 +34,66 @@ def test_package_layers_hold():
                          timeout=120, cwd=ROOT)
     assert out.returncode == 0, out.stdout[-3000:]
     assert "0 broken" in out.stdout
+
+
+# Packages a function may import without a word of its own: the reason is given here
+# once (an optional extra, a platform module, or a binding only a live session needs).
+OPTIONAL_IMPORTS = {
+    "matplotlib": "pictures only (about 1 s to import with pyplot)",
+    "PIL": "movie frames only (world.maps has its own # lazy: reason)",
+    "imageio_ffmpeg": "the movie extra (MP4), else an animated GIF",
+    "serial": "the hw extra (pyserial), for a serial Maxelbot board",
+    "smbus2": "the hw extra, for an I2C Maxelbot board",
+    "distributed": "the cluster extra (Dask)",
+    "cryptography": "only when a run makes its TLS certificates (about 0.15 s)",
+    "termios": "POSIX terminals only",
+    "tty": "POSIX terminals only",
+    "zenoh": "only code that opens a session needs the binding; the rest of these modules "
+             "(argument checks, codecs, offline runs, tests) works without one",
+    "pytest": "the test tool, not a dependency of the package",
+}
+LAZY_DIRS = ("agents", "world", "observer", "firmware_bridge", "daedalus")
+CLI_DIRS = ("daedalus/cli/", "daedalus/bench/")  # imports there buy start-up time
+
+
+def _function_imports(tree):
+    """The Import/ImportFrom nodes nested in a (async) function, at any depth."""
+    found = []
+
+    def visit(node, inside: bool) -> None:
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                visit(child, True)
+                continue
+            if inside and isinstance(child, (ast.Import, ast.ImportFrom)):
+                found.append(child)
+            visit(child, inside)
+
+    visit(tree, False)
+    return found
+
+
+def test_imports_inside_functions_say_why():
+    """An import inside a function (outside the CLI) is an optional package of
+    OPTIONAL_IMPORTS or says why it is not at the top: ``# lazy: <reason>`` on its line
+    or the line above."""
+    bad = []
+    for pkg in LAZY_DIRS:
+        for path in sorted((ROOT / pkg).rglob("*.py")):
+            rel = path.relative_to(ROOT).as_posix()
+            if rel.startswith(CLI_DIRS):
+                continue
+            src = path.read_text(encoding="utf-8")
+            lines = src.splitlines()
+            for node in _function_imports(ast.parse(src)):
+                if isinstance(node, ast.Import):
+                    names = [a.name for a in node.names]
+                else:
+                    names = ["." * node.level + (node.module or "")]
+                if all(n.split(".")[0] in OPTIONAL_IMPORTS for n in names):
+                    continue  # (a relative name's first part is "": never optional)
+                said = lines[max(0, node.lineno - 2):node.lineno]  # the line above, its own
+                if not any("# lazy:" in line for line in said):
+                    bad.append(f"{rel}:{node.lineno} {', '.join(names)}")
+    assert not bad, ("imports inside functions with no reason: move them to the top, or "
+                     "add '# lazy: <reason>' (see OPTIONAL_IMPORTS):\n" + "\n".join(bad))
