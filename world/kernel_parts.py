@@ -28,8 +28,10 @@ from world.kernel_walls import _near_walls, _near_width
 
 SQRT3 = math.sqrt(3.0)
 P_ACTUATION = 5
-# r2 > r^2 (1 + 1e-9) implies sqrt(r2) > r exactly: skip the sqrt of far pairs.
+# r2 > r^2 (1 + 1e-9) implies sqrt(r2) > r exactly: skip the sqrt of far pairs; and
+# r2 <= r^2 (1 - 1e-9) implies sqrt(r2) < r (r >= 0): skip it for near ones.
 _PREFILTER = 1.0 + 1e-9
+_UNDER = 1.0 - 1e-9
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -160,6 +162,8 @@ def _limit(v0, v1, v2, vmax, dim):
     sp2 = v0 * v0 + v1 * v1
     if dim == 3:
         sp2 = sp2 + v2 * v2
+    if vmax >= 0.0 and sp2 <= vmax * vmax * _UNDER:
+        return v0, v1, v2  # slower than vmax for sure: no sqrt
     speed = math.sqrt(sp2)
     if speed > vmax:
         v0 = v0 * vmax / speed
@@ -260,6 +264,11 @@ def at_goal(q0, q1, q2, g, dim, reach):
     if dim == 3:
         e2 = g[2] - q2
         r2 = r2 + e2 * e2
+    lim = reach * reach
+    if r2 > lim * _PREFILTER:
+        return False
+    if reach >= 0.0 and r2 <= lim * _UNDER:
+        return True  # within reach for sure: no sqrt
     return math.sqrt(r2) <= reach
 
 

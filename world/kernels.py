@@ -46,9 +46,20 @@ goal_model: 0 particle (default), 1 constant pull, 2 true distance (``agents.law
 from __future__ import annotations
 
 import math
+import sys
 
 import numba as nb
 import numpy as np
+
+from world import (
+    kernel_geometry,
+    kernel_grids,
+    kernel_laws,
+    kernel_parts,
+    kernel_sight,
+    kernel_walls,
+)
+from world.kernel_cache import drop_stale
 
 # (noqa: wall_grids, obstacle_grids, key, uniform1 are used from here by the engine and tests)
 from world.kernel_geometry import (
@@ -390,3 +401,9 @@ def visibility_batch(pos, obs, rad, ocells, oitems, ometa, rng, occlusion, live,
                                 occlusion, wseg[e], whalf[e], wcells[e], witems[e], wmeta[e],
                                 sight_state[e], sight_margin2[e], sight_at[e], sight_cap)
     return out
+
+
+# numba's cache sees a change of this file only: drop every kernel's cached code when any
+# kernel source changed (world.kernel_cache)
+drop_stale([kernel_geometry, kernel_grids, kernel_laws, kernel_parts, kernel_sight,
+            kernel_walls, sys.modules[__name__]], fused_step)
