@@ -22,7 +22,8 @@ from pathlib import Path
 from daedalus.artifacts import ROOT
 
 TIMEOUT = 5400.0  # s: CI's budget
-WARM = re.compile(r"numba kernels ready for \d+ scenarios in [\d.]+ s \((\d+) s with start-up\)")
+WARM = re.compile(r"numba kernels ready for \d+ scenarios in [\d.]+ s[^(\n]*\((\d+) s with "
+                  r"start-up\)")
 LAST = re.compile(r"=+ (.*) in ([\d.]+)s")
 SLOW = re.compile(r"^([\d.]+)s (call|setup|teardown) +(\S+)$", re.M)
 
