@@ -7,7 +7,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from daedalus.cli.emulate import layout_geometry
@@ -118,6 +118,8 @@ def march(origin, d, wall, radius):
 
 
 @settings(max_examples=300, deadline=None)
+@example(x1=6.878493561797051e-64, y1=0.0, x2=0.0, y2=1.0, thick=0.0, point=False,
+         ox=6.878493561797051e-64, oy=6.878493561797051e-64, ang=0.0)
 @given(x1=coord, y1=coord, x2=coord, y2=coord, thick=st.floats(0, 30),
        point=st.booleans(), ox=st.floats(-100, 100), oy=st.floats(-100, 100),
        ang=st.floats(-math.pi, math.pi))
@@ -129,8 +131,10 @@ def test_matches_a_ray_march(x1, y1, x2, y2, thick, point, ox, oy, ang):
     d = np.array([math.cos(ang), math.sin(ang)])
     exact = ray_capsule_distances(origin[None], d[None], wall[None])[0]
     r = thick / 2
-    # no sample inside the capsule comes before the exact hit (and none at all on a miss)
-    assert exact <= march(origin, d, wall, r) + 1e-9
+    # no sample inside the capsule comes before the exact hit (and none at all on a miss);
+    # "inside" by more than 1e-9: a ray that starts on the surface of a wall of no
+    # thickness touches it only in rounding
+    assert exact <= march(origin, d, wall, r - 1e-9) + 1e-9
     if exact < REACH - 2 * STEP:
         # the distance along a ray is 1-Lipschitz: the next sample past the hit is within
         # STEP of the surface (a grazing hit may pass between samples of the solid itself)
