@@ -64,6 +64,14 @@ def test_bench_rejects_bad_counts_in_one_line(args):
     assert out.stderr.count("\n") == 1 and "positive integers" in out.stderr
 
 
+@pytest.mark.parametrize("args,says", [([], "give --against REV"),
+                                       (["--against", "no-such-rev"], "no-such-rev")])
+def test_bench_kernel_needs_a_commit_it_can_read(args, says):
+    out = _daedalus("bench", "kernel", *args, timeout=60)
+    assert out.returncode == 2
+    assert out.stderr.count("\n") == 1 and says in out.stderr, out.stderr
+
+
 @pytest.mark.integration
 def test_bench_distributed_has_every_floor(tmp_path):
     path = tmp_path / "d.json"
