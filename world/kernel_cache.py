@@ -41,6 +41,15 @@ def _dispatchers(modules) -> list:
     return out
 
 
+def _read(stamp: Path) -> str | None:
+    """The stamp's digest; None when there is none yet (a fresh cache, or one written
+    before the stamp existed)."""
+    try:
+        return stamp.read_text().strip()
+    except OSError:
+        return None
+
+
 def drop_stale(modules, anchor) -> bool:
     """Empty the cache of every cached kernel function of ``modules`` if the sources
     changed since the stamp beside ``anchor``'s cache was written; True if it did.
@@ -52,11 +61,8 @@ def drop_stale(modules, anchor) -> bool:
         return False
     stamp = folder / STAMP
     digest = sources_digest()
-    try:
-        if stamp.read_text().strip() == digest:
-            return False
-    except OSError:
-        pass  # no stamp yet: a fresh cache, or one written before the stamp existed
+    if _read(stamp) == digest:
+        return False
     try:
         for fn in _dispatchers(modules):
             fn._cache.flush()
