@@ -2,8 +2,9 @@
 
 ``run_curve_distributed`` takes the task and returns the dict of
 ``observer.experiments.online.run_curve``, so a figure can be produced either way and
-compared; ``run_figure_distributed`` is ``run_figure`` through processes. One run at a
-time (N agent processes share the cores), so there is no evaluator to choose.
+compared; ``run_figure_distributed`` is ``run_figure`` through processes: the same
+experiment of the layer (``figure_experiment``), run by ``curve_runs_distributed``. One
+run at a time (N agent processes share the cores), so the evaluator is the serial one.
 """
 
 from __future__ import annotations
@@ -20,14 +21,15 @@ from agents.mind_config import allow_for_children
 from agents.protocol.transport import free_port
 from daedalus.launcher import Launcher
 from daedalus.security import credentials
-from observer.batch import env_seeds
+from observer.evaluators import SerialEvaluator
+from observer.experiments import layer
 from observer.experiments.online import (
     FIGURES,
     _learner_name,
-    add_paired,
     curve_setup,
+    figure_experiment,
+    figure_rows,
     rules_provenance,
-    summarise,
 )
 from observer.metrics import from_record
 from world.online import start_rules
@@ -112,12 +114,19 @@ def run_curve_distributed(task: tuple) -> dict:
             "ticks_per_run": ticks}
 
 
+def curve_runs_distributed(curve, seeds: list[int], steps: int | None = None,
+                           robots: int | None = None) -> dict:
+    """The experiment layer's ``run``: :func:`run_curve_distributed` on those seeds."""
+    return run_curve_distributed((curve, seeds, steps, robots))
+
+
 def run_figure_distributed(figure: str, runs: int, seed: int, steps: int | None = None,
-                           robots: int | None = None, curves=None) -> list[dict]:
+                           robots: int | None = None, curves=None, progress=None
+                           ) -> list[dict]:
     """``run_figure`` through processes: every curve of the figure (or ``curves``, from
     ``figure_curves``: learner options, a user's learner, ...) on the same ``runs``
     environment seeds, one run after another; the rows ``summarise`` makes."""
-    seeds = env_seeds(seed, runs)
     curves = FIGURES[figure] if curves is None else curves
-    return add_paired(figure, [summarise(run_curve_distributed((c, seeds, steps, robots)))
-                               for c in curves])
+    exp = figure_experiment(figure, curves, runs, seed, steps, robots,
+                            run=curve_runs_distributed)
+    return figure_rows(figure, layer.run(exp, SerialEvaluator(), progress))

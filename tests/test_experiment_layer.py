@@ -26,8 +26,44 @@ def test_paired_is_the_mean_and_se_of_per_seed_differences():
     assert p["se"] == pytest.approx(d.std(ddof=1) / 2.0)
     assert (p["better_runs"], p["worse_runs"]) == (3, 0)
     assert paired([1.0], [2.0])["se"] is None
-    with pytest.raises(ValueError, match="one value per seed"):
+    with pytest.raises(ValueError, match=r"one value \(or one row\) per seed"):
         paired([1.0, 2.0], [1.0, 2.0, 3.0])
+
+
+def test_a_row_per_seed_pairs_column_by_column():
+    a = np.array([[1.0, 4.0], [2.0, 6.0], [3.0, 5.0]])  # (runs, goals)
+    b = np.array([[1.0, 1.0], [1.0, 1.0], [1.0, 9.0]])
+    p = paired(a, b)
+    d = a - b
+    assert p["difference"] == pytest.approx(d.mean(axis=0).tolist())
+    assert p["se"] == pytest.approx((d.std(axis=0, ddof=1) / np.sqrt(3)).tolist())
+    assert (p["better_runs"], p["worse_runs"]) == ([2, 2], [0, 1])
+
+
+def per_goal(curve, seeds):
+    """Two goals per seed, and a note that is not a metric (kept in the chunks)."""
+    s = np.asarray(seeds, np.float64)
+    return {"reached": np.stack([s % 5 + curve, s % 3 + 2 * curve], axis=1),
+            "note": f"{len(seeds)} seeds"}
+
+
+def test_rows_of_a_metric_per_goal_and_the_chunks_kept():
+    exp = Experiment("goals", per_goal, curves=[0, 1], metrics=("reached",), baseline=0,
+                     runs=5, seed=2, chunk=2)
+    res = run(exp)
+    assert res.values["1"]["reached"].shape == (5, 2)
+    assert [c["note"] for c in res.chunks["1"]] == ["2 seeds", "2 seeds", "1 seeds"]
+    rows = {r["curve"]: r for r in res.rows()}
+    assert rows["1"]["reached_vs_0"] == pytest.approx([1.0, 2.0])
+    assert rows["1"]["reached_better_runs"] == [5, 5]
+    assert len(rows["0"]["reached"]) == len(rows["0"]["reached_se"]) == 2
+
+
+def test_seeds_of_its_own():
+    exp = Experiment("own", seeded, curves=[1], metrics=("seed",), runs=3, seeds=(7, 8, 9))
+    assert run(exp).values["1"]["seed"].tolist() == [7.0, 8.0, 9.0]
+    with pytest.raises(ValueError, match="2 seeds for 3 runs"):
+        run(Experiment("own", seeded, curves=[1], metrics=("seed",), runs=3, seeds=(7, 8)))
 
 
 def test_mean_se_and_binomial():

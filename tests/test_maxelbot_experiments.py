@@ -10,7 +10,7 @@ import pytest
 
 from daedalus.cli import experiment_maxelbot
 from firmware_bridge.aplite import APLiteParams
-from firmware_bridge.experiments import FormationConfig, run_formations, run_reflex
+from observer.experiments.maxelbot import FormationConfig, run_formations, run_reflex
 
 # Bound on a settled follower's error. Along-track lag: the follower needs v = 2 F % power
 # (Fig 8.5, FR = 0.5) to match the leader's 50 %, so k * lag = 25 - goal_force = 5 ->

@@ -99,8 +99,8 @@ def numbers_of_file(path: Path) -> set[float]:
 
 def always_sources() -> dict[str, set[float]]:
     """The sources every doc may draw on: the thesis' numbers, scenarios, parameter sets."""
-    from firmware_bridge import experiments as mx
     from observer import thesis_offline, thesis_online
+    from observer.experiments import maxelbot_report as mx
 
     thesis: set[float] = set()
     for mod in (thesis_offline, thesis_online):

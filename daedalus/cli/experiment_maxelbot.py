@@ -2,7 +2,7 @@
 
 Leader-follower formations (Figs 8.8-8.11: triangular and linear, follower error in cm
 over time) and AP-lite's obstacle reflex (Figs 8.12-8.17: raw GP2D12 readings and % motor
-power over time) from :mod:`firmware_bridge.experiments`, in-process on the board
+power over time) from :mod:`observer.experiments.maxelbot`, in-process on the board
 emulator's kinematics (no pty; seconds). Writes ``fig-8.9-triangular.png``,
 ``fig-8.11-linear.png``, ``fig-8.12-8.17-reflex.png``, ``maxelbot.csv`` and
 ``maxelbot.md`` (ours beside what the thesis states).
@@ -33,7 +33,7 @@ def add_parser(kinds) -> None:
 
 
 def main(args) -> int:
-    from firmware_bridge.experiments import write_results
+    from observer.experiments.maxelbot_report import write_results
 
     out = args.out or Path("runs") / f"experiment-maxelbot-{time.strftime('%Y%m%d-%H%M%S')}"
     t0 = time.monotonic()

@@ -65,14 +65,16 @@ def main(args) -> int:
           flush=True)
     t0 = time.monotonic()
 
-    def progress(row: dict) -> None:
-        print(f"  {row['label']}: survivors {fmt(row['survivors'], row['se'], '.2f')}, "
-              f"{row['seconds']:.0f} s", file=sys.stderr, flush=True)
+    def progress(line: str) -> None:
+        print(f"  {line}", file=sys.stderr, flush=True)
 
     try:
         rows = run_rooms(runs, args.seed, evaluator, steps, args.robots, args.scenario, progress)
     finally:
         evaluator.close()
+    for row in rows:
+        print(f"  {row['label']}: survivors {fmt(row['survivors'], row['se'], '.2f')}, "
+              f"{row['seconds']:.0f} s", file=sys.stderr, flush=True)
     files = []
     if args.pictures:
         from observer.experiments.rooms_plots import plot_runs

@@ -33,8 +33,8 @@ from __future__ import annotations
 
 import csv
 import math
-import time
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import numba
@@ -43,7 +43,7 @@ import numpy as np
 from agents import params
 from agents.learner import LearnerConfig
 from observer.evaluators import SerialEvaluator
-from observer.experiments.layer import binomial
+from observer.experiments.layer import Experiment, binomial, run
 from world import scenario
 from world.online import OnlineEngine, OnlineSetup
 from world.scenario import ScenarioError
@@ -154,15 +154,15 @@ def cell_scenario(cell: Cell, grid: Grid):
     return sc
 
 
-def run_cell(task: tuple) -> dict:
-    """``task = (index, cell, grid)``: the cell on the grid's seeds (picklable)."""
-    index, cell, grid = task
+def cell_runs(cell: Cell, seeds: list[int], grid: Grid) -> dict:
+    """The experiment layer's ``run``: the cell on those seeds, one batch; per seed
+    ``(runs,)``: ``escape_tick`` and ``goal_tick`` (-1: never), ``side`` (the box side of
+    the escape, -1: none), ``collided`` (inside an obstacle at some tick), ``through``
+    (... up to the escape tick) and ``rules_version`` (mutation events)."""
     numba.set_num_threads(1)
-    t0 = time.monotonic()
     sc = cell_scenario(cell, grid)
     base = params.load(sc.controller_law, grid.rules)
-    oe = OnlineEngine(sc, range(grid.seed, grid.seed + grid.seeds),
-                      OnlineSetup(base, cell.learner(), PANIC_RATE, 0.0))
+    oe = OnlineEngine(sc, seeds, OnlineSetup(base, cell.learner(), PANIC_RATE, 0.0))
     lo, hi = trap_box(sc)
     b, d = oe.B, oe.eng.D
     start = oe.eng.pos[:, 0]
@@ -191,40 +191,73 @@ def run_cell(task: tuple) -> dict:
             side[new] = np.argmax(crossed[new], axis=1)
         got = live & (goal_tick < 0) & res.at_goal[:, 0]
         goal_tick[got] = res.tick
-    esc = escape_tick >= 0
-    k, n = int(esc.sum()), b
-    times = escape_tick[esc].astype(np.float64)
+    version = (oe.state.rules_version.reshape(b, -1).mean(axis=1).astype(np.float64)
+               if oe.learning else np.zeros(b))
+    return {"escape_tick": escape_tick, "goal_tick": goal_tick, "side": side,
+            "collided": collided, "through": through, "rules_version": version,
+            "dims": d}
+
+
+def cell_row(index: int, cell: Cell, grid: Grid, v: dict, seconds: float) -> dict:
+    """One cell's row from its runs ``v`` (:func:`cell_runs`' arrays over the seeds):
+    rates with binomial standard errors."""
+    esc = v["escape_tick"] >= 0
+    k, n = int(esc.sum()), esc.size
+    times = v["escape_tick"][esc].astype(np.float64)
+    through, side = v["through"], v["side"]
     row = {"cell": index, "goal_model": cell.goal_model, "escape": cell.escape,
            "reading": cell.reading or "-", "patience": "-" if cell.patience is None
            else cell.patience, "seeds": n, "ticks": grid.ticks, "escaped": k}
     row["escape_rate"], row["escape_se"] = binomial(k, n)
-    reached = int((goal_tick >= 0).sum())
+    reached = int((v["goal_tick"] >= 0).sum())
     row["reached_goal"] = reached
     row["goal_rate"], row["goal_se"] = binomial(reached, n)
     row["mean_escape_tick"] = float(times.mean()) if k else None
     row["escape_tick_se"] = float(times.std(ddof=1) / math.sqrt(k)) if k > 1 else None
     row["around"], row["through"] = int((esc & ~through).sum()), int((esc & through).sum())
     row["through_share"], row["through_se"] = binomial(row["through"], k)
-    row["exits"] = {s: int((side[esc] == j).sum()) for j, s in enumerate(SIDES[:2 * d])}
-    row["collided"] = int(collided.sum())
+    row["exits"] = {s: int((side[esc] == j).sum())
+                    for j, s in enumerate(SIDES[:2 * v["dims"]])}
+    row["collided"] = int(v["collided"].sum())
     row["collided_rate"], row["collided_se"] = binomial(row["collided"], n)
-    row["mutation_events"] = (float(oe.state.rules_version.mean()) if oe.learning else 0.0)
-    row["seconds"] = round(time.monotonic() - t0, 2)
+    row["mutation_events"] = float(v["rules_version"].mean())
+    row["seconds"] = round(seconds, 2)
     return row
 
 
+def _grid_experiment(grid: Grid, cells: list[Cell]) -> Experiment:
+    """The grid as an experiment of the layer: every cell on the grid's seeds
+    (``seed .. seed + seeds - 1``), one batch per cell."""
+    return Experiment("culdesac", partial(cell_runs, grid=grid), cells,
+                      ("escape_tick", "goal_tick"), runs=grid.seeds, chunk=grid.seeds,
+                      seeds=tuple(range(grid.seed, grid.seed + grid.seeds)))
+
+
+def run_cell(task: tuple) -> dict:
+    """``task = (index, cell, grid)``: the cell's row on the grid's seeds."""
+    index, cell, grid = task
+    result = run(_grid_experiment(grid, [cell]))
+    return cell_row(index, cell, grid, result.chunks[cell.label][0],
+                    result.seconds[cell.label])
+
+
 def run_grid(grid: Grid, evaluator=None, progress=None) -> list[dict]:
-    """Every cell of the grid (in cell order); ``progress(row, done, total)`` per cell."""
+    """Every cell of the grid (in cell order) through the experiment layer;
+    ``progress(row, done, total)`` per cell."""
     cells = grid.cells()
     cell_scenario(cells[0], grid)  # fail now, with the file's name, not inside a worker
-    evaluator = evaluator or SerialEvaluator()
-    tasks = [(i, c, grid) for i, c in enumerate(cells)]
-    rows: list[dict] = []
-    for row in evaluator.imap(run_cell, tasks):
-        rows.append(row)
+    index = {c.label: i for i, c in enumerate(cells)}
+    done: list[int] = []
+
+    def finished(cell: Cell, out: dict) -> None:
+        done.append(1)
         if progress:
-            progress(row, len(rows), len(tasks))
-    return sorted(rows, key=lambda r: r["cell"])
+            progress(cell_row(index[cell.label], cell, grid, out, 0.0), len(done), len(cells))
+
+    result = run(_grid_experiment(grid, cells), evaluator or SerialEvaluator(),
+                 on_chunk=finished)
+    return [cell_row(i, c, grid, result.chunks[c.label][0], result.seconds[c.label])
+            for i, c in enumerate(cells)]
 
 
 # ---------------------------------------------------------------- output

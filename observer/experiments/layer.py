@@ -1,10 +1,13 @@
 """The experiment layer: a grid of curves x paired seeds, their means and paired
 differences with standard errors, a CSV + JSON artifact and a picture.
 
-An experiment is a function ``run(curve, seeds) -> {metric: (runs,) values}`` (one value
-per seed, in seed order) and the curves to run it on. Every curve runs on the same seeds,
-so a curve minus the baseline is a per-seed difference whose standard error is that of
-the differences (the paired test), not of two independent means::
+An experiment is a function ``run(curve, seeds) -> {metric: (runs, ...) values, ...}``
+(one value, or one row such as one value per goal, per seed, in seed order) and the
+curves to run it on. Whatever else ``run`` returns is kept, chunk by chunk in seed
+order, in :attr:`Result.chunks`, for an experiment that reports more than the metrics.
+Every curve runs on the same seeds, so a curve minus the baseline is a per-seed
+difference whose standard error is that of the differences (the paired test), not of two
+independent means::
 
     exp = Experiment("bigger-swarms", my_run, curves=[10, 20, 40], metrics=("reach",),
                      baseline=10, runs=30, seed=1)
@@ -12,11 +15,13 @@ the differences (the paired test), not of two independent means::
     write(result, Path("out"))          # out/bigger-swarms.csv, .json, .png
 
 ``run`` must be importable by its module path when a pool runs it (workers are fresh
-processes): a module-level function, not a lambda. Seeds come from
-``observer.batch.env_seeds(seed, runs)``, a pure function of (seed, run index), and are
-split into chunks so that a pool keeps every worker busy; the chunks of a curve are put
-back in seed order. The culdesac, rooms and offline experiments take their statistics
-from here (:func:`mean_se`, :func:`binomial`, :func:`paired`).
+processes): a module-level function (or a ``functools.partial`` of one), not a lambda.
+Seeds come from ``observer.batch.env_seeds(seed, runs)``, a pure function of (seed, run
+index), and are split into chunks so that a pool keeps every worker busy; the chunks of
+a curve are put back in seed order. Every experiment of the project runs through
+:func:`run` (the offline tables, the online figures batched or through processes, the
+rooms, the cul-de-sac grid, the Maxelbot's halting rates) and takes its statistics from
+here (:func:`mean_se`, :func:`binomial`, :func:`paired`).
 """
 
 from __future__ import annotations
@@ -46,6 +51,13 @@ def mean_se(values) -> tuple[float | None, float | None]:
     return float(x.mean()), se
 
 
+def mean_se_columns(values) -> tuple[list, list]:
+    """:func:`mean_se` of each column of ``(runs, K)`` values: two lists of K."""
+    x = np.asarray(values, np.float64).reshape(len(values), -1)
+    pairs = [mean_se(x[:, k]) for k in range(x.shape[1])]
+    return [m for m, _ in pairs], [se for _, se in pairs]
+
+
 def binomial(k: int, n: int) -> tuple[float | None, float | None]:
     """A proportion ``k / n`` and its standard error, sqrt(p (1 - p) / n)."""
     if n == 0:
@@ -56,15 +68,26 @@ def binomial(k: int, n: int) -> tuple[float | None, float | None]:
 
 def paired(values, baseline) -> dict:
     """``values - baseline`` run by run (the same seeds, in the same order): the mean
-    difference, its standard error, and how many runs came out better and worse."""
+    difference, its standard error, and how many runs came out better and worse.
+
+    ``(runs,)`` values give numbers; ``(runs, K)`` values (one row per seed, such as the
+    survivors at each goal) give lists of K, column by column."""
     a, b = np.asarray(values, np.float64), np.asarray(baseline, np.float64)
-    if a.shape != b.shape or a.ndim != 1:
+    if a.shape != b.shape or a.ndim not in (1, 2):
         raise ValueError(f"paired: {a.shape} against {b.shape} runs; both sides must hold "
-                         "one value per seed")
+                         "one value (or one row) per seed")
     d = a - b
-    se = float(d.std(ddof=1) / np.sqrt(d.size)) if d.size > 1 else None
-    return {"difference": float(d.mean()) if d.size else None, "se": se,
-            "better_runs": int((d > 0).sum()), "worse_runs": int((d < 0).sum())}
+    n = d.shape[0]
+    mean = d.mean(axis=0) if n else np.full(d.shape[1:], np.nan)
+    se = d.std(axis=0, ddof=1) / np.sqrt(n) if n > 1 else np.full(d.shape[1:], np.nan)
+    better, worse = (d > 0).sum(axis=0), (d < 0).sum(axis=0)
+    if d.ndim == 1:
+        return {"difference": float(mean) if n else None,
+                "se": float(se) if n > 1 else None,
+                "better_runs": int(better), "worse_runs": int(worse)}
+    return {"difference": [None if not np.isfinite(v) else float(v) for v in mean],
+            "se": [None if not np.isfinite(v) else float(v) for v in se],
+            "better_runs": better.tolist(), "worse_runs": worse.tolist()}
 
 
 # ----------------------------------------------------------------- the grid
@@ -73,9 +96,11 @@ class Experiment:
     """``run(curve, seeds)`` on every curve over the same ``runs`` seeds from ``seed``.
 
     curves: labels or objects with a ``label``; metrics: the keys of ``run``'s result
-    that are reported (each a ``(len(seeds),)`` array); baseline: the curve the others
-    are paired against (its label), or None; chunk: seeds per task (default: the runs
-    split evenly over the evaluator's workers).
+    that are reported (each a ``(len(seeds), ...)`` array); baseline: the curve the
+    others are paired against (its label), or None; chunk: seeds per task (default: the
+    runs split evenly over the evaluator's workers); seeds: the environment seeds
+    themselves, where an experiment's artifacts were made on seeds of its own (default:
+    ``env_seeds(seed, runs)``).
     """
 
     name: str
@@ -86,6 +111,7 @@ class Experiment:
     runs: int = 30
     seed: int = 1
     chunk: int | None = None
+    seeds: tuple[int, ...] | None = None
 
     def label(self, curve) -> str:
         return str(getattr(curve, "label", curve))
@@ -93,12 +119,15 @@ class Experiment:
 
 @dataclass
 class Result:
-    """Per curve (by label): each metric's values over the seeds, in seed order."""
+    """Per curve (by label): each metric's values over the seeds, in seed order
+    (``values``), and everything ``run`` returned, chunk by chunk in seed order
+    (``chunks``)."""
 
     experiment: Experiment
     seeds: list[int]
     values: dict[str, dict[str, np.ndarray]]
     seconds: dict[str, float] = field(default_factory=dict)
+    chunks: dict[str, list[dict]] = field(default_factory=dict)
 
     def rows(self) -> list[dict]:
         """One row per curve: each metric's mean and SE, and, against the baseline, its
@@ -110,7 +139,8 @@ class Result:
             row = {"curve": label, "runs": len(self.seeds),
                    "seconds": round(self.seconds.get(label, 0.0), 2)}
             for m in exp.metrics:
-                row[m], row[f"{m}_se"] = mean_se(vals[m])
+                stat = mean_se if vals[m].ndim == 1 else mean_se_columns
+                row[m], row[f"{m}_se"] = stat(vals[m])
                 if base is not None and label != str(exp.baseline):
                     p = paired(vals[m], base[m])
                     row.update({f"{m}_vs_{exp.baseline}": p["difference"],
@@ -126,12 +156,14 @@ def _task(task: tuple) -> tuple:
     fn, index, curve, seeds = task
     t0 = time.monotonic()
     got = fn(curve, list(seeds))
-    return index, {k: np.asarray(v) for k, v in got.items()}, time.monotonic() - t0
+    return index, got, time.monotonic() - t0
 
 
-def run(exp: Experiment, evaluator=None, progress: Callable[[str], None] | None = None
-        ) -> Result:
-    """Every curve of ``exp`` on its seeds; ``progress(line)`` after each finished chunk."""
+def run(exp: Experiment, evaluator=None, progress: Callable[[str], None] | None = None,
+        on_chunk: Callable[[object, dict], None] | None = None) -> Result:
+    """Every curve of ``exp`` on its seeds; ``progress(line)`` after each finished chunk,
+    and ``on_chunk(curve, output)`` with what ``run`` returned for it (for a progress
+    display of the experiment's own)."""
     if exp.runs < 1 or not exp.curves:
         raise ValueError(f"experiment {exp.name!r}: give at least one curve and one run")
     labels = [exp.label(c) for c in exp.curves]
@@ -141,7 +173,9 @@ def run(exp: Experiment, evaluator=None, progress: Callable[[str], None] | None 
         raise ValueError(f"experiment {exp.name!r}: baseline {exp.baseline!r} is not a "
                          f"curve ({', '.join(labels)})")
     evaluator = evaluator or SerialEvaluator()
-    seeds = env_seeds(exp.seed, exp.runs)
+    seeds = list(exp.seeds) if exp.seeds is not None else env_seeds(exp.seed, exp.runs)
+    if len(seeds) != exp.runs:
+        raise ValueError(f"experiment {exp.name!r}: {len(seeds)} seeds for {exp.runs} runs")
     chunk = exp.chunk or max(1, math.ceil(exp.runs / max(1, getattr(evaluator, "workers", 1))))
     parts = [seeds[i:i + chunk] for i in range(0, exp.runs, chunk)]
     tasks = [(exp.run, (c, k), curve, part) for c, curve in enumerate(exp.curves)
@@ -153,20 +187,24 @@ def run(exp: Experiment, evaluator=None, progress: Callable[[str], None] | None 
         if missing:
             raise ValueError(f"experiment {exp.name!r}: run gave no {missing} "
                              f"(it gave {sorted(vals)})")
+        for m in exp.metrics:
+            if np.ndim(vals[m]) == 0 or len(vals[m]) != len(parts[index[1]]):
+                raise ValueError(f"experiment {exp.name!r}: curve {labels[index[0]]!r} "
+                                 f"metric {m!r} has {np.size(vals[m])} values for "
+                                 f"{len(parts[index[1]])} seeds")
         got[index] = vals
         seconds[labels[index[0]]] += secs
+        if on_chunk:
+            on_chunk(exp.curves[index[0]], vals)
         if progress:
             progress(f"{exp.name}: {done}/{len(tasks)} chunks ({labels[index[0]]}, "
                      f"{len(parts[index[1]])} seeds, {secs:.1f} s)")
-    values = {}
+    values, chunks = {}, {}
     for c, label in enumerate(labels):
-        values[label] = {m: np.concatenate([got[(c, k)][m] for k in range(len(parts))])
+        chunks[label] = [got[(c, k)] for k in range(len(parts))]
+        values[label] = {m: np.concatenate([np.asarray(ch[m]) for ch in chunks[label]])
                          for m in exp.metrics}
-        for m, v in values[label].items():
-            if v.shape != (exp.runs,):
-                raise ValueError(f"experiment {exp.name!r}: curve {label!r} metric {m!r} "
-                                 f"has {v.shape[0]} values for {exp.runs} seeds")
-    return Result(exp, seeds, values, seconds)
+    return Result(exp, seeds, values, seconds, chunks)
 
 
 # ----------------------------------------------------------------- output
@@ -204,8 +242,11 @@ def plot(result: Result, path: Path, metric: str) -> Path:
 
     rows = result.rows()
     fig, ax = plt.subplots(figsize=(max(4.0, 1.2 * len(rows)), 3.2))
-    means = [np.nan if r[metric] is None else r[metric] for r in rows]
-    ses = [0.0 if r[f"{metric}_se"] is None else r[f"{metric}_se"] for r in rows]
+    def last(v):  # a metric with one value per goal is drawn at its last one
+        return v[-1] if isinstance(v, list) else v
+
+    means = [np.nan if last(r[metric]) is None else last(r[metric]) for r in rows]
+    ses = [0.0 if last(r[f"{metric}_se"]) is None else last(r[f"{metric}_se"]) for r in rows]
     ax.bar([r["curve"] for r in rows], means, yerr=ses, capsize=4, color="#4c72b0")
     ax.set_ylabel(metric)
     ax.set_title(f"{result.experiment.name}: {len(result.seeds)} paired seeds (mean ± SE)")

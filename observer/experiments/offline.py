@@ -1,9 +1,10 @@
 """The Chapter 5 performance study: both laws x robots x obstacles x runs, +/- safety zone.
 
-Each cell (law, safety zone, robots, obstacles) is one task: ``runs`` environments of
-the offline field on the batch engine with the law's default parameter set (the
-evolved one when shipped), measured by the performance module. Cells are spread over
-the evaluator's workers (a process pool by default). Environment seeds derive from
+Each cell (law, safety zone, robots, obstacles) is one curve of the experiment layer
+and one task: ``runs`` environments of the offline field on the batch engine with the
+law's default parameter set (the evolved one when shipped), measured by the
+performance module. Cells are spread over the evaluator's workers (a process pool by
+default). Environment seeds derive from
 (seed, cell-independent run index), so the same obstacle layouts are shared by both
 laws and both safety settings of a (robots, obstacles) pair.
 """
@@ -11,17 +12,17 @@ laws and both safety settings of a (robots, obstacles) pair.
 from __future__ import annotations
 
 import csv
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 
 import numba
 import numpy as np
 
 from agents import params
-from observer.batch import run_batch
-from observer.experiments.layer import paired
+from observer.batch import run_envs
+from observer.experiments.layer import Experiment, paired, run
 from observer.metrics import aggregate
 from observer.thesis_offline import COUNTS, thesis_value
 from world import scenario
@@ -56,34 +57,58 @@ class OfflineGrid:
         return sorted(out, key=lambda c: -c[2] * (c[3] + 20))
 
 
-def run_cell(task: tuple) -> dict:
-    """One cell; picklable for pools. ``task = (law, safety, robots, obstacles, grid)``."""
-    law, safety, robots, obstacles, grid = task
+PAIRED_METRICS = ("collisions", "connectivity", "reachability", "reachability_ever")
+BATCH = 25  # environments per batch engine
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One cell of the grid: a law, the safety zone on or off, robots, obstacles."""
+
+    law: str
+    safety: bool
+    robots: int
+    obstacles: int
+
+    @property
+    def label(self) -> str:
+        return (f"{self.law} {'safety' if self.safety else 'plain'} "
+                f"{self.robots}r {self.obstacles}o")
+
+
+def cell_runs(cell: Cell, seeds: list[int], grid: OfflineGrid) -> dict:
+    """The experiment layer's ``run``: the cell's field on those environment seeds, in
+    batches of ``BATCH``; each paired metric ``(runs,)`` and the runs' ``RunMetrics``."""
     numba.set_num_threads(1)
-    t0 = time.monotonic()
-    sc = scenario.load("field", controller_law=law, robots_count=robots,
-                       obstacles_count=obstacles, obstacles_safety_zone=safety,
+    sc = scenario.load("field", controller_law=cell.law, robots_count=cell.robots,
+                       obstacles_count=cell.obstacles, obstacles_safety_zone=cell.safety,
                        world_steps=grid.steps)
-    rules = params.load(law, grid.rules.get(law, "default"))
-    runs = run_batch(sc, rules, grid.runs, grid.seed, batch=min(grid.runs, 25))
+    rules = params.load(cell.law, grid.rules.get(cell.law, "default"))
+    runs = []
+    for start in range(0, len(seeds), BATCH):
+        runs += run_envs(sc, rules, seeds[start:start + BATCH])
+    return {**{m: np.array([getattr(r, m) for r in runs], np.float64)
+               for m in PAIRED_METRICS}, "runs": runs}
+
+
+def cell_row(cell: Cell, grid: OfflineGrid, runs: list, seconds: float) -> dict:
+    """One cell's row: the performance module's means over its runs."""
     agg = aggregate(runs)
     row = {
-        "law": law, "safety_zone": safety, "robots": robots, "obstacles": obstacles,
-        "runs": agg["runs"], "steps": grid.steps,
+        "law": cell.law, "safety_zone": cell.safety, "robots": cell.robots,
+        "obstacles": cell.obstacles, "runs": agg["runs"], "steps": grid.steps,
         "collisions": agg["collisions"]["mean"], "connectivity": agg["connectivity"]["mean"],
         "reachability": agg["reachability"]["mean"],
         "reachability_ever": agg["reachability_ever"]["mean"],
         "time_to_goal": None if agg["time_to_goal"] is None else agg["time_to_goal"]["mean"],
         "time_to_goal_runs": agg["time_to_goal_runs"],
         "collisions_std": agg["collisions"]["std"], "reachability_std": agg["reachability"]["std"],
-        "rules": str(params.resolve(law, grid.rules.get(law, "default")).name),
-        "seconds": round(time.monotonic() - t0, 2),
+        "rules": str(params.resolve(cell.law, grid.rules.get(cell.law, "default")).name),
+        "seconds": round(seconds, 2),
         # per run, in seed order: the same layouts in both laws' cells (paired below)
-        "runs_values": {m: [getattr(r, m) for r in runs]
-                        for m in ("collisions", "connectivity", "reachability",
-                                  "reachability_ever")},
+        "runs_values": {m: [getattr(r, m) for r in runs] for m in PAIRED_METRICS},
     }
-    if (robots, obstacles) in SERIES_CELLS:
+    if (cell.robots, cell.obstacles) in SERIES_CELLS:
         row["connectivity_series"] = np.mean([r.connectivity_series for r in runs], axis=0)
         row["at_goal_series"] = np.mean([r.at_goal_series for r in runs], axis=0)
     return row
@@ -91,17 +116,20 @@ def run_cell(task: tuple) -> dict:
 
 def run_grid(grid: OfflineGrid, evaluator, progress: Callable[[dict], None] | None = None
              ) -> list[dict]:
-    """Every cell of the grid, in the order of :meth:`OfflineGrid.cells`."""
-    tasks = [(*c, grid) for c in grid.cells()]
-    rows = []
-    for row in evaluator.imap(run_cell, tasks):
-        rows.append(row)
+    """Every cell of the grid, in the order of :meth:`OfflineGrid.cells`, through the
+    experiment layer (one task per cell, its ``runs`` seeds shared by every cell);
+    ``progress(row)`` as each cell finishes."""
+    cells = [Cell(*c) for c in grid.cells()]
+    exp = Experiment("offline", partial(cell_runs, grid=grid), cells, PAIRED_METRICS,
+                     runs=grid.runs, seed=grid.seed, chunk=grid.runs)
+
+    def finished(cell: Cell, out: dict) -> None:
         if progress:
-            progress(row)
-    return rows
+            progress(cell_row(cell, grid, out["runs"], 0.0))
 
-
-PAIRED_METRICS = ("collisions", "connectivity", "reachability", "reachability_ever")
+    result = run(exp, evaluator, on_chunk=finished)
+    return [cell_row(c, grid, result.chunks[c.label][0]["runs"], result.seconds[c.label])
+            for c in cells]
 
 
 def paired_differences(rows: list[dict], law: str = "lj", baseline: str = "newtonian"

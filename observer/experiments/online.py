@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, replace
+from functools import partial
 
 import numba
 import numpy as np
@@ -18,7 +19,7 @@ import numpy as np
 from agents import params
 from agents.learner import HETEROGENEOUS_RATES, LearnerConfig
 from agents.learner_registry import learner_config
-from observer.batch import env_seeds
+from observer.experiments import layer
 from observer.experiments.losses import KEEP_POSITIONS, LossTracker
 from observer.experiments.losses import summary as loss_summary
 from observer.metrics import Accumulator
@@ -233,27 +234,23 @@ PAIRS: dict[str, list[tuple[str, str]]] = {
 
 
 def add_paired(figure: str, rows: list[dict]) -> list[dict]:
-    """Attach to each compared curve its paired difference from its baseline: per goal,
-    the mean over runs of (curve - baseline) survivors on the same seed, its standard
-    error (sample sd / sqrt(runs)), and how many runs were better / worse; plus
-    ``paired_difference`` and ``paired_se`` at the last goal. Rows are changed in place."""
+    """Attach to each compared curve its paired difference from its baseline
+    (:func:`observer.experiments.layer.paired` on the survivors per goal, run by run on
+    the same seeds): per goal the mean difference, its standard error and how many runs
+    were better / worse; plus ``paired_difference`` and ``paired_se`` at the last goal.
+    Rows are changed in place."""
     by_label = {r["label"]: r for r in rows}
     for label, base in PAIRS.get(figure, []):
         if label not in by_label or base not in by_label:
             continue
         a = np.asarray(by_label[label]["survivors_runs"], np.float64)
         b = np.asarray(by_label[base]["survivors_runs"], np.float64)
-        if a.shape != b.shape or a.shape[0] == 0:
+        if a.shape != b.shape or a.ndim != 2 or a.shape[0] == 0:
             continue
-        d = a - b
-        n = d.shape[0]
-        se = (d.std(axis=0, ddof=1) / np.sqrt(n)) if n > 1 else np.full(d.shape[1], np.nan)
-        paired = {"baseline": base, "runs": n, "difference": d.mean(axis=0).tolist(),
-                  "se": [None if not np.isfinite(x) else float(x) for x in se],
-                  "better_runs": (d > 0).sum(axis=0).tolist(),
-                  "worse_runs": (d < 0).sum(axis=0).tolist()}
-        by_label[label].update(paired=paired, paired_difference=paired["difference"][-1],
-                               paired_se=paired["se"][-1])
+        p = layer.paired(a, b)
+        p = {"baseline": base, "runs": a.shape[0], **p}
+        by_label[label].update(paired=p, paired_difference=p["difference"][-1],
+                               paired_se=p["se"][-1])
     return rows
 
 
@@ -292,23 +289,34 @@ def figure_curves(figure: str, learner_options: dict | None = None,
     return curves
 
 
+def curve_runs(curve: Curve, seeds: list[int], steps: int | None = None,
+               robots: int | None = None) -> dict:
+    """The experiment layer's ``run``: :func:`run_curve` on ``(curve, seeds, steps, robots)``."""
+    return run_curve((curve, seeds, steps, robots))
+
+
+def figure_experiment(figure: str, curves: list[Curve], runs: int, seed: int,
+                      steps: int | None = None, robots: int | None = None,
+                      run=curve_runs) -> layer.Experiment:
+    """One figure as an experiment of the layer: its curves on the same ``runs`` seeds;
+    ``run`` (``curve_runs``, or the distributed driver's) takes ``steps`` and ``robots``."""
+    return layer.Experiment(f"fig-{figure}", partial(run, steps=steps, robots=robots),
+                            curves, metrics=("survivors",), runs=runs, seed=seed)
+
+
+def figure_rows(figure: str, result: layer.Result) -> list[dict]:
+    """The figure's rows (:func:`summarise` of each curve's chunks), paired per ``PAIRS``."""
+    return add_paired(figure, [summarise(merge(parts)) for parts in result.chunks.values()])
+
+
 def run_figure(figure: str, runs: int, seed: int, evaluator, steps: int | None = None,
                robots: int | None = None, progress=None, learner_options: dict | None = None,
                only_paired: bool = False, overrides: dict | None = None,
                rules: str | None = None, plugin: str = "",
                plugin_settings: dict | None = None) -> list[dict]:
-    """Every curve of one figure (see :func:`figure_curves`) on the same ``runs`` seeds."""
-    seeds = env_seeds(seed, runs)
-    chunk = max(1, int(np.ceil(runs / max(1, evaluator.workers))))
-    chunks = [seeds[i:i + chunk] for i in range(0, runs, chunk)]
+    """Every curve of one figure (see :func:`figure_curves`) on the same ``runs`` seeds,
+    through the experiment layer on ``evaluator``; ``progress(line)`` per finished chunk."""
     curves = figure_curves(figure, learner_options, only_paired, overrides, rules, plugin,
                            plugin_settings)
-    tasks = [(c, ch, steps, robots) for c in curves for ch in chunks]
-    results = evaluator.map(run_curve, tasks)
-    out = []
-    for i, c in enumerate(curves):
-        merged = merge(results[i * len(chunks):(i + 1) * len(chunks)])
-        out.append(summarise(merged))
-        if progress:
-            progress(c.label)
-    return add_paired(figure, out)
+    exp = figure_experiment(figure, curves, runs, seed, steps, robots)
+    return figure_rows(figure, layer.run(exp, evaluator, progress))

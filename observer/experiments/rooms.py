@@ -27,13 +27,13 @@ within the wall's half thickness of its axis): wall following, measured. Curves 
 from __future__ import annotations
 
 import time
+from functools import partial
 
 import numba
 import numpy as np
 
 from agents import params
-from observer.batch import env_seeds
-from observer.experiments.layer import mean_se, paired
+from observer.experiments.layer import Experiment, mean_se, paired, run
 from observer.experiments.online import Curve
 from world import scenario
 from world.medium import wall_blocks
@@ -190,18 +190,20 @@ def add_paired(rows: list[dict]) -> list[dict]:
     return rows
 
 
+def curve_runs(curve: Curve, seeds: list[int], steps: int | None = None,
+               robots: int | None = None, scenario_name: str = "rooms") -> dict:
+    """The experiment layer's ``run``: :func:`run_curve` on those seeds, no pictures."""
+    return run_curve((curve, seeds, steps, robots, scenario_name, 0))
+
+
 def run_rooms(runs: int, seed: int, evaluator, steps: int | None = None,
               robots: int | None = None, scenario_name: str = "rooms", progress=None,
               curves=CURVES) -> list[dict]:
-    """Every curve on the same ``runs`` seeds; rows as :func:`summarise` + paired."""
-    seeds = env_seeds(seed, runs)
-    chunk = max(1, int(np.ceil(runs / max(1, evaluator.workers))))
-    chunks = [seeds[i:i + chunk] for i in range(0, runs, chunk)]
-    tasks = [(c, ch, steps, robots, scenario_name, 0) for c in curves for ch in chunks]
-    results = evaluator.map(run_curve, tasks)
-    rows = []
-    for i in range(len(curves)):
-        rows.append(summarise(results[i * len(chunks):(i + 1) * len(chunks)]))
-        if progress:
-            progress(rows[-1])
-    return add_paired(rows)
+    """Every curve on the same ``runs`` seeds, through the experiment layer; rows as
+    :func:`summarise` + paired; ``progress(line)`` per finished chunk."""
+    exp = Experiment("rooms", partial(curve_runs, steps=steps, robots=robots,
+                                      scenario_name=scenario_name),
+                     curves, metrics=("survivors", "clean"), baseline=BASELINE, runs=runs,
+                     seed=seed)
+    result = run(exp, evaluator, progress)
+    return add_paired([summarise(parts) for parts in result.chunks.values()])
