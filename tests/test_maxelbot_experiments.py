@@ -10,7 +10,12 @@ import pytest
 
 from daedalus.cli import experiment_maxelbot
 from firmware_bridge.aplite import APLiteParams
-from observer.experiments.maxelbot import FormationConfig, run_formations, run_reflex
+from observer.experiments.maxelbot import (
+    FormationConfig,
+    halt_rates,
+    run_formations,
+    run_reflex,
+)
 
 # Bound on a settled follower's error. Along-track lag: the follower needs v = 2 F % power
 # (Fig 8.5, FR = 0.5) to match the leader's 50 %, so k * lag = 25 - goal_force = 5 ->
@@ -98,3 +103,18 @@ def test_cli_quick_writes_pngs_csv_and_markdown(tmp_path, capsys):
     assert len((tmp_path / "m" / "maxelbot.csv").read_text().splitlines()) > 50
     assert set(result["formations"]) == {"triangular", "linear"}
     assert result["reflex"]["right"]["ok"] and result["reflex"]["ahead"]["ok"]
+
+
+def test_halt_rates_count_each_seeds_reflex_run_with_a_binomial_se():
+    rows = halt_rates(seeds=3, seed=2, noises=(1.0,))
+    assert [(r["case"], r["rule"]) for r in rows] == [
+        ("ahead", "Fig 8.5"), ("wall", "Fig 8.5"), ("ahead", "net force < 0"),
+        ("wall", "net force < 0")]
+    for r in rows:
+        p = APLiteParams(stop_when_fx_negative=r["rule"] == "net force < 0")
+        halts = [run_reflex(2 + s, noise=1.0, params=p, cases=(r["case"],))[r["case"]]
+                 ["checks"]["halts"] for s in range(3)]
+        assert r["halted"] == sum(halts) and r["runs"] == 3
+        q = sum(halts) / 3
+        assert r["halt_rate"] == pytest.approx(q)
+        assert r["halt_se"] == pytest.approx(np.sqrt(q * (1 - q) / 3))
