@@ -40,26 +40,38 @@ def test_kill_20_percent_of_agents_restart_half_from_their_checkpoints(cluster_f
                                                                        tmp_path):
     """Kill -9 four of twenty learning agents; restart two from their checkpoints. A
     restarted agent is killed only once its checkpoint holds a rules version that moved
-    (> 0), or "it went on from its checkpoint" could not be told from "it started over".
-    The run is open-ended and stopped once both are back in recorded frames."""
+    (> 0), or "it went on from its checkpoint" could not be told from "it started over":
+    each of the two is drawn, at its kill, among the agents whose checkpoint already
+    does (waiting for one agent in particular to mutate could take minutes). The run
+    is open-ended and stopped once both are back in recorded frames."""
     n = 20
     c = cluster_factory(robots=n, max_ticks=100000, extra_world=LEARN)
     ckpt = {k: tmp_path / f"agent-{k}.ckpt" for k in range(n)}
     for k in range(n):
         c.start_agent(k, "--checkpoint", str(ckpt[k]))
     rng = random.Random(7)
-    victims = sorted(rng.sample(range(n), n // 5))
-    restart = victims[: len(victims) // 2]
-    kill_at = sorted(rng.sample(range(120, 400), len(victims)))
-    killed = {}
-    for k, at in zip(victims, kill_at):
+    kinds = rng.sample(["restart", "restart", "kill", "kill"], 4)
+    kill_at = sorted(rng.sample(range(120, 400), len(kinds)))
+    alive = set(range(n))
+
+    def moved() -> list[int]:
+        return sorted(k for k in alive
+                      if (_checkpoint(ckpt[k]) or {}).get("rules_version", 0) > 0)
+
+    killed, restart = {}, []
+    for kind, at in zip(kinds, kill_at):
         wait_until(lambda at=at: c.ticks() >= at, 300, f"tick {at}")
-        if k in restart:
-            wait_until(lambda k=k: (_checkpoint(ckpt[k]) or {}).get("rules_version", 0) > 0,
-                       300, f"agent {k}'s checkpoint to hold a rules version > 0")
+        if kind == "restart":
+            wait_until(moved, 300, "a checkpoint holding a rules version > 0")
+            k = rng.choice(moved())
+            restart.append(k)
+        else:
+            k = rng.choice(sorted(alive))
+        alive.discard(k)
         c.procs[k].send_signal(signal.SIGKILL)
         c.procs[k].wait(timeout=30)
         killed[k] = c.ticks()
+    victims = sorted(killed)
     wait_until(lambda: {e["id"] for e in _events(c, "death")} >= set(victims), 120,
                "all deaths on record")
     saved = {}
