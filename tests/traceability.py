@@ -25,7 +25,7 @@ import json
 import math
 import re
 from dataclasses import dataclass, field
-from decimal import ROUND_HALF_EVEN, ROUND_HALF_UP, Decimal
+from decimal import ROUND_HALF_EVEN, ROUND_HALF_UP, Decimal, InvalidOperation
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -131,17 +131,34 @@ def matches(printed: str, values: set[float]) -> bool:
     """``printed`` (as in the doc) equals some value at the printed precision."""
     text = printed.replace(",", "").lstrip("+")
     decimals = len(text.split(".")[1]) if "." in text else 0
-    target = Decimal(text)
+    return Decimal(text) in _rounded(values, decimals)
+
+
+_ROUNDED: dict[tuple[int, int, int], tuple[set[float], set[Decimal]]] = {}
+
+
+def _rounded(values: set[float], decimals: int) -> set[Decimal]:
+    """Every value of ``values`` (and 100 times it: a percentage of a fraction) rounded to
+    ``decimals`` places every way a person or Python rounds it: from the shortest decimal
+    of the float (as a person rounds it) and from its exact binary value (as Python's
+    f"{v:.1f}" does: 29.15 prints 29.1), half up and half even. Kept per set and
+    precision, since a doc asks the same sources for hundreds of numbers."""
+    key = (id(values), len(values), decimals)
+    hit = _ROUNDED.get(key)
+    if hit is not None and hit[0] is values:
+        return hit[1]
     quantum = Decimal(1).scaleb(-decimals)
+    out: set[Decimal] = set()
     for v in values:
         for scaled in (v, v * 100.0):
-            # the shortest decimal of the float (as a person rounds it), and its exact
-            # binary value (as Python's f"{v:.1f}" rounds it: 29.15 prints 29.1)
             for d in (Decimal(repr(scaled)), Decimal(scaled)):
                 for mode in (ROUND_HALF_UP, ROUND_HALF_EVEN):
-                    if d.quantize(quantum, rounding=mode) == target:
-                        return True
-    return False
+                    try:
+                        out.add(d.quantize(quantum, rounding=mode))
+                    except InvalidOperation:  # too many digits at this precision
+                        pass
+    _ROUNDED[key] = (values, out)
+    return out
 
 
 def _strip(line: str) -> str:
