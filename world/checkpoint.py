@@ -53,7 +53,7 @@ def save(world, record_bytes: int) -> Path:
             "learner_name": None if o.learner is None else name_of(o.learner),
             "deadline": o.deadline, "rate": o.rate, "max_ticks": o.max_ticks,
             "join_timeout": o.join_timeout, "silence_timeout": o.silence_timeout,
-            "death_after": o.death_after,
+            "death_after": o.death_after, "checkpoint_every": o.checkpoint_every,
         },
         "was_joined": _pack(world.joined),
         "engine": {k: _pack(getattr(eng, k)) for k in _ENGINE},
@@ -113,7 +113,8 @@ def options(run_dir: Path, listen=None, connect=None, zenoh_kwargs=None):
         learner=None if o["learner"] is None else learner_config(
             o.get("learner_name") or "daedalus", o["learner"]),
         silence_timeout=float(o["silence_timeout"]),
-        death_after=float(o.get("death_after", 10.0)), zenoh_kwargs=zenoh_kwargs or {},
+        death_after=float(o.get("death_after", 10.0)),
+        checkpoint_every=float(o.get("checkpoint_every", 1.0)), zenoh_kwargs=zenoh_kwargs or {},
         resume=True)
 
 

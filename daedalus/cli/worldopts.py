@@ -153,6 +153,9 @@ def add_world_options(p: argparse.ArgumentParser, *, default_scenario: str,
     p.add_argument("--death-after", type=float, default=10.0,
                    help="seconds a joined agent may stay silent before the world records its "
                         "death, whatever its Zenoh lease says (default 10)")
+    p.add_argument("--checkpoint-every", type=float, default=1.0, metavar="SECONDS",
+                   help="seconds between the world's checkpoints in its run directory, "
+                        "what --resume continues from (default 1; 0: none)")
     p.add_argument("--rate", type=float, default=None,
                    help="real-time mode: ticks per second regardless of stragglers")
     p.add_argument("--max-ticks", type=positive_int, default=None,
@@ -212,12 +215,14 @@ def world_options(args, sc, *, listen=None, connect=None, expected: int, run_dir
         raise UserError("--death-after must be positive")
     if args.deadline <= 0 or (args.rate is not None and args.rate <= 0):
         raise UserError("--deadline and --rate must be positive")
+    if not args.checkpoint_every >= 0:
+        raise UserError("--checkpoint-every must be 0 (no checkpoints) or positive")
     return WorldOptions(
         scenario=sc, run=args.run or DEFAULT_RUN, seed=seed,
         rules=rules, mutation_rates=rates, learner=learner, listen=listen,
         connect=connect, expected=expected, join_timeout=args.join_timeout,
         deadline=args.deadline, death_after=args.death_after, rate=args.rate,
-        max_ticks=args.max_ticks, run_dir=run_dir,
+        max_ticks=args.max_ticks, run_dir=run_dir, checkpoint_every=args.checkpoint_every,
         bare=bare, zenoh_kwargs=zenoh_kwargs or {},
     )
 

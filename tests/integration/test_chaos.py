@@ -167,7 +167,10 @@ def test_a_world_killed_five_times_resumes_into_the_uninterrupted_run(tmp_path, 
     every pose of every tick, every metric, the survivors per stage, the tick count (and
     with learning every robot's rules version, worthiness and mutation rate)."""
     n, ticks = 10, 1200
-    extra = LEARN if learning else []
+    # Checkpoints every 0.2 s (not the default 1 s): each kill waits for one 80 ticks past
+    # the last resume, and a fast run would otherwise move on by a second of ticks more
+    # each time, past the end of the run before the fifth kill.
+    extra = (LEARN if learning else []) + ["--checkpoint-every", "0.2"]
     (tmp_path / "ref").mkdir()
     (tmp_path / "cut").mkdir()
     ref = Cluster(tmp_path / "ref", robots=n, max_ticks=ticks, extra_world=extra)
