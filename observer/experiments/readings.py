@@ -4,8 +4,8 @@ Inputs are artifacts (``daedalus.artifacts`` documents) already measured: the Ch
 grid and the Chapter 6-7 set of each reading, and Fig 7.2's paired runs of every
 sensitivity setting. Nothing is run here. Every value carries its standard error:
 paired (sample sd of per-run differences / sqrt(runs)) where both curves ran on the
-same seeds and kept their per-run survivors, else the unpaired one, and the entry says
-which. Survivors are robots of 60 at the fifth goal.
+same seeds and kept their per-run survivors (the experiment layer's ``paired``), else
+the unpaired one, and the entry says which. Survivors are robots of 60 at the fifth goal.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 
+from observer.experiments.layer import paired
 from observer.thesis_online import THESIS_ONLINE
 
 GOAL = 5  # the last goal: the figures' end points
@@ -45,10 +46,7 @@ def difference(online: dict, fig_a: str, a: str, fig_b: str, b: str) -> dict | N
         da = np.asarray(ra["survivors_runs"], np.float64)[:, GOAL - 1]
         db = np.asarray(rb["survivors_runs"], np.float64)[:, GOAL - 1]
         if da.shape == db.shape and da.size > 1:
-            d = da - db
-            return {"difference": float(d.mean()), "se": float(d.std(ddof=1) / math.sqrt(d.size)),
-                    "paired": True, "better_runs": int((d > 0).sum()),
-                    "worse_runs": int((d < 0).sum()), "runs": int(d.size)}
+            return {**paired(da, db), "paired": True, "runs": int(da.size)}
     (ma, sa), (mb, sb) = _mean_se(ra), _mean_se(rb)
     return {"difference": ma - mb, "se": math.hypot(sa, sb), "paired": False,
             "runs": int(min(ra["runs"], rb["runs"]))}
