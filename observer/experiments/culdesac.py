@@ -32,7 +32,6 @@ obstacle centre) was set at some tick up to the escape tick, else *around*;
 from __future__ import annotations
 
 import csv
-import math
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
@@ -43,7 +42,7 @@ import numpy as np
 from agents import params
 from agents.learner import LearnerConfig
 from observer.evaluators import SerialEvaluator
-from observer.experiments.layer import Experiment, binomial, run
+from observer.experiments.layer import Experiment, binomial, mean_se, run
 from world import scenario
 from world.online import OnlineEngine, OnlineSetup
 from world.scenario import ScenarioError
@@ -212,8 +211,7 @@ def cell_row(index: int, cell: Cell, grid: Grid, v: dict, seconds: float) -> dic
     reached = int((v["goal_tick"] >= 0).sum())
     row["reached_goal"] = reached
     row["goal_rate"], row["goal_se"] = binomial(reached, n)
-    row["mean_escape_tick"] = float(times.mean()) if k else None
-    row["escape_tick_se"] = float(times.std(ddof=1) / math.sqrt(k)) if k > 1 else None
+    row["mean_escape_tick"], row["escape_tick_se"] = mean_se(times)
     row["around"], row["through"] = int((esc & ~through).sum()), int((esc & through).sum())
     row["through_share"], row["through_se"] = binomial(row["through"], k)
     row["exits"] = {s: int((side[esc] == j).sum())
