@@ -54,9 +54,22 @@ def run_batch(
     progress: Callable[[int], None] | None = None,
 ) -> list[RunMetrics]:
     """``runs`` environments in chunks of ``batch``; seeds from :func:`env_seeds`."""
-    seeds = env_seeds(seed, runs)
+    return run_seeds(scenario, rules, env_seeds(seed, runs), batch=batch, mode=mode,
+                     progress=progress)
+
+
+def run_seeds(
+    scenario: Scenario,
+    rules: np.ndarray,
+    seeds: list[int],
+    *,
+    batch: int = 50,
+    mode: str | None = None,
+    progress: Callable[[int], None] | None = None,
+) -> list[RunMetrics]:
+    """The environments of ``seeds``, in engines of at most ``batch`` at a time."""
     out: list[RunMetrics] = []
-    for start in range(0, runs, batch):
+    for start in range(0, len(seeds), batch):
         out.extend(run_envs(scenario, rules, seeds[start : start + batch], mode=mode,
                             progress=progress))
     return out

@@ -245,17 +245,18 @@ def run_grid(grid: Grid, evaluator=None, progress=None) -> list[dict]:
     cells = grid.cells()
     cell_scenario(cells[0], grid)  # fail now, with the file's name, not inside a worker
     index = {c.label: i for i, c in enumerate(cells)}
-    done: list[int] = []
+    rows: dict[str, dict] = {}
 
-    def finished(cell: Cell, out: dict) -> None:
-        done.append(1)
+    def finished(cell: Cell, out: dict) -> None:  # one chunk is the whole cell
+        rows[cell.label] = cell_row(index[cell.label], cell, grid, out, 0.0)
         if progress:
-            progress(cell_row(index[cell.label], cell, grid, out, 0.0), len(done), len(cells))
+            progress(rows[cell.label], len(rows), len(cells))
 
     result = run(_grid_experiment(grid, cells), evaluator or SerialEvaluator(),
                  on_chunk=finished)
-    return [cell_row(i, c, grid, result.chunks[c.label][0], result.seconds[c.label])
-            for i, c in enumerate(cells)]
+    for label, row in rows.items():
+        row["seconds"] = round(result.seconds[label], 2)
+    return [rows[c.label] for c in cells]
 
 
 # ---------------------------------------------------------------- output

@@ -4,9 +4,9 @@ Each cell (law, safety zone, robots, obstacles) is one curve of the experiment l
 and one task: ``runs`` environments of the offline field on the batch engine with the
 law's default parameter set (the evolved one when shipped), measured by the
 performance module. Cells are spread over the evaluator's workers (a process pool by
-default). Environment seeds derive from
-(seed, cell-independent run index), so the same obstacle layouts are shared by both
-laws and both safety settings of a (robots, obstacles) pair.
+default). Environment seeds derive from (seed, cell-independent run index), so the same
+obstacle layouts are shared by both laws and both safety settings of a (robots,
+obstacles) pair.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import numba
 import numpy as np
 
 from agents import params
-from observer.batch import run_envs
+from observer.batch import run_seeds
 from observer.experiments.layer import Experiment, paired, run
 from observer.metrics import aggregate
 from observer.thesis_offline import COUNTS, thesis_value
@@ -84,9 +84,7 @@ def cell_runs(cell: Cell, seeds: list[int], grid: OfflineGrid) -> dict:
                        obstacles_count=cell.obstacles, obstacles_safety_zone=cell.safety,
                        world_steps=grid.steps)
     rules = params.load(cell.law, grid.rules.get(cell.law, "default"))
-    runs = []
-    for start in range(0, len(seeds), BATCH):
-        runs += run_envs(sc, rules, seeds[start:start + BATCH])
+    runs = run_seeds(sc, rules, seeds, batch=BATCH)
     return {**{m: np.array([getattr(r, m) for r in runs], np.float64)
                for m in PAIRED_METRICS}, "runs": runs}
 
@@ -122,14 +120,17 @@ def run_grid(grid: OfflineGrid, evaluator, progress: Callable[[dict], None] | No
     cells = [Cell(*c) for c in grid.cells()]
     exp = Experiment("offline", partial(cell_runs, grid=grid), cells, PAIRED_METRICS,
                      runs=grid.runs, seed=grid.seed, chunk=grid.runs)
+    rows: dict[str, dict] = {}
 
-    def finished(cell: Cell, out: dict) -> None:
+    def finished(cell: Cell, out: dict) -> None:  # one chunk is the whole cell
+        rows[cell.label] = cell_row(cell, grid, out["runs"], 0.0)
         if progress:
-            progress(cell_row(cell, grid, out["runs"], 0.0))
+            progress(rows[cell.label])
 
     result = run(exp, evaluator, on_chunk=finished)
-    return [cell_row(c, grid, result.chunks[c.label][0]["runs"], result.seconds[c.label])
-            for c in cells]
+    for label, row in rows.items():
+        row["seconds"] = round(result.seconds[label], 2)
+    return [rows[c.label] for c in cells]
 
 
 def paired_differences(rows: list[dict], law: str = "lj", baseline: str = "newtonian"
