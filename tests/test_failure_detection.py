@@ -13,6 +13,7 @@ import time
 import pytest
 
 from agents.params import load as load_params
+from agents.protocol.messages import ActionMsg
 from agents.protocol.transport import AGENT_ENV, size_router_runtime
 from world import scenario
 from world.process import MAX_MISSED, World, WorldOptions
@@ -74,3 +75,16 @@ def test_router_runtime_gets_a_worker_per_session(monkeypatch):
     assert size_router_runtime(10) == "(rx: (worker_threads: 99))"
     monkeypatch.delenv("ZENOH_RUNTIME")
     assert size_router_runtime(10_000) == "(rx: (worker_threads: 256))"
+
+
+def test_an_action_in_flight_from_an_agent_gone_is_late_not_invalid():
+    """An agent's last action may arrive after its token dropped (it left, or the run
+    ended): stale, counted late; an action from an id that never joined is invalid."""
+    w = _world()
+    w.ever_joined[3] = False
+    w.joined[2:] = False
+    for k in (2, 3):
+        w._take_action(k, ActionMsg("fd", 0, k, [0.1, 0.0]))
+    assert w.stats.late == 1
+    assert dict(w.stats.invalid) == {"action from an agent that has not joined": 1}
+    assert not w._actions

@@ -128,7 +128,10 @@ class TickTraffic:
     def _take_action(self, k: int, a: ActionMsg) -> None:
         """Agent ``k``'s validated action for this tick (own key or host bundle)."""
         if not self.joined[k]:
-            self._count("action from an agent that has not joined")
+            if self.ever_joined[k]:  # in flight when its token dropped (or the run ended):
+                self.stats.late += 1  # stale, as an answer past its tick, not a forgery
+            else:
+                self._count("action from an agent that has not joined")
             return
         back = self.missed[k] >= MAX_MISSED and k not in self._actions  # not waited for
         if a.tick != self.engine.tick or not (k in self._pending or back):

@@ -51,6 +51,15 @@ def read_record(run_dir: Path):
         return None
 
 
+def world_account(run_dir: Path, stderr: str) -> str:
+    """What a failed run's world said: the invalid messages by reason from its record's
+    end line, and its log without the join lines (for an assertion's message)."""
+    rec = read_record(run_dir)
+    invalid = rec.end.get("invalid") if rec is not None and rec.end else None
+    said = [ln for ln in stderr.splitlines() if ln.strip() and " joined (pid " not in ln]
+    return f"invalid by reason: {invalid}; the world's log:\n" + "\n".join(said[-60:])
+
+
 def recorded_ticks(run_dir: Path) -> int:
     rec = read_record(run_dir)
     return len(rec.ticks) if rec is not None else 0

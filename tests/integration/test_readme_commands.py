@@ -26,7 +26,7 @@ from pathlib import Path
 import pytest
 
 from agents.protocol.transport import AGENT_ENV, free_port
-from tests.integration.harness import port_open, wait_until
+from tests.integration.harness import port_open, wait_until, world_account
 
 pytestmark = pytest.mark.integration
 
@@ -191,14 +191,19 @@ def test_the_readme_thousand_robot_commands_run_as_printed(procs):
     world's --max-ticks so that the run ends: every robot joins, every tick answered."""
     port = free_port()
     world_cmd, launch_cmd = thousand_robot_commands()
-    world = procs.start(argv(world_cmd, port, procs.run_dir) + ["--max-ticks", "30", "--json"])
+    # --deadline: on this 2-core machine a tick of a thousand robots takes ~0.4 s; under a
+    # loaded CI it was seen to pass the default 2 s, and coasting is then the machine's
+    # speed, not a lost message. A lost answer still coasts, after 10 s.
+    world = procs.start(argv(world_cmd, port, procs.run_dir)
+                        + ["--max-ticks", "30", "--json", "--deadline", "10"])
     wait_until(lambda: port_open(port) or world.poll() is not None, 60, "the world's router")
     launch = procs.start(argv(launch_cmd, port, procs.run_dir))
     out, err = world.communicate(timeout=400)
     assert world.returncode == 0, err[-3000:]
     summary = json.loads(out)
     assert summary["joins"] == 1000 and summary["world_ticks"] == 30, summary
-    assert summary["coasted"] == 0 and summary["invalid_messages"] == 0, summary
+    assert summary["coasted"] == 0 and summary["invalid_messages"] == 0, (
+        summary, world_account(procs.run_dir, err))
     lout, lerr = launch.communicate(timeout=120)
     assert launch.returncode == 0, lerr[-3000:]
     assert "started 1000 agents in 10 processes" in lerr

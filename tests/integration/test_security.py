@@ -27,7 +27,7 @@ from pathlib import Path
 import pytest
 
 from agents.protocol import keys
-from tests.integration.harness import free_port, port_open, stop_all, wait_until
+from tests.integration.harness import free_port, port_open, stop_all, wait_until, world_account
 
 pytestmark = pytest.mark.integration
 zenoh = pytest.importorskip("zenoh")
@@ -570,7 +570,8 @@ def test_daedalus_world_and_agents_with_the_deploy_configs(tmp_path):
         assert world.returncode == 0, werr[-3000:]
         summary = json.loads(wout)
         assert summary["joins"] == 2 and summary["world_ticks"] > 0
-        assert summary["coasted"] == 0 and summary["invalid_messages"] == 0, summary
+        assert summary["coasted"] == 0 and summary["invalid_messages"] == 0, (
+            summary, world_account(tmp_path / "run", werr))
         from world.record import read
 
         events = [(e["verb"], e["operator"]) for e in read(tmp_path / "run").events
