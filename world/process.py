@@ -580,7 +580,12 @@ class World(TickTraffic, WorldOutput):
         self._publish_status()
 
     def _publish_status(self) -> None:
+        """The heartbeat (once a second, and at each change of state). It also hands the
+        record's buffered events to the OS: a world waiting for agents, compiling or
+        paused writes no tick whose write would flush the joins and commands before it."""
         self._last_status = time.monotonic()
+        if self.record is not None:
+            self.record.flush()
         if hasattr(self, "status_pub"):
             self.status_pub.put(StatusMsg(self.run, self._status_state, self.engine.tick,
                                           self.incarnation, self.checkpoint_tick).encode())
