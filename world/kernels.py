@@ -300,11 +300,12 @@ def fused_step(
         sight = (sight_state[b], sight_margin2[b], sight_at[b], sight_cap)
         noise = (noisy, seed, tick, noise_sensor)
         vis_ids = out_vis_ids[b]
+        spin_b = spin[b]
         same = not noisy and same_rules[b]
         for i in range(n):  # every pair within reach once, ascending (i, j)
             cnt = later_robots(i, n, brute, cols, dim, pre2, p, rgrid, buf, rbuf)
             for t in range(cnt):
-                _robot_pair(i, buf[t], rbuf[t], p, dim, genomes_b, same, active_b, spin[b],
+                _robot_pair(i, buf[t], rbuf[t], p, dim, genomes_b, same, active_b, spin_b,
                             law, square, desired, (sensor_range, conn_range), parent,
                             occlusion, certify, geo, sight, noise, force, nvis, ndist,
                             vis_ids)
