@@ -70,6 +70,21 @@ def _insertion_sort(buf, n):
 
 
 @nb.njit(cache=True, error_model="numpy")
+def _sort_by_id(buf, rbuf, n):
+    """Insertion sort of ``buf[:n]`` (ids), carrying ``rbuf[:n]`` along."""
+    for a in range(1, n):
+        v = buf[a]
+        r = rbuf[a]
+        b = a - 1
+        while b >= 0 and buf[b] > v:
+            buf[b + 1] = buf[b]
+            rbuf[b + 1] = rbuf[b]
+            b -= 1
+        buf[b + 1] = v
+        rbuf[b + 1] = r
+
+
+@nb.njit(cache=True, error_model="numpy")
 def _find(parent, i):
     while parent[i] != i:
         parent[i] = parent[parent[i]]

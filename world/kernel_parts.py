@@ -21,7 +21,7 @@ import numba as nb
 import numpy as np
 
 from world.kernel_geometry import _blocked, _cell_of, point_segment_distance
-from world.kernel_grids import _insertion_sort, build_grid, grid_shape
+from world.kernel_grids import _sort_by_id, build_grid, grid_shape
 from world.kernel_laws import key, uniform1
 from world.kernel_sight import _walls_between, sight_blocked
 from world.kernel_walls import _near_walls, _near_width
@@ -120,6 +120,8 @@ def later_robots(i, n, brute, cols, dim, pre2, p, rgrid, buf, rbuf):
             rbuf[cnt] = d2[t]
             cnt += not (d2[t] > pre2)
         return cnt
+    # the 3 x 3 cells hold about three times the robots within reach: keep those first,
+    # then sort only them (the same pairs in the same order as sorting all of them)
     x0, y0, cell, nx, ny, cstart, citems = rgrid
     cx = _cell_of(p[i, 0], x0, cell, nx)
     cy = _cell_of(p[i, 1], y0, cell, ny)
@@ -129,22 +131,17 @@ def later_robots(i, n, brute, cols, dim, pre2, p, rgrid, buf, rbuf):
             for s in range(cstart[c], cstart[c + 1]):
                 j = citems[s]
                 if j > i:
+                    e0 = p[j, 0] - p[i, 0]
+                    e1 = p[j, 1] - p[i, 1]
+                    r2 = e0 * e0 + e1 * e1
+                    if dim == 3:
+                        e2 = p[j, 2] - p[i, 2]
+                        r2 = r2 + e2 * e2
                     buf[cnt] = j
-                    cnt += 1
-    _insertion_sort(buf, cnt)
-    kept = 0
-    for t in range(cnt):
-        j = buf[t]
-        e0 = p[j, 0] - p[i, 0]
-        e1 = p[j, 1] - p[i, 1]
-        r2 = e0 * e0 + e1 * e1
-        if dim == 3:
-            e2 = p[j, 2] - p[i, 2]
-            r2 = r2 + e2 * e2
-        buf[kept] = j
-        rbuf[kept] = r2
-        kept += not (r2 > pre2)
-    return kept
+                    rbuf[cnt] = r2
+                    cnt += not (r2 > pre2)
+    _sort_by_id(buf, rbuf, cnt)
+    return cnt
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
