@@ -56,12 +56,14 @@ def _env_seeds(seed: int, n: int) -> list[int]:
 
 
 def _chunks(p: int, workers: int, envs: int) -> list[slice]:
-    """Split P individuals into tasks of about 50 environments (that keeps the kernel's
-    arrays in cache), at least 4 per worker, and a multiple of the worker count so the
-    last round keeps every worker busy (9 tasks on 2 workers left one idle ~10% of a
-    generation)."""
+    """Split P individuals into tasks of about 200 environments, at least 2 per worker,
+    and a multiple of the worker count so the last round keeps every worker busy (9
+    tasks on 2 workers left one idle ~10% of a generation). Every step of a task costs
+    the engine's Python a fixed time whatever the task's size, while the kernel's own
+    cost per robot-step is the same at 50 environments as at 200: larger tasks are
+    faster, and two per worker keep a slow one from idling the other worker long."""
     workers = max(1, workers)
-    tasks = max(4 * workers, math.ceil(p * max(1, envs) / 50))
+    tasks = max(2 * workers, math.ceil(p * max(1, envs) / 200))
     tasks = min(p, math.ceil(tasks / workers) * workers)
     base, extra = divmod(p, tasks)  # sizes differ by at most one
     bounds = np.cumsum([0] + [base + (t < extra) for t in range(tasks)])
