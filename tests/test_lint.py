@@ -97,3 +97,21 @@ def test_imports_inside_functions_say_why():
                     bad.append(f"{rel}:{node.lineno} {', '.join(names)}")
     assert not bad, ("imports inside functions with no reason: move them to the top, or "
                      "add '# lazy: <reason>' (see OPTIONAL_IMPORTS):\n" + "\n".join(bad))
+
+
+MAX_FUNCTION_LINES = 80  # signature, docstring and body: a screen and a bit
+
+
+def test_no_function_is_longer_than_a_screen():
+    """Every function of the packages (the CLI's parsers included) is at most
+    MAX_FUNCTION_LINES long: a longer one is split into named pieces."""
+    long = []
+    for pkg in LAZY_DIRS:
+        for path in sorted((ROOT / pkg).rglob("*.py")):
+            for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+                if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                    size = node.end_lineno - node.lineno + 1
+                    if size > MAX_FUNCTION_LINES:
+                        long.append(f"{path.relative_to(ROOT)}:{node.lineno} {node.name} "
+                                    f"({size} lines)")
+    assert not long, "functions over a screen long:\n" + "\n".join(long)

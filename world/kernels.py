@@ -241,9 +241,43 @@ def _goal_force(f0, f1, f2, i, p, goal_i, dim, g, law, desired, goal_model, nois
     return f0, f1, f2
 
 
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _robot_moves(i, p, dim, g, force, vel_b, active_i, goal_i, law, fri, desired,
+                 goal_model, margin, safety, geo, wpoint, hcells_b, hood_b, noise, body,
+                 robot_radius, travel, reach, out_pos_b, out_vel_b):
+    """Robot ``i`` after its robot-robot forces ``force[i]``: plus the obstacles', the
+    walls' and the goal's, the controller, the move (written to out_pos_b/out_vel_b
+    ``(N, D)``); returns (inside an obstacle or wall after the move, at its goal)."""
+    obs_b, rad_b, _, _, ometa_b, wseg_b, whalf_b, wcnt_all, wnear, _, nobs, _ = geo
+    noisy, seed, tick, noise_sensor = noise
+    noise_act, vmax, dt, mass, walls, wall_low, wall_high = body
+    lo, hi = obstacle_hood(p[i, 0], p[i, 1], ometa_b, hcells_b)
+    f0, f1, f2 = _obstacle_forces(force[i, 0], force[i, 1], force[i, 2], i, p, dim, g, law,
+                                  obs_b, rad_b, hood_b, lo, hi, margin, safety, noisy, seed,
+                                  tick, noise_sensor)
+    wcnt = wcnt_all[i]
+    if wcnt > 0:
+        f0, f1 = _wall_forces(f0, f1, i, p, g, law, whalf_b, wnear[i], wpoint[i], wcnt,
+                              margin, safety, noisy, seed, tick, noise_sensor, nobs)
+    f0, f1, f2 = _goal_force(f0, f1, f2, i, p, goal_i, dim, g, law, desired, goal_model,
+                             noisy, seed, tick, noise_sensor)
+    v0, v1, v2 = control(f0, f1, f2, vel_b[i, 0], vel_b[i, 1],
+                         vel_b[i, 2] if dim == 3 else 0.0, g[fri], dt, mass, vmax, dim,
+                         active_i)
+    v0, v1, v2, q0, q1, q2 = move(v0, v1, v2, p[i, 0], p[i, 1], p[i, 2] if dim == 3 else 0.0,
+                                  seed, i, tick, noise_act, vmax, dt, dim, walls, wall_low,
+                                  wall_high)
+    settle(i, q0, q1, q2, v0, v1, v2, dim, out_pos_b, out_vel_b)
+    inside = inside_after_move(q0, q1, q2, p[i, 0], p[i, 1], dim, obs_b, rad_b, hood_b, lo,
+                               hi, wseg_b, whalf_b, wnear[i], wpoint[i], wcnt, robot_radius,
+                               travel)
+    return inside, at_goal(q0, q1, q2, goal_i, dim, reach)
+
+
 # The pieces of the step that call a force law: a user law's step (world.kernel_factory)
 # is compiled from their source with its own magnitude.
-LAW_PIECES = (_side, _robot_pair, _obstacle_forces, _wall_forces, _goal_force)
+LAW_PIECES = (_side, _robot_pair, _obstacle_forces, _wall_forces, _goal_force,
+              _robot_moves)
 
 
 @nb.njit(cache=True, parallel=True, error_model="numpy")
@@ -309,33 +343,14 @@ def fused_step(
                             law, square, desired, (sensor_range, conn_range), parent,
                             occlusion, certify, geo, sight, noise, force, nvis, ndist,
                             vis_ids)
-        for i in range(n):
-            g = genomes_b[i]
-            lo, hi = obstacle_hood(p[i, 0], p[i, 1], ometa_b, hcells_b)
-            f0, f1, f2 = _obstacle_forces(force[i, 0], force[i, 1], force[i, 2], i, p, dim, g,
-                                          law, obs_b, rad_b, hood_b, lo, hi, margin, safety,
-                                          noisy, seed, tick, noise_sensor)
-            wcnt = wcnt_all[i]
-            if wcnt > 0:
-                f0, f1 = _wall_forces(f0, f1, i, p, g, law, whalf_b, wnear[i], wpoint[i],
-                                      wcnt, margin, safety, noisy, seed, tick, noise_sensor,
-                                      nobs)
-            f0, f1, f2 = _goal_force(f0, f1, f2, i, p, goal_b[i], dim, g, law, desired,
-                                     goal_model, noisy, seed, tick, noise_sensor)
-            v0, v1, v2 = control(f0, f1, f2, vel_b[i, 0], vel_b[i, 1],
-                                 vel_b[i, 2] if dim == 3 else 0.0, g[fri], dt, mass, vmax,
-                                 dim, active_b[i])
-            v0, v1, v2, q0, q1, q2 = move(v0, v1, v2, p[i, 0], p[i, 1],
-                                          p[i, 2] if dim == 3 else 0.0, seed, i, tick,
-                                          noise_act, vmax, dt, dim, walls, wall_low,
-                                          wall_high)
-            settle(i, q0, q1, q2, v0, v1, v2, dim, out_pos_b, out_vel_b)
-            inside = inside_after_move(q0, q1, q2, p[i, 0], p[i, 1], dim, obs_b, rad_b, hood_b,
-                                       lo, hi, wseg_b, whalf_b, wnear[i], wpoint[i], wcnt,
-                                       robot_radius, travel)
+        for i in range(n):  # then each robot's other forces, its move and contacts
+            inside, out_at_goal[b, i] = _robot_moves(
+                i, p, dim, genomes_b[i], force, vel_b, active_b[i], goal_b[i], law, fri,
+                desired, goal_model, margin, safety, geo, wpoint, hcells_b, hood_b, noise,
+                (noise_act, vmax, dt, mass, walls, wall_low, wall_high), robot_radius,
+                travel, reach, out_pos_b, out_vel_b)
             out_inside[b, i] = inside
             out_hit[b, i] = inside and not was_inside[b, i]
-            out_at_goal[b, i] = at_goal(q0, q1, q2, goal_b[i], dim, reach)
         out_lcc[b] = largest_component(parent, active_b, n)
 
 
