@@ -115,3 +115,23 @@ def test_batch_takes_the_scenario_seed_unless_seed_is_given(tmp_path):
     assert by_file["spread"] == by_flag["spread"]
     assert flag_wins["spread"] == by_one["spread"]
     assert by_file["spread"] != by_one["spread"]
+
+
+def test_a_reader_that_went_away_ends_the_output_quietly():
+    """``daedalus ... | head``: when the pipe's reader is gone, the command stops with
+    exit code 141 (as a shell reports a SIGPIPE) and no traceback; --help (argparse
+    drops what it cannot print) with no traceback either."""
+    import os
+
+    for args in (["tables", "--check"], ["--help"]):
+        read_end, write_end = os.pipe()
+        os.close(read_end)  # the reader is gone before the first line
+        try:
+            out = subprocess.run([sys.executable, "-m", "daedalus", *args], stdout=write_end,
+                                 stderr=subprocess.PIPE, text=True, timeout=120)
+        finally:
+            os.close(write_end)
+        assert out.returncode == (0 if args == ["--help"] else 141), (
+            args, out.returncode, out.stderr[-2000:])
+        assert "Traceback" not in out.stderr and "Exception ignored" not in out.stderr, (
+            args, out.stderr[-2000:])

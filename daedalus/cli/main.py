@@ -75,5 +75,21 @@ def main(argv: list[str] | None = None) -> int:
         return 130
 
 
+def _quiet_stdout() -> None:
+    """Point stdout at /dev/null, so the interpreter's last flush of a pipe whose reader
+    is gone does not print a second error."""
+    import os
+
+    os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+
+
 def run() -> None:
-    sys.exit(main())
+    try:
+        try:
+            code = main()
+        finally:  # (a --help's SystemExit too)
+            sys.stdout.flush()
+    except BrokenPipeError:  # the reader went away (``| head``): stop quietly, as cat does
+        _quiet_stdout()
+        code = 141
+    sys.exit(code)
