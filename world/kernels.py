@@ -241,43 +241,9 @@ def _goal_force(f0, f1, f2, i, p, goal_i, dim, g, law, desired, goal_model, nois
     return f0, f1, f2
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def _robot_moves(i, p, dim, g, force, vel_b, active_i, goal_i, law, fri, desired,
-                 goal_model, margin, safety, geo, wpoint, hcells_b, hood_b, noise, body,
-                 robot_radius, travel, reach, out_pos_b, out_vel_b):
-    """Robot ``i`` after its robot-robot forces ``force[i]``: plus the obstacles', the
-    walls' and the goal's, the controller, the move (written to out_pos_b/out_vel_b
-    ``(N, D)``); returns (inside an obstacle or wall after the move, at its goal)."""
-    obs_b, rad_b, _, _, ometa_b, wseg_b, whalf_b, wcnt_all, wnear, _, nobs, _ = geo
-    noisy, seed, tick, noise_sensor = noise
-    noise_act, vmax, dt, mass, walls, wall_low, wall_high = body
-    lo, hi = obstacle_hood(p[i, 0], p[i, 1], ometa_b, hcells_b)
-    f0, f1, f2 = _obstacle_forces(force[i, 0], force[i, 1], force[i, 2], i, p, dim, g, law,
-                                  obs_b, rad_b, hood_b, lo, hi, margin, safety, noisy, seed,
-                                  tick, noise_sensor)
-    wcnt = wcnt_all[i]
-    if wcnt > 0:
-        f0, f1 = _wall_forces(f0, f1, i, p, g, law, whalf_b, wnear[i], wpoint[i], wcnt,
-                              margin, safety, noisy, seed, tick, noise_sensor, nobs)
-    f0, f1, f2 = _goal_force(f0, f1, f2, i, p, goal_i, dim, g, law, desired, goal_model,
-                             noisy, seed, tick, noise_sensor)
-    v0, v1, v2 = control(f0, f1, f2, vel_b[i, 0], vel_b[i, 1],
-                         vel_b[i, 2] if dim == 3 else 0.0, g[fri], dt, mass, vmax, dim,
-                         active_i)
-    v0, v1, v2, q0, q1, q2 = move(v0, v1, v2, p[i, 0], p[i, 1], p[i, 2] if dim == 3 else 0.0,
-                                  seed, i, tick, noise_act, vmax, dt, dim, walls, wall_low,
-                                  wall_high)
-    settle(i, q0, q1, q2, v0, v1, v2, dim, out_pos_b, out_vel_b)
-    inside = inside_after_move(q0, q1, q2, p[i, 0], p[i, 1], dim, obs_b, rad_b, hood_b, lo,
-                               hi, wseg_b, whalf_b, wnear[i], wpoint[i], wcnt, robot_radius,
-                               travel)
-    return inside, at_goal(q0, q1, q2, goal_i, dim, reach)
-
-
 # The pieces of the step that call a force law: a user law's step (world.kernel_factory)
 # is compiled from their source with its own magnitude.
-LAW_PIECES = (_side, _robot_pair, _obstacle_forces, _wall_forces, _goal_force,
-              _robot_moves)
+LAW_PIECES = (_side, _robot_pair, _obstacle_forces, _wall_forces, _goal_force)
 
 
 @nb.njit(cache=True, parallel=True, error_model="numpy")
@@ -285,35 +251,25 @@ def fused_step(
     pos, vel, active, goal, genomes, same_rules, spin, was_inside, seeds, tick,
     obs, rad, ocells, oitems, ometa, hcells, hitems, wseg, whalf, wcells, witems, wmeta,
     ncells, nitems, nmeta, law, square, desired, sensor_range, conn_range, occlusion,
-    margin, safety, vmax, dt, mass, robot_radius, reach,
-    walls, wall_low, wall_high, noise_sensor, noise_act,
-    out_pos, out_vel, out_inside, out_hit, out_at_goal, out_dist_nbrs, out_lcc,
-    out_vis_count, out_vis_ids, sight_state, sight_margin2, sight_at, sight_cap,
+    margin, safety, vmax, dt, mass, robot_radius, reach, walls, wall_low, wall_high,
+    noise_sensor, noise_act, out_pos, out_vel, out_inside, out_hit, out_at_goal, out_dist_nbrs,
+    out_lcc, out_vis_count, out_vis_ids, sight_state, sight_margin2, sight_at, sight_cap,
     goal_model=0,
 ):
-    """One step of B environments (the arguments: the module docstring, "The step").
-
-    Per robot, in order: the robots it considers, their forces (and who it sees and is
-    linked to), the obstacles', the walls', the goal's, the controller, the move, the
-    contacts at the new position; per environment then the largest component.
-    """
+    """One step of B environments (the arguments: the module docstring, "The step"): per
+    robot its pairs (forces, who sees whom, links), then the obstacles', walls' and goal's
+    forces, the controller, the move, the contacts; per environment its largest component."""
     nb_env, n, dim = pos.shape
     fri = 3 * law_block(law)  # the friction allele follows the three blocks
     reach_cell, pre2, wreach, travel = reaches(sensor_range, conn_range, margin, robot_radius,
                                                vmax, dt, occlusion)
-    noisy = noise_sensor > 0.0
-    nobs = obs.shape[1]
-    nwall = wseg.shape[1]
+    noisy, nobs, nwall = noise_sensor > 0.0, obs.shape[1], wseg.shape[1]
     brute = n <= BRUTE_FORCE_MAX
     for b in nb.prange(nb_env):
-        p = pos[b]
-        seed = seeds[b]
-        buf = np.empty(max(n, 1), np.int64)
-        rbuf = np.empty(max(n, 1))
-        parent = np.arange(n)
-        force = np.zeros((n, 3))
-        cols = robot_columns(p, n, dim, brute)
-        rgrid = robot_grid(p, n, brute, reach_cell)
+        p, seed = pos[b], seeds[b]
+        buf, rbuf = np.empty(max(n, 1), np.int64), np.empty(max(n, 1))  # a robot's pairs
+        parent, force = np.arange(n), np.zeros((n, 3))
+        cols, rgrid = robot_columns(p, n, dim, brute), robot_grid(p, n, brute, reach_cell)
         # the walls' lists: the short grid (``ncells``) or, with occlusion, the long one
         grid = ((wcells[b], witems[b], wmeta[b]) if occlusion
                 else (ncells[b], nitems[b], nmeta[b]))
@@ -324,8 +280,8 @@ def fused_step(
                                                      ometa[b])
         wseg_b, whalf_b, active_b, genomes_b, goal_b = (wseg[b], whalf[b], active[b],
                                                         genomes[b], goal[b])
-        vel_b, out_pos_b, out_vel_b = vel[b], out_pos[b], out_vel[b]
-        hcells_b, hood_b = hcells[b], hitems[b]
+        vel_b, out_pos_b, out_vel_b, hcells_b, hood_b = (vel[b], out_pos[b], out_vel[b],
+                                                         hcells[b], hitems[b])
         nvis, ndist = out_vis_count[b], out_dist_nbrs[b]
         nvis[:] = 0
         ndist[:] = 0
@@ -343,14 +299,33 @@ def fused_step(
                             law, square, desired, (sensor_range, conn_range), parent,
                             occlusion, certify, geo, sight, noise, force, nvis, ndist,
                             vis_ids)
-        for i in range(n):  # then each robot's other forces, its move and contacts
-            inside, out_at_goal[b, i] = _robot_moves(
-                i, p, dim, genomes_b[i], force, vel_b, active_b[i], goal_b[i], law, fri,
-                desired, goal_model, margin, safety, geo, wpoint, hcells_b, hood_b, noise,
-                (noise_act, vmax, dt, mass, walls, wall_low, wall_high), robot_radius,
-                travel, reach, out_pos_b, out_vel_b)
+        for i in range(n):
+            g = genomes_b[i]
+            lo, hi = obstacle_hood(p[i, 0], p[i, 1], ometa_b, hcells_b)
+            f0, f1, f2 = _obstacle_forces(force[i, 0], force[i, 1], force[i, 2], i, p, dim, g,
+                                          law, obs_b, rad_b, hood_b, lo, hi, margin, safety,
+                                          noisy, seed, tick, noise_sensor)
+            wcnt = wcnt_all[i]
+            if wcnt > 0:
+                f0, f1 = _wall_forces(f0, f1, i, p, g, law, whalf_b, wnear[i], wpoint[i],
+                                      wcnt, margin, safety, noisy, seed, tick, noise_sensor,
+                                      nobs)
+            f0, f1, f2 = _goal_force(f0, f1, f2, i, p, goal_b[i], dim, g, law, desired,
+                                     goal_model, noisy, seed, tick, noise_sensor)
+            v0, v1, v2 = control(f0, f1, f2, vel_b[i, 0], vel_b[i, 1],
+                                 vel_b[i, 2] if dim == 3 else 0.0, g[fri], dt, mass, vmax,
+                                 dim, active_b[i])
+            v0, v1, v2, q0, q1, q2 = move(v0, v1, v2, p[i, 0], p[i, 1],
+                                          p[i, 2] if dim == 3 else 0.0, seed, i, tick,
+                                          noise_act, vmax, dt, dim, walls, wall_low,
+                                          wall_high)
+            settle(i, q0, q1, q2, v0, v1, v2, dim, out_pos_b, out_vel_b)
+            inside = inside_after_move(q0, q1, q2, p[i, 0], p[i, 1], dim, obs_b, rad_b, hood_b,
+                                       lo, hi, wseg_b, whalf_b, wnear[i], wpoint[i], wcnt,
+                                       robot_radius, travel)
             out_inside[b, i] = inside
             out_hit[b, i] = inside and not was_inside[b, i]
+            out_at_goal[b, i] = at_goal(q0, q1, q2, goal_b[i], dim, reach)
         out_lcc[b] = largest_component(parent, active_b, n)
 
 
