@@ -42,6 +42,7 @@ daedalus experiment online --figure 7.2 --runs 30 --workers 2 --out docs/artifac
 daedalus experiment culdesac --workers 2 --out docs/artifacts/experiment-culdesac --artifact docs/artifacts/experiment-culdesac.json
 daedalus bench engine --artifact docs/artifacts/bench-engine.json
 daedalus bench kernel --against 8541295 --artifact docs/artifacts/bench-kernel.json
+daedalus bench kernel --against 5e3e961 --artifact docs/artifacts/bench-kernel-move-piece.json
 daedalus bench start --artifact docs/artifacts/bench-start.json
 daedalus bench tests --artifact docs/artifacts/test-suite.json
 daedalus bench distributed --counts 60,100 --ticks 300 --artifact docs/artifacts/bench-distributed.json
