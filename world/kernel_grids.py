@@ -59,19 +59,9 @@ def grid_shape(pts, n, cell):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _insertion_sort(buf, n):
-    for a in range(1, n):
-        v = buf[a]
-        b = a - 1
-        while b >= 0 and buf[b] > v:
-            buf[b + 1] = buf[b]
-            b -= 1
-        buf[b + 1] = v
-
-
-@nb.njit(cache=True, error_model="numpy")
 def _sort_by_id(buf, rbuf, n):
-    """Insertion sort of ``buf[:n]`` (ids), carrying ``rbuf[:n]`` along."""
+    """Insertion sort of ``buf[:n]`` (ids), carrying ``rbuf[:n]`` along (the pairs'
+    squared distances; a scratch row where nothing rides along)."""
     for a in range(1, n):
         v = buf[a]
         r = rbuf[a]
@@ -136,6 +126,7 @@ def _hoods(start, items, nx, ny, hstart, hitems):
     """Each cell's 3 x 3 neighbourhood: the items of the cells around it (itself
     included), ascending, ``hitems[hstart[c]:hstart[c + 1]]``."""
     k = 0
+    scratch = np.empty(hitems.shape[0])  # the sort carries nothing here
     for cy in range(ny):
         for cx in range(nx):
             hstart[cy * nx + cx] = k
@@ -146,7 +137,7 @@ def _hoods(start, items, nx, ny, hstart, hitems):
                     for s in range(start[g], start[g + 1]):
                         hitems[k] = items[s]
                         k += 1
-            _insertion_sort(hitems[first:k], k - first)
+            _sort_by_id(hitems[first:k], scratch[first:k], k - first)
     hstart[nx * ny] = k
 
 

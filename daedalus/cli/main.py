@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from daedalus import __version__
@@ -78,8 +79,6 @@ def main(argv: list[str] | None = None) -> int:
 def _quiet_stdout() -> None:
     """Point stdout at /dev/null, so the interpreter's last flush of a pipe whose reader
     is gone does not print a second error."""
-    import os
-
     os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
 
 
