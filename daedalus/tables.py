@@ -128,12 +128,18 @@ def _engine(raw: dict) -> list[str]:
                 + (f" ({_num(raw.get('rooms40_vs_field'), '.2f', 'x')} with the field's robot "
                    "count)" if rooms40 else "") + "." if rooms else ""), "",
              "| robots | obstacles | steps | steps/s | robot-steps/s | cost per robot-step "
-             f"vs {n} robots |", "|---|---|---|---|---|---|"]
+             f"vs {n} robots | steps/s, wide step on all threads | wide / one thread | "
+             "same positions |", "|---|---|---|---|---|---|---|---|---|"]
     for row in raw.get("scale", []):
+        wide = row.get("wide_threads")
         lines.append(f"| {row.get('robots')} | {row.get('obstacles')} | {row.get('steps')} | "
                      f"{_num(row.get('steps_per_s'), '.0f')} | "
                      f"{_num(row.get('robot_steps_per_s'), ',.0f')} | "
-                     f"{_num(row.get('cost_vs_40'), '.2f', 'x')} |")
+                     f"{_num(row.get('cost_vs_40'), '.2f', 'x')} | "
+                     + (f"{_num(row.get('wide_steps_per_s'), '.0f')} ({wide} threads) | "
+                        f"{_num(row.get('wide_vs_one_thread'), '.2f', 'x')} | "
+                        f"{_yes(row.get('wide_identical'))} |" if wide else
+                        f"{NOT_RECORDED} | {NOT_RECORDED} | {NOT_RECORDED} |"))
     return lines
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import importlib.util
 import sys
 
-from world import kernel_cache, kernels
+from world import kernel_cache, kernel_wide, kernels
 
 MODULE = '''
 import numba as nb
@@ -33,7 +33,7 @@ def test_a_changed_source_digest_empties_the_cache_once(tmp_path):
     assert mod.twice._cache._cache_file._load_index()
     assert kernel_cache.drop_stale([mod], mod.twice)  # no stamp yet: dropped
     assert not mod.twice._cache._cache_file._load_index()
-    stamp = tmp_path / "__pycache__" / kernel_cache.STAMP
+    stamp = tmp_path / "__pycache__" / kernel_cache.stamp_name(mod.twice)
     assert stamp.read_text().strip() == kernel_cache.sources_digest()
     assert not kernel_cache.drop_stale([mod], mod.twice)  # the same sources: kept
     stamp.write_text("an older kernel_parts.py\n")
@@ -43,6 +43,7 @@ def test_a_changed_source_digest_empties_the_cache_once(tmp_path):
 def test_the_digest_covers_every_kernel_file_and_the_kernels_stamp_is_current():
     names = {p.name for p in kernel_cache.SOURCES}
     assert {"kernels.py", "kernel_parts.py", "kernel_geometry.py", "kernel_sight.py"} <= names
-    stamp = kernels.fused_step._cache.cache_path
-    assert (stamp and open(f"{stamp}/{kernel_cache.STAMP}").read().strip()
-            == kernel_cache.sources_digest())
+    for anchor in (kernels.fused_step, kernel_wide.wide_step):
+        folder = anchor._cache.cache_path
+        assert (folder and open(f"{folder}/{kernel_cache.stamp_name(anchor)}").read().strip()
+                == kernel_cache.sources_digest())

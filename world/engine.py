@@ -16,6 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cached_property
 
+import numba
 import numpy as np
 
 from agents.genome import pad
@@ -25,7 +26,7 @@ from agents.mind import FORMATIONS, SQUARE, MindConfig, MindState, initial_state
 from world import kernels, medium, stages
 from world.body import BodyConfig, contacts, move
 from world.generator import Layout, generate
-from world.kernel_factory import fused_step_for
+from world.kernel_factory import fused_step_for, wide_step_for
 from world.kernel_grids import connectivity, obstacle_hoods, same_rules
 from world.kernel_sight import SIGHT_CAP_R, sight_cache, sight_cache_fits
 from world.metrics_core import connectivity_stats
@@ -35,6 +36,11 @@ from world.scenario import Scenario
 # pairs x (obstacles + walls) of one environment the numpy medium handles (its largest
 # array is about 16 bytes times this: 64 MB)
 NUMPY_MEDIUM_MAX = 4_000_000
+# an environment alone with at least this many robots steps over the threads
+# (world.kernel_wide): the smallest of bench engine's lattices (1,000, 3,000, 10,000) at
+# which the wide step on two threads beat the fused step on one (docs/physics.md)
+WIDE_MIN_ROBOTS = 1000
+KERNEL_STEPS = ("auto", "fused", "wide")
 
 
 @dataclass
@@ -108,9 +114,14 @@ class BatchEngine:
     """
 
     def __init__(self, scenario: Scenario, seeds, rules=None, *, minds=None, learner=None,
-                 mode: str | None = None, visible_k: int | None = None):
+                 mode: str | None = None, visible_k: int | None = None,
+                 kernel_step: str = "auto"):
         if mode not in (None, "kernel", "reference"):
             raise ValueError(f"mode must be 'kernel' or 'reference', got {mode!r}")
+        if kernel_step not in KERNEL_STEPS:
+            raise ValueError(f"kernel_step must be one of {', '.join(KERNEL_STEPS)}, "
+                             f"got {kernel_step!r}")
+        self.kernel_step = kernel_step
         law = get_law(scenario.controller_law)
         kernel = law.kernel is not None
         if mode == "kernel" and not kernel:
@@ -120,6 +131,7 @@ class BatchEngine:
         self.mode = mode if mode is not None else "kernel" if kernel else "reference"
         # the built-ins' step, or the one compiled for a user law's magnitude
         self._fused_step = fused_step_for(law) if self.mode == "kernel" else None
+        self._law, self._wide_step = law, None
         self.seeds = np.array([int(s) for s in seeds], dtype=np.int64)
         self.cfg = mind_config(scenario, learner)
         self.body = body_config(scenario)
@@ -360,13 +372,27 @@ class BatchEngine:
         if self._sight is None:  # line-of-sight certificates (world.kernel_sight)
             self._sight = self._new_sight()
         world, consts = self._kernel_world
-        self._fused_step(
+        self._step_kernel()(
             self.pos, self.vel, self.active, goal, self._genomes, self._same_rules, self.spin,
             self.inside, self.seeds, self.tick, *world, *consts,
             out_pos, out_vel, out_inside, out_hit, out_at_goal, out_dist, out_lcc,
             self.vis_count, self.vis_ids, *self._sight, self.sight_cap, self.cfg.goal_model,
         )
         return out_pos, out_vel, out_inside, out_hit, out_at_goal, out_dist, out_lcc
+
+    def _step_kernel(self):
+        """The fused step, or the wide step (``world.kernel_wide``: the same results, one
+        environment's robots over the threads; compiled at its first use) when asked
+        for, or with ``kernel_step="auto"`` for one large environment without occlusion
+        and more than one thread."""
+        wide = self.N > 0 and (self.kernel_step == "wide" or (
+            self.kernel_step == "auto" and self.B == 1 and self.N >= WIDE_MIN_ROBOTS
+            and not self.sc.obstacles_occlusion and numba.get_num_threads() > 1))
+        if wide:
+            if self._wide_step is None:
+                self._wide_step = wide_step_for(self._law)
+            return self._wide_step
+        return self._fused_step
 
     def disable_sight_certificates(self) -> None:
         """Test every line of sight anew each step (``world.kernel_sight``; the same

@@ -6,7 +6,8 @@ size), not on the files of the functions it inlines or calls: the fused step of
 alone would leave the old machine code in use. So a digest of every ``world/kernel*.py``
 (and numba's version) is kept beside the cache; when it differs, the cache index of
 every compiled kernel function is emptied once, before any is loaded, and the kernels
-compile anew on their first call.
+compile anew on their first call. ``world.kernel_wide``, imported after ``world.kernels``,
+keeps a stamp of its own for its own kernels.
 """
 
 from __future__ import annotations
@@ -50,6 +51,12 @@ def _read(stamp: Path) -> str | None:
         return None
 
 
+def stamp_name(anchor) -> str:
+    """The stamp's file name: one per anchor, so each module that drops its own stale
+    kernels (``world.kernels``, ``world.kernel_wide``) sees the change."""
+    return f"{anchor.py_func.__module__}.{STAMP}"
+
+
 def drop_stale(modules, anchor) -> bool:
     """Empty the cache of every cached kernel function of ``modules`` if the sources
     changed since the stamp beside ``anchor``'s cache was written; True if it did.
@@ -59,7 +66,7 @@ def drop_stale(modules, anchor) -> bool:
         folder = Path(anchor._cache.cache_path)
     except (AttributeError, TypeError):  # no on-disk cache (cache=False, or numba's layout)
         return False
-    stamp = folder / STAMP
+    stamp = folder / stamp_name(anchor)
     digest = sources_digest()
     if _read(stamp) == digest:
         return False

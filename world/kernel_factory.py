@@ -5,9 +5,10 @@ twin of its ``pair_magnitude``, ``kernel(g (G,), base, r, desired) -> float``, t
 expressions in the same order (so the kernel equals the reference path bit for bit;
 ``world.law_conformance`` checks it). :func:`fused_step_for` returns
 ``world.kernels.fused_step`` for the built-ins and, for such a law, the same step
-compiled with that magnitude and the law's block size in place of the built-in laws.
+compiled with that magnitude and the law's block size in place of the built-in laws;
+:func:`wide_step_for` the same for ``world.kernel_wide.wide_step``.
 
-How: the step's source, its pieces that call a law (``world.kernels.LAW_PIECES``) and
+How: the steps' source, their pieces that call a law (``LAW_PIECES`` of both) and
 the three pair laws (``world.kernel_laws``) are
 written into a generated module under the user cache (``$XDG_CACHE_HOME/daedalus`` or
 ``~/.cache/daedalus``, or ``DAEDALUS_KERNEL_CACHE``), with the law's magnitude and block
@@ -33,7 +34,7 @@ from pathlib import Path
 import numba
 
 from agents.law_registry import LawError
-from world import kernel_laws, kernels
+from world import kernel_laws, kernel_wide, kernels
 
 _STEPS: dict[tuple, object] = {}
 _PENDING: dict[str, tuple] = {}  # module name -> (magnitude, block) while it is imported
@@ -60,8 +61,18 @@ def cache_dir() -> Path:
 
 def fused_step_for(law):
     """The fused step to run ``law`` (a registered ForceLaw) with; KernelError if none."""
+    return _steps_for(law)[0]
+
+
+def wide_step_for(law):
+    """The wide step (``world.kernel_wide``: one environment over threads) of ``law``."""
+    return _steps_for(law)[1]
+
+
+def _steps_for(law):
+    """(fused step, wide step) of ``law``: the built-ins' or compiled for its magnitude."""
     if law.kernel == "world.kernels":
-        return kernels.fused_step
+        return kernels.fused_step, kernel_wide.wide_step
     if law.kernel is None:
         raise KernelError(f"law {law.name!r} has no compiled kernel")
     if not is_compiled(law.kernel):
@@ -77,7 +88,8 @@ def fused_step_for(law):
 def _source() -> str:
     parts = [inspect.getsource(f.py_func) for f in (
         kernel_laws.robot_robot, kernel_laws.obstacle_robot, kernel_laws.goal_robot,
-        *kernels.LAW_PIECES, kernels.fused_step)]
+        *kernels.LAW_PIECES, kernels.fused_step, *kernel_wide.LAW_PIECES,
+        kernel_wide.wide_step)]
     return "\n\n".join(textwrap.dedent(p) for p in parts)
 
 
@@ -91,10 +103,12 @@ import math
 import numba as nb
 import numpy as np
 
+import world.kernel_wide as _w
 import world.kernels as _k
 from world.kernel_factory import _PENDING
 
-globals().update({{k: v for k, v in vars(_k).items() if not k.startswith("__")}})
+for _m in (_k, _w):
+    globals().update({{k: v for k, v in vars(_m).items() if not k.startswith("__")}})
 _MAGNITUDE, _BLOCK = _PENDING[__name__]
 
 
@@ -141,4 +155,4 @@ def _build(law):
         spec.loader.exec_module(module)
     finally:
         _PENDING.pop(name, None)
-    return module.fused_step
+    return module.fused_step, module.wide_step

@@ -13,8 +13,11 @@
   same trajectories: what they save), without occlusion, walls or obstacles; and the
   rooms beside a field with occlusion on and the rooms' 60 robots (``field_occluded``:
   what the walls and rooms cost over the same perception and swarm);
-- scale: 1,000 and 10,000 robots with 100 obstacles, robots on a jittered hexagonal
-  lattice at spacing R in a world sized for them (constant density), one thread.
+- scale: 1,000, 3,000 and 10,000 robots with 100 obstacles, robots on a jittered
+  hexagonal lattice at spacing R in a world sized for them (constant density), one
+  thread; beside each repeat the same window on every thread through the wide step
+  (``world.kernel_wide``: one environment's robots over the threads), with the final
+  positions checked equal.
 
 Both sides are timed the same way: best (minimum wall time) of ``repeats`` runs, each
 on a fresh engine (environments reset, the scale lattice re-placed), so no repeat
@@ -102,7 +105,7 @@ class _Setup:
 
 
 def bench_engine(envs: int = 20, steps: int = 2000, ref_steps: int = 100,
-                 scale=(1000, 10000), scale_steps: int = 50, threads: int = 1,
+                 scale=(1000, 3000, 10000), scale_steps: int = 50, threads: int = 1,
                  repeats: int = 3, report=print) -> dict:
     """The compiled kernel on the training field against the reference mind step on the
     same window, the rooms world (and where its time goes), the field with occlusion,
@@ -274,24 +277,39 @@ def _reference(s: _Setup, window_rate: float) -> dict:
 
 
 def _scale_rows(s: _Setup, scale, scale_steps: int, full_rate: float) -> list[dict]:
-    """Large lattices: steps/s and the cost per robot-step against the 40-robot field."""
-    rows, per_robot_40 = [], 1.0 / full_rate
+    """Large lattices: steps/s on one thread (the fused step) and the cost per
+    robot-step against the 40-robot field; beside each repeat, the same window on every
+    thread through the wide step (``world.kernel_wide``, whatever the engine would pick)."""
+    import numba
+
+    rows, per_robot_40, every = [], 1.0 / full_rate, numba.config.NUMBA_NUM_THREADS
     for big in scale:
-        reps = _scale_repeats(big, scale_steps, s.rules, s.repeats)
-        for r, c in enumerate(reps):
-            s.report(f"scale {big} repeat {r + 1}: {c['seconds']:.3f} s; {_fmt_live(c)}")
-        t = min(c["seconds"] for c in reps)
+        reps, wide = _scale_repeats(big, scale_steps, s.rules, s.repeats, every)
+        for r, (c, w) in enumerate(zip(reps, wide)):
+            s.report(f"scale {big} repeat {r + 1}: {c['seconds']:.3f} s, on {every} threads "
+                     f"(wide step) {w['seconds']:.3f} s; {_fmt_live(c)}")
+        t, tw = min(c["seconds"] for c in reps), min(c["seconds"] for c in wide)
         rate, sps = big * scale_steps / t, scale_steps / t
         rows.append({
             "robots": big, "obstacles": 100, "steps": scale_steps,
             "robot_steps_per_s": rate, "steps_per_s": sps,
             "cost_vs_40": (1.0 / rate) / per_robot_40,
-            "repeats": reps, "live": all(c["live"] for c in reps),
+            "wide_threads": every, "wide_steps_per_s": scale_steps / tw,
+            "wide_vs_one_thread": t / tw,
+            "wide_identical": all(c["final"] == w["final"] for c, w in zip(reps, wide)),
+            "repeats": [_public(c) for c in reps], "wide_repeats": [_public(c) for c in wide],
+            "live": all(c["live"] for c in reps + wide),
         })
         s.report(f"scale: {big} robots x 100 obstacles: {sps:.0f} steps/s, "
                  f"{rate / 1e6:.2f} M robot-steps/s, cost per robot-step "
-                 f"{(1.0 / rate) / per_robot_40:.2f}x that at 40 robots (best of {s.repeats})")
+                 f"{(1.0 / rate) / per_robot_40:.2f}x that at 40 robots (best of {s.repeats}); "
+                 f"on {every} threads (wide step) {scale_steps / tw:.0f} steps/s, "
+                 f"{t / tw:.2f}x")
     return rows
+
+
+def _public(check: dict) -> dict:
+    return {k: v for k, v in check.items() if k != "final"}
 
 
 def _replay_positions(sc, envs, rules, steps):
@@ -301,8 +319,14 @@ def _replay_positions(sc, envs, rules, steps):
     return eng.pos
 
 
-def _scale_repeats(n: int, steps: int, rules, repeats: int) -> list[dict]:
-    """``repeats`` timed windows of ``steps`` steps, each on a fresh engine and lattice."""
+def _scale_repeats(n: int, steps: int, rules, repeats: int, every: int):
+    """``repeats`` timed windows of ``steps`` steps, each on a fresh engine and lattice:
+    on one thread, and right after it the same window on ``every`` threads through the
+    wide step. Each window's check carries its final positions' digest (``final``)."""
+    import hashlib
+
+    import numba
+
     from world import scenario
     from world.engine import BatchEngine
 
@@ -311,10 +335,17 @@ def _scale_repeats(n: int, steps: int, rules, repeats: int) -> list[dict]:
     sc = scenario.load("field", robots_count=n, obstacles_count=100, world_width=side,
                        world_height=side, robots_start_radius=0.5, obstacles_keep_out=0.0,
                        world_steps=steps + 10)
-    out = []
-    for _ in range(repeats):
-        eng = BatchEngine(sc, [7], rules)
-        eng.pos[0] = lattice(n, sc.R, np.random.default_rng(7))
-        eng.step()  # first step of this size: buffers, grids (untimed)
-        out.append(_live_window(eng, steps)[1])
-    return out
+    one, wide, before = [], [], numba.get_num_threads()
+    try:
+        for _ in range(repeats):
+            for threads, out in ((1, one), (every, wide)):
+                numba.set_num_threads(threads)
+                eng = BatchEngine(sc, [7], rules, kernel_step="wide" if out is wide else "auto")
+                eng.pos[0] = lattice(n, sc.R, np.random.default_rng(7))
+                eng.step()  # first step of this size: buffers, grids, a compile (untimed)
+                check = _live_window(eng, steps)[1]
+                check["final"] = hashlib.sha256(eng.pos.tobytes()).hexdigest()
+                out.append(check)
+    finally:
+        numba.set_num_threads(before)
+    return one, wide

@@ -18,7 +18,7 @@ from daedalus.cli.errors import UserError
 
 DEFAULT_COUNTS = {"distributed": "20,60,100", "scale": "1000", "start": "4,60"}
 DEFAULT_TICKS = {"distributed": 300, "scale": 300, "start": 20}
-DEFAULT_SCALE = "1000,10000"
+DEFAULT_SCALE = "1000,3000,10000"
 KINDS = {"engine": "bench-engine", "kernel": "bench-kernel", "distributed": "bench-distributed",
          "scale": "bench-scale", "start": "bench-start", "tests": "test-suite"}
 

@@ -1,0 +1,280 @@
+"""The batch step for one large environment, spread over threads (numba ``prange``).
+
+``world.kernels.fused_step`` runs its environments in parallel and each environment on
+one thread: one environment of 10,000 robots keeps one core busy. :func:`wide_step`
+takes the same arguments and writes the same outputs, bit for bit
+(tests/test_kernel_wide.py), but splits the robots of each environment into chunks that
+run in parallel. The fused step visits each pair once, from its lower id, and pushes
+both sides; here each robot gathers its own side of every pair it is in, so no two
+threads write one robot:
+
+- its partners are every robot within reach, ascending id (the lower ones first,
+  then the higher: the order in which the fused step's pairs reach it, so each force is
+  summed in the same order);
+- its side of a pair is the expression the fused step uses for that side (the true
+  offset to the partner, negated exactly, and the same distance: ``(-x)^2 == x^2``);
+- who it sees, and how many robots it is linked to, come in the same order;
+- the links themselves (union-find, for the largest component) are joined after the
+  parallel part, serially, in the fused step's order (ascending (i, j)).
+
+The robots are taken in the order of the robot grid's cells (each robot's result
+depends on nothing else, so the order is free), with their coordinates copied in that
+order: the 3 x 3 cells around a robot are three contiguous runs of memory. The rows of
+cells go to ``CHUNKS`` interleaved chunks, so every thread works all over the swarm.
+
+Each pair's distance and force are computed twice (once per side), so on one thread
+this is slower than the fused step; it pays when a second core is there (bench engine's
+scale rows). Lines of sight are tested directly (pure), never through the certificates
+of ``world.kernel_sight``: with occlusion on, the engine keeps the fused step.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+import numba as nb
+import numpy as np
+
+from world.kernel_cache import drop_stale
+from world.kernel_grids import _sort_by_id, largest_component, link
+from world.kernel_laws import law_block
+from world.kernel_parts import (
+    at_goal,
+    control,
+    grid_robots,
+    inside_after_move,
+    move,
+    near_walls,
+    obstacle_hood,
+    occluded,
+    reaches,
+    robot_grid,
+    saw,
+    settle,
+)
+from world.kernels import _goal_force, _obstacle_forces, _side, _wall_forces
+
+# links to later robots a robot keeps for the serial union-find; more are found again
+LINKS_KEPT = 16
+# parallel chunks; chunk c takes the cell rows c, c + CHUNKS, c + 2 CHUNKS, ...: numba
+# hands each thread an equal run of chunks, and interleaved rows spread every thread
+# over the whole swarm (contiguous ones would give one thread the dearer part of it).
+# A constant, not the thread count (reading that in the kernel keeps numba from caching
+# it): at most this many threads share one environment.
+CHUNKS = 8
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _gather_robot(i, cnt, buf, rbuf, p, dim, genomes_b, active_b, spin_b, law, square,
+                  desired, ranges, occlusion, geo, sight, noise, force, nvis, ndist, vis_ids,
+                  links, nlinks):
+    """Robot ``i``'s side of every pair it is in, ascending partner id: its force
+    ``force[i]``, whom it sees, how many robots it is linked to, and its links to later
+    robots (``links (N, LINKS_KEPT)``, ``nlinks (N,)`` counting those not kept), each
+    written only here (zeroed first: no array-wide fill, each a parallel region of its
+    own).
+    buf, rbuf: its partners and their squared distances (:func:`_block_robots`)."""
+    sensor_range, conn_range = ranges
+    force[i, 0] = force[i, 1] = force[i, 2] = 0.0
+    nvis[i] = ndist[i] = nlinks[i] = 0
+    for t in range(cnt):
+        j = buf[t]
+        r = math.sqrt(rbuf[t])
+        if active_b[i] and active_b[j] and r <= conn_range:
+            ndist[i] += 1
+            if j > i:
+                if nlinks[i] < LINKS_KEPT:
+                    links[i, nlinks[i]] = j
+                nlinks[i] += 1
+        if not (r <= sensor_range) or (occlusion and occluded(p, i, j, dim, False, geo,
+                                                               sight)):
+            continue
+        saw(vis_ids, nvis, i, j)
+        e0 = p[j, 0] - p[i, 0]
+        e1 = p[j, 1] - p[i, 1]
+        e2 = p[j, 2] - p[i, 2] if dim == 3 else 0.0
+        _side(i, j, e0, e1, e2, r, dim, genomes_b, spin_b, law, square, desired, noise, force)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _block_robots(si, i, cx, cy, nx, ny, cstart, citems, sxyz, dim, pre2, buf, rbuf):
+    """Robot ``i`` (slot ``si`` of the grid's items, in cell ``(cx, cy)``): every other
+    robot within ``sqrt(pre2)``, ascending, into ``buf`` with the squared distances in
+    ``rbuf``; how many. The coordinates ``sxyz (3, N)`` are in the grid's item order, so
+    each row of the 3 x 3 block is one contiguous run (its three cells are consecutive)."""
+    sx, sy, sz = sxyz[0], sxyz[1], sxyz[2]
+    gx0, gx1 = max(cx - 1, 0), min(cx + 1, nx - 1)
+    cnt = 0
+    for gy in range(max(cy - 1, 0), min(cy + 2, ny)):
+        for s in range(cstart[gy * nx + gx0], cstart[gy * nx + gx1 + 1]):
+            j = citems[s]
+            e0 = sx[s] - sx[si]  # p[j] - p[i], as the fused step takes it
+            e1 = sy[s] - sy[si]
+            r2 = e0 * e0 + e1 * e1
+            if dim == 3:
+                e2 = sz[s] - sz[si]
+                r2 = r2 + e2 * e2
+            buf[cnt] = j
+            rbuf[cnt] = r2
+            cnt += (j != i) & (not (r2 > pre2))
+    _sort_by_id(buf, rbuf, cnt)
+    return cnt
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _move_robot(i, p, dim, force, g, law, wb, bodyc, noise, goal_b, desired, goal_model,
+                vel_b, active_b, out_pos_b, out_vel_b, out_inside_b, out_hit_b, was_inside_b,
+                out_at_goal_b):
+    """Robot ``i`` (genome row ``g``): the obstacles', walls' and goal's forces added to
+    its robot forces ``force[i]``, the controller, the move and the contacts, as the fused
+    step does them. Grouped, made once per environment: wb (obstacles, their grid and
+    neighbourhoods, walls, the near lists, the obstacle count), bodyc (friction allele,
+    dt, mass, vmax, actuation noise, robot radius, one step's travel, goal reach, walls
+    on, wall low/high, margin, safety zone). The outputs come one by one: numba's
+    parallel loop lost the writes of an inlined piece to arrays it took from a tuple."""
+    obs_b, rad_b, ometa_b, hcells_b, hood_b, wseg_b, whalf_b, wcnt_all, wnear, wpoint, nobs = wb
+    (fri, dt, mass, vmax, noise_act, robot_radius, travel, reach, walls, wall_low, wall_high,
+     margin, safety) = bodyc
+    noisy, seed, tick, noise_sensor = noise
+    lo, hi = obstacle_hood(p[i, 0], p[i, 1], ometa_b, hcells_b)
+    f0, f1, f2 = _obstacle_forces(force[i, 0], force[i, 1], force[i, 2], i, p, dim, g, law,
+                                  obs_b, rad_b, hood_b, lo, hi, margin, safety, noisy, seed,
+                                  tick, noise_sensor)
+    wcnt = wcnt_all[i]
+    if wcnt > 0:
+        f0, f1 = _wall_forces(f0, f1, i, p, g, law, whalf_b, wnear[i], wpoint[i], wcnt,
+                              margin, safety, noisy, seed, tick, noise_sensor, nobs)
+    f0, f1, f2 = _goal_force(f0, f1, f2, i, p, goal_b[i], dim, g, law, desired, goal_model,
+                             noisy, seed, tick, noise_sensor)
+    v0, v1, v2 = control(f0, f1, f2, vel_b[i, 0], vel_b[i, 1],
+                         vel_b[i, 2] if dim == 3 else 0.0, g[fri], dt, mass, vmax, dim,
+                         active_b[i])
+    v0, v1, v2, q0, q1, q2 = move(v0, v1, v2, p[i, 0], p[i, 1], p[i, 2] if dim == 3 else 0.0,
+                                  seed, i, tick, noise_act, vmax, dt, dim, walls, wall_low,
+                                  wall_high)
+    settle(i, q0, q1, q2, v0, v1, v2, dim, out_pos_b, out_vel_b)
+    inside = inside_after_move(q0, q1, q2, p[i, 0], p[i, 1], dim, obs_b, rad_b, hood_b, lo,
+                               hi, wseg_b, whalf_b, wnear[i], wpoint[i], wcnt, robot_radius,
+                               travel)
+    out_inside_b[i] = inside
+    out_hit_b[i] = inside and not was_inside_b[i]
+    out_at_goal_b[i] = at_goal(q0, q1, q2, goal_b[i], dim, reach)
+
+
+# the pieces here that call a force law (compiled anew for a user law's magnitude by
+# world.kernel_factory, with wide_step)
+LAW_PIECES = (_gather_robot, _move_robot)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _in_item_order(p, n, dim, citems):
+    """``(3, N)``: the robots' coordinates in the grid's item order (z 0 in 2D)."""
+    sxyz = np.zeros((3, n))
+    for s in range(n):
+        for d in range(dim):
+            sxyz[d, s] = p[citems[s], d]
+    return sxyz
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _most_in_a_block(rgrid):
+    """The most robots in the 3 x 3 cells around any cell of the robot grid (``rgrid``
+    of ``world.kernel_parts.robot_grid``): room enough for any robot's scan. A chunk's
+    scratch of this size, not ``N``, keeps large swarms from mapping fresh pages each
+    step."""
+    _, _, _, nx, ny, cstart, _ = rgrid
+    most = 1
+    for cy in range(ny):
+        for cx in range(nx):
+            total = 0
+            for gy in range(max(cy - 1, 0), min(cy + 2, ny)):
+                total += (cstart[gy * nx + min(cx + 1, nx - 1) + 1]
+                          - cstart[gy * nx + max(cx - 1, 0)])
+            most = max(most, total)
+    return most
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _join_links(n, links, nlinks, later, active_b, conn_range, dim, pre2, p, rgrid):
+    """The union-find of the links, joined in ascending (i, j) as the fused step joins
+    them; a robot with more than ``LINKS_KEPT`` later links has them found again."""
+    parent = np.arange(n)
+    buf, rbuf = later
+    for i in range(n):
+        if nlinks[i] <= LINKS_KEPT:
+            for t in range(nlinks[i]):
+                link(parent, i, links[i, t])
+            continue
+        cnt = grid_robots(i, True, dim, pre2, p, rgrid, buf, rbuf)
+        for t in range(cnt):
+            j = buf[t]
+            if active_b[i] and active_b[j] and math.sqrt(rbuf[t]) <= conn_range:
+                link(parent, i, j)
+    return parent
+
+
+@nb.njit(cache=True, parallel=True, error_model="numpy")
+def wide_step(
+    pos, vel, active, goal, genomes, same_rules, spin, was_inside, seeds, tick,
+    obs, rad, ocells, oitems, ometa, hcells, hitems, wseg, whalf, wcells, witems, wmeta,
+    ncells, nitems, nmeta, law, square, desired, sensor_range, conn_range, occlusion,
+    margin, safety, vmax, dt, mass, robot_radius, reach, walls, wall_low, wall_high,
+    noise_sensor, noise_act, out_pos, out_vel, out_inside, out_hit, out_at_goal, out_dist_nbrs,
+    out_lcc, out_vis_count, out_vis_ids, sight_state, sight_margin2, sight_at, sight_cap,
+    goal_model=0,
+):
+    """One step, the arguments and outputs of ``world.kernels.fused_step``; the
+    environments one after another, the robots of each in parallel chunks."""
+    nb_env, n, dim = pos.shape
+    fri = 3 * law_block(law)  # the friction allele follows the three blocks
+    reach_cell, pre2, wreach, travel = reaches(sensor_range, conn_range, margin, robot_radius,
+                                               vmax, dt, occlusion)
+    noisy, nobs, nwall = noise_sensor > 0.0, obs.shape[1], wseg.shape[1]
+    for b in range(nb_env):
+        p, seed = pos[b], seeds[b]
+        force = np.empty((n, 3))  # each robot's row zeroed where it is gathered
+        rgrid = robot_grid(p, n, False, reach_cell)
+        grid = ((wcells[b], witems[b], wmeta[b]) if occlusion
+                else (ncells[b], nitems[b], nmeta[b]))
+        wcnt_all, wnear, wpoint = near_walls(p, n, wseg[b], whalf[b], grid, wreach)
+        obs_b, rad_b, ometa_b, hcells_b, hood_b = obs[b], rad[b], ometa[b], hcells[b], hitems[b]
+        wseg_b, whalf_b, active_b, genomes_b, goal_b = (wseg[b], whalf[b], active[b],
+                                                        genomes[b], goal[b])
+        vel_b, out_pos_b, out_vel_b, spin_b = vel[b], out_pos[b], out_vel[b], spin[b]
+        geo = (obs_b, rad_b, ocells[b], oitems[b], ometa_b, wseg_b, whalf_b, wcnt_all, wnear,
+               wreach, nobs, nwall)
+        sight = (sight_state[b], sight_margin2[b], sight_at[b], sight_cap)
+        noise = (noisy, seed, tick, noise_sensor)
+        nvis, ndist, vis_ids = out_vis_count[b], out_dist_nbrs[b], out_vis_ids[b]
+        links, nlinks = np.empty((n, LINKS_KEPT), np.int64), np.empty(n, np.int64)
+        wb = (obs_b, rad_b, ometa_b, hcells_b, hood_b, wseg_b, whalf_b, wcnt_all, wnear,
+              wpoint, nobs)
+        bodyc = (fri, dt, mass, vmax, noise_act, robot_radius, travel, reach, walls,
+                 wall_low, wall_high, margin, safety)
+        block = _most_in_a_block(rgrid)
+        _, _, _, nx, ny, cstart, citems = rgrid
+        sxyz = _in_item_order(p, n, dim, citems)
+        nchunk = min(ny, CHUNKS)
+        for c in nb.prange(nchunk):
+            buf, rbuf = np.empty(block, np.int64), np.empty(block)
+            for cc in range((ny - c + nchunk - 1) // nchunk * nx):
+                cy, cx = c + (cc // nx) * nchunk, cc % nx
+                for si in range(cstart[cy * nx + cx], cstart[cy * nx + cx + 1]):
+                    i = citems[si]
+                    cnt = _block_robots(si, i, cx, cy, nx, ny, cstart, citems, sxyz, dim, pre2,
+                                        buf, rbuf)
+                    _gather_robot(i, cnt, buf, rbuf, p, dim, genomes_b, active_b, spin_b, law,
+                                  square, desired, (sensor_range, conn_range), occlusion, geo,
+                                  sight, noise, force, nvis, ndist, vis_ids, links, nlinks)
+                    _move_robot(i, p, dim, force, genomes_b[i], law, wb, bodyc, noise, goal_b,
+                                desired, goal_model, vel_b, active_b, out_pos_b, out_vel_b,
+                                out_inside[b], out_hit[b], was_inside[b], out_at_goal[b])
+        later = (np.empty(max(n, 1), np.int64), np.empty(max(n, 1)))
+        parent = _join_links(n, links, nlinks, later, active_b, conn_range, dim, pre2, p,
+                             rgrid)
+        out_lcc[b] = largest_component(parent, active_b, n)
+
+
+# world.kernels drops the stale code of the kernels it holds; these are dropped here
+drop_stale([sys.modules[__name__]], wide_step)
