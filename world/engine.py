@@ -105,7 +105,11 @@ class BatchEngine:
     for learners); mode: ``"kernel"`` or ``"reference"``, or None (the default): the
     kernel when the scenario's law has one (the built-ins), else the reference path (a
     law of ``agents.law_registry``); visible_k: how many visible robot ids per robot the
-    kernel reports in ``vis_ids`` (message routing; 0 = none).
+    kernel reports in ``vis_ids`` (message routing; 0 = none); kernel_step: ``"auto"``
+    (the default: the wide step of ``world.kernel_wide``, one environment's robots over
+    the threads, for one environment of at least ``WIDE_MIN_ROBOTS`` robots without
+    occlusion on more than one numba thread; else the fused step), ``"fused"`` or
+    ``"wide"``; every choice gives the same results bit for bit.
 
     ``compiled_medium = False`` (a world's first ticks on a cold numba cache): the
     reference path's visibility and connectivity run in numpy (``world.medium``,
@@ -305,7 +309,7 @@ class BatchEngine:
 
     def _finish(self, new_pos, new_vel, inside, hit, at_goal, dist_nbrs, lcc) -> StepResult:
         """Commit one step's results, apply the stage rules, report."""
-        if self.done.any():
+        if np.count_nonzero(self.done):  # (a quarter of .any()'s cost on B bools)
             live = ~self.done
             new_pos[~live] = self.pos[~live]
             new_vel[~live] = self.vel[~live]
