@@ -109,8 +109,11 @@ def ray_capsule_distances(origins: np.ndarray, dirs: np.ndarray,
     moving = has_sides[None, :] & (dn != 0.0)  # dn == 0: parallel to the sides
     safe_dn = np.where(moving, dn, 1.0)
     for side in (r, -r):
-        t = (side[None, :] - pn) / safe_dn
-        along = pu + t * du
+        # a ray all but parallel to the sides (a subnormal dn) meets them at t = inf:
+        # no hit, as intended, so the overflow is not worth a warning
+        with np.errstate(over="ignore", invalid="ignore"):
+            t = (side[None, :] - pn) / safe_dn
+            along = pu + t * du
         hit = moving & (t >= 0.0) & (along >= 0.0) & (along <= length[None, :])
         best = np.minimum(best, np.where(hit, t, np.inf))
     # inside: the origin within r of the segment (closest point clamped to the ends)
