@@ -71,9 +71,9 @@ def _gather_robot(i, cnt, buf, rbuf, p, dim, genomes_b, active_b, spin_b, law, s
                   links, nlinks):
     """Robot ``i``'s side of every pair it is in, ascending partner id: its force
     ``force[i]``, whom it sees, how many robots it is linked to, and its links to later
-    robots (``links (N, LINKS_KEPT)``, ``nlinks (N,)`` counting those not kept), each
-    written only here (zeroed first: no array-wide fill, each a parallel region of its
-    own).
+    robots (``links (N, LINKS_KEPT)``, ``nlinks (N,)`` counting those not kept). Each
+    row is written only here, and zeroed here first rather than filled array-wide before
+    the loop: in a parallel function every such fill is a parallel region of its own.
     buf, rbuf: its partners and their squared distances (:func:`_block_robots`)."""
     sensor_range, conn_range = ranges
     force[i, 0] = force[i, 1] = force[i, 2] = 0.0
@@ -180,9 +180,8 @@ def _in_item_order(p, n, dim, citems):
 @nb.njit(cache=True, error_model="numpy")
 def _most_in_a_block(rgrid):
     """The most robots in the 3 x 3 cells around any cell of the robot grid (``rgrid``
-    of ``world.kernel_parts.robot_grid``): room enough for any robot's scan. A chunk's
-    scratch of this size, not ``N``, keeps large swarms from mapping fresh pages each
-    step."""
+    of ``world.kernel_parts.robot_grid``): room enough for any robot's scan, so a
+    chunk's scratch need not hold ``N``."""
     _, _, _, nx, ny, cstart, _ = rgrid
     most = 1
     for cy in range(ny):
