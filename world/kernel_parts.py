@@ -120,15 +120,14 @@ def later_robots(i, n, brute, cols, dim, pre2, p, rgrid, buf, rbuf):
             rbuf[cnt] = d2[t]
             cnt += not (d2[t] > pre2)
         return cnt
-    return grid_robots(i, True, dim, pre2, p, rgrid, buf, rbuf)
+    return grid_robots(i, dim, pre2, p, rgrid, buf, rbuf)
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def grid_robots(i, later, dim, pre2, p, rgrid, buf, rbuf):
-    """The robots within ``sqrt(pre2)`` of robot ``i`` in the 3 x 3 cells of the robot
-    grid around it (``rgrid``: x0, y0, cell, nx, ny, start, items), ascending, into
-    ``buf`` with their squared distances in ``rbuf``; how many. later: only ``j > i``
-    (each pair once, from its lower id); else every ``j != i``."""
+def grid_robots(i, dim, pre2, p, rgrid, buf, rbuf):
+    """The robots ``j > i`` within ``sqrt(pre2)`` of robot ``i`` in the 3 x 3 cells of
+    the robot grid around it (``rgrid``: x0, y0, cell, nx, ny, start, items), ascending,
+    into ``buf`` with their squared distances in ``rbuf``; how many."""
     # the 3 x 3 cells hold about three times the robots within reach: keep those first,
     # then sort only them (the same pairs in the same order as sorting all of them)
     x0, y0, cell, nx, ny, cstart, citems = rgrid
@@ -140,7 +139,7 @@ def grid_robots(i, later, dim, pre2, p, rgrid, buf, rbuf):
             c = gy * nx + gx
             for s in range(cstart[c], cstart[c + 1]):
                 j = citems[s]
-                if j > i or (not later and j != i):
+                if j > i:
                     e0 = p[j, 0] - p[i, 0]
                     e1 = p[j, 1] - p[i, 1]
                     r2 = e0 * e0 + e1 * e1

@@ -205,7 +205,7 @@ def _join_links(n, links, nlinks, later, active_b, conn_range, dim, pre2, p, rgr
             for t in range(nlinks[i]):
                 link(parent, i, links[i, t])
             continue
-        cnt = grid_robots(i, True, dim, pre2, p, rgrid, buf, rbuf)
+        cnt = grid_robots(i, dim, pre2, p, rgrid, buf, rbuf)
         for t in range(cnt):
             j = buf[t]
             if active_b[i] and active_b[j] and math.sqrt(rbuf[t]) <= conn_range:
