@@ -195,11 +195,11 @@ def _most_in_a_block(rgrid):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _join_links(n, links, nlinks, later, active_b, conn_range, dim, pre2, p, rgrid):
+def _join_links(n, links, nlinks, active_b, conn_range, dim, pre2, p, rgrid):
     """The union-find of the links, joined in ascending (i, j) as the fused step joins
     them; a robot with more than ``LINKS_KEPT`` later links has them found again."""
     parent = np.arange(n)
-    buf, rbuf = later
+    buf, rbuf = np.empty(max(n, 1), np.int64), np.empty(max(n, 1))  # for those robots
     for i in range(n):
         if nlinks[i] <= LINKS_KEPT:
             for t in range(nlinks[i]):
@@ -269,9 +269,7 @@ def wide_step(
                     _move_robot(i, p, dim, force, genomes_b[i], law, wb, bodyc, noise, goal_b,
                                 desired, goal_model, vel_b, active_b, out_pos_b, out_vel_b,
                                 out_inside[b], out_hit[b], was_inside[b], out_at_goal[b])
-        later = (np.empty(max(n, 1), np.int64), np.empty(max(n, 1)))
-        parent = _join_links(n, links, nlinks, later, active_b, conn_range, dim, pre2, p,
-                             rgrid)
+        parent = _join_links(n, links, nlinks, active_b, conn_range, dim, pre2, p, rgrid)
         out_lcc[b] = largest_component(parent, active_b, n)
 
 

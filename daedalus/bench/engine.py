@@ -340,7 +340,7 @@ def _scale_repeats(n: int, steps: int, rules, repeats: int, every: int):
         for _ in range(repeats):
             for threads, out in ((1, one), (every, wide)):
                 numba.set_num_threads(threads)
-                eng = BatchEngine(sc, [7], rules, kernel_step="wide" if out is wide else "auto")
+                eng = BatchEngine(sc, [7], rules, kernel_step="wide" if out is wide else "fused")
                 eng.pos[0] = lattice(n, sc.R, np.random.default_rng(7))
                 eng.step()  # first step of this size: buffers, grids, a compile (untimed)
                 check = _live_window(eng, steps)[1]
