@@ -12,6 +12,15 @@ For one run of T permitted steps with N robots:
   per-step scale as the other two terms and gives a gradient, not a cliff).
 
 The fitness of an individual is the mean of R over the n environment instances.
+
+The five-stage corridor (thesis Ch. 6-7) is scored on the whole task, the same eq 4.2
+(docs/physics.md, "The corridor as a training world"): T is every stage's permitted
+time (``stages * steps``); the per-step terms count the robots still on the task (a
+robot left behind at a stage's close is out of it: it stands still for the rest of the
+run and is counted once, by the third term); P_notreach counts the robots missing from
+80% "of the robots from the initial swarm" among those that reached the final goal
+(``world.stages``: within 4 R at some tick of the last stage). On the field every robot
+is on the task at every step, so the field's penalty is the same as ever.
 DECIDE (SPEC §4): the weights default to ``w1 = 10000, w2 = 1, w3 = 10``. A robot
 crossing an obstacle spends only one to three steps inside it, so with T = 2000 one
 collision costs about 5-15, like one robot missing from the goal (10), and a missing
@@ -59,21 +68,40 @@ def evaluate(scenario: Scenario, genomes: np.ndarray, env_seeds: list[int],
     seeds = [int(s) for s in env_seeds] * k
     rules = np.repeat(genomes, n, axis=0)[:, None, :].repeat(nrob, axis=1)  # (K*n, N, G)
     eng = BatchEngine(scenario, seeds, rules)
-    collide = np.zeros(k * n)
-    cohesion = np.zeros(k * n)
-    res = None
+    return penalties(eng, weights).reshape(k, n)
+
+
+def penalties(eng: BatchEngine, weights: Weights = Weights()) -> np.ndarray:
+    """Eq 4.2's penalty ``(B,)`` of every environment of a fresh engine, run to its end.
+
+    Per step, the robots on the task (``active`` as the step starts) add their
+    collisions and their ``|neighbours - 6|``; at the end, the robots that reached the
+    goal are counted against 80% of the initial swarm: on the field those within 4 R at
+    the last step, in the corridor those that reached the last stage's goal.
+    """
+    sc = eng.sc
+    collide = np.zeros(eng.B)
+    cohesion = np.zeros(eng.B)
     while not eng.done.all():
-        live = ~eng.done
+        on_task = eng.active & ~eng.done[:, None]  # (B, N)
         res = eng.step()
-        collide += np.where(live, res.inside.sum(axis=1), 0)
-        cohesion += np.where(live, np.abs(res.dist_nbrs - 6).sum(axis=1), 0)
-    permitted = scenario.world_steps * scenario.world_stages
-    quota = math.ceil(TIME_TO_GOAL_FRACTION * nrob - 1e-9)
-    at_goal = eng.at_goal.sum(axis=1)
-    missing = np.maximum(quota - at_goal, 0) * permitted
-    total = (weights.collision * collide + weights.cohesion * cohesion
-             + weights.notreach * missing) / permitted
-    return total.reshape(k, n)
+        collide += (res.inside & on_task).sum(axis=1)
+        cohesion += np.where(on_task, np.abs(res.dist_nbrs - 6), 0).sum(axis=1)
+    permitted = sc.world_steps * sc.world_stages
+    quota = math.ceil(TIME_TO_GOAL_FRACTION * eng.N - 1e-9)
+    missing = np.maximum(quota - reached(eng), 0) * permitted
+    return (weights.collision * collide + weights.cohesion * cohesion
+            + weights.notreach * missing) / permitted
+
+
+def reached(eng: BatchEngine) -> np.ndarray:
+    """Robots ``(B,)`` that reached the goal when the run ended: on the field within 4 R
+    at the last step; in the corridor the survivors of the last stage (a corridor run
+    ends with only they active, or with nobody when a stage closed on no arrival)."""
+    if eng.sc.world_kind == "field":
+        return eng.at_goal.sum(axis=1)
+    last = eng.sc.world_stages - 1
+    return (eng.active & (eng.stage == last)).sum(axis=1)
 
 
 # ---------------------------------------------------------------- extension point

@@ -302,16 +302,18 @@ def fused_step(
         for i in range(n):
             g = genomes_b[i]
             lo, hi = obstacle_hood(p[i, 0], p[i, 1], ometa_b, hcells_b)
-            f0, f1, f2 = _obstacle_forces(force[i, 0], force[i, 1], force[i, 2], i, p, dim, g,
-                                          law, obs_b, rad_b, hood_b, lo, hi, margin, safety,
-                                          noisy, seed, tick, noise_sensor)
+            f0, f1, f2 = force[i, 0], force[i, 1], force[i, 2]
             wcnt = wcnt_all[i]
-            if wcnt > 0:
-                f0, f1 = _wall_forces(f0, f1, i, p, g, law, whalf_b, wnear[i], wpoint[i],
-                                      wcnt, margin, safety, noisy, seed, tick, noise_sensor,
-                                      nobs)
-            f0, f1, f2 = _goal_force(f0, f1, f2, i, p, goal_b[i], dim, g, law, desired,
-                                     goal_model, noisy, seed, tick, noise_sensor)
+            if active_b[i]:  # a robot off the task stands still: control zeroes it anyway
+                f0, f1, f2 = _obstacle_forces(f0, f1, f2, i, p, dim, g, law, obs_b, rad_b,
+                                              hood_b, lo, hi, margin, safety, noisy, seed,
+                                              tick, noise_sensor)
+                if wcnt > 0:
+                    f0, f1 = _wall_forces(f0, f1, i, p, g, law, whalf_b, wnear[i], wpoint[i],
+                                          wcnt, margin, safety, noisy, seed, tick,
+                                          noise_sensor, nobs)
+                f0, f1, f2 = _goal_force(f0, f1, f2, i, p, goal_b[i], dim, g, law, desired,
+                                         goal_model, noisy, seed, tick, noise_sensor)
             v0, v1, v2 = control(f0, f1, f2, vel_b[i, 0], vel_b[i, 1],
                                  vel_b[i, 2] if dim == 3 else 0.0, g[fri], dt, mass, vmax,
                                  dim, active_b[i])

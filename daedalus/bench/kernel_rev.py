@@ -29,6 +29,10 @@ WORLDS = (
     ("rooms", "rooms", {}),
     ("field, 1,000 robots", "field", {"robots_count": 1000, "obstacles_count": 100,
                                       "controller_law": "lj"}),
+    # the corridor after a stage closed on robots left behind (the warm steps pass the
+    # first stage's close): the steps an evolution on the corridor mostly runs
+    ("corridor, robots left behind", "corridor", {"obstacles_occlusion": False,
+                                                  "world_steps": 200, "controller_law": "lj"}),
 )
 OUTPUTS = ("out_pos", "out_vel", "out_inside", "out_hit", "out_at_goal", "out_dist_nbrs",
            "out_lcc", "out_vis_count")
