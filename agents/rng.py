@@ -35,6 +35,7 @@ PURPOSE = {
     "selection": 11,
     "ea_init": 12,
     "gas": 13,
+    "probe": 14,
 }
 
 

@@ -5,7 +5,10 @@ A run lives in a directory:
 - ``checkpoint.json``: everything needed to continue (config, scenario overrides, the
   current population and its penalties, the history), written atomically after every
   generation (write a temporary file, fsync, rename);
-- ``history.csv``: generation, best, mean, worst penalty, wall seconds;
+- ``history.csv``: generation, best, mean, worst penalty, wall seconds, and every
+  ``PROBE_EVERY`` generations (and the last) ``best_reached``: the share of the robots
+  the best set so far brings to the (last) goal on ``PROBE_ENVS`` held-out environments,
+  so a reader sees whether the run saturated in the task's own measure;
 - ``best.json``: the best genome so far as a parameter file with its provenance.
 
 Randomness: generation g draws from ``rng.generator(seed, g, PURPOSE)``, and the n
@@ -35,6 +38,8 @@ from world import scenario as scenario_mod
 
 CHECKPOINT = "checkpoint.json"
 FORMAT = 1
+PROBE_EVERY = 5  # generations between two probes of the best set (and the last one)
+PROBE_ENVS = 10  # held-out environments of a probe (their own seeds, not the training's)
 
 
 class EvolutionError(ValueError):
@@ -53,6 +58,23 @@ class EvolutionState:
 
 def _env_seeds(seed: int, n: int) -> list[int]:
     return [rng.derive_seed(seed, j, rng.PURPOSE["scenario"]) for j in range(n)]
+
+
+def probe_seeds(seed: int, n: int = PROBE_ENVS) -> list[int]:
+    """The held-out environments of the run's probes (never the training instances)."""
+    return [rng.derive_seed(seed, j, rng.PURPOSE["probe"]) for j in range(n)]
+
+
+def reached_share(scenario, genome: np.ndarray, seeds: list[int]) -> float:
+    """Mean share of the robots that one genome ``(G,)`` brings to the goal (the corridor:
+    the last stage's survivors) on the environments ``seeds``; one thread, this process."""
+    from observer.fitness import reached
+    from world.engine import BatchEngine
+
+    eng = BatchEngine(scenario, seeds, np.asarray(genome, np.float64))
+    while not eng.done.all():
+        eng.step()
+    return float(reached(eng).mean() / eng.N)
 
 
 def _chunks(p: int, workers: int, envs: int) -> list[slice]:
@@ -177,10 +199,10 @@ class Evolution:
         with open(tmp, "w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
             w.writerow(["generation", "best", "mean", "worst", "best_so_far", "seconds",
-                        "evaluated"])
+                        "evaluated", "best_reached"])
             for h in self.state.history:
                 w.writerow([h["generation"], h["best"], h["mean"], h["worst"], h["best_so_far"],
-                            h["seconds"], h.get("evaluated", "")])
+                            h["seconds"], h.get("evaluated", ""), h.get("best_reached", "")])
         tmp.replace(self.out / "history.csv")
 
     def provenance(self) -> dict:
@@ -195,6 +217,8 @@ class Evolution:
             "generations_done": self.state.generation, "best_penalty": self.state.best_penalty,
             "best_per_generation": [h["best"] for h in self.state.history],
             "mean_per_generation": [h["mean"] for h in self.state.history],
+            "best_reached": {str(h["generation"]): h["best_reached"]
+                             for h in self.state.history if "best_reached" in h},
         }
 
     @classmethod
@@ -259,6 +283,17 @@ class Evolution:
             "evaluated": self.evaluated - self._recorded,
         })
         self._recorded = self.evaluated
+        g = s.generation
+        if g == 1 or g % PROBE_EVERY == 0 or g >= self.cfg.generations:
+            import numba
+
+            threads = numba.get_num_threads()
+            numba.set_num_threads(1)
+            try:  # a pure function of the best set: a resumed run probes the same
+                s.history[-1]["best_reached"] = reached_share(self.scenario, s.best,
+                                                              probe_seeds(self.seed))
+            finally:
+                numba.set_num_threads(threads)
 
     @property
     def finished(self) -> bool:

@@ -39,6 +39,14 @@ def plot_fitness(history: list[dict], path: Path, title: str = "") -> Path:
     ax.set_ylabel("penalty (lower is better)")
     ax.set_yscale("log")
     ax.grid(True, alpha=0.3)
+    probes = [(h["generation"], 100.0 * h["best_reached"]) for h in history
+              if h.get("best_reached") not in (None, "")]
+    if probes:  # the task's own measure, on held-out environments (observer.evolution)
+        ax2 = ax.twinx()
+        ax2.plot(*zip(*probes), color="tab:green", marker="o", label="best set: % at the goal")
+        ax2.set_ylabel("% of robots at the (last) goal, held-out")
+        ax2.set_ylim(0, 100)
+        ax2.legend(loc="upper center")
     ax.legend()
     ax.set_title(title or "offline evolution")
     fig.tight_layout()

@@ -20,14 +20,17 @@ DEFAULT_COUNTS = {"distributed": "20,60,100", "scale": "1000", "start": "4,60"}
 DEFAULT_TICKS = {"distributed": 300, "scale": 300, "start": 20}
 DEFAULT_SCALE = "1000,3000,10000"
 KINDS = {"engine": "bench-engine", "kernel": "bench-kernel", "distributed": "bench-distributed",
-         "scale": "bench-scale", "start": "bench-start", "tests": "test-suite"}
+         "scale": "bench-scale", "start": "bench-start", "tests": "test-suite",
+         "evaluation": "bench-evaluation"}
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser("bench", help="benchmarks (engine: batch kernel vs reference mind step)")
     p.add_argument("what", choices=list(KINDS),
                    help="what to measure (kernel: this tree's fused step against the one "
-                        "of --against REV, paired in one process; start: command to first "
+                        "of --against REV, paired in one process; evaluation: one corridor "
+                        "evaluation's cost and the thesis-shaped EA budget that fits an "
+                        "hour; start: command to first "
                         "tick of daedalus run, on "
                         "an empty numba cache and on a filled one; tests: the README's test "
                         "command on a fresh clone of HEAD, a quarter of an hour)")
@@ -122,6 +125,10 @@ def main(args) -> int:
                               report=report)
             except RevError as exc:
                 raise UserError(f"bench kernel: {exc}") from None
+        elif args.what == "evaluation":
+            from daedalus.bench.evaluation import bench_evaluation
+
+            out = bench_evaluation(report=report)
         elif args.what == "tests":
             import tempfile
             from pathlib import Path

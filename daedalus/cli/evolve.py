@@ -55,7 +55,11 @@ def add_parser(sub) -> None:
     p.add_argument("--crossover", type=_fraction, default=0.7, help="one-point crossover rate")
     p.add_argument("--elite", type=non_negative_int, default=1, help="best kept unchanged")
     p.add_argument("--bounds", help="JSON file {allele: [low, high]} narrowing the thesis bounds")
-    p.add_argument("--scenario", default="field", help="training world")
+    p.add_argument("--scenario", default="field", help="training world (field, field-large, "
+                   "corridor: the five-stage task scored whole, docs/physics.md)")
+    p.add_argument("--scenario-set", action="append", default=[], metavar="KEY=VALUE",
+                   help="a scenario knob for the training world, repeatable, e.g. "
+                        "obstacles_occlusion=false")
     p.add_argument("--fitness", default="thesis",
                    help="the penalty to minimise: thesis (eq 4.2), a registered name, or "
                         "package.module:function (docs/api.md)")
@@ -92,9 +96,12 @@ def _build(args):
                                           f"{time.strftime('%Y%m%d-%H%M%S')}")
         if (Path(out) / "checkpoint.json").exists():
             raise UserError(f"{out} already holds a run; use --resume {out} or another --out")
-        over = {k: v for k, v in (("robots_count", args.robots),
-                                  ("obstacles_count", args.obstacles),
-                                  ("world_steps", args.steps)) if v is not None}
+        from daedalus.cli.experiment_online import learner_settings
+
+        over = learner_settings(args.scenario_set, "--scenario-set", "obstacles_occlusion=false")
+        over.update({k: v for k, v in (("robots_count", args.robots),
+                                       ("obstacles_count", args.obstacles),
+                                       ("world_steps", args.steps)) if v is not None})
         command = "daedalus evolve " + " ".join(shlex.quote(a) for a in sys.argv[2:])
         from daedalus.artifacts import tree
 
@@ -157,6 +164,8 @@ def main(args) -> int:
               "best_penalty": ev.state.best_penalty, "best": str(ev.out / "best.json"),
               "pictures": pictures}
     hist = ev.state.history
+    per_eval = (sum(float(h["seconds"]) for h in hist)
+                / max(1, sum(int(h.get("evaluated") or 0) for h in hist)))
     write_artifact(args, f"evolve-{ev.law}", {
         **result, "workers": evaluator and evaluator.workers,
         "evaluator": evaluator and evaluator.name,
@@ -165,7 +174,16 @@ def main(args) -> int:
         "evaluated_total": sum(int(h.get("evaluated") or 0) for h in hist),
         "best_params": [float(x) for x in ev.state.best],
         "best_per_generation": [h["best"] for h in hist],
-        "mean_per_generation": [h["mean"] for h in hist]})
+        "mean_per_generation": [h["mean"] for h in hist],
+        # the share of the robots the best set brings to the (last) goal on held-out
+        # environments, every few generations: did the run saturate?
+        "best_reached_per_generation": {str(h["generation"]): h["best_reached"]
+                                        for h in hist if "best_reached" in h},
+        # one evaluation = one genome on one environment; wall time of the whole pool,
+        # and that times the workers (what one core spends on one)
+        "wall_seconds_per_evaluation": round(per_eval, 5),
+        "core_seconds_per_evaluation": round(per_eval * (evaluator.workers if evaluator
+                                                          else 1), 5)})
     if args.json:
         print_json(result)
     else:
