@@ -125,6 +125,16 @@ def obstacle_robot(law: int, genome, r, sense_range, safety_inner):
     return np.where(r < safety_inner, fmax, f)
 
 
+def acted_alleles(size: int, block: int, model: int) -> np.ndarray:
+    """Which alleles ``(size,)`` bool a mind's forces read under the goal ``model``: all,
+    but under ``constant`` the goal-robot block is ``fmax_g`` alone (:func:`goal_robot`),
+    so its other alleles change nothing the robot does."""
+    used = np.ones(size, bool)
+    if model == GOAL_CONSTANT:
+        used[2 * block:3 * block - 1] = False
+    return used
+
+
 def goal_robot(law: int, genome, r, desired, model: int = GOAL_PARTICLE):
     """Goal-robot magnitude (block 2) under the goal ``model`` (:data:`GOAL_MODELS`).
 

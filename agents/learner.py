@@ -25,6 +25,14 @@ Decisions (SPEC §5 DECIDE; every number is a :class:`LearnerConfig` field):
   literally: each allele of the block gets N(0, ``allele_sigma`` x range) with
   probability Pm = m, then is clipped to the thesis bounds. ``mutation = "range"`` adds
   N(0, m x allele range) to every allele of the block (Pm = 1 within the block).
+- A *rules event* is a change of the rules the robot acts by (``empty_events =
+  "ignore"``, the default): a mutation that draws no allele, or only alleles the goal
+  model ignores (under ``constant`` the goal block is ``fmax_g`` alone), or whose draw
+  the bounds clip away, and a reply equal to the block the robot holds, change nothing:
+  they neither bump the rules version nor restart the patience, so a stuck robot draws
+  again on the next tick until its rules change ("rapidly mutate", thesis 1183). A
+  request restarts nothing either. ``"restart"`` is the earlier reading: every
+  selected mutation, every reply and every request restarts the patience.
 - ``left_behind_cost`` (default 1, on: thesis 1140) penalises a robot that loses
   neighbours while it moves toward the goal; ``mutate_received`` (off) mutates received
   rules at the receiver's rate (docs/learning.md, docs/physics.md give the readings).
@@ -50,11 +58,12 @@ from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
-from agents import radio, rng
+from agents import laws, radio, rng
 from agents.law_registry import spec_for
 
 SURVIVAL = ("none", "mutate", "receive")
 MUTATION_READINGS = ("range", "per-allele")
+EMPTY_EVENTS = ("ignore", "restart")
 HETEROGENEOUS_RATES = (0.01, 0.03, 0.05, 0.07, 0.09)
 _MUT_EXTRA = {"or": 1, "rr": 2, "gr": 3, "init": 0}
 
@@ -86,10 +95,16 @@ class LearnerConfig:
     allele_sigma: float = 0.1  # the offline EA's sigma; "range": sigma = rate x range
     mutate_received: bool = False
     left_behind_cost: float = 1.0
+    # a mutation or reply that leaves the acted-by rules as they were: "ignore" (not a
+    # rules event: the text's "rapidly mutate", 1183) or "restart" (the patience anyway)
+    empty_events: str = "ignore"
 
     def __post_init__(self):
         if self.survival not in SURVIVAL:
             raise ValueError(f"survival must be one of {SURVIVAL}, got {self.survival!r}")
+        if self.empty_events not in EMPTY_EVENTS:
+            raise ValueError(f"empty_events must be one of {EMPTY_EVENTS}, "
+                             f"got {self.empty_events!r}")
         if self.mutation not in MUTATION_READINGS:
             raise ValueError(f"mutation must be one of {MUTATION_READINGS}, "
                              f"got {self.mutation!r}")
@@ -275,6 +290,10 @@ class _Step:
         self.rr_cols, self.or_cols, self.gr_cols = (self.spec.indices(b) for b in ("rr", "or",
                                                                                     "gr"))
         self.cols = {1: self.or_cols, 2: self.rr_cols, 3: self.gr_cols}
+        # "restart": every mutation, reply and request restarts the patience (the
+        # earlier reading); else only a change of the alleles the forces read
+        self.restart = self.lc.empty_events == "restart"
+        self.acted = laws.acted_alleles(self.genes, self.spec.block, cfg.goal_model)
         self.req_to = np.full(self.n, -1, np.int64)
         self.req_what = np.zeros(self.n, np.int64)
         self.mutate: dict[str, np.ndarray] = {}
@@ -324,23 +343,26 @@ def _adopt_replies(t: _Step) -> None:
     its mutation rate); requests unanswered for ``reply_timeout`` ticks lapse."""
     L, lc, spec, R = t.L, t.lc, t.spec, t.inbox["rules"]
     received = np.zeros(t.n, np.int64)  # the block received this tick (1 or, 2 rr, 3 gr)
+    before = t.rules.copy() if R["recv"].size else None
     if R["recv"].size:
         match = (L["pend_from"][R["recv"]] == R["from"]) & (L["pend_what"][R["recv"]] == R["what"])
         best = _best_per_receiver(R["recv"], R["from"], R["w"], t.n, match)
         for i in np.nonzero(best >= 0)[0]:
             row = best[i]
             c = t.cols[int(R["what"][row])]
+            block = np.clip(R["g"][row, c], spec.low[c], spec.high[c])
+            L["pend_from"][i] = -1
+            L["teacher"][i], L["teacher_rv"][i] = R["from"][row], R["rv"][row]
+            same = np.array_equal(block[t.acted[c]], t.rules[i, c][t.acted[c]])
+            if same and not (t.restart or lc.mutate_received):
+                continue  # the block it acts by already: no rules event (module doc)
             if L["gas_left"][i] > 0 and int(R["what"][row]) == 2:
                 L["gas_left"][i] = 0  # the received robot-robot block ends gas mode
-            t.rules[i, c] = np.clip(R["g"][row, c], spec.low[c], spec.high[c])
-            t.changed[i] = True
-            L["teacher"][i], L["teacher_rv"][i] = R["from"][row], R["rv"][row]
+            t.rules[i, c] = block
             bad = lc.warn and R["mu"][row] == L["bad_mu"][i] and t.tick <= L["bad_until"][i]
             if lc.extended and not bad and R["mu"][row] != t.mu[i]:
                 L["prev_mu"][i], t.mu[i] = t.mu[i], R["mu"][row]
                 L["adopted_tick"][i] = t.tick
-            L["pend_from"][i] = -1
-            L["age"][i] = 0
             received[i] = int(R["what"][row])
     if lc.mutate_received and received.any():
         # the received block mutated at the receiver's rate (after an extended adoption,
@@ -351,6 +373,11 @@ def _adopt_replies(t: _Step) -> None:
                 t.rules[sel] = mutate_block(t.rules[sel], t.law, block, t.mu[sel], t.seed(sel),
                                             t.state.ids[sel], t.tick, 1, lc.mutation,
                                             lc.allele_sigma)
+    event = received > 0
+    if not t.restart and event.any():  # what it now acts by differs from what it held
+        event &= (t.rules[:, t.acted] != before[:, t.acted]).any(axis=1)
+    t.changed |= event
+    L["age"][event] = 0
     lapsed = (L["pend_from"] >= 0) & (t.tick - L["pend_tick"] > lc.reply_timeout)
     L["pend_from"] = np.where(lapsed, -1, L["pend_from"])
 
@@ -436,16 +463,23 @@ def _act(t: _Step) -> None:
             continue
         rate = t.mu[sel] if block == "or" or (block == "gr" and lc.panic_rate is None) else (
             lc.rr_rate if block == "rr" else lc.panic_rate)
-        t.rules[sel] = mutate_block(t.rules[sel], t.law, block, rate, t.seed(sel),
-                                    t.state.ids[sel], t.tick, 0, lc.mutation, lc.allele_sigma)
-        t.changed |= sel
+        old = t.rules[sel]
+        new = mutate_block(old, t.law, block, rate, t.seed(sel), t.state.ids[sel], t.tick, 0,
+                           lc.mutation, lc.allele_sigma)
+        event = sel.copy()
+        if not t.restart:  # a draw on an ignored allele is empty; so is a clipped one
+            new[:, ~t.acted] = old[:, ~t.acted]
+            event[sel] = (new != old).any(axis=1)
+        t.rules[sel] = new
+        t.changed |= event
         if block != "or":
-            L["age"][sel] = 0
+            L["age"][event] = 0
     t.asking = t.req_to >= 0
     L["pend_from"] = np.where(t.asking, t.req_to, L["pend_from"])
     L["pend_what"] = np.where(t.asking, t.req_what, L["pend_what"])
     L["pend_tick"] = np.where(t.asking, t.tick, L["pend_tick"])
-    L["age"] = np.where(t.asking, 0, L["age"])
+    if t.restart:
+        L["age"] = np.where(t.asking, 0, L["age"])
     gas = L["gas_left"] > 0
     L["gas_left"] = np.where(gas, L["gas_left"] - 1, 0)
     ending = gas & (L["gas_left"] == 0)

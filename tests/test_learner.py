@@ -173,12 +173,16 @@ def test_batch_equals_per_robot_minds_with_issue_13_settings(kind):
 
 
 # ------------------------------------------------------------------ "moving" means moving
-def test_a_still_group_says_not_moving_and_panics_within_the_patience():
+@pytest.mark.parametrize("empty_events", ["ignore", "restart"])
+def test_a_still_group_says_not_moving_and_panics_within_the_patience(empty_events):
     """Three still robots in range of each other (thesis §7.4: "not moving ... and has no
     moving neighbors" -> panic): none ever advertises itself as moving, so none asks
-    another for rules, and each mutates its own robot-goal block once per patience."""
+    another for rules, and each mutates its own robot-goal block: under "restart" once
+    per patience, drawn or not; under "ignore" every tick from the patience on until a
+    draw changes its rules, then not again within the patience."""
     n, patience = 3, 5
-    cfg = MindConfig(law=LENNARD_JONES, learner=replace(RECEIVE, patience=patience))
+    cfg = MindConfig(law=LENNARD_JONES, learner=replace(RECEIVE, patience=patience,
+                                                        empty_events=empty_events))
     base = params.load("lj", "lj-handset")
     state = init_learner(initial_state(np.arange(n), 7, np.tile(base, (n, 1)),
                                        mutation_rate=0.05), cfg)
@@ -188,6 +192,7 @@ def test_a_still_group_says_not_moving_and_panics_within_the_patience():
     vis = medium.robot_visibility(pos[None], 75.0, np.zeros((1, 0, 2)), np.zeros((1, 0)), True)
     rr = LJ_SPEC.indices("rr")
     inbox, panics, ticks = radio.empty_inbox(LJ_SPEC.size), np.zeros(n, np.int64), 30
+    changes = []
     for t in range(ticks):
         before, rv = state.rules.copy(), state.rules_version.copy()
         state, out = learn(state, _perception(pos, goal, still), inbox, t, cfg)
@@ -198,11 +203,21 @@ def test_a_still_group_says_not_moving_and_panics_within_the_patience():
         panics += state.rules_version - rv
         assert np.array_equal(state.rules[:, rr], before[:, rr])
         changed = np.any(state.rules != before, axis=1)
-        assert np.all(state.rules_version - rv >= changed)
         inbox = radio.route_stacked(out, vis)
-        if t == patience:  # stuck from tick `patience` on (age counts from 0)
-            assert np.all(panics == 1), "every still robot panics within the patience"
-    assert np.all(panics == len(range(patience, ticks, patience)))
+        if empty_events == "restart":
+            assert np.all(state.rules_version - rv >= changed)
+            if t == patience:  # stuck from tick `patience` on (age counts from 0)
+                assert np.all(panics == 1), "every still robot panics within the patience"
+            continue
+        assert np.array_equal(state.rules_version - rv, changed.astype(np.int64)), t
+        changes.append(changed)
+    if empty_events == "restart":
+        assert np.all(panics == len(range(patience, ticks, patience)))
+        return
+    ticks_of = [np.nonzero(np.array(changes)[:, i])[0] for i in range(n)]
+    for i, at in enumerate(ticks_of):
+        assert at.size >= 1 and at[0] >= patience, (i, at)
+        assert np.all(np.diff(at) >= patience), (i, at)  # the patience restarts
 
 
 def test_a_moving_robot_says_so_at_once_and_a_robot_at_the_goal_too():

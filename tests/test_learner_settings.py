@@ -145,9 +145,15 @@ def _first_panic(lc, ticks=120):
 
 
 def test_patience_sets_when_a_stuck_robot_first_panics():
+    """The first draw comes at the patience; under "restart" it is a rules event drawn
+    or not, by default the first draw that changes fmax_g (tests/test_empty_events.py)."""
+    restart = dict(survival="receive", panic_rate=None, empty_events="restart")
+    soon = _first_panic(LearnerConfig(**restart, patience=5))
+    late = _first_panic(LearnerConfig(**restart))
+    assert soon == 5 and late == 30
     soon = _first_panic(LearnerConfig(survival="receive", panic_rate=None, patience=5))
     late = _first_panic(LearnerConfig(survival="receive", panic_rate=None))
-    assert soon == 5 and late == 30
+    assert 5 <= soon < 30 <= late
 
 
 def test_patience_and_readings_from_the_command_line():
@@ -177,8 +183,12 @@ def test_online_curves_take_learner_options():
 
 # ------------------------------------------------------------------ received rules
 def _receive(lc, ticks=30):
-    """Robot 0 stuck, robot 1 moves: robot 0 receives robot 1's robot-robot block."""
-    cfg, st = _state(2, lc)
+    """Robot 0 stuck, robot 1 moves: robot 0 receives robot 1's robot-robot block (one
+    that differs from its own, so that the receipt is a rules event)."""
+    rules = np.tile(BASE, (2, 1))
+    rr = LJ_SPEC.indices("rr")
+    rules[1, rr] = (rules[1, rr] + MID[rr]) / 2
+    cfg, st = _state(2, lc, rules=rules)
     pos = np.array([[0.0, 0.0], [40.0, 0.0]])
     p = _p(pos, np.array([[1000.0, 0.0]] * 2), np.array([[0.0, 0.0], [5.0, 0.0]]))
     vis = np.ones((1, 2, 2), bool)
