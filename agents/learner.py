@@ -58,14 +58,17 @@ from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
-from agents import laws, radio, rng
+from agents import laws, radio
 from agents.law_registry import spec_for
+from agents.mutation import (  # noqa: F401  (the learner's operators, re-exported)
+    BOUNDS, HETEROGENEOUS_RATES, MUTATION_READINGS, initial_rules, mutate_block,
+    mutation_rates)
 
 SURVIVAL = ("none", "mutate", "receive")
-MUTATION_READINGS = ("range", "per-allele")
 EMPTY_EVENTS = ("ignore", "restart")
-HETEROGENEOUS_RATES = (0.01, 0.03, 0.05, 0.07, 0.09)
-_MUT_EXTRA = {"or": 1, "rr": 2, "gr": 3, "init": 0}
+# the learner's counts of rules events (``state.learner``): per block, mutations drawn
+# (``drawn_rr`` ...) and, ``*_changed``, those that changed the rules; replies likewise
+COUNTS = ("drawn_rr", "drawn_or", "drawn_gr", "replies")
 
 
 @dataclass(frozen=True)
@@ -98,10 +101,16 @@ class LearnerConfig:
     # a mutation or reply that leaves the acted-by rules as they were: "ignore" (not a
     # rules event: the text's "rapidly mutate", 1183) or "restart" (the patience anyway)
     empty_events: str = "ignore"
+    # Fig 4.2's "boundary checking": "clip" (the offline EA's operator, docs/physics.md)
+    # or "reflect" a draw past a bound back inside
+    mutation_bounds: str = "clip"
 
     def __post_init__(self):
         if self.survival not in SURVIVAL:
             raise ValueError(f"survival must be one of {SURVIVAL}, got {self.survival!r}")
+        if self.mutation_bounds not in BOUNDS:
+            raise ValueError(f"mutation_bounds must be one of {BOUNDS}, "
+                             f"got {self.mutation_bounds!r}")
         if self.empty_events not in EMPTY_EVENTS:
             raise ValueError(f"empty_events must be one of {EMPTY_EVENTS}, "
                              f"got {self.empty_events!r}")
@@ -142,62 +151,6 @@ class LearnerConfig:
 
 
 # ------------------------------------------------------------------ set-up
-def mutate_block(rules: np.ndarray, law: int, block: str, rate, seed, ids, tick: int,
-                 extra: int = 0, reading: str = "range", allele_sigma: float = 0.1
-                 ) -> np.ndarray:
-    """Rules ``(K, G)`` with ``block`` ("or", "rr", "gr" or "all") mutated at ``rate``
-    (``(K,)`` or scalar), keyed by (seed, id, tick).
-
-    reading "range": every allele of the block gets N(0, rate x its range);
-    "per-allele" (Fig 4.2): each allele, with probability ``rate``, gets
-    N(0, allele_sigma x its range). Then the thesis bounds clip."""
-    spec = spec_for(law)
-    cols = np.arange(spec.size) if block == "all" else spec.indices(block)
-    key_extra = _MUT_EXTRA.get(block, 0) + 8 * extra
-    z = rng.normal(seed, ids, tick, rng.PURPOSE["mutation"], spec.size, extra=key_extra)
-    rate = np.asarray(rate, np.float64).reshape(-1, 1)
-    if reading == "per-allele":
-        # the allele draws: extras 4..7 (+ 8 k), never the normals' 0..3 (+ 8 k)
-        u = rng.uniform(seed, ids, tick, rng.PURPOSE["mutation"], spec.size,
-                        extra=key_extra + 4)
-        step = np.where(u < rate, z * (allele_sigma * (spec.high - spec.low)), 0.0)
-    elif reading == "range":
-        step = z * (rate * (spec.high - spec.low))
-    else:
-        raise ValueError(f"mutation reading must be one of {MUTATION_READINGS}, got {reading!r}")
-    out = rules.copy()
-    out[:, cols] = np.clip(rules[:, cols] + step[:, cols], spec.low[cols], spec.high[cols])
-    return out
-
-
-def initial_rules(base: np.ndarray, law: int, seed: int, n: int, rate: float = 0.01,
-                  reading: str = "range", allele_sigma: float = 0.1) -> np.ndarray:
-    """Each robot's starting rules ``(N, G)``: the base law mutated at ``rate`` (§6.4.1),
-    under the mutation ``reading`` of :func:`mutate_block`."""
-    rules = np.broadcast_to(np.asarray(base, np.float64), (n, base.size)).copy()
-    if rate <= 0:
-        return rules
-    spec = spec_for(law)
-    z = rng.normal(seed, np.arange(n), 0, rng.PURPOSE["init_rules"], spec.size)
-    if reading == "per-allele":
-        u = rng.uniform(seed, np.arange(n), 0, rng.PURPOSE["init_rules"], spec.size, extra=1)
-        step = np.where(u < rate, z * (allele_sigma * (spec.high - spec.low)), 0.0)
-        return np.clip(rules + step, spec.low, spec.high)
-    if reading != "range":
-        raise ValueError(f"mutation reading must be one of {MUTATION_READINGS}, got {reading!r}")
-    return np.clip(rules + z * (rate * (spec.high - spec.low)), spec.low, spec.high)
-
-
-def mutation_rates(n: int, scheme: str | float) -> np.ndarray:
-    """``(N,)`` rates: a number (homogeneous) or "heterogeneous" (five equal groups)."""
-    if isinstance(scheme, str):
-        if scheme != "heterogeneous":
-            raise ValueError(f"mutation scheme must be a rate or 'heterogeneous', got {scheme!r}")
-        groups = (np.arange(n) * len(HETEROGENEOUS_RATES)) // n
-        return np.array(HETEROGENEOUS_RATES)[groups]
-    return np.full(n, float(scheme))
-
-
 def init_learner(state, cfg):
     """Add the learner's per-robot arrays to a mind state (all shapes ``(N,)``)."""
     n = state.n
@@ -213,6 +166,9 @@ def init_learner(state, cfg):
         "prev_mu": state.mutation_rate.copy(), "bad_mu": np.full(n, -1.0),
         "bad_until": np.full(n, -1, np.int64), "initial_mu": state.mutation_rate.copy(),
         "prev_nbrs": np.full(n, -1, np.int64), "prev_gs": np.zeros(n),
+        # counts per robot (read by the experiments, never by the learner): mutations
+        # drawn per block and those that changed the acted-by rules; replies, and changed
+        **{f"{k}{c}": np.zeros(n, np.int64) for k in COUNTS for c in ("", "_changed")},
     }
     return state
 
@@ -344,9 +300,11 @@ def _adopt_replies(t: _Step) -> None:
     L, lc, spec, R = t.L, t.lc, t.spec, t.inbox["rules"]
     received = np.zeros(t.n, np.int64)  # the block received this tick (1 or, 2 rr, 3 gr)
     before = t.rules.copy() if R["recv"].size else None
+    got = np.zeros(t.n, bool)  # a matching reply arrived
     if R["recv"].size:
         match = (L["pend_from"][R["recv"]] == R["from"]) & (L["pend_what"][R["recv"]] == R["what"])
         best = _best_per_receiver(R["recv"], R["from"], R["w"], t.n, match)
+        got = best >= 0
         for i in np.nonzero(best >= 0)[0]:
             row = best[i]
             c = t.cols[int(R["what"][row])]
@@ -372,10 +330,14 @@ def _adopt_replies(t: _Step) -> None:
             if sel.any():
                 t.rules[sel] = mutate_block(t.rules[sel], t.law, block, t.mu[sel], t.seed(sel),
                                             t.state.ids[sel], t.tick, 1, lc.mutation,
-                                            lc.allele_sigma)
-    event = received > 0
-    if not t.restart and event.any():  # what it now acts by differs from what it held
+                                            lc.allele_sigma, lc.mutation_bounds)
+    taken = received > 0
+    event = taken.copy()
+    if event.any():  # what it now acts by differs from what it held
         event &= (t.rules[:, t.acted] != before[:, t.acted]).any(axis=1)
+    _count(L, "replies", got, event)
+    if t.restart:
+        event = taken
     t.changed |= event
     L["age"][event] = 0
     lapsed = (L["pend_from"] >= 0) & (t.tick - L["pend_tick"] > lc.reply_timeout)
@@ -465,11 +427,14 @@ def _act(t: _Step) -> None:
             lc.rr_rate if block == "rr" else lc.panic_rate)
         old = t.rules[sel]
         new = mutate_block(old, t.law, block, rate, t.seed(sel), t.state.ids[sel], t.tick, 0,
-                           lc.mutation, lc.allele_sigma)
+                           lc.mutation, lc.allele_sigma, lc.mutation_bounds)
         event = sel.copy()
         if not t.restart:  # a draw on an ignored allele is empty; so is a clipped one
             new[:, ~t.acted] = old[:, ~t.acted]
-            event[sel] = (new != old).any(axis=1)
+        event[sel] = (new[:, t.acted] != old[:, t.acted]).any(axis=1)
+        _count(L, f"drawn_{block}", sel, event)
+        if t.restart:
+            event = sel
         t.rules[sel] = new
         t.changed |= event
         if block != "or":
@@ -486,6 +451,14 @@ def _act(t: _Step) -> None:
     if ending.any():
         t.rules[np.ix_(ending, t.rr_cols)] = L["saved_rr"][ending]
         t.rules[ending, t.spec.friction_index] = L["saved_fr"][ending]
+
+
+def _count(L: dict, what: str, tried: np.ndarray, changed: np.ndarray) -> None:
+    """Add one to ``L[what]`` where tried and to ``L[what + "_changed"]`` where the
+    acted-by rules changed (learners saved before these counts have none)."""
+    if what in L:
+        L[what] = L[what] + tried
+        L[what + "_changed"] = L[what + "_changed"] + changed
 
 
 def _beyond_the_thesis(t: _Step) -> None:

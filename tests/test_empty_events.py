@@ -147,3 +147,17 @@ def test_the_setting_is_validated():
         LearnerConfig(empty_events="sometimes")
     assert LearnerConfig().empty_events == "ignore"
     assert LearnerConfig.from_dict({"empty_events": "restart"}).empty_events == "restart"
+
+
+def test_reflected_bounds_keep_a_draw_past_the_bound():
+    """Fig 4.2's "boundary checking": clipping a draw past fmax_g's lower bound leaves the
+    allele on the bound (no change); reflecting moves it back inside by the overshoot."""
+    from agents.mutation import bounded
+
+    low, high = np.array([1.0]), np.array([5.0])
+    x = np.array([[0.7], [5.4], [3.0], [-9.0]])
+    assert bounded(x, low, high, "clip").ravel().tolist() == [1.0, 5.0, 3.0, 1.0]
+    got = bounded(x, low, high, "reflect").ravel()
+    assert np.allclose(got, [1.3, 4.6, 3.0, 1.0])  # the last overshoots both: clipped
+    with pytest.raises(ValueError, match="mutation_bounds"):
+        LearnerConfig(mutation_bounds="wrap")

@@ -234,7 +234,7 @@ def _write_outputs(plan: _Plan, results, out: Path, md, files, wall, workers) ->
     (out / "online.json").write_text(json.dumps(results, indent=1), encoding="utf-8")
     keep = ("label", "learner", "rules", "rules_provenance", "runs", "survivors",
             "survivors_std", "surviving_pct", "colliding_pct", "losses", "paired",
-            "paired_difference", "paired_se")
+            "paired_all", "paired_difference", "paired_se", "rules_events")
     curves = {fig: [{k: r[k] for k in keep if k in r} for r in rows]
               for fig, rows in results.items()}
     result = {"out": str(out), "figures": list(results), "seconds": round(wall, 1),

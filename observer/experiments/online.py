@@ -17,7 +17,7 @@ import numba
 import numpy as np
 
 from agents import params
-from agents.learner import HETEROGENEOUS_RATES, LearnerConfig
+from agents.learner import COUNTS, HETEROGENEOUS_RATES, LearnerConfig
 from agents.learner_registry import learner_config
 from observer.experiments import layer
 from observer.experiments.losses import KEEP_POSITIONS, LossTracker
@@ -80,7 +80,9 @@ FIGURES: dict[str, list[Curve]] = {
             Curve("DAEDALUS (collisions)", "obstacle", 0.01, rules=CH6_RULES,
                   overrides=NO_OCCLUSION),
             Curve("DAEDALUS (survival)", "mutate", 0.01, rules=CH6_RULES,
-                  overrides=NO_OCCLUSION)],
+                  overrides=NO_OCCLUSION),
+            # the DAEDALUS curves' own rules without learning: what learning adds
+            Curve("lj-evolved, no learning", rules=CH6_RULES, overrides=NO_OCCLUSION)],
     "7.2": [Curve("small/small", overrides=SMALL),
             Curve("large/large", rules=LARGE_RULES, small_rules=False),
             Curve("NO DAEDALUS small/large"),
@@ -147,6 +149,7 @@ def run_curve(task: tuple) -> dict:
         surv[k, :len(r.survivors)] = r.survivors[:stages]
         dmg[k, :len(r.damaged_survivors)] = r.damaged_survivors[:stages]
     return {"label": curve.label, "learner": _learner_name(curve), "survivors": surv,
+            "events": rules_events(oe),
             "rules": curve.rules, "rules_provenance": rules_provenance(sc.controller_law,
                                                                        curve.rules),
             "damaged": dmg, "by_rate": by_rate,
@@ -154,6 +157,30 @@ def run_curve(task: tuple) -> dict:
             "losses": losses.counts, "losses_alone": losses.alone,
             "loss_points": losses.points,
             "seconds": time.monotonic() - t0, "ticks": oe.eng.tick}
+
+
+def rules_events(oe: OnlineEngine) -> dict:
+    """The learner's counts per run ``{count: (B,)}`` (agents.learner.COUNTS: mutations
+    drawn per block and replies, each with ``*_changed``); empty without DAEDALUS."""
+    L = getattr(oe.state, "learner", None) or {}
+    keys = [f"{k}{c}" for k in COUNTS for c in ("", "_changed")]
+    if not all(k in L for k in keys):
+        return {}
+    return {k: np.asarray(L[k]).reshape(oe.B, oe.N).sum(axis=1) for k in keys}
+
+
+def events_summary(events: dict) -> dict:
+    """Per count: the mean per run, and for each tried count the share that changed the
+    rules (None when nothing was tried)."""
+    out = {}
+    for k in COUNTS:
+        if k not in events:
+            continue
+        tried, changed = float(events[k].sum()), float(events[k + "_changed"].sum())
+        runs = max(1, events[k].size)
+        out[k] = {"per_run": tried / runs, "changed_per_run": changed / runs,
+                  "changed_share": changed / tried if tried else None}
+    return out
 
 
 def rules_provenance(law: str, name: str) -> dict:
@@ -195,6 +222,9 @@ def merge(parts: list[dict]) -> dict:
             points += [(run + first, *rest) for run, *rest in p["loss_points"]]
             first += p["survivors"].shape[0]
         out["loss_points"] = [pt for pt in points if pt[0] < KEEP_POSITIONS]
+    if all(p.get("events") for p in parts):
+        out["events"] = {k: np.concatenate([p["events"][k] for p in parts])
+                         for k in parts[0]["events"]}
     out["exchanges"] = sum(p["exchanges"] for p in parts)
     out["seconds"] = sum(p["seconds"] for p in parts)
     return out
@@ -217,6 +247,7 @@ def summarise(res: dict) -> dict:
         "by_rate": res["by_rate"].mean(axis=0).tolist(),
         "by_group": res["by_group"].mean(axis=0).tolist(),
         "exchanges_per_run": res["exchanges"] / max(1, s.shape[0]),
+        "rules_events": events_summary(res.get("events") or {}),
         "seconds": round(res["seconds"], 1),
     }
     if "losses" in res:  # the batch engine's runs (the distributed driver has none)
@@ -227,7 +258,9 @@ def summarise(res: dict) -> dict:
 
 # Paired comparisons reported per figure: (curve, baseline), both run on the same seeds.
 PAIRS: dict[str, list[tuple[str, str]]] = {
-    "6.4": [("DAEDALUS (collisions)", "offline rules"), ("DAEDALUS (survival)", "offline rules")],
+    "6.4": [("DAEDALUS (collisions)", "offline rules"), ("DAEDALUS (survival)", "offline rules"),
+            ("DAEDALUS (collisions)", "lj-evolved, no learning"),
+            ("DAEDALUS (survival)", "lj-evolved, no learning")],
     "7.2": [("DAEDALUS small/large 5%", "NO DAEDALUS small/large")],
     "beyond": [(c.label, "extended heterogeneous") for c in FIGURES["beyond"][1:]],
 }
@@ -238,7 +271,8 @@ def add_paired(figure: str, rows: list[dict]) -> list[dict]:
     (:func:`observer.experiments.layer.paired` on the survivors per goal, run by run on
     the same seeds): per goal the mean difference, its standard error and how many runs
     were better / worse; plus ``paired_difference`` and ``paired_se`` at the last goal.
-    Rows are changed in place."""
+    A curve compared with several baselines has each in ``paired_all`` (the list, in
+    :data:`PAIRS` order) and the first in ``paired``. Rows are changed in place."""
     by_label = {r["label"]: r for r in rows}
     for label, base in PAIRS.get(figure, []):
         if label not in by_label or base not in by_label:
@@ -249,8 +283,10 @@ def add_paired(figure: str, rows: list[dict]) -> list[dict]:
             continue
         p = layer.paired(a, b)
         p = {"baseline": base, "runs": a.shape[0], **p}
-        by_label[label].update(paired=p, paired_difference=p["difference"][-1],
-                               paired_se=p["se"][-1])
+        row = by_label[label]
+        row.setdefault("paired_all", []).append(p)
+        if len(row["paired_all"]) == 1:
+            row.update(paired=p, paired_difference=p["difference"][-1], paired_se=p["se"][-1])
     return rows
 
 

@@ -66,8 +66,7 @@ def figure_markdown(figure: str, rows: list[dict]) -> str:
                 "standard error; runs better / worse.", "",
                 "| curve | baseline | " + " | ".join(f"goal {g}" for g in range(1, 6)) + " |",
                 "|---|---|" + "---|" * 5]
-        for r in paired:
-            p = r["paired"]
+        for r, p in [(r, p) for r in paired for p in r.get("paired_all") or [r["paired"]]]:
             cells = []
             for g in range(5):
                 if g >= len(p["difference"]):
