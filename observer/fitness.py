@@ -79,6 +79,14 @@ def penalties(eng: BatchEngine, weights: Weights = Weights()) -> np.ndarray:
     goal are counted against 80% of the initial swarm: on the field those within 4 R at
     the last step, in the corridor those that reached the last stage's goal.
     """
+    t = penalty_terms(eng)
+    return (weights.collision * t["collision"] + weights.cohesion * t["cohesion"]
+            + weights.notreach * t["notreach"]) / t["permitted"]
+
+
+def penalty_terms(eng: BatchEngine) -> dict:
+    """Eq 4.2's three sums ``(B,)`` unweighted (``collision``, ``cohesion``, ``notreach``,
+    the last already times T) and ``permitted`` (T), from a fresh engine run to its end."""
     sc = eng.sc
     collide = np.zeros(eng.B)
     cohesion = np.zeros(eng.B)
@@ -90,8 +98,8 @@ def penalties(eng: BatchEngine, weights: Weights = Weights()) -> np.ndarray:
     permitted = sc.world_steps * sc.world_stages
     quota = math.ceil(TIME_TO_GOAL_FRACTION * eng.N - 1e-9)
     missing = np.maximum(quota - reached(eng), 0) * permitted
-    return (weights.collision * collide + weights.cohesion * cohesion
-            + weights.notreach * missing) / permitted
+    return {"collision": collide, "cohesion": cohesion, "notreach": missing,
+            "permitted": permitted}
 
 
 def reached(eng: BatchEngine) -> np.ndarray:

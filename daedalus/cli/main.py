@@ -32,6 +32,7 @@ COMMANDS = {
     "scenarios": "daedalus.cli.scenarios",
     "tables": "daedalus.cli.tables",
     "readings": "daedalus.cli.readings",
+    "shapes": "daedalus.cli.shapes",
     "credentials": "daedalus.cli.credentials",
 }
 
