@@ -335,7 +335,15 @@ def _rooms(raw: dict) -> list[str]:
 
 
 # Blocks of docs/results.md (the artifact's own directory is cited beside it)
+def _shapes(raw: dict) -> list[str]:
+    from observer.law_shapes_report import shapes_markdown
+
+    return shapes_markdown(raw)
+
+
 RESULTS_BLOCKS = [
+    Block("law-shapes", "law-shapes.json", "daedalus shapes --artifact "
+          "docs/artifacts/law-shapes.json", _shapes),
     Block("rooms", "experiment-rooms.json", "daedalus experiment rooms --runs 100 --workers 2 "
           "--pictures --out docs/artifacts/experiment-rooms --artifact "
           "docs/artifacts/experiment-rooms.json", _rooms),

@@ -38,6 +38,7 @@ def main(args) -> int:
     from pathlib import Path
 
     from agents import params
+    from observer.experiments.online import rules_provenance
     from observer.law_shapes import shapes, spacing_probe
 
     rows = []
@@ -48,7 +49,7 @@ def main(args) -> int:
             continue
         law = doc["law"]
         g = params.load(law, path.stem)
-        world = prov.get("world") or {}
+        world = rules_provenance(law, path.stem)  # the training world, older files too
         radius = float(world.get("obstacle_radius") or 10.0)
         print(f"{path.stem}: shapes ...", file=sys.stderr, flush=True)
         row = {"set": path.stem, "law": law, "scenario": prov.get("scenario"),
