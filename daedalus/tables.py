@@ -341,7 +341,20 @@ def _shapes(raw: dict) -> list[str]:
     return shapes_markdown(raw)
 
 
+def _online(part: str):
+    def render(raw: dict) -> list[str]:
+        from observer.experiments import online_results
+
+        return getattr(online_results, f"{part}_markdown")(raw)
+    return render
+
+
+_ONLINE = ("daedalus experiment online --figure all --runs 100 --workers 2 --out "
+           "docs/artifacts/experiment-online --artifact docs/artifacts/experiment-online.json")
+
 RESULTS_BLOCKS = [
+    *[Block(f"online-{part}", "experiment-online.json", _ONLINE, _online(part))
+      for part in ("survivors", "collided", "paired", "events", "losses")],
     Block("law-shapes", "law-shapes.json", "daedalus shapes --artifact "
           "docs/artifacts/law-shapes.json", _shapes),
     Block("rooms", "experiment-rooms.json", "daedalus experiment rooms --runs 100 --workers 2 "
