@@ -15,6 +15,7 @@ from daedalus.cli.errors import UserError
 
 A = Path("docs/artifacts")
 P = A / "previous-defaults"
+E = A / "restart-events"  # before a rules event had to change the rules
 # reading -> (Chapter 5 artifact, Chapters 6-7 artifact)
 COLUMNS = {
     "first build (particle goal, range mutation, no left-behind penalty)":
@@ -23,21 +24,31 @@ COLUMNS = {
     # cells are the defaults' grid
     "previous defaults (beacon 'not stuck', in the goal at the close, Ch. 7 from lj-evolved)":
         (A / "experiment-offline.json", P / "experiment-online.json"),
-    "defaults (moving beacon, reached at any tick, Ch. 7 from lj-occluded)":
+    "earlier rules events (an empty draw or reply restarted the patience; controls "
+    "evolved on the field)":
+        (A / "experiment-offline.json", E / "experiment-online.json"),
+    "defaults (a rules event changes the rules; controls evolved on the corridor)":
         (A / "experiment-offline.json", A / "experiment-online.json"),
 }
 # Fig 7.2 setting -> its artifact (each an --only-paired run, or the full set)
 FIG72 = {
     "defaults (the full set)": A / "experiment-online.json",
+    "defaults, 30 runs (every curve)": A / "fig72-30.json",
     "defaults, 400 runs": A / "defaults-400.json",
     **{f"defaults, patience {k}": A / f"sweep-patience-{k}.json" for k in (5, 10, 20, 40, 80)},
     **{f"defaults, sigma {k:g}": A / f"sweep-sigma-{k:g}.json"
        for k in (0.025, 0.05, 0.1, 0.2, 0.4)},
+    "defaults, rules events as before (empty_events=restart)": A / "reading-empty-restart.json",
+    "defaults, a mutated allele reflected at its bound": A / "reading-reflect.json",
     "defaults, no left-behind penalty": A / "reading-no-left-behind.json",
-    "first build's settings, re-run (with the moving beacon and the stage rule)":
-        A / "reading-first-build.json",
     "beyond the text: mutation range (rate as step size)": A / "reading-mutation-range.json",
     "beyond the text: received rules mutated": A / "reading-mutate-received.json",
+    "earlier rules events (the full set)": E / "experiment-online.json",
+    "earlier rules events, 400 runs": E / "defaults-400.json",
+    "earlier rules events, no left-behind penalty": E / "reading-no-left-behind.json",
+    "earlier rules events, first build's settings": E / "reading-first-build.json",
+    "earlier rules events, mutation range": E / "reading-mutation-range.json",
+    "earlier rules events, received rules mutated": E / "reading-mutate-received.json",
     "previous defaults (the full set)": P / "experiment-online.json",
     "previous defaults, 400 runs": P / "defaults-400.json",
 }
