@@ -60,12 +60,13 @@ class Curve:
             return None
         if self.plugin:
             return learner_config(self.plugin, self.plugin_settings)
-        return LearnerConfig(
+        kind = dict(
             copy_obstacle=self.learner == "obstacle",
             survival={"obstacle": "none", "mutate": "mutate", "receive": "receive"}[self.learner],
             panic_rate=None if self.learner == "receive" else 0.05, extended=self.extended,
             warn="warn" in self.switches, credit="credit" in self.switches,
-            gas="gas" in self.switches, **self.learner_options)
+            gas="gas" in self.switches)
+        return LearnerConfig(**{**kind, **self.learner_options})  # a setting wins
 
 
 NO_OCCLUSION = {"obstacles_occlusion": False}  # Ch. 6 has no obstructed perception
