@@ -96,3 +96,22 @@ def test_the_curves_start_from_the_rule_sets_their_captions_name():
         False, 30.0, 30.0)
     for c in FIGURES["6.4"][1:] + FIGURES["6.3"]:  # Ch. 6: no obstructed perception
         assert rules_provenance("lj", c.rules)["occlusion"] is False
+    # the controls are evolved on the task they are tested on (1187, 1290), from a
+    # clean tree: the five-stage corridor, without and with obstructed perception
+    large = next(c for c in FIGURES["7.2"] if c.label == "large/large")
+    for c, occlusion in ((FIGURES["6.4"][0], False), (large, True)):
+        prov = rules_provenance("lj", c.rules)
+        assert (prov["scenario"], prov["occlusion"], prov["dirty"]) == (
+            "corridor", occlusion, False), (c.label, prov)
+
+
+def test_no_shipped_rule_set_was_evolved_from_a_dirty_tree():
+    import json
+    from importlib import resources
+    from pathlib import Path
+
+    folder = Path(str(resources.files("agents") / "params"))
+    for path in sorted(folder.glob("*.json")):
+        prov = json.loads(path.read_text()).get("provenance") or {}
+        if prov.get("kind") == "evolved" and "dirty" in prov:
+            assert prov["dirty"] is False, path.name
