@@ -469,8 +469,15 @@ def generate_docs(directory: Path | None = None) -> dict[str, str]:
 
 def generate_results(directory: Path | None = None) -> dict[str, str]:
     """The blocks of docs/results.md, by name."""
+    from daedalus.evolve_table import SHIPPED, evolve_rows
+
     directory = artifacts.DIR if directory is None else Path(directory)
-    return {b.name: "\n".join(_bench_block(b, directory)) for b in RESULTS_BLOCKS}
+    out = {b.name: "\n".join(_bench_block(b, directory)) for b in RESULTS_BLOCKS}
+    cited = " ".join(_shown(directory / f"{s}.json") for s in SHIPPED
+                     if (directory / f"{s}.json").exists())
+    out["evolve-runs"] = "\n".join([f"<!-- artifacts: {cited} -->", ""]
+                                   + evolve_rows(directory, PARAMS))
+    return out
 
 
 def _pattern(name: str) -> re.Pattern:
