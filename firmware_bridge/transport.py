@@ -65,8 +65,9 @@ class SerialTransport(Transport):
         try:
             import serial
         except ImportError:
-            raise TransportError("serial:/pty: transports need pyserial: pip install "
-                                 "'daedalus-swarm[hw]' (the `hw` extra)") from None
+            raise TransportError("serial: and pty: ports need pyserial: pip install -e "
+                                 "'.[hw]' in a checkout, or pip install "
+                                 "'daedalus-swarm[hw]'") from None
 
         self.url = url or f"serial:{path}?baud={baud}"
         try:
@@ -113,8 +114,8 @@ class I2CTransport(Transport):
             import smbus2
         except ImportError:
             raise TransportError(
-                "i2c: transport needs smbus2: pip install 'daedalus-swarm[hw]' "
-                "(the `hw` extra)") from None
+                "i2c: ports need smbus2: pip install -e '.[hw]' in a checkout, or pip "
+                "install 'daedalus-swarm[hw]'") from None
         self.url = url or f"i2c:{bus_path}"
         self.addresses = dict(addresses)
         self._msg = smbus2.i2c_msg

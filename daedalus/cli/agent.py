@@ -84,8 +84,12 @@ def main(args) -> int:
         if not args.port:
             raise UserError("--body maxelbot needs --port (serial:/dev/... or i2c:/dev/...)")
         from firmware_bridge.maxelbot import open_body
+        from firmware_bridge.transport import TransportError
 
-        body = open_body(args.port)
+        try:
+            body = open_body(args.port)
+        except (TransportError, ValueError) as exc:  # a missing package, device or bad URL
+            raise UserError(f"--port {args.port}: {exc}") from None
     agent = Agent(args.run, args.id, connect, body=body, noop=args.noop,
                   checkpoint=args.checkpoint, join_timeout=args.join_timeout,
                   parent_pid=args.parent_pid, tick_thread=args.tick_thread,

@@ -1,0 +1,34 @@
+"""A newcomer's mistakes get one line naming what was done and what to do, exit 2."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+BLOCKED = "import sys; sys.modules[{mod!r}] = None\nfrom daedalus.cli.main import run\n" \
+          "sys.argv = ['daedalus', *{argv!r}]\nrun()"
+
+
+def _without(module: str, argv: list[str]) -> subprocess.CompletedProcess:
+    """``daedalus argv`` in a fresh interpreter where ``import module`` fails."""
+    return subprocess.run([sys.executable, "-c", BLOCKED.format(mod=module, argv=argv)],
+                          capture_output=True, text=True, timeout=60)
+
+
+def _one_line(proc: subprocess.CompletedProcess) -> str:
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2, proc.stderr
+    assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    return lines[0]
+
+
+def test_the_maxelbot_body_without_pyserial_says_how_to_install_it():
+    line = _one_line(_without("serial", ["agent", "--id", "7", "--body", "maxelbot",
+                                         "--port", "pty:/dev/pts/999"]))
+    assert "pyserial" in line and "pip install -e '.[hw]'" in line
+
+
+def test_an_i2c_body_without_smbus2_says_how_to_install_it():
+    line = _one_line(_without("smbus2", ["agent", "--id", "7", "--body", "maxelbot",
+                                         "--port", "i2c:/dev/i2c-9?motor=0x10&oam=0x20"]))
+    assert "smbus2" in line and ".[hw]" in line
