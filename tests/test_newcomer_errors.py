@@ -32,3 +32,20 @@ def test_an_i2c_body_without_smbus2_says_how_to_install_it():
     line = _one_line(_without("smbus2", ["agent", "--id", "7", "--body", "maxelbot",
                                          "--port", "i2c:/dev/i2c-9?motor=0x10&oam=0x20"]))
     assert "smbus2" in line and ".[hw]" in line
+
+
+def test_the_emulators_hint_is_the_whole_agent_command(tmp_path, monkeypatch):
+    """The printed command joins the run it serves: its credentials, run and endpoint."""
+    import json
+
+    from daedalus.cli.emulate import agent_hint
+
+    (tmp_path / "config.json").write_text(json.dumps({"run": "lab", "listen":
+                                                      "tcp/127.0.0.1:7500"}))
+    hint = agent_hint(7, "/dev/pts/5", str(tmp_path))
+    assert hint == (f"daedalus agent --id 7 --body maxelbot --port pty:/dev/pts/5 --run lab "
+                    f"--connect tcp/127.0.0.1:7500 --credentials {tmp_path / 'credentials'}")
+    from daedalus import run_registry
+
+    monkeypatch.setattr(run_registry, "live", lambda: [])
+    assert " --credentials RUN_DIR/credentials (" in agent_hint(7, "/dev/pts/5", None)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import signal
 import threading
+from pathlib import Path
 
 import numpy as np
 
@@ -31,7 +32,33 @@ def add_parser(sub) -> None:
     p.add_argument("--scale", type=float, default=1.0, help="world units per cm")
     p.add_argument("--noise", type=float, default=2.0, help="IR noise, A/D counts")
     p.add_argument("--watchdog-ms", type=int, default=500, help="motors off after this")
+    p.add_argument("--run-dir", default=None, metavar="RUN",
+                   help="the run this robot will join, for the printed agent command's "
+                        "--credentials (default: your only live run, if there is one)")
     p.set_defaults(func=main)
+
+
+def agent_hint(robot: int, path: str, run_dir: str | None) -> str:
+    """The ``daedalus agent`` command that joins these boards to a run, credentials
+    included: ``run_dir``'s, else this user's only live run's, else a placeholder."""
+    from daedalus import run_registry
+
+    from daedalus.cli.security_opts import _config_endpoint, _config_run
+
+    base = f"daedalus agent --id {robot} --body maxelbot --port pty:{path}"
+    if run_dir is None:
+        live = run_registry.live()
+        if len(live) == 1:
+            run_dir = str(live[0].run_dir)
+            base += f" --run {live[0].run} --connect {live[0].endpoint}"
+    elif Path(run_dir).is_dir():
+        run, listen = _config_run(Path(run_dir)), _config_endpoint(Path(run_dir))
+        base += (f" --run {run}" if run else "") + (f" --connect {listen}" if listen else "")
+    if run_dir is None:
+        return (f"{base} --credentials RUN_DIR/credentials (the directory of the run it "
+                "joins; give --run-dir here to have it filled in, or nothing for a run "
+                "started --insecure)")
+    return f"{base} --credentials {Path(run_dir) / 'credentials'}"
 
 
 def layout_geometry(lay, at, scale: float) -> tuple[list[tuple], list[tuple]]:
@@ -82,8 +109,8 @@ def main(args) -> int:
     path = emu.start()
     print(f"{path}\nmaxelbot boards on {path} ({len(obs)} obstacles, {len(walls)} walls of "
           f"{sc.world_name} seed {args.seed}, robot {args.robot} at "
-          f"{at.round(1).tolist()}); connect with: "
-          f"daedalus agent --id {args.robot} --body maxelbot --port pty:{path}", flush=True)
+          f"{at.round(1).tolist()}); connect with:\n"
+          f"  {agent_hint(args.robot, path, args.run_dir)}", flush=True)
     try:
         while not done.wait(1.0):
             pass
