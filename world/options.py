@@ -41,6 +41,9 @@ class WorldOptions:
     # records its death itself: Zenoh's lease alone misses deaths when many links are cut
     # at once (docs/distributed.md, "Failure detection").
     death_after: float = 10.0
+    # seconds a running world with robots of its own goes on after its last agent left
+    # (they may rejoin meanwhile); then it ends, "abandoned" (0: never)
+    abandoned_after: float = 30.0
     resume: bool = False  # continue the run in run_dir from its checkpoint
     checkpoint_every: float = 1.0  # seconds between world checkpoints (0: none)
     zenoh_kwargs: dict = field(default_factory=dict)

@@ -64,6 +64,7 @@ from world.warm import (
 )
 
 log = logging.getLogger("daedalus.world")
+WAIT_SAY_S = 5.0  # seconds between two 'waiting for agents' lines
 
 
 class World(Membership, TickTraffic, WorldOutput):
@@ -123,6 +124,8 @@ class World(Membership, TickTraffic, WorldOutput):
         self.ready = asyncio.Event()  # set once the router listens and keys are declared
         self.paused = False
         self.abort_reason = ""
+        self._alone_since: float | None = None  # since when no agent is joined (running)
+        self._alone_said = 0.0
         self.record: RecordWriter | None = None
         self._last_status = 0.0
         self._status_state = "waiting"
@@ -253,12 +256,27 @@ class World(Membership, TickTraffic, WorldOutput):
             return
         self._set_state("waiting")
         deadline = time.monotonic() + self.o.join_timeout
+        said = time.monotonic()
         while not (self._joined_event.is_set() or self._stop.is_set()):
-            left = deadline - time.monotonic()
+            now = time.monotonic()
+            left = deadline - now
+            if left <= 0 and not self.joined.any():
+                log.warning("no agent joined within %.0f s: ending the run (start the "
+                            "agents, e.g. daedalus launch --agents 0-%d --credentials "
+                            "RUN_DIR/credentials, within --join-timeout)",
+                            self.o.join_timeout, self.o.expected - 1)
+                self.request_stop("no agents")
+                return
             if left <= 0:
                 log.warning("%d of %d agents joined within %.0f s; starting with them",
                             int(self.joined.sum()), self.o.expected, self.o.join_timeout)
                 return
+            if now - said >= WAIT_SAY_S:  # a world started by hand says what it waits for
+                said = now
+                log.warning("waiting for agents: %d of %d joined; starting with those in "
+                            "%.0f s (to wait for fewer, start the world with --agents N, or "
+                            "--robots N for a smaller swarm)", int(self.joined.sum()),
+                            self.o.expected, left)
             try:
                 await asyncio.wait_for(self._first_of(self._joined_event, self._stop),
                                        timeout=min(1.0, left))
@@ -350,8 +368,27 @@ class World(Membership, TickTraffic, WorldOutput):
                 rate_t0, rate_ticks = now, 0
             if now - self._last_status >= 1.0:
                 self._publish_status()
+                self._check_abandoned(now)
             if progress is not None:
                 progress(self)
+
+    def _check_abandoned(self, now: float) -> None:
+        """Every agent gone: say so every ``WAIT_SAY_S`` s, and end the run after
+        ``abandoned_after`` s unless one rejoins (the robots only coast meanwhile)."""
+        if self.o.expected <= 0 or self.o.abandoned_after <= 0 or self.joined.any():
+            self._alone_since = None
+            return
+        if self._alone_since is None:
+            self._alone_since, self._alone_said = now, 0.0
+        gone = now - self._alone_since
+        if gone >= self.o.abandoned_after:
+            log.warning("every agent has left (%.0f s ago): ending the run at tick %d",
+                        gone, self.engine.tick)
+            self.request_stop("abandoned")
+        elif now - self._alone_said >= WAIT_SAY_S:
+            self._alone_said = now
+            log.warning("every agent has left: the robots coast; the run ends in %.0f s "
+                        "unless an agent rejoins", self.o.abandoned_after - gone)
 
     async def _hold_paused(self) -> None:
         """Wait for resume or stop, telling agents and observers once a second that the

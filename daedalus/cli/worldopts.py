@@ -162,6 +162,9 @@ def add_world_options(p: argparse.ArgumentParser, *, default_scenario: str,
                    help="stop after this many ticks")
     p.add_argument("--join-timeout", type=float, default=90.0,
                    help="seconds to wait for the agents before tick 0")
+    p.add_argument("--abandoned-after", type=float, default=30.0, metavar="SECONDS",
+                   help="end the run this long after its last agent left, unless one "
+                        "rejoins (default 30; 0: never)")
     add_learner_options(p, default=learner_default)
 
 
@@ -217,13 +220,16 @@ def world_options(args, sc, *, listen=None, connect=None, expected: int, run_dir
         raise UserError("--deadline and --rate must be positive")
     if not args.checkpoint_every >= 0:
         raise UserError("--checkpoint-every must be 0 (no checkpoints) or positive")
+    if not args.abandoned_after >= 0:
+        raise UserError(f"--abandoned-after {args.abandoned_after:g}: give 0 (never) or "
+                        "a number of seconds")
     return WorldOptions(
         scenario=sc, run=args.run or DEFAULT_RUN, seed=seed,
         rules=rules, mutation_rates=rates, learner=learner, listen=listen,
         connect=connect, expected=expected, join_timeout=args.join_timeout,
         deadline=args.deadline, death_after=args.death_after, rate=args.rate,
         max_ticks=args.max_ticks, run_dir=run_dir, checkpoint_every=args.checkpoint_every,
-        bare=bare, zenoh_kwargs=zenoh_kwargs or {},
+        bare=bare, zenoh_kwargs=zenoh_kwargs or {}, abandoned_after=args.abandoned_after,
     )
 
 
