@@ -199,6 +199,7 @@ def _figure_rows(plan: _Plan, fig: str, results: dict, evaluator) -> list[dict]:
         return run_figure_distributed(fig, plan.runs, a.seed, plan.steps, plan.robots,
                                       plan.curves(fig))
     return run_figure(fig, plan.runs, a.seed, evaluator, plan.steps, plan.robots,
+                      progress=lambda line: print(line, file=sys.stderr, flush=True),
                       learner_options=plan.options, only_paired=a.only_paired,
                       overrides=plan.overrides, rules=a.rules, plugin=a.learner_plugin,
                       plugin_settings=plan.plugin_settings)
@@ -218,6 +219,7 @@ def _report_figure(plan: _Plan, fig: str, rows, out: Path, md: list, files: list
     if pic is not None:
         files.append(pic)
     if not plan.args.json:
+        print(rep.headline_text(fig, rows), flush=True)
         table = losses_report.loss_text(fig, rows)
         if table:
             print(table, flush=True)

@@ -159,6 +159,15 @@ def _task(task: tuple) -> tuple:
     return index, got, time.monotonic() - t0
 
 
+def _duration(seconds: float) -> str:
+    """``"42 s"``, ``"3 min"``, ``"1 h 05 min"``."""
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 3600:
+        return f"{seconds / 60:.0f} min"
+    return f"{int(seconds // 3600)} h {int(seconds % 3600 // 60):02d} min"
+
+
 def run(exp: Experiment, evaluator=None, progress: Callable[[str], None] | None = None,
         on_chunk: Callable[[object, dict], None] | None = None) -> Result:
     """Every curve of ``exp`` on its seeds; ``progress(line)`` after each finished chunk,
@@ -182,6 +191,7 @@ def run(exp: Experiment, evaluator=None, progress: Callable[[str], None] | None 
              for k, part in enumerate(parts)]
     got: dict[tuple, dict] = {}
     seconds = dict.fromkeys(labels, 0.0)
+    started = time.monotonic()
     for done, (index, vals, secs) in enumerate(evaluator.imap(_task, tasks), 1):
         missing = [m for m in exp.metrics if m not in vals]
         if missing:
@@ -197,8 +207,10 @@ def run(exp: Experiment, evaluator=None, progress: Callable[[str], None] | None 
         if on_chunk:
             on_chunk(exp.curves[index[0]], vals)
         if progress:
+            left = (time.monotonic() - started) / done * (len(tasks) - done)
             progress(f"{exp.name}: {done}/{len(tasks)} chunks ({labels[index[0]]}, "
-                     f"{len(parts[index[1]])} seeds, {secs:.1f} s)")
+                     f"{len(parts[index[1]])} seeds, {secs:.1f} s); about "
+                     f"{_duration(left)} left")
     values, chunks = {}, {}
     for c, label in enumerate(labels):
         chunks[label] = [got[(c, k)] for k in range(len(parts))]

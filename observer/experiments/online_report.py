@@ -156,3 +156,25 @@ def plot_figure(figure: str, rows: list[dict], out_dir: Path) -> Path | None:
     fig.savefig(path)
     plt.close(fig)
     return path
+
+
+def headline_text(figure: str, rows: list[dict]) -> str:
+    """Survivors per goal of every curve and the figure's paired gains, as plain text for
+    the terminal (the same numbers as online.md's tables)."""
+    if not rows:
+        return ""
+    runs = rows[0]["runs"]
+    head = ["curve", *[f"goal {g}" for g in range(1, 6)]]
+    body = [[r["label"], *[f"{v:.1f}" for v in r["survivors"][:5]]] for r in rows]
+    widths = [max(len(str(x)) for x in col) for col in zip(head, *body)]
+    line = "  ".join
+    out = [f"figure {figure}: robots surviving to each goal (of {rows[0]['robots']}, mean of "
+           f"{runs} runs)", line(h.ljust(w) for h, w in zip(head, widths))]
+    out += [line(c.ljust(w) for c, w in zip(cells, widths)) for cells in body]
+    for r in rows:
+        for p in r.get("paired_all") or ([r["paired"]] if r.get("paired") else []):
+            se = p["se"][-1]
+            out.append(f"paired at goal 5: {r['label']} - {p['baseline']} = "
+                       f"{p['difference'][-1]:+.2f} +- {'n/a' if se is None else f'{se:.2f}'} "
+                       f"({p['better_runs'][-1]} runs better, {p['worse_runs'][-1]} worse)")
+    return "\n".join(out)
