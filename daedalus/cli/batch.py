@@ -40,15 +40,17 @@ def main(args) -> int:
     rules = rules_for(sc)
     total = args.runs * sc.world_steps * sc.world_stages
     with progress_bar(enabled=sys.stderr.isatty()) as bar:
-        task = bar.add_task(f"{sc.world_name} {sc.controller_law}", total=None, info="")
-        done = {"steps": 0}
+        # the total is every run's permitted steps: a corridor run that ends early (all
+        # arrived, nobody left) skips the rest, so the bar may jump to its end
+        task = bar.add_task(f"{sc.world_name} {sc.controller_law}", total=total,
+                            info="env-steps")
 
         def tick(k: int) -> None:
-            done["steps"] += k
-            bar.update(task, advance=k, info=f"{done['steps']} env-steps of <= {total}")
+            bar.update(task, advance=k)
 
         runs = run_batch(sc, rules, args.runs, args.seed, batch=args.batch, mode=args.mode,
                          progress=tick)
+        bar.update(task, completed=total)
     agg = aggregate(runs)
     if args.json:
         ttg = agg["time_to_goal"]
