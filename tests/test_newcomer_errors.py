@@ -49,3 +49,49 @@ def test_the_emulators_hint_is_the_whole_agent_command(tmp_path, monkeypatch):
 
     monkeypatch.setattr(run_registry, "live", lambda: [])
     assert " --credentials RUN_DIR/credentials (" in agent_hint(7, "/dev/pts/5", None)
+
+
+def _daedalus(argv: list[str], cwd, env_extra: dict | None = None):
+    import os
+
+    env = {**os.environ, **(env_extra or {})}
+    return subprocess.run([sys.executable, "-m", "daedalus", *argv], cwd=cwd, env=env,
+                          capture_output=True, text=True, timeout=60)
+
+
+MISTAKES = [  # (argv, what the one line must say)
+    (["world", "--run-dir", "afile", "--insecure"], "--run-dir afile: a file is there"),
+    (["observe"], "no live run on this machine"),
+    (["command", "pause"], "no live run on this machine"),
+    (["world", "--robots", "-1"], "argument --robots: expected a positive integer, got -1"),
+    (["world", "--rate", "-1", "--insecure"], "--rate -1: give ticks per second > 0"),
+    (["run", "--deadline", "0"], "--deadline 0: give a number of seconds > 0"),
+    (["evolve", "--population", "x"], "(see: daedalus evolve --help)"),
+]
+
+
+def test_each_mistake_is_one_line_and_leaves_nothing_behind(tmp_path):
+    import pytest
+
+    (tmp_path / "afile").write_text("")
+    state = {"XDG_STATE_HOME": str(tmp_path / "state")}  # no live run of this user
+    for argv, says in MISTAKES:
+        proc = _daedalus(argv, tmp_path, state)
+        line = _one_line(proc)
+        assert says in line, (argv, line)
+        if not line.startswith("daedalus"):
+            pytest.fail(f"{argv}: {line}")
+    assert not (tmp_path / "runs").exists(), "a mistake created a run directory"
+
+
+def test_a_port_in_use_names_the_port_and_what_to_do(tmp_path):
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        port = s.getsockname()[1]
+        line = _one_line(_daedalus(["world", "--listen", f"tcp/127.0.0.1:{port}",
+                                    "--insecure"], tmp_path))
+    assert f"tcp/127.0.0.1:{port} is in use" in line
+    assert "pick another port with --listen" in line

@@ -37,15 +37,24 @@ COMMANDS = {
 }
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """A mistake on the command line is one line and a pointer to --help, exit 2 (not
+    the whole usage block before it)."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see: {self.prog} --help)\n")
+
+
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     """The parser of every subcommand, or of ``only`` that one (each module imported is
     start-up time: an agent process, started sixty times at once, imports only its own)."""
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="daedalus",
         description="Distributed evolution for swarm robotics (physicomimetics + DAEDALUS).",
     )
     parser.add_argument("--version", action="version", version=f"daedalus {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND",
+                                parser_class=OneLineParser)
     sub.required = True
     for name, module in COMMANDS.items():
         if only is None or name == only:

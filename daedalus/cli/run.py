@@ -16,6 +16,7 @@ from daedalus.cli.common import positive_int, print_json
 from daedalus.cli.security_opts import add_world_security, secure_world
 from daedalus.cli.worldopts import (
     add_world_options,
+    check_world_args,
     learner_setup,
     make_run_dir,
     scenario_of,
@@ -39,6 +40,7 @@ def add_parser(sub) -> None:
 def main(args) -> int:
     from agents.protocol.transport import free_port
 
+    check_world_args(args)  # before a run directory exists
     sc = scenario_of(args, args.agents)
     learner_setup(args, sc)  # bad options fail before a run directory exists
     run_dir = make_run_dir(args, sc)

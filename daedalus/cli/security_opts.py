@@ -178,6 +178,11 @@ def client_login(args, role: str):
                 creds = cr.find(live.run_dir)
             except cr.CredentialsError as exc:
                 raise UserError(str(exc)) from None
+        elif connect is None:  # nothing named, nothing live: say that, not a login error
+            which = f" named {run!r}" if run else ""
+            raise UserError(f"no live run{which} on this machine: start one (daedalus run, or "
+                            "daedalus world), or reach another machine's with --credentials "
+                            "DIR --connect tcp/HOST:PORT")
     if creds is not None:
         try:
             kwargs.update(creds.client_kwargs(role))

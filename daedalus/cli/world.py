@@ -10,11 +10,12 @@ from dataclasses import replace
 
 from agents.protocol.transport import add_zenoh_arguments, check_endpoint, port_free
 from daedalus import run_registry
-from daedalus.cli.common import positive_int, print_json
+from daedalus.cli.common import non_negative_int, positive_int, print_json
 from daedalus.cli.errors import UserError
 from daedalus.cli.security_opts import add_world_security, resumed_security, secure_world
 from daedalus.cli.worldopts import (
     add_world_options,
+    check_world_args,
     learner_setup,
     make_run_dir,
     scenario_of,
@@ -28,9 +29,9 @@ def add_parser(sub) -> None:
     p = sub.add_parser("world", help="run the world process (embeds a Zenoh router)")
     # The same defaults as daedalus run: the README calls them the same pieces.
     add_world_options(p, default_scenario="corridor", learner_default="receive")
-    p.add_argument("--agents", type=int, default=None,
+    p.add_argument("--agents", type=non_negative_int, default=None,
                    help="agents to wait for before tick 0 (default: the scenario's robots)")
-    p.add_argument("--robots", type=int, default=None, help="robots in the world")
+    p.add_argument("--robots", type=positive_int, default=None, help="robots in the world")
     p.add_argument("--bare", action="store_true", help="benchmark floor: no physics, no mind")
     p.add_argument("--per-process", type=positive_int, default=None, metavar="K",
                    help="robots will come in hosts of K (daedalus launch --per-process K): a "
@@ -53,6 +54,7 @@ def main(args) -> int:
     from world.process import World
 
     logging.basicConfig(level=args.log_level.upper(), format="%(asctime)s %(name)s %(message)s")
+    check_world_args(args)  # before a run directory exists
     sc = scenario_of(args, args.robots)
     listen = None if args.connect else (args.listen or "tcp/127.0.0.1:7447")
     try:
@@ -62,7 +64,9 @@ def main(args) -> int:
     except ValueError as exc:
         raise UserError(str(exc)) from None
     if listen and not port_free(listen):
-        raise UserError(f"{listen} is in use (another world or router?); pass --listen")
+        hint = ("pick another port with --listen tcp/127.0.0.1:PORT" if args.listen else
+                "pass --listen tcp/127.0.0.1:PORT with a free port")
+        raise UserError(f"{listen} is in use (another world or router?): {hint}")
     if args.resume:
         from world.checkpoint import CheckpointError, options
 

@@ -200,7 +200,12 @@ def make_run_dir(args, sc) -> Path:
         d = Path(args.run_dir)
     else:
         d = Path("runs") / f"{time.strftime('%Y%m%d-%H%M%S')}-{sc.world_name}-s{args.seed}"
-    d.mkdir(parents=True, exist_ok=True)
+    if d.exists() and not d.is_dir():
+        raise UserError(f"--run-dir {d}: a file is there; give a directory (new, or a run's)")
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UserError(f"--run-dir {d}: cannot create it ({exc.strerror or exc})") from None
     return d
 
 
@@ -214,15 +219,7 @@ def world_options(args, sc, *, listen=None, connect=None, expected: int, run_dir
     seed = env_seeds(args.seed, 1)[0]
     rules, rates = start_rules(sc, setup, seed)
 
-    if args.death_after <= 0:
-        raise UserError("--death-after must be positive")
-    if args.deadline <= 0 or (args.rate is not None and args.rate <= 0):
-        raise UserError("--deadline and --rate must be positive")
-    if not args.checkpoint_every >= 0:
-        raise UserError("--checkpoint-every must be 0 (no checkpoints) or positive")
-    if not args.abandoned_after >= 0:
-        raise UserError(f"--abandoned-after {args.abandoned_after:g}: give 0 (never) or "
-                        "a number of seconds")
+    check_world_args(args)
     return WorldOptions(
         scenario=sc, run=args.run or DEFAULT_RUN, seed=seed,
         rules=rules, mutation_rates=rates, learner=learner, listen=listen,
@@ -231,6 +228,24 @@ def world_options(args, sc, *, listen=None, connect=None, expected: int, run_dir
         max_ticks=args.max_ticks, run_dir=run_dir, checkpoint_every=args.checkpoint_every,
         bare=bare, zenoh_kwargs=zenoh_kwargs or {}, abandoned_after=args.abandoned_after,
     )
+
+
+def check_world_args(args) -> None:
+    """The world's numbers, checked before anything is created (one line each)."""
+    if not args.death_after > 0:
+        raise UserError(f"--death-after {args.death_after:g}: give a number of seconds > 0")
+    if not args.join_timeout > 0:
+        raise UserError(f"--join-timeout {args.join_timeout:g}: give a number of seconds > 0")
+    if not args.deadline > 0:
+        raise UserError(f"--deadline {args.deadline:g}: give a number of seconds > 0")
+    if args.rate is not None and not args.rate > 0:
+        raise UserError(f"--rate {args.rate:g}: give ticks per second > 0 (or leave it out "
+                        "for lockstep)")
+    if not args.checkpoint_every >= 0:
+        raise UserError("--checkpoint-every must be 0 (no checkpoints) or positive")
+    if not args.abandoned_after >= 0:
+        raise UserError(f"--abandoned-after {args.abandoned_after:g}: give 0 (never) or "
+                        "a number of seconds")
 
 
 def summary_of(run_dir: Path, stats, extra: dict | None = None) -> dict:
