@@ -61,8 +61,13 @@ import numpy as np
 from agents import laws, radio
 from agents.law_registry import spec_for
 from agents.mutation import (  # noqa: F401  (the learner's operators, re-exported)
-    BOUNDS, HETEROGENEOUS_RATES, MUTATION_READINGS, initial_rules, mutate_block,
-    mutation_rates)
+    BOUNDS,
+    HETEROGENEOUS_RATES,
+    MUTATION_READINGS,
+    initial_rules,
+    mutate_block,
+    mutation_rates,
+)
 
 SURVIVAL = ("none", "mutate", "receive")
 EMPTY_EVENTS = ("ignore", "restart")

@@ -142,7 +142,8 @@ def spacing_probe(law_name: str, genome: np.ndarray, provenance: dict, envs: int
     seeds = _env_seeds(int(provenance.get("seed") or 1), envs)
     out = {"scenario": provenance.get("scenario"), "envs": envs}
     totals = []
-    for name, g in (("evolved", np.asarray(genome, np.float64)), ("equilibrium_at_r", at_r(genome))):
+    variants = (("evolved", np.asarray(genome, np.float64)), ("equilibrium_at_r", at_r(genome)))
+    for name, g in variants:
         t = penalty_terms(BatchEngine(sc, seeds, g))
         terms = {"collision": w.collision * t["collision"] / t["permitted"],
                  "cohesion": w.cohesion * t["cohesion"] / t["permitted"],

@@ -130,3 +130,12 @@ def open_client_session(args, role: str):
                "--run-dir RUN or --credentials DIR)")
         raise UserError(f"cannot open a session at {connect}: {zenoh_error(exc)}{why}"
                         ) from None
+
+
+def security_words(security: str | None) -> str:
+    """How a run is secured, in words a newcomer reads, its technical name in brackets."""
+    from world.options import OPEN_WARNING
+
+    return {"usrpwd+ACL": "each agent its own login (usrpwd + ACL)",
+            "usrpwd+ACL+TLS": "each agent its own login, over TLS (usrpwd + ACL + TLS)",
+            "open": f"WARNING: {OPEN_WARNING}"}.get(security or "", security or "not recorded")

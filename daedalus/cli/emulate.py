@@ -42,7 +42,6 @@ def agent_hint(robot: int, path: str, run_dir: str | None) -> str:
     """The ``daedalus agent`` command that joins these boards to a run, credentials
     included: ``run_dir``'s, else this user's only live run's, else a placeholder."""
     from daedalus import run_registry
-
     from daedalus.cli.security_opts import _config_endpoint, _config_run
 
     base = f"daedalus agent --id {robot} --body maxelbot --port pty:{path}"

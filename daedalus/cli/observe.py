@@ -41,7 +41,14 @@ def _line(feed, frame) -> str:
             f"agents live {live} dead {dead} rejoined {frame.rejoins} | connectivity "
             f"{frame.lcc} (largest group) | at goal {frame.at_goal_pct:.0f}% | collided "
             f"{frame.collided} | "
-            f"survivors {frame.survivors} | invalid {sum(frame.invalid.values())}")
+            f"survivors per goal {_goals(frame.survivors)} | invalid "
+            f"{sum(frame.invalid.values())}")
+
+
+def _goals(survivors) -> str:
+    """``"58, 51, 47"`` (the robots that reached each closed stage's goal), or "none yet"."""
+    vals = [int(v) for v in (survivors or [])]
+    return ", ".join(map(str, vals)) if vals else "none yet"
 
 
 def main(args) -> int:

@@ -12,7 +12,7 @@ import time
 from dataclasses import replace
 
 from daedalus import run_registry
-from daedalus.cli.common import positive_int, print_json
+from daedalus.cli.common import positive_int, print_json, security_words
 from daedalus.cli.security_opts import add_world_security, secure_world
 from daedalus.cli.worldopts import (
     add_world_options,
@@ -23,7 +23,6 @@ from daedalus.cli.worldopts import (
     summary_of,
     world_options,
 )
-from world.options import OPEN_WARNING
 
 
 def add_parser(sub) -> None:
@@ -54,6 +53,9 @@ def main(args) -> int:
         "agents": sc.robots_count, "deadline": opts.deadline, "rate": opts.rate,
         "security": security}, indent=2))
     entry = run_registry.register(opts.run, run_dir, listen, security)
+    print(f"run {opts.run}: record and summary in {run_dir}; watch it with: daedalus observe "
+          f"--run-dir {run_dir}; stop it with Ctrl-C or: daedalus command stop --run-dir "
+          f"{run_dir}", file=sys.stderr, flush=True)
     try:
         summary = asyncio.run(_run(opts, args, run_dir, creds))
     finally:
@@ -199,7 +201,7 @@ class _Progress:
                   "active robots", f"{active}")
         t.add_row("at goal", f"{at_goal:.1f}%", "invalid messages", f"{s.invalid_total}")
         sec = self.world.o.security
-        t.add_row("security", OPEN_WARNING if sec == "open" else sec, "", "")
+        t.add_row("security", security_words(sec), "", "")
         return Panel(t, title=f"daedalus run {self.world.run}", title_align="left",
                      border_style="cyan")
 
@@ -213,28 +215,35 @@ def _print_summary(s: dict) -> None:
     print(summary_text(s))
 
 
+def _robots(n) -> str:
+    return f"{n} robot" + ("" if n == 1 else "s")
+
+
 def summary_text(s: dict) -> str:
     """The run's summary for a person: words where the JSON has ``[]`` or ``null``."""
     why = {"signal": "stopped by Ctrl-C/SIGTERM", "stop": "stopped by the operator",
            "abort": "aborted by the operator"}.get(s.get("stopped_by") or "", "")
     surv, damaged = s.get("survivors") or [], s.get("damaged_survivors") or []
+    robots = s.get("agents", "?")
     if surv:
-        goals = ", ".join(f"{v}" + (f" ({d} damaged)" if d else "")
+        goals = ", ".join(f"{v}" + (f" ({d} had collided)" if d else "")
                           for v, d in zip(surv, [*damaged, *[0] * len(surv)]))
-        reached = f"survivors per goal: {goals} (of {s.get('agents', '?')} robots)"
+        reached = f"robots that reached each goal in turn: {goals} (of {robots})"
     else:
-        reached = "no stage goal reached"
+        reached = f"no robot reached the first goal (of {robots})"
     ttg = s.get("time_to_goal")
-    ttg = (f"80% at the goal at tick {ttg}" if ttg is not None
-           else "80% of the robots never at the goal together")
+    ttg = (f"80% of the robots were at the goal together at tick {ttg}" if ttg is not None
+           else "80% of the robots were never at the goal at the same time")
     sec = s.get("security")
     lines = [f"run {s['state']}{' (' + why + ')' if why else ''} after {s['ticks']} ticks; "
              f"record and summary in {s['run_dir']}",
              f"  {reached}",
-             f"  collisions {s['collisions']}; connectivity (smallest largest group over the "
-             f"run) {s['connectivity']}; reachability {s['reachability']:.1f}%; {ttg}",
-             f"  agents alive {s['agents_alive']}, invalid messages {s['invalid_messages']}, "
-             f"{s.get('mean_ticks_per_s')} ticks/s"]
+             f"  at the end: {s['reachability']:.1f}% of the robots within the goal's radius; "
+             f"{ttg}",
+             f"  collisions: {_robots(s['collisions'])} entered an obstacle; the swarm's "
+             f"largest connected group was never smaller than {_robots(s['connectivity'])}",
+             f"  agents alive at the end {s['agents_alive']}, invalid messages "
+             f"{s['invalid_messages']}, {s.get('mean_ticks_per_s')} ticks/s"]
     if sec:
-        lines.append(f"  security: {'WARNING: ' + OPEN_WARNING if sec == 'open' else sec}")
+        lines.append(f"  security: {security_words(sec)}")
     return "\n".join(lines)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import re
 import time
 from pathlib import Path
 
@@ -145,7 +146,8 @@ def add_world_options(p: argparse.ArgumentParser, *, default_scenario: str,
     p.add_argument("--rules", default=None, help="parameter set name or JSON file")
     p.add_argument("--obstacles", type=non_negative_int, default=None, help="obstacles per stage")
     p.add_argument("--run", default=None,
-                   help=f"run name used in key expressions (default: {DEFAULT_RUN}; agents "
+                   help="run name used in key expressions (default: the run directory's "
+                        "name; agents "
                         "and launchers without --run join the only world on the router)")
     p.add_argument("--run-dir", default=None, help="directory for the record and summary")
     p.add_argument("--deadline", type=float, default=2.0,
@@ -221,13 +223,22 @@ def world_options(args, sc, *, listen=None, connect=None, expected: int, run_dir
 
     check_world_args(args)
     return WorldOptions(
-        scenario=sc, run=args.run or DEFAULT_RUN, seed=seed,
+        scenario=sc, run=args.run or run_name_of(run_dir), seed=seed,
         rules=rules, mutation_rates=rates, learner=learner, listen=listen,
         connect=connect, expected=expected, join_timeout=args.join_timeout,
         deadline=args.deadline, death_after=args.death_after, rate=args.rate,
         max_ticks=args.max_ticks, run_dir=run_dir, checkpoint_every=args.checkpoint_every,
         bare=bare, zenoh_kwargs=zenoh_kwargs or {}, abandoned_after=args.abandoned_after,
     )
+
+
+def run_name_of(run_dir: Path | None) -> str:
+    """A run's default name: its run directory's, in the characters a key allows (two
+    runs never share one by default); the directory-less fall back to DEFAULT_RUN."""
+    if run_dir is None:
+        return DEFAULT_RUN
+    name = re.sub(r"[^A-Za-z0-9_.-]", "-", Path(run_dir).resolve().name)[-64:].strip("-.")
+    return name or DEFAULT_RUN
 
 
 def check_world_args(args) -> None:

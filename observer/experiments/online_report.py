@@ -66,7 +66,8 @@ def figure_markdown(figure: str, rows: list[dict]) -> str:
                 "standard error; runs better / worse.", "",
                 "| curve | baseline | " + " | ".join(f"goal {g}" for g in range(1, 6)) + " |",
                 "|---|---|" + "---|" * 5]
-        for r, p in [(r, p) for r in paired for p in r.get("paired_all") or [r["paired"]]]:
+        for r, p in [(row, p) for row in paired
+                     for p in row.get("paired_all") or [row["paired"]]]:
             cells = []
             for g in range(5):
                 if g >= len(p["difference"]):

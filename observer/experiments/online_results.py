@@ -87,7 +87,8 @@ def events_markdown(raw: dict) -> list[str]:
             if not e or not e["per_run"]:
                 cells.append("-")
                 continue
-            share = "" if e["changed_share"] is None else f", {100 * e['changed_share']:.1f}% changed"
+            share = ("" if e["changed_share"] is None
+                     else f", {100 * e['changed_share']:.1f}% changed")
             cells.append(f"{e['per_run']:.0f}{share}")
         out.append(f"| {fig} | {r['label']} | " + " | ".join(cells) + " |")
     return out if len(out) > 2 else ["The artifact has no rules events (measured before "

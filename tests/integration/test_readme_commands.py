@@ -166,14 +166,15 @@ def test_the_readme_by_hand_run_joins_ticks_and_stops(procs):
         return None
 
     m = wait_until(four_ticking, 150, "four agents ticking in the observer")
-    assert m.group(1) == "default"
+    run = m.group(1)  # by default the run directory's name: two runs never share one
+    assert run == procs.run_dir.name, (run, procs.run_dir)
     stop = subprocess.run(argv(cmds["command"], port), cwd=procs.cwd, env=procs.env,
                           capture_output=True, text=True, timeout=60)
     assert stop.returncode == 0, stop.stdout + stop.stderr
-    assert "stop: run default is ended" in stop.stdout
+    assert f"stop: run {run} is ended" in stop.stdout
     out, err = world.communicate(timeout=60)
     assert world.returncode == 0, err[-3000:]
-    done = re.search(r"run default: ended after (\d+) ticks; record in (\S+)", out)
+    done = re.search(rf"run {re.escape(run)}: ended after (\d+) ticks; record in (\S+)", out)
     assert done and int(done.group(1)) > 10, out
     summary = json.loads((procs.cwd / done.group(2) / "summary.json").read_text())
     assert summary["joins"] == 4 and summary["stopped_by"] == "stop", summary
