@@ -23,7 +23,9 @@ def add_parser(sub) -> None:
     p.add_argument("--join-timeout", type=float, default=15.0,
                    help="seconds to find the world (for the launcher and each agent), then "
                         "fail naming the runs seen; default 15")
-    p.add_argument("--log-dir", default=None, help="one log file per agent")
+    p.add_argument("--log-dir", default=None,
+                   help="one log file per agent (default: RUN_DIR/agents when --credentials "
+                        "is a run directory's, else launch-logs/RUN)")
     p.add_argument("--checkpoint-dir", default=None, help="each agent keeps its state here")
     p.add_argument("--noop", action="store_true", help="no-op agents (benchmark floor)")
     p.add_argument("--per-process", type=positive_int, default=1, metavar="K",
@@ -98,9 +100,18 @@ def main(args) -> int:
         run = asyncio.run(_find_run(connect, args))
     if creds is not None:
         _check_login(creds, connect, ids, args.per_process)
-    return asyncio.run(_launch(ids, connect, run, extra, per_agent,
-                               Path(args.log_dir) if args.log_dir else None, args.per_process,
+    log_dir = Path(args.log_dir) if args.log_dir else default_log_dir(creds, run)
+    print(f"agent logs in {log_dir}", file=sys.stderr, flush=True)
+    return asyncio.run(_launch(ids, connect, run, extra, per_agent, log_dir, args.per_process,
                                creds))
+
+
+def default_log_dir(creds, run: str) -> Path:
+    """Where the agents' logs go by default: the run directory's ``agents/`` when the
+    credentials are a run directory's (it holds config.json), else launch-logs/RUN."""
+    if creds is not None and (Path(creds.dir).parent / "config.json").is_file():
+        return Path(creds.dir).parent / "agents"
+    return Path("launch-logs") / run
 
 
 def _check_login(creds, connect: str, ids: list[int], per_process: int) -> None:
