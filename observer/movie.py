@@ -1,9 +1,10 @@
 """A movie of a run from its record: ``daedalus report RUN --movie``.
 
-Each frame draws the stage where most active robots are (``minimap.view_box``):
-obstacles and walls, the stage's goal with its reach circle, every robot coloured by
-its state (the dashboard's states: inactive, active, at goal, stuck, collided, dead),
-and a caption with the tick, the stage and the robots at the goal. Frames are drawn
+Each frame draws the stage where most active robots are (``minimap.view_box``, widened
+so an edge obstacle and the goal circle are whole): obstacles and walls, the stage's
+goal with its reach circle, every robot coloured by its state (the dashboard's states:
+inactive, active, at goal, stuck, collided, dead), a caption with the tick, the stage
+and the robots at the goal, and a legend of the colours with a scale bar of R. Frames are drawn
 with Pillow and written as an MP4 when an ffmpeg is importable (``imageio-ffmpeg``), else
 as an animated GIF (Pillow's own writer), so a movie needs nothing beyond the
 project's dependencies.
@@ -32,6 +33,7 @@ OBSTACLE_RGB, WALL_RGB, GOAL_RGB, BG_RGB, TEXT_RGB = ((90, 90, 90), (60, 60, 60)
                                                       (30, 170, 200), (250, 250, 248),
                                                       (20, 20, 20))
 CAPTION_PX = 22
+LEGEND_PX = 20
 
 
 class MovieError(ValueError):
@@ -48,16 +50,46 @@ def frame_ticks(n_frames: int, every: int) -> list[int]:
     return idx
 
 
+def framed_box(info: WorldInfo, stage: int) -> tuple[float, float, float, float]:
+    """The stage's box widened by the largest obstacle radius, the goal's reach and a
+    robot, so an obstacle at the edge and the goal circle are whole in the frame."""
+    x0, y0, x1, y1 = view_box(info, stage)
+    radii = np.asarray(info.radii, np.float64)
+    pad = max(float(radii.max()) if radii.size else 0.0, float(info.goal_radius),
+              0.25 * float(info.desired)) + 0.25 * float(info.desired)
+    return x0 - pad, y0 - pad, x1 + pad, y1 + pad
+
+
+def _legend(d, y: int, width: int, scale: float, desired: float) -> None:
+    """The robot states' colours, and a scale bar of R (the lattice's desired distance)."""
+    x = 6
+    for name, rgb in zip(STATE_NAMES, STATE_RGB):
+        d.ellipse((x, y + 5, x + 9, y + 14), fill=rgb)
+        d.text((x + 13, y + 3), name, fill=TEXT_RGB)
+        x += 13 + 7 * len(name) + 14
+    d.ellipse((x, y + 3, x + 13, y + 16), fill=OBSTACLE_RGB)
+    d.text((x + 17, y + 3), "obstacle", fill=TEXT_RGB)
+    x += 17 + 7 * 8 + 14
+    d.ellipse((x, y + 3, x + 13, y + 16), outline=GOAL_RGB, width=2)
+    d.text((x + 17, y + 3), "goal reach", fill=TEXT_RGB)
+    x += 17 + 7 * 10 + 14
+    bar = max(4, int(round(desired * scale)))
+    bx = width - bar - 70
+    if bx > x:  # room for it beside the legend
+        d.line((bx, y + 10, bx + bar, y + 10), fill=TEXT_RGB, width=2)
+        d.text((bx + bar + 6, y + 3), f"R = {desired:g}", fill=TEXT_RGB)
+
+
 def draw(info: WorldInfo, frame, width: int = 640):
     """One frame as a Pillow RGB image ``width`` pixels wide (height keeps the stage's
-    aspect ratio, plus the caption strip)."""
+    aspect ratio, plus the caption strip on top and the legend strip below)."""
     from PIL import Image, ImageDraw
 
     stage = current_stage(info, frame)
-    x0, y0, x1, y1 = view_box(info, stage)
+    x0, y0, x1, y1 = framed_box(info, stage)
     scale = width / max(x1 - x0, 1e-9)
     height = max(1, int(round((y1 - y0) * scale)))
-    img = Image.new("RGB", (width, height + CAPTION_PX), BG_RGB)
+    img = Image.new("RGB", (width, height + CAPTION_PX + LEGEND_PX), BG_RGB)
     d = ImageDraw.Draw(img)
 
     def px(x, y):
@@ -91,6 +123,7 @@ def draw(info: WorldInfo, frame, width: int = 640):
     at_goal = int((states == 2).sum())
     d.text((6, 4), f"run {info.run}  tick {frame.tick}  stage {stage + 1} of {info.stages}  "
                    f"at goal {at_goal}/{n}", fill=TEXT_RGB)
+    _legend(d, CAPTION_PX + height, width, scale, float(info.desired))
     return img
 
 

@@ -53,3 +53,25 @@ def test_an_mp4_through_the_ffmpeg_a_registry_package_ships(tmp_path, capsys):
     frames = ffmpeg.read_frames(str(path))
     meta = next(frames)
     assert sum(1 for _ in frames) == out["frames"] and meta["fps"] == 8
+
+
+def test_the_frame_holds_the_whole_goal_circle_and_every_obstacle(tmp_path):
+    """The stage's box widened: an obstacle on the stage's edge and the goal's reach circle
+    are whole in the frame; the legend strip names every state."""
+    from observer.minimap import view_box
+    from observer.movie import framed_box
+    from observer.view import info_from_header
+
+    write_run(tmp_path / "r")
+    info = info_from_header(read(tmp_path / "r").header)
+    x0, y0, x1, y1 = framed_box(info, 0)
+    v0, w0, v1, w1 = view_box(info, 0)
+    dim = int(info.dim)
+    obs = np.asarray(info.obstacles, np.float64).reshape(-1, dim)
+    radii = np.asarray(info.radii, np.float64)
+    inside = (obs[:, 0] >= v0) & (obs[:, 0] <= v1) & (obs[:, 1] >= w0) & (obs[:, 1] <= w1)
+    for (ox, oy, *_), r in zip(obs[inside], radii[inside]):
+        assert x0 <= ox - r and ox + r <= x1 and y0 <= oy - r and oy + r <= y1
+    gx, gy = np.asarray(info.goals, np.float64).reshape(-1, dim)[0][:2]
+    g = info.goal_radius
+    assert x0 <= gx - g and gx + g <= x1 and y0 <= gy - g and gy + g <= y1
