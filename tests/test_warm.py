@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 import logging
+import subprocess
 import sys
 from types import SimpleNamespace
 
@@ -15,19 +16,40 @@ def test_warm_runs_every_path_of_a_tick():
     assert warm(scenario.load("rooms", robots_count=6)) >= 0.0
 
 
+def _world(stopped: bool):
+    world = SimpleNamespace(_stop=asyncio.Event(), compiling=0.0,
+                            stats=SimpleNamespace(ticks=0),
+                            engine=SimpleNamespace(compiled_medium=True),
+                            _publish_status=lambda: None)
+    if stopped:
+        world._stop.set()
+    return world
+
+
 def test_a_world_stopped_while_its_compiler_child_has_just_ended_stops_cleanly():
     async def run():
-        child = asyncio.ensure_future(asyncio.create_subprocess_exec(
-            sys.executable, "-c", "pass", stdout=asyncio.subprocess.PIPE,
-            stderr=asyncio.subprocess.PIPE))
-        proc = await child
-        await asyncio.wait_for(proc.wait(), timeout=30)  # ended; its pipes not read yet
-        world = SimpleNamespace(_stop=asyncio.Event(), compiling=0.0,
-                                stats=SimpleNamespace(ticks=0),
-                                engine=SimpleNamespace(compiled_medium=True),
-                                _publish_status=lambda: None)
-        world._stop.set()
-        await await_kernels(world, child, logging.getLogger("test"))
-        return world
+        child = subprocess.Popen([sys.executable, "-c", "pass"])
+        child.wait(timeout=30)  # ended before the world looked
+        world = _world(stopped=True)
+        ok = await await_kernels(world, child, logging.getLogger("test"))
+        return world, ok
 
-    assert asyncio.run(run()).compiling == 0.0
+    world, ok = asyncio.run(run())
+    assert world.compiling == 0.0 and ok is True
+
+
+def test_a_world_stopped_mid_compile_leaves_the_compile_to_finish(caplog):
+    """Ctrl-C during the first compile: the child goes on (its own session, no pipe to
+    the world), so the next run starts on a filled cache instead of compiling again."""
+    child = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(3)"],
+                             start_new_session=True)
+    try:
+        with caplog.at_level(logging.WARNING):
+            ok = asyncio.run(await_kernels(_world(stopped=True), child,
+                                           logging.getLogger("test")))
+        assert ok is False and child.poll() is None, "the compile was thrown away"
+        assert "goes on in the background" in caplog.text
+        assert child.wait(timeout=30) == 0
+    finally:
+        if child.poll() is None:
+            child.kill()

@@ -20,6 +20,7 @@ from __future__ import annotations
 import asyncio
 import json
 import os
+import subprocess
 import sys
 import time
 
@@ -72,31 +73,35 @@ def warm(sc, seed: int = 1, fused: bool = True) -> float:
     return time.perf_counter() - t0
 
 
-def start_warm(sc):
+def start_warm(sc) -> subprocess.Popen:
     """Compile scenario ``sc``'s kernels in a child process (``python -m world.warm``),
     so that a world keeps answering joins and publishing its status meanwhile and
-    nobody takes a compiling world for a silent one. A future of the process."""
-    return asyncio.ensure_future(asyncio.create_subprocess_exec(
-        sys.executable, "-m", "world.warm", "--world", json.dumps(sc.to_dict()),
-        stdin=asyncio.subprocess.DEVNULL, stdout=asyncio.subprocess.PIPE,
-        stderr=asyncio.subprocess.PIPE))
+    nobody takes a compiling world for a silent one.
+
+    A plain process in a session of its own, with no pipe to its parent: a Ctrl-C meant
+    for the world does not reach it, and a world that stops leaves it to finish the
+    compile (the cache is the next run's) instead of throwing it away (asyncio's own
+    subprocesses are killed when their loop closes)."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "world.warm", "--world", json.dumps(sc.to_dict())],
+        stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        start_new_session=True)
 
 
-async def await_kernels(world, warming, log, timeout: float = 3600.0) -> bool:
-    """Wait for :func:`start_warm`'s child (None: nothing to wait for), publishing the
-    world's status once a second until it ticks and saying in the log that it compiles.
-    True if the kernels are in the cache; a child that fails costs only the compile at
-    the first call, as without it."""
-    if warming is None:
+async def await_kernels(world, proc, log, timeout: float = 3600.0) -> bool:
+    """Wait for :func:`start_warm`'s child ``proc`` (None: nothing to wait for),
+    publishing the world's status once a second until it ticks and saying in the log
+    that it compiles. True if the kernels are in the cache; a child that fails costs
+    only the compile at the first call, as without it. A world stopped meanwhile leaves
+    the child to finish on its own."""
+    if proc is None:
         return False
     t0 = time.monotonic()
     # (a world on a filled cache starts no child: here the cache is empty, or unreadable)
     quiet = 0.0 if kernels_cached() is False else QUIET_LOAD_S
-    proc = await warming
-    waiter = asyncio.ensure_future(proc.communicate())
     said = False
     try:
-        while not waiter.done() and not world._stop.is_set() \
+        while proc.poll() is None and not world._stop.is_set() \
                 and time.monotonic() - t0 < timeout:
             # An empty cache says so at once; an unreadable one only if loading takes
             # longer than loading does (then it compiles).
@@ -110,37 +115,42 @@ async def await_kernels(world, warming, log, timeout: float = 3600.0) -> bool:
                 world.compiling = t0  # since when (monotonic s): the dashboards count
             if world.stats.ticks == 0:  # ticking, its ticks say that it is alive
                 world._publish_status()
-            await asyncio.wait({waiter}, timeout=1.0)
+            await _first_of_timeout(world._stop, 1.0 if said else 0.1)
     finally:
         world.compiling = 0.0
-        if not waiter.done():
-            try:
-                proc.kill()
-            except ProcessLookupError:  # it ended meanwhile: only its pipes are left
-                pass
-            await asyncio.wait({waiter}, timeout=10)
-    if not waiter.done() or waiter.cancelled():
-        return False
-    _out, err = waiter.result()
-    if proc.returncode != 0:
-        log.warning("compiling the kernels ahead failed (%s)",
-                    (err or b"").decode(errors="replace").strip()[-300:])
+        if proc.poll() is None and world._stop.is_set():
+            log.warning("the kernels' compile goes on in the background (pid %d), so the "
+                        "next run starts warm", proc.pid)
+        elif proc.poll() is None:  # it took too long, or this wait was cancelled
+            proc.kill()
+            proc.wait(timeout=10)
+    if proc.returncode is None or proc.returncode != 0:
+        if proc.returncode is not None:
+            log.warning("compiling the kernels ahead failed (exit %s)", proc.returncode)
         return False
     if said:
         log.warning("kernels ready in %.0f s", time.monotonic() - t0)
     return True
 
 
+async def _first_of_timeout(event: asyncio.Event, timeout: float) -> None:
+    try:
+        await asyncio.wait_for(event.wait(), timeout=timeout)
+    except asyncio.TimeoutError:
+        pass
+
+
 async def settle_kernels(world, log, timeout: float = 300.0) -> None:
     """At a world's end: a run that ended by itself lets its compile (``world._kernels``,
     the :func:`await_kernels` task) finish, so the next run starts warm, at most
-    ``timeout`` s; a stopped one (Ctrl-C, an operator) kills it."""
+    ``timeout`` s; a stopped one (Ctrl-C, an operator) leaves the compile to finish in
+    the background."""
     k = world._kernels
     if k is None or k.done():
         return
     if not world.abort_reason:
         log.warning("the run has ended; finishing the kernels' compile for the next run "
-                    "(Ctrl-C skips it)")
+                    "(Ctrl-C leaves it to finish in the background)")
         stopped = asyncio.ensure_future(world._stop.wait())
         try:
             await asyncio.wait({k, stopped}, timeout=timeout,
