@@ -103,12 +103,17 @@ def main_offline(args) -> int:
         with progress_bar(enabled=tty) as bar:
             task = bar.add_task("Chapter 5 grid", total=len(cells), info="")
 
+            done = [0]
+
             def progress(row: dict) -> None:
+                done[0] += 1
                 msg = (f"{row['law']} {'safety ' if row['safety_zone'] else ''}{row['robots']}r "
                        f"{row['obstacles']}o: reach {row['reachability']:.0f}%")
                 bar.update(task, advance=1, info=msg)
-                if not tty:
-                    print(msg, file=sys.stderr, flush=True)
+                if not tty:  # logs and CI: a line per cell, with how far and how long
+                    left = (time.monotonic() - t0) / done[0] * (len(cells) - done[0])
+                    print(f"cell {done[0]}/{len(cells)} {msg} (about {left:.0f} s left)",
+                          file=sys.stderr, flush=True)
 
             rows = run_grid(grid, evaluator, progress)
     finally:
@@ -132,5 +137,8 @@ def main_offline(args) -> int:
     if args.json:
         print_json(result)
     else:
+        from observer.experiments.offline_report import headline_text
+
+        print(headline_text(rows))
         print(f"{len(rows)} cells in {wall:.0f} s; tables in {md}")
     return 0

@@ -102,3 +102,24 @@ def plot_series(rows: list[dict], safety: bool, out_dir: Path) -> list[Path]:
         plt.close(fig)
         paths.append(path)
     return paths
+
+
+def headline_text(rows: list[dict]) -> str:
+    """Reachability (% of the robots within 4 R at the end) of every cell without the
+    safety zone, a row per law and swarm size, a column per obstacle count: the grid's
+    headline on the terminal (tables.md has every metric beside the thesis)."""
+    cells = [r for r in rows if not r["safety_zone"]]
+    if not cells:
+        cells = rows
+    obstacles = sorted({r["obstacles"] for r in cells})
+    keys = sorted({(r["law"], r["robots"]) for r in cells})
+    at = {(r["law"], r["robots"], r["obstacles"]): r["reachability"] for r in cells}
+    head = ["law", "robots", *[f"{o} obst." for o in obstacles]]
+    body = [[law, str(n), *[("-" if (law, n, o) not in at else f"{at[(law, n, o)]:.0f}%")
+                            for o in obstacles]] for law, n in keys]
+    widths = [max(len(x) for x in col) for col in zip(head, *body)]
+    line = "  ".join
+    out = ["reachability at the end of the permitted time (no safety zone):",
+           line(h.ljust(w) for h, w in zip(head, widths))]
+    out += [line(c.ljust(w) for c, w in zip(cells_, widths)) for cells_ in body]
+    return "\n".join(out)
