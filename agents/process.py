@@ -208,7 +208,21 @@ class Agent:
                 self._last_seen = time.monotonic()
         if not self.exit_reason:
             self.exit_reason = "signal"
+            await loop.run_in_executor(None, self._say_leave, session)
         return self._code
+
+    def _say_leave(self, session) -> None:
+        """Stopped on purpose (a signal): tell the world, so it is not taken for a death.
+        Bounded: a world that does not answer within a second is not waited for."""
+        import zenoh
+
+        req = JoinRequest(self.run, self.id, self.body.kind, os.getpid(), leave=True)
+        try:
+            for _ in session.get(keys.join(self.run, self.id), payload=req.encode(),
+                                 timeout=1.0, consolidation=zenoh.ConsolidationMode.NONE):
+                break
+        except Exception as exc:  # noqa: BLE001  (a closing session: nothing to tell)
+            log.info("agent %d: could not say it leaves (%s)", self.id, exc)
 
     def _finish(self, code: int, reason: str) -> None:
         self.body.stop()

@@ -34,6 +34,8 @@ class Membership:
         if asked != str(k):  # the key (which the ACL ties to a user) must name the id
             self._count("join: id does not match key")
             reply = JoinReply(False, self.run, k, reason=f"asked on the key of id {asked}")
+        elif req.leave:
+            reply = self._leave(req)
         else:
             reply = self._admit(req)
         try:
@@ -42,6 +44,17 @@ class Membership:
             query.drop()
         if reply.accepted:
             log.info("agent %d joined (pid %d, %s body)", k, req.pid, req.body)
+
+    def _leave(self, req: JoinRequest) -> JoinReply:
+        """An agent leaving on purpose: out of the run, its body an inert robot, no death
+        counted (its liveliness token drops right after). Only its own process may."""
+        k = req.id
+        if req.run == self.run and k < self.N and self.joined[k] and self.pid[k] == req.pid:
+            self.joined[k] = False
+            self._event("leave", k, pid=req.pid)
+            log.warning("agent %d left (its process was stopped); its body stays as an inert "
+                        "robot", k)
+        return JoinReply(False, self.run, k, reason="left")
 
     def _admit(self, req: JoinRequest) -> JoinReply:
         k = req.id

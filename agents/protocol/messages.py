@@ -82,12 +82,17 @@ class JoinRequest:
     pid: int = 0
     state: dict | None = None
     host: str | None = None
+    # True: the agent leaves on purpose (stopped by its launcher, a signal): the world
+    # takes the robot out without counting a death
+    leave: bool = False
 
     def encode(self) -> bytes:
         m = {"v": SCHEMA_VERSION, "t": "join", "run": self.run, "id": self.id,
              "body": self.body, "pid": self.pid, "state": _pack_state(self.state)}
         if self.host is not None:
             m["host"] = self.host
+        if self.leave:
+            m["leave"] = True
         return msgpack.packb(m, use_bin_type=True)
 
     @classmethod
@@ -100,9 +105,13 @@ class JoinRequest:
                 keys.check_host(host)
             except ValueError as exc:
                 raise ProtocolError(f"bad host ({exc})") from None
+        leave = m.get("leave", False)
+        if not isinstance(leave, bool):
+            raise ProtocolError("bad leave")
         return cls(run=_str(m, "run"), id=_int(m, "id", 0, MAX_ID),
                    body=_str(m, "body", ("sim", "maxelbot")), pid=_int(m, "pid", 0, 2**31),
-                   state=None if state is None else _check_state(state), host=host)
+                   state=None if state is None else _check_state(state), host=host,
+                   leave=leave)
 
 
 def _pack_state(state: dict | None):

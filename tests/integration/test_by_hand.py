@@ -41,10 +41,13 @@ def test_a_world_says_whom_it_waits_for_and_ends_when_its_agents_are_gone(tmp_pa
         out, err = world.communicate(timeout=90)
         assert "waiting for agents: 1 of 2 joined" in err, err[-3000:]
         assert "--agents N" in err and "--robots N" in err
+        assert "agent 0 left (its process was stopped)" in err, err[-3000:]
+        assert "died" not in err, err[-3000:]  # stopped on purpose: not a death
         assert "every agent has left" in err, err[-3000:]
         assert "ending the run" in err
         summary = json.loads(out)
         assert world.returncode == 0 and summary["joins"] == 1, summary
+        assert summary["deaths"] == 0, summary
         assert 0 < summary["world_ticks"] < 2000, summary  # ended early, not at the end
     finally:
         stop_all(procs)
