@@ -7,10 +7,10 @@ import re
 import shlex
 import subprocess
 import time
-import tomllib
 from pathlib import Path
 
 import pytest
+import tomllib
 
 from tests.integration.harness import free_port, port_open, wait_until
 from tests.integration.test_readme_commands import Procs, daedalus
