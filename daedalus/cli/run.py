@@ -17,6 +17,7 @@ from daedalus.cli.security_opts import add_world_security, secure_world
 from daedalus.cli.worldopts import (
     add_world_options,
     check_world_args,
+    log_into,
     learner_setup,
     make_run_dir,
     scenario_of,
@@ -43,6 +44,7 @@ def main(args) -> int:
     sc = scenario_of(args, args.agents)
     learner_setup(args, sc)  # bad options fail before a run directory exists
     run_dir = make_run_dir(args, sc)
+    log_into(run_dir)
     listen = f"tcp/127.0.0.1:{free_port()}"
     opts = world_options(args, sc, listen=listen, expected=sc.robots_count, run_dir=run_dir)
     listen, kw, creds, security = secure_world(args, opts.run, run_dir,

@@ -16,6 +16,7 @@ from daedalus.cli.security_opts import add_world_security, resumed_security, sec
 from daedalus.cli.worldopts import (
     add_world_options,
     check_world_args,
+    log_into,
     learner_setup,
     make_run_dir,
     scenario_of,
@@ -75,12 +76,14 @@ def main(args) -> int:
         except (CheckpointError, ValueError) as exc:
             raise UserError(str(exc)) from None
         run_dir = opts.run_dir
+        log_into(run_dir)
         listen, kw, creds, security = (
             resumed_security(run_dir, listen) if not (args.connect or args.zenoh_config)
             else (listen, opts.zenoh_kwargs, None, "as configured"))
     else:
         learner_setup(args, sc)  # bad options fail before a run directory exists
         run_dir = make_run_dir(args, sc)
+        log_into(run_dir)
         expected = sc.robots_count if args.agents is None else args.agents
         opts = world_options(args, sc, listen=listen, connect=args.connect, expected=expected,
                              run_dir=run_dir, bare=args.bare, zenoh_kwargs=zenoh_kwargs(args))

@@ -282,3 +282,13 @@ def summary_of(run_dir: Path, stats, extra: dict | None = None) -> dict:
     if extra:
         out.update(extra)
     return out
+
+
+def log_into(run_dir: Path, name: str = "world.log") -> None:
+    """The world's log lines (``daedalus.*`` loggers) also into ``run_dir/name``, beside
+    the record: a run started by hand keeps what its world said."""
+    import logging
+
+    handler = logging.FileHandler(Path(run_dir) / name, encoding="utf-8")
+    handler.setFormatter(logging.Formatter("%(asctime)s %(name)s %(message)s"))
+    logging.getLogger("daedalus").addHandler(handler)  # at the command's --log-level

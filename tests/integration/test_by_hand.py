@@ -48,6 +48,8 @@ def test_a_world_says_whom_it_waits_for_and_ends_when_its_agents_are_gone(tmp_pa
         summary = json.loads(out)
         assert world.returncode == 0 and summary["joins"] == 1, summary
         assert summary["deaths"] == 0, summary
+        log = (run_dir / "world.log").read_text()  # the world's log, in its run directory
+        assert "waiting for agents: 1 of 2 joined" in log and "agent 0 left" in log
         assert 0 < summary["world_ticks"] < 2000, summary  # ended early, not at the end
     finally:
         stop_all(procs)
