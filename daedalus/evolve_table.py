@@ -27,6 +27,16 @@ def _shipped_same(params_dir: Path, name: str, best: list) -> str:
     return "yes" if [float(v) for v in values] == [float(v) for v in best] else "no"
 
 
+def _cost(raw: dict, cfg: dict) -> float | None:
+    """Core-seconds of one evaluation (one genome on one environment), from the run's
+    own totals: the generations' wall time x workers / (genomes run x environments)."""
+    secs, runs = raw.get("generation_seconds_total"), raw.get("evaluated_total")
+    workers, envs = raw.get("workers"), cfg.get("envs")
+    if not all(isinstance(v, (int, float)) and v for v in (secs, runs, workers, envs)):
+        return None
+    return secs * workers / (runs * envs)
+
+
 def evolve_rows(directory: Path, params_dir: Path) -> list[str]:
     out = ["| set | world | population x generations x environments | best penalty | "
            "wall time (workers) | core-s per evaluation | best set at the goal (held-out) | "
@@ -53,8 +63,8 @@ def evolve_rows(directory: Path, params_dir: Path) -> list[str]:
         probe = raw.get("best_reached_per_generation") or {}
         last = max(probe, key=int) if probe else None
         reached = f"{100 * probe[last]:.1f}% (generation {last})" if last else "not recorded"
-        cost = raw.get("core_seconds_per_evaluation")
-        cost = f"{cost:.3f}" if isinstance(cost, (int, float)) else "not recorded"
+        cost = _cost(raw, cfg)
+        cost = f"{cost:.3f}" if cost is not None else "not recorded"
         commit = (prov.get("commit") or "?")[:7] + (" (dirty)" if prov.get("dirty") else "")
         out.append(f"| `{name}` | {where} | {budget} | {raw['best_penalty']:.4f} | "
                    f"{prov.get('seconds', 0):.1f} s ({raw.get('workers')}) | {cost} | "

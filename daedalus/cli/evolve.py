@@ -164,8 +164,9 @@ def main(args) -> int:
               "best_penalty": ev.state.best_penalty, "best": str(ev.out / "best.json"),
               "pictures": pictures}
     hist = ev.state.history
+    # one evaluation = one genome on one environment (a genome run is ``envs`` of them)
     per_eval = (sum(float(h["seconds"]) for h in hist)
-                / max(1, sum(int(h.get("evaluated") or 0) for h in hist)))
+                / max(1, sum(int(h.get("evaluated") or 0) for h in hist) * ev.cfg.envs))
     write_artifact(args, f"evolve-{ev.law}", {
         **result, "workers": evaluator and evaluator.workers,
         "evaluator": evaluator and evaluator.name,
