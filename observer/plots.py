@@ -46,7 +46,7 @@ def plot_fitness(history: list[dict], path: Path, title: str = "") -> Path:
         ax2.plot(*zip(*probes), color="tab:green", marker="o", label="best set: % at the goal")
         ax2.set_ylabel("% of robots at the (last) goal, held-out")
         ax2.set_ylim(0, 100)
-        ax2.legend(loc="upper center")
+        ax2.legend(loc="center right")
     ax.legend()
     ax.set_title(title or "offline evolution")
     fig.tight_layout()
