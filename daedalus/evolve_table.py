@@ -27,6 +27,20 @@ def _shipped_same(params_dir: Path, name: str, best: list) -> str:
     return "yes" if [float(v) for v in values] == [float(v) for v in best] else "no"
 
 
+def _world_of(prov: dict) -> dict:
+    """The training world's facts from its scenario (older files name only that)."""
+    from world import scenario
+
+    try:
+        over = {k: v for k, v in (prov.get("overrides") or {}).items()
+                if k != "controller_law"}
+        sc = scenario.load(prov.get("scenario") or "field", **over)
+    except Exception:  # noqa: BLE001  (a scenario this installation does not ship)
+        return {}
+    return {"robots": sc.robots_count, "obstacle_radius": sc.obstacles_radius,
+            "occlusion": bool(sc.obstacles_occlusion)}
+
+
 def _cost(raw: dict, cfg: dict) -> float | None:
     """Core-seconds of one evaluation (one genome on one environment), from the run's
     own totals: the generations' wall time x workers / (genomes run x environments)."""
@@ -53,7 +67,7 @@ def evolve_rows(directory: Path, params_dir: Path) -> list[str]:
             best = json.loads(Path(raw["best"]).read_text(encoding="utf-8"))["provenance"]
         except (OSError, ValueError, KeyError):
             best = {}
-        world = best.get("world") or {}
+        world = best.get("world") or _world_of(best)
         cfg = best.get("config") or {}
         where = (f"{best.get('scenario', '?')} ({world.get('robots', '?')} robots, Ro "
                  f"{world.get('obstacle_radius', '?')}, "
