@@ -1,8 +1,8 @@
 """docs/results.md's table of the offline evolutions, from their artifacts.
 
 One row per ``docs/artifacts/evolve-*.json`` (written by ``daedalus evolve --artifact``):
-the training world, the budget, the best penalty, the wall time, the measured cost of
-one evaluation, the best set's share at the (last) goal on held-out environments at
+the training world, the budget, the best penalty, the wall time, the generations'
+seconds beside the genomes run (each on every environment of the run), the best set's share at the (last) goal on held-out environments at
 the end of the run, and whether the shipped set is that run's best genome.
 """
 
@@ -41,19 +41,10 @@ def _world_of(prov: dict) -> dict:
             "occlusion": bool(sc.obstacles_occlusion)}
 
 
-def _cost(raw: dict, cfg: dict) -> float | None:
-    """Core-seconds of one evaluation (one genome on one environment), from the run's
-    own totals: the generations' wall time x workers / (genomes run x environments)."""
-    secs, runs = raw.get("generation_seconds_total"), raw.get("evaluated_total")
-    workers, envs = raw.get("workers"), cfg.get("envs")
-    if not all(isinstance(v, (int, float)) and v for v in (secs, runs, workers, envs)):
-        return None
-    return secs * workers / (runs * envs)
-
-
 def evolve_rows(directory: Path, params_dir: Path) -> list[str]:
     out = ["| set | world | population x generations x environments | best penalty | "
-           "wall time (workers) | core-s per evaluation | best set at the goal (held-out) | "
+           "wall time (workers) | generations' seconds / genomes run | best set at the goal "
+           "(held-out) | "
            "shipped is the best | commit |",
            "|---|---|---|---|---|---|---|---|---|"]
     for stem, name in SHIPPED.items():
@@ -77,8 +68,9 @@ def evolve_rows(directory: Path, params_dir: Path) -> list[str]:
         probe = raw.get("best_reached_per_generation") or {}
         last = max(probe, key=int) if probe else None
         reached = f"{100 * probe[last]:.1f}% (generation {last})" if last else "not recorded"
-        cost = _cost(raw, cfg)
-        cost = f"{cost:.3f}" if cost is not None else "not recorded"
+        secs, runs = raw.get("generation_seconds_total"), raw.get("evaluated_total")
+        cost = (f"{secs:.1f} s / {runs}" if isinstance(secs, (int, float)) and runs
+                else "not recorded")
         commit = (prov.get("commit") or "?")[:7] + (" (dirty)" if prov.get("dirty") else "")
         out.append(f"| `{name}` | {where} | {budget} | {raw['best_penalty']:.4f} | "
                    f"{prov.get('seconds', 0):.1f} s ({raw.get('workers')}) | {cost} | "

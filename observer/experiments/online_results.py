@@ -32,18 +32,17 @@ def _thesis(fig: str, label: str) -> str:
 
 
 def survivors_markdown(raw: dict) -> list[str]:
-    """Survivors at goal 5 (of 60, mean ± standard error of the runs) per curve."""
-    out = ["| figure | curve | starts from | survivors at goal 5 | thesis |",
+    """Survivors at goal 5 (of 60: the mean and the runs' standard deviation) per curve."""
+    out = ["| figure | curve | starts from | survivors at goal 5 (sd of the runs) | thesis |",
            "|---|---|---|---|---|"]
     for fig, r in _rows(raw):
-        s, sd, runs = r["survivors"][-1], r["survivors_std"][-1], r["runs"]
-        se = sd / max(1.0, (runs - 1) ** 0.5) if runs > 1 else 0.0
+        s, sd = r["survivors"][-1], r["survivors_std"][-1]
         prov = r.get("rules_provenance") or {}
         where = f"`{r.get('rules')}` ({prov.get('scenario')}"
         where += ", occlusion)" if prov.get("occlusion") else ", no occlusion)"
         learner = "" if r.get("learner") == "none" else ", learning"
-        out.append(f"| {fig} | {r['label']} | {where}{learner} | {s:.2f} ± {se:.2f} "
-                   f"({100 * s / r['robots']:.1f}%) | {_thesis(fig, r['label'])} |")
+        out.append(f"| {fig} | {r['label']} | {where}{learner} | {s:.2f} (sd {sd:.2f}; "
+                   f"{100 * s / r['robots']:.1f}%) | {_thesis(fig, r['label'])} |")
     return out
 
 
