@@ -66,3 +66,23 @@ def test_field_penalty_is_the_chapter_4_formula():
     missing = np.maximum(8 - eng.at_goal.sum(axis=1), 0) * 80
     want = (10000.0 * collide + cohesion + 10.0 * missing) / 80
     assert np.array_equal(evaluate(sc, g, [4, 9])[0], want)
+
+
+def test_evolve_on_the_corridor_records_the_probe_of_its_best_set(tmp_path):
+    """``daedalus evolve --scenario corridor --scenario-set obstacles_occlusion=false``:
+    the run's provenance names the corridor without occlusion, and the history holds the
+    best set's share at the last goal on held-out corridors."""
+    import json
+
+    from daedalus.cli.main import main
+
+    out = tmp_path / "run"
+    assert main(["evolve", "--scenario", "corridor", "--scenario-set",
+                 "obstacles_occlusion=false", "--robots", "6", "--obstacles", "10",
+                 "--steps", "40", "--population", "4", "--generations", "2", "--envs", "2",
+                 "--workers", "1", "--no-plots", "--out", str(out)]) == 0
+    best = json.loads((out / "best.json").read_text())["provenance"]
+    assert best["scenario"] == "corridor" and best["world"]["occlusion"] is False
+    assert best["world"]["kind"] == "corridor"
+    assert set(best["best_reached"]) == {"1", "2"}  # the first and the last generation
+    assert all(0.0 <= v <= 1.0 for v in best["best_reached"].values())
