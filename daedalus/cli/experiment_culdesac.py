@@ -95,7 +95,9 @@ def main(args) -> int:
         print(f"  [{done}/{total}] {row['goal_model']} {row['escape']} {row['reading']} "
               f"patience {row['patience']}: escaped {row['escaped']}/{row['seeds']} "
               f"({100 * rate:.0f}%), reached goal {row['reached_goal']}, "
-              f"{row['seconds']:.1f} s", file=sys.stderr, flush=True)
+              f"{row['seconds']:.1f} s; about "
+              f"{(time.monotonic() - t0) / done * (total - done):.0f} s left",
+              file=sys.stderr, flush=True)
 
     evaluator = make_evaluator(args.workers)
     try:
