@@ -2,8 +2,9 @@
 
 One row per ``docs/artifacts/evolve-*.json`` (written by ``daedalus evolve --artifact``):
 the training world, the budget, the best penalty, the wall time, the generations'
-seconds beside the genomes run (each on every environment of the run), the best set's share at the (last) goal on held-out environments at
-the end of the run, and whether the shipped set is that run's best genome.
+seconds beside the genomes run (each on every environment of the run), the best set's
+share at the (last) goal on held-out environments at the end of the run, and whether
+the shipped set is that run's best genome.
 """
 
 from __future__ import annotations

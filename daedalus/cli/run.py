@@ -17,8 +17,8 @@ from daedalus.cli.security_opts import add_world_security, secure_world
 from daedalus.cli.worldopts import (
     add_world_options,
     check_world_args,
-    log_into,
     learner_setup,
+    log_into,
     make_run_dir,
     scenario_of,
     summary_of,

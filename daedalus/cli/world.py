@@ -16,8 +16,8 @@ from daedalus.cli.security_opts import add_world_security, resumed_security, sec
 from daedalus.cli.worldopts import (
     add_world_options,
     check_world_args,
-    log_into,
     learner_setup,
+    log_into,
     make_run_dir,
     scenario_of,
     summary_of,
