@@ -13,6 +13,7 @@ import json
 from pathlib import Path
 
 from daedalus import artifacts
+from world import scenario
 
 SHIPPED = {"evolve-lj": "lj-evolved", "evolve-newtonian": "newtonian-evolved",
            "evolve-lj-occluded": "lj-occluded", "evolve-lj-large": "lj-large",
@@ -30,8 +31,6 @@ def _shipped_same(params_dir: Path, name: str, best: list) -> str:
 
 def _world_of(prov: dict) -> dict:
     """The training world's facts from its scenario (older files name only that)."""
-    from world import scenario
-
     try:
         over = {k: v for k, v in (prov.get("overrides") or {}).items()
                 if k != "controller_law"}

@@ -17,7 +17,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from daedalus import artifacts
+from daedalus.evolve_table import SHIPPED, evolve_rows
+from observer.experiments import online_results
 from observer.experiments.rooms_table import markdown, title
+from observer.law_shapes_report import shapes_markdown
 
 ROOT = artifacts.ROOT
 README = ROOT / "README.md"
@@ -336,15 +339,11 @@ def _rooms(raw: dict) -> list[str]:
 
 # Blocks of docs/results.md (the artifact's own directory is cited beside it)
 def _shapes(raw: dict) -> list[str]:
-    from observer.law_shapes_report import shapes_markdown
-
     return shapes_markdown(raw)
 
 
 def _online(part: str):
     def render(raw: dict) -> list[str]:
-        from observer.experiments import online_results
-
         return getattr(online_results, f"{part}_markdown")(raw)
     return render
 
@@ -469,8 +468,6 @@ def generate_docs(directory: Path | None = None) -> dict[str, str]:
 
 def generate_results(directory: Path | None = None) -> dict[str, str]:
     """The blocks of docs/results.md, by name."""
-    from daedalus.evolve_table import SHIPPED, evolve_rows
-
     directory = artifacts.DIR if directory is None else Path(directory)
     out = {b.name: "\n".join(_bench_block(b, directory)) for b in RESULTS_BLOCKS}
     cited = " ".join(_shown(directory / f"{s}.json") for s in SHIPPED

@@ -28,13 +28,15 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numba
 import numpy as np
 
 from agents import params, rng
 from agents.law_registry import spec_for
 from observer.ea import EAConfig, next_generation, random_population
-from observer.fitness import Weights, evaluate_task, get_fitness
+from observer.fitness import Weights, evaluate_task, get_fitness, reached
 from world import scenario as scenario_mod
+from world.engine import BatchEngine
 
 CHECKPOINT = "checkpoint.json"
 FORMAT = 1
@@ -68,9 +70,6 @@ def probe_seeds(seed: int, n: int = PROBE_ENVS) -> list[int]:
 def reached_share(scenario, genome: np.ndarray, seeds: list[int]) -> float:
     """Mean share of the robots that one genome ``(G,)`` brings to the goal (the corridor:
     the last stage's survivors) on the environments ``seeds``; one thread, this process."""
-    from observer.fitness import reached
-    from world.engine import BatchEngine
-
     eng = BatchEngine(scenario, seeds, np.asarray(genome, np.float64))
     while not eng.done.all():
         eng.step()
@@ -285,8 +284,6 @@ class Evolution:
         self._recorded = self.evaluated
         g = s.generation
         if g == 1 or g % PROBE_EVERY == 0 or g >= self.cfg.generations:
-            import numba
-
             threads = numba.get_num_threads()
             numba.set_num_threads(1)
             try:  # a pure function of the best set: a resumed run probes the same

@@ -20,6 +20,10 @@ import numpy as np
 from agents import laws
 from agents.genome import LENNARD_JONES, NEWTONIAN
 from agents.law_registry import spec_for
+from observer.evolution import _env_seeds
+from observer.fitness import Weights, penalty_terms
+from world import scenario
+from world.engine import BatchEngine
 
 GRID = np.linspace(0.5, 150.0, 299_001)  # 0.0005-unit steps: far finer than any reading
 
@@ -89,9 +93,6 @@ def empty_field_reached(law_name: str, genome: np.ndarray, robots: int = 100,
                         seeds: tuple[int, ...] = (1, 2, 3, 4, 5)) -> dict:
     """Robots within 4 R of the goal at the end of Chapter 5's field without obstacles
     (``robots`` robots, 2000 steps): the disc's capacity for this law in practice."""
-    from world import scenario
-    from world.engine import BatchEngine
-
     sc = scenario.load("field", controller_law=law_name, robots_count=robots,
                        obstacles_count=0)
     eng = BatchEngine(sc, list(seeds), np.asarray(genome, np.float64))
@@ -130,11 +131,6 @@ def spacing_probe(law_name: str, genome: np.ndarray, provenance: dict, envs: int
     """Eq 4.2's weighted terms (mean per environment) of the set and of :func:`at_r` of it
     on the set's own training world and environments (its evolve seed): can the fitness
     tell an equilibrium at R from the evolved one?"""
-    from observer.evolution import _env_seeds
-    from observer.fitness import Weights, penalty_terms
-    from world import scenario
-    from world.engine import BatchEngine
-
     over = dict(provenance.get("overrides") or {})
     over.pop("controller_law", None)
     sc = scenario.load(provenance.get("scenario") or "field", controller_law=law_name, **over)

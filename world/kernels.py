@@ -256,9 +256,8 @@ def fused_step(
     out_lcc, out_vis_count, out_vis_ids, sight_state, sight_margin2, sight_at, sight_cap,
     goal_model=0,
 ):
-    """One step of B environments (the arguments: the module docstring, "The step"): per
-    robot its pairs (forces, who sees whom, links), then the obstacles', walls' and goal's
-    forces, the controller, the move, the contacts; per environment its largest component."""
+    """One step of B environments (arguments: the module docstring, "The step"): per robot
+    its pairs, obstacles', walls' and goal's forces, controller, move, contacts."""
     nb_env, n, dim = pos.shape
     fri = 3 * law_block(law)  # the friction allele follows the three blocks
     reach_cell, pre2, wreach, travel = reaches(sensor_range, conn_range, margin, robot_radius,
@@ -302,8 +301,7 @@ def fused_step(
         for i in range(n):
             g = genomes_b[i]
             lo, hi = obstacle_hood(p[i, 0], p[i, 1], ometa_b, hcells_b)
-            f0, f1, f2 = force[i, 0], force[i, 1], force[i, 2]
-            wcnt = wcnt_all[i]
+            f0, f1, f2, wcnt = force[i, 0], force[i, 1], force[i, 2], wcnt_all[i]
             if active_b[i]:  # a robot off the task stands still: control zeroes it anyway
                 f0, f1, f2 = _obstacle_forces(f0, f1, f2, i, p, dim, g, law, obs_b, rad_b,
                                               hood_b, lo, hi, margin, safety, noisy, seed,

@@ -126,16 +126,9 @@ def main(args) -> int:
             except RevError as exc:
                 raise UserError(f"bench kernel: {exc}") from None
         elif args.what == "evaluation":
-            from daedalus.bench.evaluation import bench_evaluation
-
-            out = bench_evaluation(report=report)
+            out = _evaluation(report)
         elif args.what == "tests":
-            import tempfile
-            from pathlib import Path
-
-            from daedalus.bench.suite import bench_tests
-
-            out = bench_tests(Path(tempfile.gettempdir()) / "daedalus-bench-tests.log", report)
+            out = _tests(report)
         elif args.what == "start":
             from daedalus.bench.start import bench_start
 
@@ -182,6 +175,21 @@ def main(args) -> int:
         report(f"{out['seconds']:.0f} s in all: {out['counts']}")
         return 0 if out["returncode"] == 0 else 1
     return 0
+
+
+def _tests(report) -> dict:
+    import tempfile
+    from pathlib import Path
+
+    from daedalus.bench.suite import bench_tests
+
+    return bench_tests(Path(tempfile.gettempdir()) / "daedalus-bench-tests.log", report)
+
+
+def _evaluation(report) -> dict:
+    from daedalus.bench.evaluation import bench_evaluation
+
+    return bench_evaluation(report=report)
 
 
 def _scale_in_namespaces(args, counts) -> dict:
