@@ -41,14 +41,16 @@ def test_a_world_stopped_while_its_compiler_child_has_just_ended_stops_cleanly()
 def test_a_world_stopped_mid_compile_leaves_the_compile_to_finish(caplog):
     """Ctrl-C during the first compile: the child goes on (its own session, no pipe to
     the world), so the next run starts on a filled cache instead of compiling again."""
-    child = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(3)"],
-                             start_new_session=True)
+    # a child that compiles until told to stop: it ends when its stdin closes
+    child = subprocess.Popen([sys.executable, "-c", "import sys; sys.stdin.read()"],
+                             stdin=subprocess.PIPE, start_new_session=True)
     try:
         with caplog.at_level(logging.WARNING):
             ok = asyncio.run(await_kernels(_world(stopped=True), child,
                                            logging.getLogger("test")))
         assert ok is False and child.poll() is None, "the compile was thrown away"
         assert "goes on in the background" in caplog.text
+        child.stdin.close()  # the compile finishes on its own
         assert child.wait(timeout=30) == 0
     finally:
         if child.poll() is None:

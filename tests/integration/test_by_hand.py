@@ -7,7 +7,6 @@ import json
 import signal
 import subprocess
 import sys
-import time
 
 import pytest
 
@@ -35,7 +34,12 @@ def test_a_world_says_whom_it_waits_for_and_ends_when_its_agents_are_gone(tmp_pa
         launch = _daedalus("launch", "--agents", "0", "--credentials",
                            str(run_dir / "credentials"))
         procs.append(launch)
-        time.sleep(12)  # one agent of two: the world waits, says so, starts with it
+        log = run_dir / "world.log"  # the world's own log, written as it goes
+
+        def started() -> bool:  # one agent of two: the world waits, says so, starts with it
+            return log.exists() and "starting with them" in log.read_text()
+
+        wait_until(started, 60, "the world starting with the agents that came")
         launch.send_signal(signal.SIGTERM)  # the launcher stopped on purpose
         launch.communicate(timeout=30)
         out, err = world.communicate(timeout=90)
@@ -48,8 +52,8 @@ def test_a_world_says_whom_it_waits_for_and_ends_when_its_agents_are_gone(tmp_pa
         summary = json.loads(out)
         assert world.returncode == 0 and summary["joins"] == 1, summary
         assert summary["deaths"] == 0, summary
-        log = (run_dir / "world.log").read_text()  # the world's log, in its run directory
-        assert "waiting for agents: 1 of 2 joined" in log and "agent 0 left" in log
+        text = log.read_text()  # the world's log, in its run directory
+        assert "waiting for agents: 1 of 2 joined" in text and "agent 0 left" in text
         assert 0 < summary["world_ticks"] < 2000, summary  # ended early, not at the end
     finally:
         stop_all(procs)

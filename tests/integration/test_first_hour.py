@@ -6,7 +6,6 @@ from __future__ import annotations
 import re
 import shlex
 import subprocess
-import time
 from pathlib import Path
 
 import pytest
@@ -95,5 +94,4 @@ def test_the_first_hour_as_printed(tmp_path):
         assert movie.returncode == 0, movie.stderr[-2000:]
         assert (run_dir / "movie.gif").stat().st_size > 0
     finally:
-        time.sleep(0.1)
         procs.close()
