@@ -327,6 +327,26 @@ DOC_BLOCKS = [
           "50,100,250,500 --ticks 300 --artifact docs/artifacts/bench-scale.json", _costs),
 ]
 DOCS = ROOT / "docs" / "distributed.md"
+FIRST_HOUR = ROOT / "docs" / "first-hour.md"
+
+
+def _first_hour(raw: dict) -> list[str]:
+    """docs/first-hour.md's commands: the seconds each took here, then what each printed."""
+    lines = ["| command | seconds | timed |", "|---|---|---|"]
+    lines += [f"| `{s['command']}` | {s['seconds']:.1f} | {s['until']} |" for s in raw["steps"]]
+    lines += ["", f"{raw['seconds']:.0f} s for the whole page; not run: "
+              + ", ".join(f"`{c}`" for c in raw.get("pip", [])) + " (it needs the registry).",
+              "", "What each printed (stdout, then stderr; long outputs cut in the middle):", ""]
+    for s in raw["steps"]:
+        printed = [*s["stdout"], *s["stderr"]] or ["(nothing)"]
+        lines += [f"`{s['command']}`", "", "```", *printed, "```", ""]
+    return lines[:-1]
+
+
+FIRST_HOUR_BLOCKS = [
+    Block("first-hour", "first-hour.json", "daedalus bench first-hour --artifact "
+          "docs/artifacts/first-hour.json", _first_hour),
+]
 
 
 def _rooms(raw: dict) -> list[str]:
@@ -464,6 +484,12 @@ def generate_docs(directory: Path | None = None) -> dict[str, str]:
     """The blocks of docs/distributed.md, by name."""
     directory = artifacts.DIR if directory is None else Path(directory)
     return {b.name: "\n".join(_bench_block(b, directory)) for b in DOC_BLOCKS}
+
+
+def generate_first_hour(directory: Path | None = None) -> dict[str, str]:
+    """The blocks of docs/first-hour.md, by name."""
+    directory = artifacts.DIR if directory is None else Path(directory)
+    return {b.name: "\n".join(_bench_block(b, directory)) for b in FIRST_HOUR_BLOCKS}
 
 
 def generate_results(directory: Path | None = None) -> dict[str, str]:

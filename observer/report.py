@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -457,6 +458,8 @@ CAPTIONS = {
     "timeline": "Largest connected component (robots) and % of robots at the goal per tick.",
     "survivors": "Robots reaching each closed goal, damaged survivors stacked in red.",
     "exchanges": "Who taught whom: rule messages delivered, sender -> receiver.",
+    "movie": "The run frame by frame: the stage where most robots are, robots coloured by "
+             "state (legend in the frame), a scale bar of R.",
 }
 
 
@@ -490,6 +493,21 @@ def make_report(run_dir, out_dir=None, snapshots=None) -> dict:
     return result
 
 
+def attach(rep: dict, name: str, path) -> dict:
+    """Add the file ``path`` (written after the report, e.g. the movie) to the report
+    ``rep`` returned by :func:`make_report`: listed under ``name`` in ``summary.json``'s
+    pictures and linked from ``report.md`` (relative to the report's folder). Returns
+    ``rep`` with ``pictures[name]`` set."""
+    out = Path(rep["out_dir"])
+    link = Path(os.path.relpath(Path(path).resolve(), out.resolve())).as_posix()
+    summary = json.loads(Path(rep["summary_json"]).read_text(encoding="utf-8"))
+    summary["pictures"][name] = link
+    Path(rep["summary_json"]).write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+    Path(rep["report_md"]).write_text(_markdown(summary, summary["pictures"]), encoding="utf-8")
+    rep["pictures"][name] = str(path)
+    return rep
+
+
 def _markdown(s: dict, pics: dict) -> str:
     ttg = "-" if s["time_to_goal"] is None else s["time_to_goal"]
     lines = [f"# Run report: {s['run'] or 'run'}", "",
@@ -510,7 +528,8 @@ def _markdown(s: dict, pics: dict) -> str:
               f"| joins / rejoins / deaths | {s['joins']} / {s['rejoins']} / {s['deaths']} |",
               f"| rule exchanges | {s['exchanges']} |", "", "## Pictures", ""]
     for k, p in pics.items():
-        lines.append(f"- [`{Path(p).name}`]({Path(p).name}): {CAPTIONS[k]}")
+        link = p if isinstance(p, str) and "/" in p else Path(p).name
+        lines.append(f"- [`{Path(p).name}`]({link}): {CAPTIONS[k]}")
     if "survivors" not in pics:
         lines.append("- (no survivors chart: no stage closed in this record)")
     return "\n".join(lines) + "\n"

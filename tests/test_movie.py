@@ -32,6 +32,24 @@ def test_a_short_movie_has_a_frame_per_drawn_tick_and_shows_the_robots(tmp_path,
     assert abs(im.info["duration"] - 200) <= 20  # 5 fps
 
 
+def test_the_movie_is_attached_to_the_report(tmp_path, capsys):
+    """report.md links the movie (relative to the report's folder) and summary.json lists
+    it among the pictures, wherever the movie was written."""
+    write_run(tmp_path / "r")
+    path = tmp_path / "r" / "movie.gif"
+    assert main(["report", str(tmp_path / "r"), "--movie", str(path), "--every", "20",
+                 "--width", "160"]) == 0
+    assert "movie: " in capsys.readouterr().out
+    report = tmp_path / "r" / "report"
+    md = (report / "report.md").read_text()
+    assert "[`movie.gif`](../movie.gif)" in md and "frame by frame" in md
+    assert "[`snapshots.png`](snapshots.png)" in md
+    assert json.loads((report / "summary.json").read_text())["pictures"]["movie"] == \
+        "../movie.gif"
+    assert main(["report", str(tmp_path / "r")]) == 0  # a report without one lists none
+    assert "movie" not in (report / "report.md").read_text()
+
+
 def test_movie_options_are_checked_in_one_line(tmp_path, capsys):
     write_run(tmp_path / "r")
     assert main(["report", str(tmp_path / "r"), "--movie", str(tmp_path / "m.avi")]) == 2

@@ -8,7 +8,8 @@ import pytest
 from tests.traceability import ROOT, always_sources, check_doc, matches
 
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("results*.md")),
-        ROOT / "docs" / "distributed.md", ROOT / "docs" / "culdesac.md"]
+        ROOT / "docs" / "distributed.md", ROOT / "docs" / "culdesac.md",
+        ROOT / "docs" / "first-hour.md"]
 
 
 @pytest.fixture(scope="module")

@@ -21,7 +21,7 @@ DEFAULT_TICKS = {"distributed": 300, "scale": 300, "start": 20}
 DEFAULT_SCALE = "1000,3000,10000"
 KINDS = {"engine": "bench-engine", "kernel": "bench-kernel", "distributed": "bench-distributed",
          "scale": "bench-scale", "start": "bench-start", "tests": "test-suite",
-         "evaluation": "bench-evaluation"}
+         "evaluation": "bench-evaluation", "first-hour": "first-hour"}
 
 
 def add_parser(sub) -> None:
@@ -33,7 +33,8 @@ def add_parser(sub) -> None:
                         "hour; start: command to first "
                         "tick of daedalus run, on "
                         "an empty numba cache and on a filled one; tests: the README's test "
-                        "command on a fresh clone of HEAD, a quarter of an hour)")
+                        "command on a fresh clone of HEAD, a quarter of an hour; first-hour: "
+                        "docs/first-hour.md's commands as printed, timed)")
     p.add_argument("--counts", default=None,
                    help="distributed, scale, start: agent counts (default: distributed "
                         f"{DEFAULT_COUNTS['distributed']}, scale {DEFAULT_COUNTS['scale']}, "
@@ -129,6 +130,8 @@ def main(args) -> int:
             out = _evaluation(report)
         elif args.what == "tests":
             out = _tests(report)
+        elif args.what == "first-hour":
+            out = _first_hour(report)
         elif args.what == "start":
             from daedalus.bench.start import bench_start
 
@@ -184,6 +187,15 @@ def _tests(report) -> dict:
     from daedalus.bench.suite import bench_tests
 
     return bench_tests(Path(tempfile.gettempdir()) / "daedalus-bench-tests.log", report)
+
+
+def _first_hour(report) -> dict:
+    from daedalus.bench.first_hour import WalkError, bench_first_hour
+
+    try:
+        return bench_first_hour(report)
+    except WalkError as exc:
+        raise UserError(f"bench first-hour: {exc}") from None
 
 
 def _evaluation(report) -> dict:

@@ -42,7 +42,7 @@ def add_parser(sub) -> None:
 
 
 def main(args) -> int:
-    from observer.report import ReportError, make_report
+    from observer.report import ReportError, attach, make_report
 
     try:
         rep = make_report(args.run, args.out, args.ticks)
@@ -50,6 +50,7 @@ def main(args) -> int:
         raise UserError(str(exc)) from None
     if args.movie is not None:
         rep["movie"] = _movie(args, Path(rep["report_md"]).parent)
+        attach(rep, "movie", rep["movie"]["movie"])
     if args.json:
         print_json(rep)
         return 0

@@ -32,6 +32,8 @@ def main(args) -> int:
         code = max(code, _one(args, tables.DOCS, lambda: tables.generate_docs(args.artifacts)))
         code = max(code, _one(args, tables.RESULTS,
                               lambda: tables.generate_results(args.artifacts)))
+        code = max(code, _one(args, tables.FIRST_HOUR,
+                              lambda: tables.generate_first_hour(args.artifacts)))
     return code
 
 

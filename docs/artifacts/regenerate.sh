@@ -57,6 +57,7 @@ daedalus bench kernel --against 5e3e961 --artifact docs/artifacts/bench-kernel-m
 daedalus bench kernel --against 6c12eb3 --artifact docs/artifacts/bench-kernel-skip.json
 daedalus bench start --artifact docs/artifacts/bench-start.json
 daedalus bench tests --artifact docs/artifacts/test-suite.json
+daedalus bench first-hour --artifact docs/artifacts/first-hour.json
 daedalus bench distributed --counts 60,100 --ticks 300 --artifact docs/artifacts/bench-distributed.json
 daedalus bench scale --robots 1000 --per-process 50,100,250,500 --ticks 300 --artifact docs/artifacts/bench-scale.json
 daedalus bench scale --netns --robots 1000 --ticks 100 --artifact docs/artifacts/bench-scale-netns.json
