@@ -10,7 +10,7 @@ from dataclasses import replace
 
 from agents.protocol.transport import add_zenoh_arguments, check_endpoint, port_free
 from daedalus import run_registry
-from daedalus.cli.common import non_negative_int, positive_int, print_json
+from daedalus.cli.common import non_negative_int, positive_int, print_json, security_words
 from daedalus.cli.errors import UserError
 from daedalus.cli.security_opts import add_world_security, resumed_security, secure_world
 from daedalus.cli.worldopts import (
@@ -115,6 +115,6 @@ def _security_line(security: str, creds) -> str:
     if security == "open":
         return f"WARNING: {OPEN_WARNING}"
     if creds is None:
-        return f"security {security}"
-    return (f"{security}; credentials in {creds.dir} (agents: daedalus agent --credentials "
-            f"{creds.dir} ...; another host: daedalus credentials export)")
+        return f"security: {security_words(security)}"
+    return (f"{security_words(security)}; credentials in {creds.dir} (agents: daedalus "
+            f"agent --credentials {creds.dir} ...; another host: daedalus credentials export)")
