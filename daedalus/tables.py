@@ -143,6 +143,30 @@ def _engine(raw: dict) -> list[str]:
                         f"{_num(row.get('wide_vs_one_thread'), '.2f', 'x')} | "
                         f"{_yes(row.get('wide_identical'))} |" if wide else
                         f"{NOT_RECORDED} | {NOT_RECORDED} | {NOT_RECORDED} |"))
+    return lines + _beside_load(raw.get("beside_load"))
+
+
+def _beside_load(load: dict | None) -> list[str]:
+    """The engine's own choice of step against the one-thread fused step, quiet and
+    beside a busy core (daedalus.bench.engine_busy)."""
+    if not load:
+        return []
+    lines = ["", f"The engine's own choice (`kernel_step=\"auto\"`) on {load['threads']} "
+             f"threads against the fused step on one, windows of about "
+             f"{load['window_s']:g} s, quiet and beside one busy loop on core "
+             f"{load['busy_core']} (best of the repeats; what auto kept, per repeat):", "",
+             "| world | load | fused, one thread (steps/s) | auto (steps/s) | auto / fused | "
+             "auto kept | every thread forced / fused | same positions |",
+             "|---|---|---|---|---|---|---|---|"]
+    for row in load["rows"]:
+        for key, label in (("quiet", "quiet"), ("busy", "a busy core")):
+            r = row[key]
+            lines.append(f"| {row['what']} | {label} | {_num(r['fused_steps_per_s'], '.0f')} "
+                         f"| {_num(r['auto_steps_per_s'], '.0f')} | "
+                         f"{_num(r['auto_vs_fused'], '.2f', 'x')} | "
+                         f"{', '.join(r['auto_kept'])} | "
+                         f"{_num(r.get('forced_vs_fused'), '.2f', 'x')} | "
+                         f"{_yes(r['identical'])} |")
     return lines
 
 

@@ -23,9 +23,30 @@ def _daedalus(*args, timeout=300):
 def engine_run(tmp_path_factory):
     path = tmp_path_factory.mktemp("bench") / "bench-engine.json"
     out = _daedalus("bench", "engine", "--envs", "2", "--steps", "30", "--ref-steps", "10",
-                    "--scale-steps", "5", "--scale", "200,400", "--json", "--artifact", str(path))
+                    "--scale-steps", "5", "--scale", "200,400", "--busy-window", "0.01",
+                    "--json", "--artifact", str(path))
     assert out.returncode == 0, out.stderr[-2000:]
     return json.loads(out.stdout), path, out.stderr
+
+
+def test_bench_engine_beside_a_busy_core(engine_run):
+    """Auto against the one-thread fused step, quiet and beside the bench's busy loop, on
+    each scale lattice and the field's batch; the three sides end on the same positions."""
+    res, _, err = engine_run
+    load = res["beside_load"]
+    assert [r["what"] for r in load["rows"]] == ["lattice of 200", "lattice of 400",
+                                                 "field, 2 environments"]
+    for row in load["rows"]:
+        for side in ("quiet", "busy"):
+            r = row[side]
+            assert r["identical"] is True and r["steps"] >= 20
+            assert min(r["fused_steps_per_s"], r["auto_steps_per_s"],
+                       r["forced_steps_per_s"]) > 0
+            assert len(r["auto_kept"]) == 3 == len(r["auto_repeats"])
+    lattice = load["rows"][0]["quiet"]  # 200 robots: below the wide step's size
+    assert lattice["auto_kept"] == ["the fused step"] * 3
+    assert "beside a busy core" in err
+    assert "busy loop on core" in "\n".join(tables._engine(res))
 
 
 def test_bench_engine_tiny(engine_run):

@@ -10,7 +10,7 @@ import pytest
 
 from agents import params
 from world import kernel_wide, scenario
-from world.engine import WIDE_MIN_ROBOTS, BatchEngine
+from world.engine import BatchEngine
 from world.kernel_factory import wide_step_for
 
 OUTPUTS = ("lcc", "at_goal", "inside", "hit", "dist_nbrs", "active", "stage")
@@ -77,28 +77,6 @@ def test_a_crowd_with_more_links_than_kept_is_joined_in_full():
     _lockstep(sc, params.load("lj"), 3, threads=2)
 
 
-def test_one_large_environment_takes_the_wide_step_only_where_it_pays():
-    sc = scenario.load("field", robots_count=WIDE_MIN_ROBOTS, obstacles_count=10)
-    rules = params.load("lj")
-    before = numba.get_num_threads()
-    try:
-        numba.set_num_threads(2)
-        one = BatchEngine(sc, [1], rules)
-        assert one._step_kernel() is kernel_wide.wide_step
-        assert BatchEngine(sc, [1, 2], rules)._step_kernel() is one._fused_step
-        small = BatchEngine(scenario.load("field", robots_count=WIDE_MIN_ROBOTS - 1), [1], rules)
-        assert small._step_kernel() is small._fused_step
-        seen = BatchEngine(sc.with_overrides(obstacles_occlusion=True), [1], rules)
-        assert seen._step_kernel() is seen._fused_step  # lines of sight keep their cache
-        assert BatchEngine(sc, [1], rules, kernel_step="fused")._step_kernel() is one._fused_step
-        numba.set_num_threads(1)
-        assert one._step_kernel() is one._fused_step
-        assert BatchEngine(sc, [1, 2], rules, kernel_step="wide")._step_kernel() is \
-            kernel_wide.wide_step
-    finally:
-        numba.set_num_threads(before)
-
-
 def test_an_unknown_kernel_step_is_refused():
     with pytest.raises(ValueError, match="kernel_step must be one of auto, fused, wide"):
         BatchEngine(scenario.load("field"), [1], params.load("lj"), kernel_step="fast")
@@ -122,7 +100,7 @@ def test_a_users_law_has_its_own_wide_step(monkeypatch):
                            obstacles_count=10, world_steps=12)
         fused = BatchEngine(sc, [2], law.default_rules, kernel_step="fused")
         wide = BatchEngine(sc, [2], law.default_rules, kernel_step="wide")
-        assert wide._step_kernel() is step
+        assert wide._step_kernel()[0] is step
         start = fused.pos.copy()
         for _ in range(10):
             a, b = fused.step(), wide.step()

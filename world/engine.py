@@ -13,6 +13,7 @@ by ``world.stages`` after each step; the learner, if any, runs inside the mind s
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -26,6 +27,7 @@ from agents.mind import FORMATIONS, SQUARE, MindConfig, MindState, initial_state
 from world import kernels, medium, stages
 from world.body import BodyConfig, contacts, move
 from world.generator import Layout, generate
+from world.kernel_choice import StepChooser
 from world.kernel_factory import fused_step_for, wide_step_for
 from world.kernel_grids import connectivity, obstacle_hoods, same_rules
 from world.kernel_sight import SIGHT_CAP_R, sight_cache, sight_cache_fits
@@ -106,10 +108,13 @@ class BatchEngine:
     kernel when the scenario's law has one (the built-ins), else the reference path (a
     law of ``agents.law_registry``); visible_k: how many visible robot ids per robot the
     kernel reports in ``vis_ids`` (message routing; 0 = none); kernel_step: ``"auto"``
-    (the default: the wide step of ``world.kernel_wide``, one environment's robots over
-    the threads, for one environment of at least ``WIDE_MIN_ROBOTS`` robots without
-    occlusion on more than one numba thread; else the fused step), ``"fused"`` or
-    ``"wide"``; every choice gives the same results bit for bit.
+    (the default: on more than one numba thread, the fused step on one thread or the
+    step on every thread, whichever is measured faster on the engine's own steps
+    (``world.kernel_choice``); on every thread that is the wide step of
+    ``world.kernel_wide`` for one environment of at least ``WIDE_MIN_ROBOTS`` robots
+    without occlusion, else the fused step over the environments), ``"fused"`` or
+    ``"wide"`` (that step on numba's threads); every choice gives the same results bit
+    for bit.
 
     ``compiled_medium = False`` (a world's first ticks on a cold numba cache): the
     reference path's visibility and connectivity run in numpy (``world.medium``,
@@ -136,6 +141,7 @@ class BatchEngine:
         # the built-ins' step, or the one compiled for a user law's magnitude
         self._fused_step = fused_step_for(law) if self.mode == "kernel" else None
         self._law, self._wide_step = law, None
+        self._chooser, self._chooser_threads = None, 0  # kernel_step="auto"'s measurements
         self.seeds = np.array([int(s) for s in seeds], dtype=np.int64)
         self.cfg = mind_config(scenario, learner)
         self.body = body_config(scenario)
@@ -376,27 +382,57 @@ class BatchEngine:
         if self._sight is None:  # line-of-sight certificates (world.kernel_sight)
             self._sight = self._new_sight()
         world, consts = self._kernel_world
-        self._step_kernel()(
+        kernel, threads = self._step_kernel()
+        before = numba.get_num_threads()
+        if threads != before:
+            numba.set_num_threads(threads)
+        t0 = time.perf_counter()
+        kernel(
             self.pos, self.vel, self.active, goal, self._genomes, self._same_rules, self.spin,
             self.inside, self.seeds, self.tick, *world, *consts,
             out_pos, out_vel, out_inside, out_hit, out_at_goal, out_dist, out_lcc,
             self.vis_count, self.vis_ids, *self._sight, self.sight_cap, self.cfg.goal_model,
         )
+        seconds = time.perf_counter() - t0
+        if threads != before:
+            numba.set_num_threads(before)
+        if self._chooser is not None:
+            self._chooser.record(seconds)
         return out_pos, out_vel, out_inside, out_hit, out_at_goal, out_dist, out_lcc
 
     def _step_kernel(self):
-        """The fused step, or the wide step (``world.kernel_wide``: the same results, one
-        environment's robots over the threads; compiled at its first use) when asked
-        for, or with ``kernel_step="auto"`` for one large environment without occlusion
-        and more than one thread."""
-        wide = self.N > 0 and (self.kernel_step == "wide" or (
-            self.kernel_step == "auto" and self.B == 1 and self.N >= WIDE_MIN_ROBOTS
-            and not self.sc.obstacles_occlusion and numba.get_num_threads() > 1))
-        if wide:
-            if self._wide_step is None:
-                self._wide_step = wide_step_for(self._law)
-            return self._wide_step
-        return self._fused_step
+        """``(kernel, threads)`` for the next step. ``"fused"`` / ``"wide"``: that step on
+        numba's threads. ``"auto"``: on one thread, or for one environment the wide step
+        does not take (one thread's work), the fused step on one thread; else, when
+        threads can share the work (several environments, or one of at least
+        ``WIDE_MIN_ROBOTS`` robots without occlusion for the wide step), the fused step
+        on one thread or that step on every thread, whichever ``world.kernel_choice``
+        measures faster on these very steps, re-measured as the machine's load moves."""
+        every = numba.get_num_threads()
+        wide_ok = self.B == 1 and self.N >= WIDE_MIN_ROBOTS and not self.sc.obstacles_occlusion
+        if self.kernel_step == "wide":
+            return self._wide(), every
+        if self.kernel_step == "fused" or every == 1 or self.N == 0:
+            self._chooser = None
+            return self._fused_step, every
+        if self.B == 1 and not wide_ok:  # one environment is one thread's work anyway, and
+            self._chooser = None  # the others would only wait at the region's barrier
+            return self._fused_step, 1
+        if self._chooser is None or self._chooser_threads != every:
+            self._chooser, self._chooser_threads = StepChooser(), every
+        if self._chooser.pick() == 0:
+            return self._fused_step, 1
+        return (self._wide() if wide_ok else self._fused_step), every
+
+    def _wide(self):
+        if self._wide_step is None:
+            self._wide_step = wide_step_for(self._law)
+        return self._wide_step
+
+    def kernel_choice(self) -> dict | None:
+        """What ``kernel_step="auto"`` measured and keeps (``world.kernel_choice``), or
+        None when it has nothing to choose."""
+        return None if self._chooser is None else self._chooser.state()
 
     def disable_sight_certificates(self) -> None:
         """Test every line of sight anew each step (``world.kernel_sight``; the same

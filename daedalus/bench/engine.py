@@ -33,6 +33,8 @@ import time
 
 import numpy as np
 
+from daedalus.bench.lattices import lattice, scale_world
+
 TIMING = "best of {repeats} (minimum wall time), a fresh engine each repeat"
 
 
@@ -67,16 +69,6 @@ def _live_window(eng, steps: int) -> tuple[float, dict]:
     return t, check
 
 
-def lattice(n: int, spacing: float, rng: np.random.Generator) -> np.ndarray:
-    """``(n, 2)`` points of a hexagonal lattice, jittered by 2% of the spacing."""
-    side = int(np.ceil(np.sqrt(n * 2 / np.sqrt(3)))) + 1
-    ii, jj = np.meshgrid(np.arange(side), np.arange(side))
-    x = (ii + 0.5 * (jj % 2)) * spacing
-    y = jj * spacing * np.sqrt(3) / 2
-    pts = np.stack([x.ravel(), y.ravel()], axis=1)[:n]
-    return pts + rng.normal(scale=0.02 * spacing, size=pts.shape) + spacing
-
-
 def _fmt_live(c: dict) -> str:
     return (f"live {c['live_steps']} steps, mean displacement {c['mean_displacement']:.2f} "
             f"(last step {c['last_step_displacement']:.3f})")
@@ -106,10 +98,12 @@ class _Setup:
 
 def bench_engine(envs: int = 20, steps: int = 2000, ref_steps: int = 100,
                  scale=(1000, 3000, 10000), scale_steps: int = 50, threads: int = 1,
-                 repeats: int = 3, report=print) -> dict:
+                 repeats: int = 3, report=print, busy_window: float = 2.0) -> dict:
     """The compiled kernel on the training field against the reference mind step on the
     same window, the rooms world (and where its time goes), the field with occlusion,
-    and large lattices; the JSON object of ``daedalus bench engine --json``."""
+    large lattices, and (``busy_window`` > 0: seconds per window) the engine's own
+    choice of step against the one-thread fused step, quiet and beside a busy core
+    (daedalus.bench.engine_busy); the JSON object of ``daedalus bench engine --json``."""
     import numba
 
     numba.set_num_threads(threads)
@@ -127,6 +121,12 @@ def bench_engine(envs: int = 20, steps: int = 2000, ref_steps: int = 100,
     out["field_occluded"] = _field_occluded(s)
     out.update(_reference(s, out["window_robot_steps_per_s"]))
     out["scale"] = _scale_rows(s, scale, scale_steps, out["robot_steps_per_s"])
+    if busy_window > 0:
+        from daedalus.bench.engine_busy import busy_rows
+
+        out["beside_load"] = busy_rows(s, out["scale"],
+                                       out["robot_steps_per_s"] / (s.envs * s.n), report,
+                                       busy_window)
     out["live"] = bool(all(k["live"] for k in out["kernel_repeats"])
                        and all(c["live"] for c in out["reference_repeats"])
                        and all(r["live"] for r in out["scale"]) and out["rooms"]["live"]
@@ -327,14 +327,9 @@ def _scale_repeats(n: int, steps: int, rules, repeats: int, every: int):
 
     import numba
 
-    from world import scenario
     from world.engine import BatchEngine
 
-    side = 50.0 * np.sqrt(n * np.sqrt(3) / 2) + 200.0
-    # world_steps well past the window: the field never ends while it is timed.
-    sc = scenario.load("field", robots_count=n, obstacles_count=100, world_width=side,
-                       world_height=side, robots_start_radius=0.5, obstacles_keep_out=0.0,
-                       world_steps=steps + 10)
+    sc = scale_world(n, steps + 10)
     one, wide, before = [], [], numba.get_num_threads()
     try:
         for _ in range(repeats):

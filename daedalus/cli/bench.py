@@ -58,6 +58,10 @@ def add_parser(sub) -> None:
     p.add_argument("--scale", default=DEFAULT_SCALE,
                    help=f"engine: robot counts of the scale rows (default {DEFAULT_SCALE})")
     p.add_argument("--scale-steps", type=positive_int, default=50, help="steps of the scale runs")
+    p.add_argument("--busy-window", type=float, default=2.0, metavar="SECONDS",
+                   help="engine: seconds of quiet stepping per window of the rows beside a "
+                        "busy core, the engine's own choice of step against the one-thread "
+                        "fused step (0: no such rows)")
     p.add_argument("--threads", type=positive_int, default=1, help="numba threads")
     p.add_argument("--repeats", type=positive_int, default=None,
                    help="repetitions (engine: best of 3, both sides; distributed, start: "
@@ -115,7 +119,8 @@ def main(args) -> int:
                                ref_steps=min(args.ref_steps, args.steps),
                                scale=parse_counts(args.scale, "--scale"),
                                scale_steps=args.scale_steps, threads=args.threads,
-                               repeats=args.repeats or 3, report=report)
+                               repeats=args.repeats or 3, report=report,
+                               busy_window=_busy_window(args.busy_window))
         elif args.what == "kernel":
             from daedalus.bench.kernel_rev import RevError, compare
 
@@ -187,6 +192,12 @@ def _tests(report) -> dict:
     from daedalus.bench.suite import bench_tests
 
     return bench_tests(Path(tempfile.gettempdir()) / "daedalus-bench-tests.log", report)
+
+
+def _busy_window(seconds: float) -> float:
+    if not 0.0 <= seconds <= 60.0:
+        raise UserError(f"--busy-window {seconds:g}: expected 0 <= SECONDS <= 60")
+    return seconds
 
 
 def _first_hour(report) -> dict:
