@@ -191,3 +191,31 @@ def test_tables_need_their_markers(tmp_path):
 def test_readme_tables_match_the_artifacts():
     out = _daedalus("tables", "--check", timeout=60)
     assert out.returncode == 0, out.stderr
+
+
+def test_the_busy_loop_ends_with_its_parent(tmp_path):
+    """A bench killed outright (kill -9) leaves no busy loop behind."""
+    import os
+    import signal
+    import time
+
+    script = tmp_path / "parent.py"
+    script.write_text("import sys, time\nfrom daedalus.bench.engine_busy import busy_core\n"
+                      "with busy_core() as p:\n    print(p.pid, flush=True)\n"
+                      "    time.sleep(60)\n")
+    parent = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+    child = int(parent.stdout.readline())
+    os.kill(parent.pid, signal.SIGKILL)
+    parent.wait(timeout=10)
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline:
+        try:
+            state = open(f"/proc/{child}/stat").read().rsplit(")", 1)[1].split()[0]
+        except FileNotFoundError:
+            break
+        if state == "Z":  # ended, not yet reaped (its new parent reaps it)
+            break
+        time.sleep(0.1)
+    else:
+        os.kill(child, signal.SIGKILL)
+        raise AssertionError("the busy loop outlived its parent")

@@ -26,7 +26,9 @@ import numpy as np
 
 WINDOW_S = 2.0  # s of quiet stepping per window (the default)
 MIN_STEPS = 20
-BUSY_LOOP = "while True: pass"
+# busy until its parent is gone: a bench killed outright (kill -9, a test's timeout)
+# leaves no loop behind, since the loop's parent then changes
+BUSY_LOOP = "import os, sys\nparent = int(sys.argv[1])\nwhile os.getppid() == parent:\n    pass"
 
 
 @contextlib.contextmanager
@@ -37,8 +39,8 @@ def busy_core():
     def pin() -> None:
         os.sched_setaffinity(0, {cores[-1]})
 
-    proc = subprocess.Popen([sys.executable, "-c", BUSY_LOOP], preexec_fn=pin,
-                            stdin=subprocess.DEVNULL, start_new_session=True)
+    proc = subprocess.Popen([sys.executable, "-c", BUSY_LOOP, str(os.getpid())],
+                            preexec_fn=pin, stdin=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         time.sleep(0.2)  # on its core before the first window
         yield proc
