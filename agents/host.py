@@ -24,7 +24,7 @@ from pathlib import Path
 from agents.lifecycle import TickGate, run_session, undeclare_all
 from agents.process import Agent
 from agents.protocol import keys
-from agents.protocol.bundle import decode_bundle, encode_actions
+from agents.protocol.bundle import decode_perceptions_columnar, encode_actions
 from agents.protocol.messages import ProtocolError
 from agents.protocol.transport import bridge, liveliness_bridge
 
@@ -136,17 +136,17 @@ class Host:
 
     def _answer_bundle(self, data: bytes) -> None:
         try:
-            tick, items, ids = decode_bundle(data, "perceptions", self.run, self.name)
+            tick, views = decode_perceptions_columnar(data, self.run, self.name)
         except ProtocolError as exc:
             self._count(f"bundle: {exc}")
             return
         actions = []
-        for k, item in zip(ids, items):
-            r = self.robots.get(k)
+        for v in views:
+            r = self.robots.get(v.id)
             if r is None:
                 self._count("perception of a robot this host does not run")
                 continue
-            out = r.answer_msg(item)
+            out = r.answer_view(v)
             if out is not None and out.tick == tick:
                 actions.append(out)
         if actions:

@@ -96,6 +96,7 @@ class Agent:
         # The last perception that arrived before the join reply was adopted: the world
         # may publish the first tick between admitting the agent and the reply's arrival.
         self._early: bytes | None = None
+        self._early_view: PerceptionView | None = None  # the same, from a host's bundle
         self.dim = 2
         self.silence = 3.0
         self.invalid: dict[str, int] = {}
@@ -263,9 +264,14 @@ class Agent:
                 with self._lock:
                     self._adopt(reply)
                     early, self._early = self._early, None
+                    early_view, self._early_view = self._early_view, None
                 log.info("agent %d: joined run %s at tick %d", self.id, self.run, reply.tick)
                 if early is not None:  # a stale tick's answer is only counted late
                     self._on_perception(early)
+                if early_view is not None:
+                    out = self.answer_view(early_view)
+                    if out is not None:
+                        self.send(out)
                 return None
             if bounded:
                 seen = seen or bool(await loop.run_in_executor(None, live_runs, session,
@@ -382,17 +388,32 @@ class Agent:
             except ProtocolError as exc:
                 self._count(str(exc))
                 return None
-            self._last_seen = time.monotonic()
-            if self.noop:
-                return ActionMsg(self.run, v.tick, self.id, [0.0] * v.dim)
-            if v.paused:
-                self.body.stop()
+            return self._answer(v)
+
+    def answer_view(self, v: PerceptionView) -> ActionMsg | None:
+        """:meth:`answer_msg` for a perception already validated (a host's columnar
+        bundle, ``agents.protocol.bundle``)."""
+        if self._stop.is_set():
+            return None
+        with self._lock:
+            if self.state is None:
+                self._early_view = v
                 return None
-            out = self._plain_tick(v) if self._plain else self._full_tick(v)
-            self.ticks += 1
-            if self.ticks % CHECKPOINT_EVERY == 0:
-                self._write_checkpoint(v.tick)
-            return out
+            return self._answer(v)
+
+    def _answer(self, v: PerceptionView) -> ActionMsg | None:
+        """The action for the validated perception ``v`` (under the lock)."""
+        self._last_seen = time.monotonic()
+        if self.noop:
+            return ActionMsg(self.run, v.tick, self.id, [0.0] * v.dim)
+        if v.paused:
+            self.body.stop()
+            return None
+        out = self._plain_tick(v) if self._plain else self._full_tick(v)
+        self.ticks += 1
+        if self.ticks % CHECKPOINT_EVERY == 0:
+            self._write_checkpoint(v.tick)
+        return out
 
     def _plain_tick(self, v: PerceptionView) -> ActionMsg:
         """No learner and a body that adds no sensing: the controller straight from the

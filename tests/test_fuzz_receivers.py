@@ -19,7 +19,13 @@ import msgpack
 import numpy as np
 import pytest
 
-from agents.protocol.bundle import decode_actions, decode_bundle, encode_actions, encode_bundle
+from agents.perception import Perception
+from agents.protocol.bundle import (
+    decode_actions,
+    decode_perceptions_columnar,
+    encode_actions,
+    encode_perceptions_columnar,
+)
 from agents.protocol.messages import (
     MAX_INBOX,
     MAX_MESSAGE,
@@ -53,6 +59,23 @@ TOTAL = 10_000
 RUN, N, DIM, VMAX, ME = "r", 10, 2, 1.0, 3
 
 # ------------------------------------------------------------------ valid originals
+def _batch() -> Perception:
+    """A batch perception of N robots: robot 2 sees robots 1 and 4 and one obstacle,
+    robot ME sees robot 0 and two obstacles."""
+    p = Perception(velocity=np.full((N, DIM), 0.1), goal=np.full((N, DIM), 5.0),
+                   robot_rel=np.zeros((N, 2, DIM)), robot_id=np.full((N, 2), -1),
+                   robot_spin=np.zeros((N, 2), np.int8), obstacle_rel=np.zeros((N, 2, DIM)),
+                   obstacle_radius=np.zeros((N, 2)), hit=np.zeros(N, bool),
+                   damaged=np.zeros(N, bool), at_goal=np.zeros(N, bool),
+                   stage=np.zeros(N, np.int64), active=np.ones(N, bool))
+    p.robot_id[2], p.robot_rel[2] = [1, 4], [[1.0, 1.0], [2.0, -2.0]]
+    p.robot_id[ME, 0], p.robot_rel[ME, 0] = 0, [3.0, 0.5]
+    p.obstacle_radius[2, 0], p.obstacle_rel[2, 0] = 0.5, [3.0, 3.0]
+    p.obstacle_radius[ME], p.obstacle_rel[ME] = [0.5, 1.5], [[1.0, 1.0], [-2.0, 0.0]]
+    return p
+
+
+
 _BEACON = {"k": "beacon", "to": -1, "from": 1, "w": 12.5, "mu": 0.05, "mv": True, "rv": 2}
 _RULES = {"k": "rules", "to": ME, "from": 4, "what": "rr", "g": f8(np.linspace(0, 1, 13)),
           "mu": 0.03, "w": 40.0, "rv": 7}
@@ -80,7 +103,8 @@ def _originals() -> dict[str, bytes]:
         "status": StatusMsg(RUN, "running", 17, world=77, checkpoint=12).encode(),
         "command": CommandMsg(RUN, "pause", "alice", "lunch").encode(),
         "map": encode_map("telemetry", {"tick": 3, "rate": 20.5, "pos": f8(np.zeros(4))}),
-        "bundle": encode_bundle("perceptions", RUN, 5, "h0-9", [b"\x81\xa1v\x01"], [ME]),
+        "bundle": encode_perceptions_columnar(RUN, 5, "h0-9", N, _batch(), np.full(N, 9),
+                                              [2, ME], {ME: [_BEACON]}),
         "actions": encode_actions(RUN, 5, "h0-9", [ActionMsg(RUN, 5, ME, [0.1, 0.2])]),
     }
 
@@ -95,7 +119,8 @@ DECODERS = {
     "StatusMsg": ("status", StatusMsg.decode),
     "CommandMsg": ("command", CommandMsg.decode),
     "decode_map": ("map", lambda d: decode_map(d, "telemetry")),
-    "decode_bundle": ("bundle", lambda d: decode_bundle(d, "perceptions", RUN, "h0-9")),
+    "decode_perceptions_columnar": ("bundle", lambda d: decode_perceptions_columnar(
+        d, RUN, "h0-9")),
     "decode_actions": ("actions", lambda d: _all_rows(decode_actions(d, RUN, "h0-9", N, DIM,
                                                                      VMAX))),
     "check_radio": (None, lambda item: check_radio(item, N, sent=False)),
@@ -116,13 +141,17 @@ FIELDS = {
                 "mu": "num", "rv": "int", "silence": "num", "inc": "int"},
     "status": {"run": "str", "state": "choice", "tick": "int", "inc": "int", "ckpt": "int"},
     "command": {"run": "str", "verb": "choice", "operator": "str", "reason": "str"},
-    "bundle": {"run": "str", "tick": "int", "host": "choice", "ids": "list", "items": "list"},
+    "bundle": {"run": "str", "tick": "int", "host": "choice", "n": "int", "paused": "bool",
+               "ids": "bin", "vel": "bin", "goal": "bin", "rc": "bin", "rid": "bin",
+               "rrel": "bin", "rspin": "bin", "oc": "bin", "orel": "bin", "orad": "bin",
+               "flags": "bin", "stage": "bin", "inbox": "list"},
     "actions": {"run": "str", "tick": "int", "host": "choice", "ids": "bin", "cmd": "bin",
                 "w": "bin", "mu": "bin", "rv": "bin", "stuck": "bin", "outbox": "list"},
 }
 FLOAT_FIELDS = {"perception": ["vel", "goal", "rrel", "orel", "orad"],
                 "action": ["cmd", "w", "mu"], "pose": ["pos", "vel"],
-                "welcome": ["rules", "w", "mu", "silence"], "join": ["state"]}
+                "welcome": ["rules", "w", "mu", "silence"], "join": ["state"],
+                "bundle": ["vel", "goal", "rrel", "orel", "orad"]}
 WRONG = {
     "int": ["7", 1.5, [1], {"a": 1}, None, True, False, b"\x01", -1, 2**63, float("nan")],
     "num": ["7", [1.0], {"a": 1.0}, None, True, b"", float("nan"), float("inf"),
@@ -224,7 +253,7 @@ class Corpus:
                    **self.maps["join"]["state"], "rules": f8(np.zeros(5000))}),
                "welcome": ("rules", f8(np.zeros(5000))), "status": ("tick", 2**64 - 1),
                "command": ("reason", "y" * 300), "map": ("v", 2**64 - 1),
-               "bundle": ("items", [b"x"] * 4097),
+               "bundle": ("ids", np.arange(5000, dtype="<i4").tobytes()),
                "actions": ("ids", np.arange(5000, dtype="<i4").tobytes())}[key]
         if key == "perception" and self.rng.random() < 0.5:
             big = ("inbox", [dict(_BEACON)] * (MAX_INBOX + 1))
@@ -287,8 +316,14 @@ class Corpus:
             "status": [("state", "exploded"), ("tick", -1)],
             "command": [("verb", "selfdestruct"), ("verb", "PAUSE")],
             "map": [("t", "perception"), ("t", "")],
-            "bundle": [("host", "h1-9"), ("run", "other"), ("ids", [ME, ME]), ("ids", [-1]),
-                       ("ids", [2**40]), ("t", "actions")],
+            "bundle": [("host", "h1-9"), ("run", "other"), ("t", "actions"), ("n", 3),
+                       ("ids", np.array([ME, 2], "<i4").tobytes()),
+                       ("ids", np.array([2, N], "<i4").tobytes()),
+                       ("rid", np.array([4, 1, 0], "<i4").tobytes()),
+                       ("rid", np.array([1, 4, N], "<i4").tobytes()),
+                       ("rc", np.array([2, 2], "<i4").tobytes()),
+                       ("orad", f8([0.5, -0.5])), ("flags", np.array([16, 0], "u1").tobytes()),
+                       ("inbox", [[ME + 1, [_BEACON]]]), ("inbox", [[ME, [{"k": "nope"}]]])],
             "actions": [("host", "h1-9"), ("run", "other"), ("ids", np.array([N], "<i4").tobytes()),
                         ("outbox", [[ME + 1, []]]), ("outbox", [[ME, [{"k": "nope"}]]]),
                         ("cmd", f8([5.0, 0.0])), ("mu", f8([2.0])), ("t", "perceptions")],

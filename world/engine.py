@@ -24,7 +24,7 @@ from agents.genome import pad
 from agents.law_registry import get_law, law_id, spec_for
 from agents.laws import GOAL_MODELS
 from agents.mind import FORMATIONS, SQUARE, MindConfig, MindState, initial_state, mind_step
-from world import kernels, medium, stages
+from world import kernel_visible, kernels, medium, stages
 from world.body import BodyConfig, contacts, move
 from world.generator import Layout, generate
 from world.kernel_choice import StepChooser
@@ -456,6 +456,20 @@ class BatchEngine:
                                   self.walls[e], self.wall_half[e],
                                   *(g[e] for g in self.wgrid),
                                   *(c[e] for c in self.visibility_sight()), self.sight_cap)
+
+    def visible_lists(self, e: int, rng: float) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`visibility` as per-robot lists, ``(ids (N, K), counts (N,))``: robot i
+        perceives ``ids[i, :counts[i]]`` (ascending, -1 beyond), found in a cell grid
+        (``world.kernel_visible``; no ``(N, N)`` matrix, so 10,000 robots cost what
+        their neighbours do)."""
+        if not self.compiled_medium:
+            return medium.lists_of(self.visibility(e, rng))
+        cells, items, meta = self.ogrid
+        return kernel_visible.visible_lists(
+            self.pos[e], self.obstacles[e], self.radii[e], cells[e], items[e], meta[e], rng,
+            self.sc.obstacles_occlusion, self.walls[e], self.wall_half[e],
+            *(g[e] for g in self.wgrid), *(c[e] for c in self.visibility_sight()),
+            self.sight_cap)
 
     def visibility_sight(self):
         """The line-of-sight certificates of :meth:`visibility` (``world.kernel_sight``;

@@ -190,15 +190,34 @@ def deliveries(visible: np.ndarray, sender: np.ndarray, receiver: np.ndarray) ->
     return ok & visible[b, r, s]
 
 
-def route(outboxes: dict[int, list[dict]], visible: np.ndarray) -> dict[int, list[dict]]:
+def lists_of(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Row-wise indices of the True entries of ``mask (N, M)``, ascending, padded with
+    -1: ``(ids (N, K), counts (N,))``, K the largest count."""
+    counts = mask.sum(axis=1)
+    k = int(counts.max()) if len(counts) else 0
+    out = np.full((mask.shape[0], k), -1, np.int64)
+    rows, cols = np.nonzero(mask)
+    slot = np.arange(len(rows)) - np.repeat(np.cumsum(counts) - counts, counts)
+    out[rows, slot] = cols
+    return out, counts
+
+
+def route(outboxes: dict[int, list[dict]], visible) -> dict[int, list[dict]]:
     """Deliver radio messages through the medium: ``{receiver: [messages]}``.
 
     outboxes: ``{sender: [message maps with "to" (-1 = broadcast)]}``; visible:
-    ``(N, N)`` bool at the radio range (``visible[receiver, sender]``). The world stamps
+    ``(N, N)`` bool at the radio range (``visible[receiver, sender]``), or the same as
+    lists ``(ids (N, K), counts (N,))`` (:func:`lists_of`; visibility is mutual, so a
+    sender's row names its receivers). The world stamps
     ``"from"`` (a sender cannot claim another id). Each receiver's inbox is ordered by
     sender id, then by the sender's outbox order; a message to a robot out of range or
     out of sight is lost, as on a real radio.
     """
+    if isinstance(visible, tuple):
+        ids, counts = visible
+        hears = {s: ids[s, :counts[s]].tolist() for s in outboxes if 0 <= s < len(counts)}
+    else:
+        hears = {s: np.nonzero(visible[:, s])[0].tolist() for s in outboxes}
     inbox: dict[int, list[dict]] = {}
     for sender in sorted(outboxes):
         for msg in outboxes[sender]:
@@ -206,8 +225,8 @@ def route(outboxes: dict[int, list[dict]], visible: np.ndarray) -> dict[int, lis
             stamped = dict(msg)
             stamped["from"] = sender
             if to < 0:
-                for receiver in np.nonzero(visible[:, sender])[0].tolist():
+                for receiver in hears.get(sender, []):
                     inbox.setdefault(receiver, []).append(stamped)
-            elif to < visible.shape[0] and visible[to, sender]:
+            elif to in hears.get(sender, ()):
                 inbox.setdefault(to, []).append(stamped)
     return inbox

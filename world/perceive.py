@@ -15,17 +15,6 @@ from world.kernel_parts import SQRT3
 from world.kernels import P_SENSOR_GOAL, P_SENSOR_OBSTACLE, P_SENSOR_ROBOT
 
 
-def _pad_lists(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Row-wise indices of True entries, ascending, padded with -1: ``(N, K)``."""
-    counts = mask.sum(axis=1)
-    k = int(counts.max()) if len(counts) else 0
-    out = np.full((mask.shape[0], k), -1, np.int64)
-    rows, cols = np.nonzero(mask)
-    slot = np.arange(len(rows)) - np.repeat(np.cumsum(counts) - counts, counts)
-    out[rows, slot] = cols
-    return out, counts
-
-
 def _noise(sigma, seed, observer, tick, purpose, observed):
     if sigma <= 0.0:
         return 1.0
@@ -33,29 +22,41 @@ def _noise(sigma, seed, observer, tick, purpose, observed):
     return 1.0 + sigma * SQRT3 * (2.0 * u - 1.0)
 
 
-def _robots_seen(pos, visible, noise, seed, tick):
-    """The robots each robot sees: ids ``(N, K)`` (-1 padding), valid ``(N, K)``, the ids
-    made safe to index with, and the noisy relative positions ``(N, K, D)``."""
+def _robots_seen(pos, spin, visible, noise, seed, tick, compiled=False):
+    """The robots each robot sees (``visible``: ``(N, N)`` bool, or the lists ``(ids,
+    counts)`` of ``medium.lists_of``): ids ``(N, K)`` (-1 padding), the noisy relative
+    positions ``(N, K, D)`` and the spins ``(N, K)`` int8 (0.0 and 0 in empty slots).
+    ``compiled`` without noise: ``world.kernel_visible.robots_seen_plain``, the same."""
     n = len(pos)
-    ids, _ = _pad_lists(visible)
+    ids = visible[0] if isinstance(visible, tuple) else medium.lists_of(visible)[0]
+    if compiled and noise <= 0.0:
+        from world.kernel_visible import robots_seen_plain  # lazy: the world's path
+
+        rel, spins = robots_seen_plain(pos, ids, spin)
+        return ids, rel, spins
     valid = ids >= 0
     safe = np.where(valid, ids, 0)
     observer = np.arange(n)[:, None]
     rel = pos[safe] - pos[:, None, :]
     rel = rel * np.asarray(_noise(noise, seed, observer, tick, P_SENSOR_ROBOT, safe))[..., None]
-    return ids, valid, safe, np.where(valid[..., None], rel, 0.0)
+    spins = np.where(valid, spin[safe], 0).astype(np.int8)
+    return ids, np.where(valid[..., None], rel, 0.0), spins
 
 
-def _obstacles_seen(pos, centres, radii, margin, noise, seed, tick):
+def _obstacles_seen(pos, centres, radii, margin, noise, seed, tick, compiled=False):
     """The obstacles (and wall points) each robot senses within ``margin`` of their
     surface: noisy relative centres ``(N, K, D)`` and radii ``(N, K)``, 0 as padding.
     centres ``(N, M', D)``, radii ``(M',)``."""
     n = len(pos)
-    if len(radii):
+    if len(radii) and compiled:
+        from world.kernel_visible import sensed_mask  # lazy: the world's path, compiled
+
+        seen = sensed_mask(pos, centres, radii, margin)
+    elif len(radii):
         seen = medium.sensed(pos, centres, radii, margin)
     else:
         seen = np.zeros((n, 0), bool)
-    oids, _ = _pad_lists(seen)
+    oids, _ = medium.lists_of(seen)
     ovalid = oids >= 0
     osafe = np.where(ovalid, oids, 0)
     picked = (np.take_along_axis(centres, osafe[..., None], axis=1) if len(radii)
@@ -90,14 +91,18 @@ def perceive(
     visible: np.ndarray | None = None,
     walls: np.ndarray | None = None,
     wall_half: np.ndarray | None = None,
+    compiled: bool = False,
 ) -> Perception:
     """Perception of the N robots of one environment.
 
     pos, vel, goal: ``(N, D)``; spin ``(N,)``; obstacles ``(M, D)``, radii ``(M,)``;
     flags ``(N,)``; walls ``(W, 4)`` with half thicknesses ``(W,)`` (2D). ``visible``
-    (``(N, N)``) may be passed when already computed. Robot ids are the indices 0..N-1.
+    (``(N, N)`` bool, or its lists ``(ids (N, K), counts (N,))``) may be passed when
+    already computed. Robot ids are the indices 0..N-1.
     A wall is perceived as obstacle ``M + w`` of radius ``half`` centred at its axis point
-    nearest to the robot (``world.medium``), after the M obstacles.
+    nearest to the robot (``world.medium``), after the M obstacles. ``compiled``: the
+    obstacles sensed by ``world.kernel_visible.sensed_mask`` (the same answers, compiled;
+    the world's path), else in numpy (the reference).
     """
     n = len(pos)
     has_walls = walls is not None and len(walls) > 0
@@ -112,8 +117,9 @@ def perceive(
         radii = np.concatenate([radii, wall_half])
     else:
         centres = np.broadcast_to(obstacles, (n,) + obstacles.shape)
-    ids, valid, safe, rel = _robots_seen(pos, visible, noise, seed, tick)
-    orel, orad = _obstacles_seen(pos, centres, radii, obstacle_margin, noise, seed, tick)
+    ids, rel, spins = _robots_seen(pos, spin, visible, noise, seed, tick, compiled)
+    orel, orad = _obstacles_seen(pos, centres, radii, obstacle_margin, noise, seed, tick,
+                                 compiled)
     g = goal - pos
     g = g * np.asarray(_noise(noise, seed, np.arange(n), tick, P_SENSOR_GOAL, 0))[..., None]
     return Perception(
@@ -121,7 +127,7 @@ def perceive(
         goal=g,
         robot_rel=rel,
         robot_id=ids,
-        robot_spin=np.where(valid, spin[safe], 0).astype(np.int8),
+        robot_spin=spins,
         obstacle_rel=orel,
         obstacle_radius=orad,
         hit=hit.copy(),

@@ -26,6 +26,7 @@ from dataclasses import replace
 import numpy as np
 
 from agents.mind_config import mind_config_map
+from agents.perception import Perception
 from agents.protocol import keys
 from agents.protocol.messages import (
     FLAG_ACTIVE,
@@ -34,12 +35,10 @@ from agents.protocol.messages import (
     FLAG_HIT,
     ActionMsg,
     CommandMsg,
-    PerceptionMsg,
     ProtocolError,
     StatusMsg,
     encode_map,
 )
-from agents.protocol.tick import encode_perceptions
 from agents.protocol.transport import (
     Coalescer,
     bridge,
@@ -403,8 +402,8 @@ class World(Membership, TickTraffic, WorldOutput):
                 self.tele_pub.put(encode_map("telemetry", self.telemetry_map))
             await self._first_of_timeout(self._resume, 1.0)
 
-    def _publish(self, t: int) -> np.ndarray | None:
-        """Send tick ``t``'s perceptions; returns the radio visibility for routing."""
+    def _publish(self, t: int) -> tuple | None:
+        """Send tick ``t``'s perceptions; returns the radio visibility lists for routing."""
         self._actions = {}
         self._decode_s = 0.0
         self._answered.clear()
@@ -417,28 +416,20 @@ class World(Membership, TickTraffic, WorldOutput):
         if not self._pending:
             self._answered.set()
         if self.o.bare:
-            empty = PerceptionMsg(
-                self.run, t, 0, self.N, np.zeros(self.D), np.zeros(self.D),
-                np.zeros(0, np.int64), np.zeros((0, self.D)), np.zeros(0, np.int8),
-                np.zeros((0, self.D)), np.zeros(0), FLAG_ACTIVE, 0)
-            ids = live.tolist()
-            msgs = []
-            for k in ids:
-                empty.id = k
-                msgs.append(empty.encode())
-            self._send(t, ids, msgs)
+            self._send(t, live.tolist(), _empty_perception(self.N, self.D),
+                       np.full(self.N, FLAG_ACTIVE), {})
             return None
         eng, sc = self.engine, self.o.scenario
-        vis = eng.visibility(0, sc.sensor_range)
-        radio = vis if sc.radio_range == sc.sensor_range else eng.visibility(0, sc.radio_range)
+        vis = eng.visible_lists(0, sc.sensor_range)
+        radio = (vis if sc.radio_range == sc.sensor_range
+                 else eng.visible_lists(0, sc.radio_range))
         p = _with_visible(eng, vis)
         flags = (p.hit * FLAG_HIT | p.damaged * FLAG_DAMAGED | p.at_goal * FLAG_AT_GOAL
                  | p.active * FLAG_ACTIVE).astype(int)
-        ids = live.tolist()
-        self._send(t, ids, encode_perceptions(self.run, t, self.N, p, flags, ids, self.inbox))
+        self._send(t, live.tolist(), p, flags, self.inbox)
         return radio
 
-    def _integrate(self, t: int, radio: np.ndarray | None) -> None:
+    def _integrate(self, t: int, radio: tuple | None) -> None:
         eng = self.engine
         commands = np.zeros((1, self.N, self.D))
         has = np.zeros((1, self.N), bool)
@@ -525,8 +516,19 @@ class World(Membership, TickTraffic, WorldOutput):
             self.status_pub.put(StatusMsg(self.run, self._status_state, self.engine.tick,
                                           self.incarnation, self.checkpoint_tick).encode())
 
-def _with_visible(eng: BatchEngine, vis: np.ndarray):
-    """The reference perception of env 0 with a precomputed visibility matrix."""
+def _empty_perception(n: int, dim: int) -> Perception:
+    """What the bare floor sends every robot: nothing seen, standing still, stage 0."""
+    z = np.zeros((n, dim))
+    return Perception(velocity=z, goal=z, robot_rel=np.zeros((n, 0, dim)),
+                      robot_id=np.zeros((n, 0), np.int64), robot_spin=np.zeros((n, 0), np.int8),
+                      obstacle_rel=np.zeros((n, 0, dim)), obstacle_radius=np.zeros((n, 0)),
+                      hit=np.zeros(n, bool), damaged=np.zeros(n, bool),
+                      at_goal=np.zeros(n, bool), stage=np.zeros(n, np.int64),
+                      active=np.ones(n, bool))
+
+
+def _with_visible(eng: BatchEngine, vis):
+    """The reference perception of env 0 with precomputed visibility lists."""
     sc = eng.sc
     return perceive(
         eng.pos[0], eng.vel[0], eng.goal_of_robots()[0], eng.spin[0], eng.obstacles[0],
@@ -534,5 +536,5 @@ def _with_visible(eng: BatchEngine, vis: np.ndarray):
         occlusion=sc.obstacles_occlusion, noise=sc.noise_sensor, seed=int(eng.seeds[0]),
         tick=eng.tick, hit=eng.hit[0], damaged=eng.damaged[0], at_goal=eng.at_goal[0],
         stage=eng.stage[0], active=eng.active[0], visible=vis, walls=eng.walls[0],
-        wall_half=eng.wall_half[0],
+        wall_half=eng.wall_half[0], compiled=eng.compiled_medium,
     )

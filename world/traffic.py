@@ -15,8 +15,9 @@ import logging
 import time
 
 from agents.protocol import keys
-from agents.protocol.bundle import decode_actions, encode_bundle
+from agents.protocol.bundle import decode_actions, encode_perceptions_columnar
 from agents.protocol.messages import ActionMsg, PoseMsg, ProtocolError
+from agents.protocol.tick import encode_perceptions
 
 MAX_MISSED = 3  # deadlines an agent may miss in a row before ticks stop waiting for it
 
@@ -67,16 +68,18 @@ class TickTraffic:
                 hosted.setdefault(h, []).append(k)
         return own, hosted
 
-    def _send(self, t: int, ids: list[int], messages: list[bytes]) -> None:
-        """Publish robot ``ids[i]``'s perception ``messages[i]``: on its own key, or in its
-        host's bundle."""
-        by_id = dict(zip(ids, messages))
+    def _send(self, t: int, ids: list[int], p, flags, inboxes: dict) -> None:
+        """Publish the perceptions of robots ``ids`` (ascending) from the batch perception
+        ``p`` with ``flags (N,)``: a message of its own on a robot's own key, a columnar
+        bundle per host for the robots a host runs."""
         own, hosted = self._split_by_host(ids)
-        for k in own:
-            self.pubs[k].put(by_id[k])
+        if own:
+            for k, data in zip(own, encode_perceptions(self.run, t, self.N, p, flags, own,
+                                                       inboxes)):
+                self.pubs[k].put(data)
         for name, members in hosted.items():
-            self._host_pub(name).put(encode_bundle(
-                "perceptions", self.run, t, name, [by_id[k] for k in members], members))
+            self._host_pub(name).put(encode_perceptions_columnar(
+                self.run, t, name, self.N, p, flags, members, inboxes))
 
     @_decode_time
     def _on_host_action(self, key: str, data: bytes) -> None:

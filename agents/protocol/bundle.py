@@ -2,12 +2,12 @@
 
 A host (``daedalus agent --ids``, ``daedalus launch --per-process K``) runs several
 robots in one OS process. The world still filters every robot's perception (range,
-occlusion, radio) and encodes it exactly as for a robot of its own process; a bundle only
-carries those per-robot messages side by side, so each item is validated by the
-per-robot codec (:func:`agents.protocol.tick.read_perception`, ``ActionMsg.decode``) and
-a robot cannot tell which host runs it. ``items`` is a list of msgpack ``bin`` and
-``ids`` the robot of each (ascending); the envelope is validated here (run, tick, host,
-ids), each item by its receiver, which also checks the item names the same robot.
+occlusion, radio) exactly as for a robot of its own process; a bundle carries the
+host's robots' perceptions as columns one way and their actions as columns the other,
+and each side checks every row by the rules of the per-robot codec
+(:func:`agents.protocol.tick.read_perception`, ``ActionMsg.decode``), so a robot gets
+the same validated values either way and cannot tell which host runs it
+(tests/test_bundle_columns.py).
 """
 
 from __future__ import annotations
@@ -17,6 +17,8 @@ import numpy as np
 
 from agents.protocol.codec import (
     MAX_ID,
+    MAX_INBOX,
+    MAX_NEIGHBOURS,
     MAX_OUTBOX,
     SCHEMA_VERSION,
     ProtocolError,
@@ -27,42 +29,129 @@ from agents.protocol.codec import (
     _str,
     _unpack,
 )
-from agents.protocol.tick import ActionMsg
+from agents.protocol.tick import ActionMsg, PerceptionView
 
 KINDS = ("perceptions", "actions")
 MAX_ROBOTS = 4096  # robots of one host
 
 
-def encode_bundle(kind: str, run: str, tick: int, host: str, items: list[bytes],
-                  ids: list[int]) -> bytes:
-    """A bundle of per-robot messages ``items`` (each already encoded) of robots ``ids``."""
-    if kind not in KINDS:
-        raise ValueError(f"bundle kind {kind!r}")
-    return msgpack.packb({"v": SCHEMA_VERSION, "t": kind, "run": run, "tick": tick,
-                          "host": host, "ids": ids, "items": items}, use_bin_type=True)
+# ------------------------------------------------------------------ columnar perceptions
+# A host's perceptions travel as columns too: the world slices them out of its batch
+# perception with a few array operations (a msgpack map per robot was the largest piece
+# of the world's serial part at 10,000 robots), the host validates the columns with a
+# few more and hands each robot the same validated values a message of its own gives.
+def encode_perceptions_columnar(run: str, tick: int, host: str, n_robots: int, p, flags,
+                                ids: list[int], inboxes: dict, paused: bool = False) -> bytes:
+    """The perceptions of robots ``ids`` (ascending) as one columnar bundle, from one
+    environment's batch perception ``p`` (neighbour lists packed at the front, as
+    ``agents.protocol.tick.encode_perceptions`` takes them) and ``flags (N,)``: ids
+    int32 (K,); vel, goal float64 (K, D); per robot its neighbour count ``rc`` and
+    obstacle count ``oc`` (int32), the neighbours' ids (int32), offsets (float64, D
+    each) and spins (int8) one robot after another, likewise the obstacles' offsets and
+    radii; flags uint8, stage int32; the inboxes of the robots that have one as
+    ``[[id, [radio...]], ...]``."""
+    sel = np.asarray(ids, np.int64)
+    rvalid = p.robot_id[sel] >= 0
+    ovalid = p.obstacle_radius[sel] > 0
+    return msgpack.packb({
+        "v": SCHEMA_VERSION, "t": "perceptions", "run": run, "tick": tick, "host": host,
+        "n": n_robots, "paused": paused, "ids": sel.astype("<i4").tobytes(),
+        "vel": np.ascontiguousarray(p.velocity[sel], "<f8").tobytes(),
+        "goal": np.ascontiguousarray(p.goal[sel], "<f8").tobytes(),
+        "rc": rvalid.sum(axis=1).astype("<i4").tobytes(),
+        "rid": p.robot_id[sel][rvalid].astype("<i4").tobytes(),
+        "rrel": np.ascontiguousarray(p.robot_rel[sel][rvalid], "<f8").tobytes(),
+        "rspin": p.robot_spin[sel][rvalid].astype("i1").tobytes(),
+        "oc": ovalid.sum(axis=1).astype("<i4").tobytes(),
+        "orel": np.ascontiguousarray(p.obstacle_rel[sel][ovalid], "<f8").tobytes(),
+        "orad": np.ascontiguousarray(p.obstacle_radius[sel][ovalid], "<f8").tobytes(),
+        "flags": np.asarray(flags)[sel].astype("u1").tobytes(),
+        "stage": np.asarray(p.stage)[sel].astype("<i4").tobytes(),
+        "inbox": [[k, _pack_radio(inboxes[k])] for k in ids if inboxes.get(k)],
+    }, use_bin_type=True)
 
 
-def decode_bundle(data: bytes, kind: str, run: str,
-                  host: str) -> tuple[int, list[bytes], list[int]]:
-    """``(tick, items, ids)`` of a bundle for ``run`` and ``host``; ProtocolError if the
-    envelope is malformed (the items are still to be validated one by one)."""
-    m = _unpack(data, kind)
+def decode_perceptions_columnar(data: bytes, run: str, host: str):
+    """``(tick, views)`` of a columnar perception bundle for ``run`` and ``host``: one
+    ``agents.protocol.tick.PerceptionView`` per robot, ascending id, holding the values
+    (and passing the checks) of ``read_perception`` on a message of its own. Raises
+    ProtocolError when anything is malformed (the whole bundle is then dropped)."""
+    m = _unpack(data, "perceptions")
     if _str(m, "run") != run:
         raise ProtocolError("wrong run")
     if _str(m, "host") != host:
         raise ProtocolError("wrong host")
-    tick = _int(m, "tick")
-    items = m.get("items")
-    if not isinstance(items, list) or len(items) > MAX_ROBOTS:
-        raise ProtocolError("bad items")
-    if not all(isinstance(x, bytes) for x in items):
-        raise ProtocolError("bad item")
-    ids = m.get("ids")
-    if (not isinstance(ids, list) or len(ids) != len(items)
-            or not all(type(k) is int and 0 <= k <= MAX_ID for k in ids)
-            or any(a >= b for a, b in zip(ids, ids[1:]))):
+    tick, n, paused = _int(m, "tick"), _int(m, "n", 1, MAX_ID), m.get("paused")
+    if not isinstance(paused, bool):
+        raise ProtocolError("bad paused")
+    ids = _arr(m, "ids", "<i4", max_count=MAX_ROBOTS)
+    k = ids.size
+    if k and (ids[0] < 0 or ids[-1] >= n or (k > 1 and (np.diff(ids) <= 0).any())):
         raise ProtocolError("bad ids")
-    return tick, items, ids
+    vel = _arr(m, "vel", "<f8", max_count=3 * MAX_ROBOTS)
+    dim = vel.size // k if k else 2
+    if dim not in (2, 3) or vel.size != k * dim:
+        raise ProtocolError("bad vel size")
+    goal = _arr(m, "goal", "<f8", k * dim)
+    rc, oc = _arr(m, "rc", "<i4", k), _arr(m, "oc", "<i4", k)
+    if k and (rc.min() < 0 or oc.min() < 0 or rc.max() > MAX_NEIGHBOURS):
+        raise ProtocolError("bad counts")
+    nr, no = int(rc.sum()), int(oc.sum())
+    big = MAX_ROBOTS * MAX_NEIGHBOURS
+    rid = _arr(m, "rid", "<i4", nr, max_count=big)
+    rrel = _arr(m, "rrel", "<f8", nr * dim, max_count=big * 3)
+    rspin = _arr(m, "rspin", "i1", nr, max_count=big)
+    orad = _arr(m, "orad", "<f8", no, max_count=big)
+    orel = _arr(m, "orel", "<f8", no * dim, max_count=big * 3)
+    flags, stage = _arr(m, "flags", "u1", k), _arr(m, "stage", "<i4", k)
+    rstart = np.concatenate([[0], np.cumsum(rc)])
+    if nr and (rid.min() < 0 or rid.max() >= n):
+        raise ProtocolError("bad rid")
+    if nr > 1:  # ascending within each robot's list (a new list may start lower)
+        first = np.zeros(nr, bool)
+        first[rstart[:-1][rc > 0]] = True
+        if ((np.diff(rid) <= 0) & ~first[1:]).any():
+            raise ProtocolError("bad rid")
+    if no and orad.min() <= 0.0:
+        raise ProtocolError("bad orad")
+    if k and (flags.max() > 15 or stage.min() < 0 or stage.max() > 1000):
+        raise ProtocolError("bad flags or stage")
+    inbox = _inboxes(m, set(ids.tolist()), n)
+    return tick, _views(run, tick, n, dim, paused, ids, vel, goal, rc, oc, rid, rrel, rspin,
+                        orel, orad, flags, stage, inbox)
+
+
+def _inboxes(m: dict, ids: set, n: int) -> dict:
+    boxes = m.get("inbox")
+    if not isinstance(boxes, list) or len(boxes) > len(ids):
+        raise ProtocolError("bad inbox")
+    out: dict[int, list] = {}
+    for entry in boxes:
+        if (not isinstance(entry, list) or len(entry) != 2 or type(entry[0]) is not int
+                or entry[0] not in ids or entry[0] in out):
+            raise ProtocolError("bad inbox entry")
+        out[entry[0]] = _radio_list({"i": entry[1]}, "i", n, sent=False, limit=MAX_INBOX)
+    return out
+
+
+def _views(run, tick, n, dim, paused, ids, vel, goal, rc, oc, rid, rrel, rspin, orel, orad,
+           flags, stage, inbox) -> list:
+    vel_l, goal_l = vel.tolist(), goal.tolist()
+    rid_l, rrel_l, rspin_l = rid.tolist(), rrel.tolist(), rspin.tolist()
+    orel_l, orad_l = orel.tolist(), orad.tolist()
+    rc_l, oc_l, fl_l, st_l = rc.tolist(), oc.tolist(), flags.tolist(), stage.tolist()
+    views, r0, o0 = [], 0, 0
+    for i, k in enumerate(ids.tolist()):
+        r1, o1 = r0 + rc_l[i], o0 + oc_l[i]
+        views.append(PerceptionView(
+            run=run, tick=tick, id=k, n_robots=n, dim=dim,
+            vel=vel_l[i * dim:(i + 1) * dim], goal=goal_l[i * dim:(i + 1) * dim],
+            robot_id=rid_l[r0:r1], robot_rel=rrel_l[r0 * dim:r1 * dim],
+            robot_spin=rspin_l[r0:r1], obstacle_rel=orel_l[o0 * dim:o1 * dim],
+            obstacle_radius=orad_l[o0:o1], flags=fl_l[i], stage=st_l[i],
+            inbox=inbox.get(k, []), paused=paused))
+        r0, o0 = r1, o1
+    return views
 
 
 # ------------------------------------------------------------------ columnar actions

@@ -1,0 +1,58 @@
+"""A host's columnar perception bundle gives each robot exactly the validated values a
+message of its own gives (agents.protocol.bundle against agents.protocol.tick), on real
+world states, with inboxes, paused runs and robots that see nothing."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from agents.protocol.bundle import decode_perceptions_columnar, encode_perceptions_columnar
+from agents.protocol.messages import ProtocolError
+from agents.protocol.tick import encode_perceptions, read_perception
+from tests.test_tick_codec import CASES, INBOX, _state
+
+def _plain(view) -> dict:
+    """A view's fields with the inbox's arrays as lists (comparable with ==)."""
+    d = dataclasses.asdict(view)
+    d["inbox"] = [{k: (x.tolist() if isinstance(x, np.ndarray) else x) for k, x in m.items()}
+                  for m in d["inbox"]]
+    return d
+
+
+MORE = [*CASES, ("rooms", {"robots_count": 50}), ("field", {"world_dimension": 3})]
+
+
+@pytest.mark.parametrize("name,over", MORE)
+@pytest.mark.parametrize("paused", [False, True])
+def test_each_robot_reads_what_its_own_message_gives(name, over, paused):
+    _, eng, p, flags = _state(name, over, ticks=40)
+    ids = list(range(1, eng.N, 2))
+    data = encode_perceptions_columnar("r", 9, "h1-9", eng.N, p, flags, ids, INBOX, paused)
+    tick, views = decode_perceptions_columnar(data, "r", "h1-9")
+    assert tick == 9 and [v.id for v in views] == ids
+    own = encode_perceptions("r", 9, eng.N, p, flags, ids, INBOX, paused)
+    seen = 0
+    for v, msg in zip(views, own):
+        want = read_perception(msg, "r", v.id)
+        assert _plain(v) == _plain(want), v.id
+        seen += len(v.robot_id) + len(v.obstacle_radius)
+    assert seen > 0  # the neighbour and obstacle columns were exercised
+
+
+def test_an_empty_host_and_the_envelope_are_checked():
+    _, eng, p, flags = _state("field", {}, ticks=5)
+    tick, views = decode_perceptions_columnar(
+        encode_perceptions_columnar("r", 3, "h0-0", eng.N, p, flags, [], {}), "r", "h0-0")
+    assert tick == 3 and views == []
+    data = encode_perceptions_columnar("r", 3, "h0-9", eng.N, p, flags, [0, 1], {})
+    for run, host, why in (("x", "h0-9", "wrong run"), ("r", "h1-9", "wrong host")):
+        with pytest.raises(ProtocolError, match=why):
+            decode_perceptions_columnar(data, run, host)
+    p.robot_rel[0, 0, 0] = np.nan
+    p.robot_id[0, 0] = max(p.robot_id[0, 0], 0)
+    bad = encode_perceptions_columnar("r", 3, "h0-9", eng.N, p, flags, [0, 1], {})
+    with pytest.raises(ProtocolError, match="non-finite rrel"):
+        decode_perceptions_columnar(bad, "r", "h0-9")

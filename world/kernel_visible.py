@@ -1,0 +1,130 @@
+"""Who perceives whom in one environment as per-robot lists, found in a cell grid.
+
+``world.kernels.visibility`` answers with an ``(N, N)`` matrix from every pair: at
+10,000 robots that is 50 million pair tests and a 100 MB matrix per tick, which the
+world's perception then turns back into lists. :func:`visible_lists` tests only the
+pairs of neighbouring cells (the cells at least the range wide) with the same
+arithmetic in the same order (the pair from its lower id, the offset to the higher, the
+squared distance, the prefilter, the line of sight), so its lists are that matrix's
+rows exactly (tests/test_visible_lists.py): ids ascending, -1 padding.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+import numba as nb
+import numpy as np
+
+from world.kernel_cache import drop_stale
+from world.kernel_geometry import _blocked
+from world.kernel_parts import _PREFILTER, grid_robots, robot_grid
+from world.kernel_sight import _walls_between, sight_blocked
+from world.kernel_walls import _near_walls, _near_width
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _grow(a, need):
+    out = np.empty(max(2 * a.shape[0], need), a.dtype)
+    out[:a.shape[0]] = a
+    return out
+
+
+@nb.njit(cache=True, error_model="numpy")
+def visible_lists(pos, obs, rad, ocells, oitems, ometa, rng, occlusion, wseg, whalf, wcells,
+                  witems, wmeta, sight_state, sight_margin2, sight_at, sight_cap):
+    """``(ids (N, K) int64, counts (N,) int64)``: robot i perceives ``ids[i, :counts[i]]``
+    (ascending; -1 beyond), K the largest count. The arguments of
+    ``world.kernels.visibility``, the same answers."""
+    n, dim = pos.shape
+    pre2 = rng * rng * _PREFILTER
+    nwall = wseg.shape[0]
+    certify = occlusion and sight_state.shape[0] == n
+    wcnt = np.zeros(n, np.int64)
+    wgrid = wmeta[5] >= rng
+    wnear = np.empty((n, _near_width(wcells, nwall, wgrid)), np.int64)
+    if occlusion and nwall > 0:
+        _near_walls(pos, n, wseg, whalf, wcells, witems, wmeta, wgrid, rng, wcnt, wnear,
+                    np.empty((n, wnear.shape[1], 2)))
+    counts = np.zeros(n, np.int64)
+    if n == 0:
+        return np.full((0, 0), -1, np.int64), counts
+    rgrid = robot_grid(pos, n, False, math.sqrt(pre2))
+    buf, rbuf = np.empty(n, np.int64), np.empty(n)
+    lo, hi = np.empty(16 * n, np.int64), np.empty(16 * n, np.int64)
+    npairs = 0
+    for i in range(n):
+        cnt = grid_robots(i, dim, pre2, pos, rgrid, buf, rbuf)
+        for s in range(cnt):
+            j, r2 = buf[s], rbuf[s]
+            if r2 > pre2 or not (math.sqrt(r2) <= rng):
+                continue
+            if occlusion and (
+                    sight_blocked(pos, i, j, obs, rad, ocells, oitems, ometa, wseg, whalf,
+                                  wcnt, wnear, rng, sight_state, sight_margin2, sight_at,
+                                  sight_cap) if certify else (
+                    _blocked(pos, i, j, obs, rad, ocells, oitems, ometa, dim)
+                    or (nwall > 0 and _walls_between(pos, i, j, wseg, whalf, wcnt, wnear)))):
+                continue
+            if npairs == lo.shape[0]:
+                lo, hi = _grow(lo, npairs + 1), _grow(hi, npairs + 1)
+            lo[npairs], hi[npairs] = i, j
+            npairs += 1
+            counts[i] += 1
+            counts[j] += 1
+    k = 0
+    for i in range(n):
+        k = max(k, counts[i])
+    ids = np.full((n, k), -1, np.int64)
+    fill = np.zeros(n, np.int64)
+    # pairs come by ascending lower id, then ascending higher id: a robot's lower
+    # partners reach its row first (ascending), its higher ones after (ascending)
+    for p in range(npairs):
+        i, j = lo[p], hi[p]
+        ids[i, fill[i]] = j
+        fill[i] += 1
+        ids[j, fill[j]] = i
+        fill[j] += 1
+    return ids, counts
+
+
+@nb.njit(cache=True, error_model="numpy")
+def sensed_mask(pos, centres, radii, margin):
+    """``world.medium.sensed`` for one environment, compiled: ``(N, K)`` bool, robot i
+    senses entry m of its list when ``|centres[i, m] - pos[i]| <= radii[m] + margin``
+    (the same operations in the same order). pos ``(N, D)``, centres ``(N, K, D)``
+    (a broadcast view will do), radii ``(K,)``."""
+    n, k, dim = centres.shape
+    out = np.empty((n, k), np.bool_)
+    for i in range(n):
+        for m in range(k):
+            e = centres[i, m, 0] - pos[i, 0]
+            r2 = e * e
+            for c in range(1, dim):
+                e = centres[i, m, c] - pos[i, c]
+                r2 = r2 + e * e
+            out[i, m] = np.sqrt(r2) <= radii[m] + margin
+    return out
+
+
+@nb.njit(cache=True, error_model="numpy")
+def robots_seen_plain(pos, ids, spin):
+    """``world.perceive``'s robots without sensor noise, compiled: the offsets
+    ``pos[j] - pos[i]`` ``(N, K, D)`` and the spins ``(N, K)`` int8 of the robots
+    ``ids (N, K)`` (-1: an empty slot, 0.0 and 0 there)."""
+    n, k = ids.shape
+    dim = pos.shape[1]
+    rel = np.zeros((n, k, dim))
+    spins = np.zeros((n, k), np.int8)
+    for i in range(n):
+        for s in range(k):
+            j = ids[i, s]
+            if j >= 0:
+                for c in range(dim):
+                    rel[i, s, c] = pos[j, c] - pos[i, c]
+                spins[i, s] = spin[j]
+    return rel, spins
+
+
+drop_stale([sys.modules[__name__]], visible_lists)
