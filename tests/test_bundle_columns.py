@@ -14,6 +14,7 @@ from agents.protocol.messages import ProtocolError
 from agents.protocol.tick import encode_perceptions, read_perception
 from tests.test_tick_codec import CASES, INBOX, _state
 
+
 def _plain(view) -> dict:
     """A view's fields with the inbox's arrays as lists (comparable with ==)."""
     d = dataclasses.asdict(view)
