@@ -21,7 +21,10 @@ import asyncio
 import logging
 from pathlib import Path
 
+import numpy as np
+
 from agents.lifecycle import TickGate, run_session, undeclare_all
+from agents.mind import control
 from agents.process import Agent
 from agents.protocol import keys
 from agents.protocol.bundle import decode_perceptions_columnar, encode_actions
@@ -136,21 +139,43 @@ class Host:
 
     def _answer_bundle(self, data: bytes) -> None:
         try:
-            tick, views = decode_perceptions_columnar(data, self.run, self.name)
+            tick, cols = decode_perceptions_columnar(data, self.run, self.name)
         except ProtocolError as exc:
             self._count(f"bundle: {exc}")
             return
-        actions = []
-        for v in views:
-            r = self.robots.get(v.id)
+        plain, rest = [], []
+        for row, k in enumerate(cols.ids.tolist()):
+            r = self.robots.get(k)
             if r is None:
                 self._count("perception of a robot this host does not run")
-                continue
-            out = r.answer_view(v)
-            if out is not None and out.tick == tick:
-                actions.append(out)
+            elif r.plain_ready() and not cols.paused:
+                plain.append((row, r))
+            else:
+                rest.append((row, r))
+        actions = self._plain_actions(tick, cols, plain) if plain else []
+        if rest:
+            views = cols.views()
+            for row, r in rest:
+                out = r.answer_view(views[row])
+                if out is not None and out.tick == tick:
+                    actions.append(out)
         if actions:
+            actions.sort(key=lambda a: a.id)
             self._pub.put(encode_actions(self.run, tick, self.name, actions))
+
+    def _plain_actions(self, tick: int, cols, plain: list) -> list:
+        """The robots on the plain path (no learner, a simulated body) stepped together:
+        ``agents.mind.control`` over their padded perceptions, each with its own rules
+        and spin (the same command as its own controller, bit for bit:
+        tests/test_bundle_columns.py), then each robot's own bookkeeping."""
+        rows = np.array([row for row, _ in plain], np.int64)
+        robots = [r for _, r in plain]
+        cfg = robots[0].cfg
+        rules = np.array([r._genes for r in robots])
+        spin = np.array([r._spin for r in robots], np.int64)
+        commands = control(cfg, rules, spin, cols.padded(rows)).tolist()
+        return [a for r, c in zip(robots, commands)
+                if (a := r.take_plain(tick, c)) is not None]
 
     def _send_one(self, action) -> None:
         self._pub.put(encode_actions(self.run, action.tick, self.name, [action]))

@@ -401,6 +401,27 @@ class Agent:
                 return None
             return self._answer(v)
 
+    def plain_ready(self) -> bool:
+        """Joined, running, on the plain path (no learner, a simulated body): a host may
+        step this robot's controller together with others' (:meth:`take_plain`)."""
+        return (self.state is not None and not self.noop and self._plain
+                and not self._stop.is_set())
+
+    def take_plain(self, tick: int, command: list) -> ActionMsg | None:
+        """The action of the plain path for ``command`` (its controller's output for
+        tick ``tick``, computed by a host beside others'): what :meth:`answer_view`
+        returns on that path, the same bookkeeping included."""
+        with self._lock:
+            if self.state is None or self._stop.is_set():
+                return None
+            self._last_seen = time.monotonic()
+            self.body.act(command)
+            self.ticks += 1
+            if self.ticks % CHECKPOINT_EVERY == 0:
+                self._write_checkpoint(tick)
+            return ActionMsg(self.run, tick, self.id, command, worthiness=self._report[0],
+                             mutation_rate=self._report[1], rules_version=self._report[2])
+
     def _answer(self, v: PerceptionView) -> ActionMsg | None:
         """The action for the validated perception ``v`` (under the lock)."""
         self._last_seen = time.monotonic()

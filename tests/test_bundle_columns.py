@@ -32,7 +32,8 @@ def test_each_robot_reads_what_its_own_message_gives(name, over, paused):
     _, eng, p, flags = _state(name, over, ticks=40)
     ids = list(range(1, eng.N, 2))
     data = encode_perceptions_columnar("r", 9, "h1-9", eng.N, p, flags, ids, INBOX, paused)
-    tick, views = decode_perceptions_columnar(data, "r", "h1-9")
+    tick, cols = decode_perceptions_columnar(data, "r", "h1-9")
+    views = cols.views()
     assert tick == 9 and [v.id for v in views] == ids
     own = encode_perceptions("r", 9, eng.N, p, flags, ids, INBOX, paused)
     seen = 0
@@ -45,9 +46,9 @@ def test_each_robot_reads_what_its_own_message_gives(name, over, paused):
 
 def test_an_empty_host_and_the_envelope_are_checked():
     _, eng, p, flags = _state("field", {}, ticks=5)
-    tick, views = decode_perceptions_columnar(
+    tick, cols = decode_perceptions_columnar(
         encode_perceptions_columnar("r", 3, "h0-0", eng.N, p, flags, [], {}), "r", "h0-0")
-    assert tick == 3 and views == []
+    assert tick == 3 and cols.views() == []
     data = encode_perceptions_columnar("r", 3, "h0-9", eng.N, p, flags, [0, 1], {})
     for run, host, why in (("x", "h0-9", "wrong run"), ("r", "h1-9", "wrong host")):
         with pytest.raises(ProtocolError, match=why):
@@ -57,3 +58,28 @@ def test_an_empty_host_and_the_envelope_are_checked():
     bad = encode_perceptions_columnar("r", 3, "h0-9", eng.N, p, flags, [0, 1], {})
     with pytest.raises(ProtocolError, match="non-finite rrel"):
         decode_perceptions_columnar(bad, "r", "h0-9")
+
+
+@pytest.mark.parametrize("name,over", MORE)
+def test_a_hosts_robots_stepped_together_command_what_each_commands_alone(name, over):
+    """The host's plain path: the bundle's robots padded into one batch for
+    ``mind.control`` give each robot the command its own controller gives, bit for bit."""
+    from agents.mind import control
+    from agents.mind_one import control_lists
+    from agents.protocol.messages import FLAG_ACTIVE
+
+    _, eng, p, flags = _state(name, over, ticks=40)
+    ids = list(range(0, eng.N, 3))
+    _, cols = decode_perceptions_columnar(
+        encode_perceptions_columnar("r", 9, "h0-9", eng.N, p, flags, ids, {}), "r", "h0-9")
+    rows = np.arange(1, len(ids), 2)  # every other robot of the bundle
+    rules, spin = eng.rules()[0], eng.spin[0]
+    batch = control(eng.cfg, rules[np.asarray(ids)[rows]], spin[np.asarray(ids)[rows]],
+                    cols.padded(rows))
+    views = cols.views()
+    for row, got in zip(rows.tolist(), batch.tolist()):
+        v = views[row]
+        want = control_lists(eng.cfg, rules[v.id].tolist(), int(spin[v.id]), v.vel, v.goal,
+                             v.robot_rel, v.robot_id, v.robot_spin, v.obstacle_rel,
+                             v.obstacle_radius, bool(v.flags & FLAG_ACTIVE))
+        assert got == want, v.id

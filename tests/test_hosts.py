@@ -95,8 +95,8 @@ def test_the_world_sends_each_host_one_bundle(monkeypatch):
 
     w._send(0, list(range(6)), _empty_perception(w.N, w.D), np.full(w.N, 1), {})
     assert sorted(sent) == ["ha", "own0", "own2", "own4"] and len(sent["ha"]) == 1
-    _, views = decode_perceptions_columnar(sent["ha"][0], w.run, "ha")
-    assert [v.id for v in views] == [1, 3, 5]
+    _, cols = decode_perceptions_columnar(sent["ha"][0], w.run, "ha")
+    assert [v.id for v in cols.views()] == [1, 3, 5]
 
 
 @pytest.mark.parametrize("ids, k, want", [([0, 1, 2, 3, 4], 2, [[0, 1], [2, 3], [4]]),

@@ -12,10 +12,17 @@ the same validated values either way and cannot tell which host runs it
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import msgpack
 import numpy as np
 
+from agents.perception import Perception
 from agents.protocol.codec import (
+    FLAG_ACTIVE,
+    FLAG_AT_GOAL,
+    FLAG_DAMAGED,
+    FLAG_HIT,
     MAX_ID,
     MAX_INBOX,
     MAX_NEIGHBOURS,
@@ -72,9 +79,9 @@ def encode_perceptions_columnar(run: str, tick: int, host: str, n_robots: int, p
 
 
 def decode_perceptions_columnar(data: bytes, run: str, host: str):
-    """``(tick, views)`` of a columnar perception bundle for ``run`` and ``host``: one
-    ``agents.protocol.tick.PerceptionView`` per robot, ascending id, holding the values
-    (and passing the checks) of ``read_perception`` on a message of its own. Raises
+    """``(tick, columns)`` of a columnar perception bundle for ``run`` and ``host``
+    (:class:`PerceptionColumns`: its ``views()`` hold, per robot in ascending id, the
+    values of ``read_perception`` on a message of its own, after the same checks). Raises
     ProtocolError when anything is malformed (the whole bundle is then dropped)."""
     m = _unpack(data, "perceptions")
     if _str(m, "run") != run:
@@ -117,8 +124,9 @@ def decode_perceptions_columnar(data: bytes, run: str, host: str):
     if k and (flags.max() > 15 or stage.min() < 0 or stage.max() > 1000):
         raise ProtocolError("bad flags or stage")
     inbox = _inboxes(m, set(ids.tolist()), n)
-    return tick, _views(run, tick, n, dim, paused, ids, vel, goal, rc, oc, rid, rrel, rspin,
-                        orel, orad, flags, stage, inbox)
+    return tick, PerceptionColumns(run, tick, n, dim, paused, ids, vel.reshape(k, dim),
+                                   goal.reshape(k, dim), rc, oc, rid, rrel.reshape(nr, dim),
+                                   rspin, orel.reshape(no, dim), orad, flags, stage, inbox)
 
 
 def _inboxes(m: dict, ids: set, n: int) -> dict:
@@ -134,24 +142,82 @@ def _inboxes(m: dict, ids: set, n: int) -> dict:
     return out
 
 
-def _views(run, tick, n, dim, paused, ids, vel, goal, rc, oc, rid, rrel, rspin, orel, orad,
-           flags, stage, inbox) -> list:
-    vel_l, goal_l = vel.tolist(), goal.tolist()
-    rid_l, rrel_l, rspin_l = rid.tolist(), rrel.tolist(), rspin.tolist()
-    orel_l, orad_l = orel.tolist(), orad.tolist()
-    rc_l, oc_l, fl_l, st_l = rc.tolist(), oc.tolist(), flags.tolist(), stage.tolist()
-    views, r0, o0 = [], 0, 0
-    for i, k in enumerate(ids.tolist()):
-        r1, o1 = r0 + rc_l[i], o0 + oc_l[i]
-        views.append(PerceptionView(
-            run=run, tick=tick, id=k, n_robots=n, dim=dim,
-            vel=vel_l[i * dim:(i + 1) * dim], goal=goal_l[i * dim:(i + 1) * dim],
-            robot_id=rid_l[r0:r1], robot_rel=rrel_l[r0 * dim:r1 * dim],
-            robot_spin=rspin_l[r0:r1], obstacle_rel=orel_l[o0 * dim:o1 * dim],
-            obstacle_radius=orad_l[o0:o1], flags=fl_l[i], stage=st_l[i],
-            inbox=inbox.get(k, []), paused=paused))
-        r0, o0 = r1, o1
-    return views
+@dataclass
+class PerceptionColumns:
+    """A validated columnar perception bundle of K robots: ids ``(K,)``, vel and goal
+    ``(K, D)``, neighbour and obstacle counts rc, oc ``(K,)``, the neighbours' rid
+    ``(R,)``, rrel ``(R, D)``, rspin ``(R,)`` and the obstacles' orel ``(O, D)``, orad
+    ``(O,)`` one robot after another; flags, stage ``(K,)``; inbox: id -> radio list."""
+
+    run: str
+    tick: int
+    n_robots: int
+    dim: int
+    paused: bool
+    ids: np.ndarray
+    vel: np.ndarray
+    goal: np.ndarray
+    rc: np.ndarray
+    oc: np.ndarray
+    rid: np.ndarray
+    rrel: np.ndarray
+    rspin: np.ndarray
+    orel: np.ndarray
+    orad: np.ndarray
+    flags: np.ndarray
+    stage: np.ndarray
+    inbox: dict
+
+    def views(self) -> list[PerceptionView]:
+        """One ``PerceptionView`` per robot: what ``read_perception`` gives for a message
+        of its own."""
+        dim = self.dim
+        vel_l, goal_l = self.vel.ravel().tolist(), self.goal.ravel().tolist()
+        rid_l, rrel_l, rspin_l = self.rid.tolist(), self.rrel.ravel().tolist(), \
+            self.rspin.tolist()
+        orel_l, orad_l = self.orel.ravel().tolist(), self.orad.tolist()
+        rc_l, oc_l = self.rc.tolist(), self.oc.tolist()
+        fl_l, st_l = self.flags.tolist(), self.stage.tolist()
+        views, r0, o0 = [], 0, 0
+        for i, k in enumerate(self.ids.tolist()):
+            r1, o1 = r0 + rc_l[i], o0 + oc_l[i]
+            views.append(PerceptionView(
+                run=self.run, tick=self.tick, id=k, n_robots=self.n_robots, dim=dim,
+                vel=vel_l[i * dim:(i + 1) * dim], goal=goal_l[i * dim:(i + 1) * dim],
+                robot_id=rid_l[r0:r1], robot_rel=rrel_l[r0 * dim:r1 * dim],
+                robot_spin=rspin_l[r0:r1], obstacle_rel=orel_l[o0 * dim:o1 * dim],
+                obstacle_radius=orad_l[o0:o1], flags=fl_l[i], stage=st_l[i],
+                inbox=self.inbox.get(k, []), paused=self.paused))
+            r0, o0 = r1, o1
+        return views
+
+    def padded(self, rows: np.ndarray) -> Perception:
+        """The robots at positions ``rows`` of this bundle as one batch ``Perception``
+        (neighbour and obstacle lists padded with -1 / 0 to the longest), what
+        ``agents.mind.control`` takes for several robots at once."""
+        def pad(counts, width_of, values, fill, dtype):
+            start = np.concatenate([[0], np.cumsum(counts)])[:-1][rows]
+            c = counts[rows]
+            width = int(c.max()) if c.size else 0
+            slot = np.arange(width)
+            mask = slot[None, :] < c[:, None]
+            src = (start[:, None] + slot[None, :])[mask]
+            out = np.full((len(rows), width) + width_of, fill, dtype)
+            out[mask] = values[src]
+            return out
+
+        d = self.dim
+        flags = self.flags[rows].astype(np.int64)
+        return Perception(
+            velocity=self.vel[rows], goal=self.goal[rows],
+            robot_rel=pad(self.rc, (d,), self.rrel, 0.0, np.float64),
+            robot_id=pad(self.rc, (), self.rid, -1, np.int64),
+            robot_spin=pad(self.rc, (), self.rspin, 0, np.int8),
+            obstacle_rel=pad(self.oc, (d,), self.orel, 0.0, np.float64),
+            obstacle_radius=pad(self.oc, (), self.orad, 0.0, np.float64),
+            hit=(flags & FLAG_HIT) != 0, damaged=(flags & FLAG_DAMAGED) != 0,
+            at_goal=(flags & FLAG_AT_GOAL) != 0, stage=self.stage[rows].astype(np.int64),
+            active=(flags & FLAG_ACTIVE) != 0)
 
 
 # ------------------------------------------------------------------ columnar actions

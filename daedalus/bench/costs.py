@@ -1,8 +1,9 @@
 """Where a distributed tick's milliseconds go, measured piece by piece in one process.
 
 The same code paths as the world and agent processes, without the transport: the
-world's serial part (visibility, perception, perception encode, action decode, physics)
-for N robots, and one agent's decode, mind and encode, per robot. The world is first
+world's serial part (visibility lists, perception, perception encode, action decode,
+physics) for N robots, and one agent's decode, mind and encode, per robot; for hosts,
+the columnar encode and decode of the perceptions and the actions (hosts of 100). The world is first
 advanced ``warm`` ticks by its own engine, so neighbour counts are those of a running
 swarm, not of the start cluster. Each piece is the best of ``repeats`` timings (the
 machine is shared; the best is the least disturbed). Times in milliseconds (world, per
@@ -42,9 +43,10 @@ def tick_costs(n: int, scenario_name: str = "corridor", warm: int = 50, repeats:
                            rules=np.broadcast_to(rules, (n, rules.size)).copy(),
                            listen="tcp/127.0.0.1:1", expected=n))
     eng = w.engine
+    eng.compiled_medium = True  # the world's path once its kernels are compiled
     for _ in range(warm):
         eng.step()
-    ms_vis, vis = _best_ms(lambda: eng.visibility(0, sc.sensor_range), repeats)
+    ms_vis, vis = _best_ms(lambda: eng.visible_lists(0, sc.sensor_range), repeats)
     ms_perceive, p = _best_ms(lambda: _with_visible(eng, vis), repeats)
     flags = (p.hit * FLAG_HIT | p.damaged * FLAG_DAMAGED | p.at_goal * FLAG_AT_GOAL
              | p.active * FLAG_ACTIVE).astype(int)
@@ -63,8 +65,20 @@ def tick_costs(n: int, scenario_name: str = "corridor", warm: int = 50, repeats:
         repeats)
     ms_wdecode, _ = _best_ms(lambda: [ActionMsg.decode(a, "costs", n, eng.D, sc.robots_vmax)
                                       for a in acts], repeats)
-    # the same actions as hosts of 100 send them (columnar bundles, agents.protocol.bundle)
-    from agents.protocol.bundle import decode_actions, encode_actions
+    # the same perceptions and actions as hosts of 100 send them (columnar bundles,
+    # agents.protocol.bundle)
+    from agents.protocol.bundle import (
+        decode_actions,
+        decode_perceptions_columnar,
+        encode_actions,
+        encode_perceptions_columnar,
+    )
+
+    groups = [ids[i:i + 100] for i in range(0, n, 100)]
+    ms_cencode, pbundles = _best_ms(lambda: [encode_perceptions_columnar(
+        "costs", eng.tick, "h", n, p, flags, g, {}) for g in groups], repeats)
+    ms_cpdecode, _ = _best_ms(lambda: [decode_perceptions_columnar(b, "costs", "h")
+                                       for b in pbundles], repeats)
 
     msgs_a = [ActionMsg("costs", eng.tick, k, c, worthiness=1000.0) for k, c in enumerate(cmds)]
     bundles = [encode_actions("costs", eng.tick, "h", msgs_a[i:i + 100])
@@ -83,11 +97,14 @@ def tick_costs(n: int, scenario_name: str = "corridor", warm: int = 50, repeats:
     world = {"visibility": ms_vis, "perceive": ms_perceive, "perception_encode": ms_encode,
              "action_decode": ms_wdecode, "physics": ms_apply}
     world["serial_total"] = sum(world.values())
-    world["action_decode_columnar"] = ms_cdecode  # instead of action_decode, for hosts
+    # instead of perception_encode and action_decode, for hosts
+    world["perception_encode_columnar"] = ms_cencode
+    world["action_decode_columnar"] = ms_cdecode
     return {
         "robots": n, "scenario": scenario_name, "warm_ticks": warm, "repeats": repeats,
         "neighbours_mean": float(np.mean([len(v.robot_id) for v in views])),
         "world_ms": world,
         "agent_us_per_robot": {"perception_decode": ms_adecode / n * 1e3,
+                               "perception_decode_columnar": ms_cpdecode / n * 1e3,
                                "mind": ms_mind / n * 1e3, "action_encode": ms_aencode / n * 1e3},
     }
