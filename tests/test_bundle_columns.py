@@ -83,3 +83,24 @@ def test_a_hosts_robots_stepped_together_command_what_each_commands_alone(name, 
                              v.robot_rel, v.robot_id, v.robot_spin, v.obstacle_rel,
                              v.obstacle_radius, bool(v.flags & FLAG_ACTIVE))
         assert got == want, v.id
+
+
+def test_the_finiteness_rule_holds_robot_by_robot():
+    """Large values in two robots' lists are each finite as their own messages would be:
+    the bundle is not refused for a sum across robots."""
+    _, eng, p, flags = _state("field", {}, ticks=5)
+    ids = [0, 1]
+    p.robot_id[0, :2], p.robot_id[1, :2] = [5, 6], [5, 6]
+    p.robot_id[0, 2:], p.robot_id[1, 2:] = -1, -1
+    p.robot_rel[0, :2], p.robot_rel[1, :2] = [[1e308, 0.0], [0.0, 1.0]], [[1e308, 0.0], [0, 1]]
+    data = encode_perceptions_columnar("r", 3, "h0-9", eng.N, p, flags, ids, {})
+    _, cols = decode_perceptions_columnar(data, "r", "h0-9")
+    own = [read_perception(m, "r", k) for k, m in
+           zip(ids, encode_perceptions("r", 3, eng.N, p, flags, ids, {}))]
+    assert [_plain(v) for v in cols.views()] == [_plain(v) for v in own]
+    p.robot_rel[1, :2] = [[1e308, 0.0], [1e308, 1.0]]  # one robot's own sum overflows
+    with pytest.raises(ProtocolError, match="non-finite rrel"):
+        read_perception(encode_perceptions("r", 3, eng.N, p, flags, [1], {})[0], "r", 1)
+    with pytest.raises(ProtocolError, match="non-finite rrel"):
+        decode_perceptions_columnar(encode_perceptions_columnar(
+            "r", 3, "h0-9", eng.N, p, flags, ids, {}), "r", "h0-9")

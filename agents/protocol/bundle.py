@@ -95,21 +95,26 @@ def decode_perceptions_columnar(data: bytes, run: str, host: str):
     k = ids.size
     if k and (ids[0] < 0 or ids[-1] >= n or (k > 1 and (np.diff(ids) <= 0).any())):
         raise ProtocolError("bad ids")
-    vel = _arr(m, "vel", "<f8", max_count=3 * MAX_ROBOTS)
+    vel = _arr(m, "vel", "<f8", max_count=3 * MAX_ROBOTS, finite=False)
     dim = vel.size // k if k else 2
     if dim not in (2, 3) or vel.size != k * dim:
         raise ProtocolError("bad vel size")
-    goal = _arr(m, "goal", "<f8", k * dim)
+    goal = _arr(m, "goal", "<f8", k * dim, finite=False)
     rc, oc = _arr(m, "rc", "<i4", k), _arr(m, "oc", "<i4", k)
     if k and (rc.min() < 0 or oc.min() < 0 or rc.max() > MAX_NEIGHBOURS):
         raise ProtocolError("bad counts")
     nr, no = int(rc.sum()), int(oc.sum())
     big = MAX_ROBOTS * MAX_NEIGHBOURS
     rid = _arr(m, "rid", "<i4", nr, max_count=big)
-    rrel = _arr(m, "rrel", "<f8", nr * dim, max_count=big * 3)
+    rrel = _arr(m, "rrel", "<f8", nr * dim, max_count=big * 3, finite=False)
     rspin = _arr(m, "rspin", "i1", nr, max_count=big)
-    orad = _arr(m, "orad", "<f8", no, max_count=big)
-    orel = _arr(m, "orel", "<f8", no * dim, max_count=big * 3)
+    orad = _arr(m, "orad", "<f8", no, max_count=big, finite=False)
+    orel = _arr(m, "orel", "<f8", no * dim, max_count=big * 3, finite=False)
+    ones = np.ones(k, np.int64)
+    for key, values, per in (("vel", vel, ones * dim), ("goal", goal, ones * dim),
+                             ("rrel", rrel, rc * dim), ("orel", orel, oc * dim),
+                             ("orad", orad, oc)):
+        _finite_rows(key, values, per)
     flags, stage = _arr(m, "flags", "u1", k), _arr(m, "stage", "<i4", k)
     rstart = np.concatenate([[0], np.cumsum(rc)])
     if nr and (rid.min() < 0 or rid.max() >= n):
@@ -127,6 +132,22 @@ def decode_perceptions_columnar(data: bytes, run: str, host: str):
     return tick, PerceptionColumns(run, tick, n, dim, paused, ids, vel.reshape(k, dim),
                                    goal.reshape(k, dim), rc, oc, rid, rrel.reshape(nr, dim),
                                    rspin, orel.reshape(no, dim), orad, flags, stage, inbox)
+
+
+def _finite_rows(key: str, values: np.ndarray, per: np.ndarray) -> None:
+    """The per-robot codec's finiteness rule, robot by robot: every value finite and the
+    sum of each robot's values finite (``codec._finite`` sums one message's field from
+    left to right; here a robot's slice is summed by numpy, which can round an
+    overflowing sum differently only for values within a factor of the slice's length
+    of the largest float)."""
+    if not values.size:
+        return
+    if not np.isfinite(values).all():
+        raise ProtocolError(f"non-finite {key}")
+    starts = np.concatenate([[0], np.cumsum(per)[:-1]])[per > 0]
+    with np.errstate(over="ignore", invalid="ignore"):
+        if not np.isfinite(np.add.reduceat(values, starts)).all():
+            raise ProtocolError(f"non-finite {key}")
 
 
 def _inboxes(m: dict, ids: set, n: int) -> dict:
