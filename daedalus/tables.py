@@ -335,6 +335,9 @@ BLOCKS = [
           "60,100 --ticks 300 --artifact docs/artifacts/bench-distributed.json", _distributed),
     Block("scale", "bench-scale.json", "daedalus bench scale --robots 1000 --per-process "
           "50,100,250,500 --ticks 300 --artifact docs/artifacts/bench-scale.json", _scale),
+    Block("scale-10000", "bench-scale-10000.json", "daedalus bench scale --robots 10000 "
+          "--per-process 500 --ticks 30 --artifact docs/artifacts/bench-scale-10000.json",
+          _scale),
     Block("scale-netns", "bench-scale-netns.json", "daedalus bench scale --netns --robots 1000 "
           "--ticks 100 --artifact docs/artifacts/bench-scale-netns.json", _scale),
     Block("realtime-100", "bench-realtime-100.json", "daedalus bench scale --robots 100 "
@@ -349,6 +352,9 @@ DOC_BLOCKS = [
           "--ticks 300 --artifact docs/artifacts/bench-distributed.json", _costs),
     Block("costs-scale", "bench-scale.json", "daedalus bench scale --robots 1000 --per-process "
           "50,100,250,500 --ticks 300 --artifact docs/artifacts/bench-scale.json", _costs),
+    Block("costs-scale-10000", "bench-scale-10000.json", "daedalus bench scale --robots 10000 "
+          "--per-process 500 --ticks 30 --artifact docs/artifacts/bench-scale-10000.json",
+          _costs),
 ]
 DOCS = ROOT / "docs" / "distributed.md"
 FIRST_HOUR = ROOT / "docs" / "first-hour.md"

@@ -89,7 +89,8 @@ def main(args) -> int:
                              run_dir=run_dir, bare=args.bare, zenoh_kwargs=zenoh_kwargs(args))
         listen, kw, creds, security = secure_world(args, opts.run, run_dir, range(sc.robots_count),
                                                    listen)
-    opts = replace(opts, listen=listen, zenoh_kwargs=kw, security=security)
+    opts = replace(opts, listen=listen, zenoh_kwargs=kw, security=security,
+                   sessions=_sessions(args, opts.scenario.robots_count))
     (run_dir / "config.json").write_text(json.dumps(
         {"run": opts.run, "listen": listen or args.connect, "security": security,
          "seed": opts.seed, "agents": opts.expected}, indent=2))
@@ -109,6 +110,22 @@ def main(args) -> int:
     else:
         print(f"run {opts.run}: {stats.state} after {stats.ticks} ticks; record in {run_dir}")
     return 0
+
+
+def _sessions(args, robots: int) -> int:
+    """Zenoh sessions the router's receive runtime is sized for: one per agent process
+    (hosts of ``--per-process K``, each ``--host-group`` one), plus observers; 0 (one per
+    robot) when neither is given. A router sized for 10,000 sessions runs 10,000 receive
+    workers and spends its time among them."""
+    from daedalus.cli.security_opts import host_groups
+
+    if getattr(args, "per_process", None):
+        return -(-robots // args.per_process) + 8
+    groups = host_groups(args.host_group or [])
+    if not groups:
+        return 0
+    grouped = len({k for ids in groups.values() for k in ids})
+    return len(groups) + max(robots - grouped, 0) + 8
 
 
 def _security_line(security: str, creds) -> str:

@@ -23,8 +23,13 @@ def test_ten_thousand_robots_in_hosts_equal_the_batch_engine(tmp_path):
                 hosts=tuple(hosts),
                 extra_world=["--join-timeout", "600", "--deadline", "60", "--insecure"])
     try:
+        # hosts connect once the world has declared its 10,000 robots' keys (its waiting
+        # line): declarations made while twenty sessions listen cost the router far more
+        log = c.logs / "world.log"
+        wait_until(lambda: "waiting for agents:" in log.read_text(), 600,
+                   "the world to declare its keys")
         for h in hosts:
-            c.start_host(h)
+            c.start_host(h, "--join-timeout", "600")
         summary = c.wait_world(timeout=900)
         assert summary["world_ticks"] == TICKS and summary["coasted"] == 0
         assert summary["joins"] == ROBOTS and summary["invalid_messages"] == 0
