@@ -40,7 +40,7 @@ def test_threads_that_lose_are_dropped_and_threads_that_win_are_kept():
     fast = kc.StepChooser(clock=Clock())
     drive(fast, {0: 0.003, 1: 0.002}, 200)
     assert fast.kept == 1 and fast.state() == {"kept": "every thread", "trials": 1,
-                                               "switches": 1}
+                                               "switches": 1, "measuring": False}
 
 
 def test_a_second_core_must_earn_its_place():

@@ -119,6 +119,7 @@ class StepChooser:
 
     def state(self) -> dict:
         """What it chose and how often it measured: ``{"kept": "one thread" | "every
-        thread", "trials", "switches"}``."""
+        thread", "trials", "switches", "measuring"}`` (measuring: a trial is under way)."""
         return {"kept": ("every thread" if self.kept else "one thread"),
-                "trials": self.trials, "switches": self.switches}
+                "trials": self.trials, "switches": self.switches,
+                "measuring": self._in_trial}

@@ -49,7 +49,14 @@ def batch_rate(n: int, ticks: int, seed: int, scenario_name: str) -> float:
 
     sc = scenario.load(scenario_name, robots_count=n)
     eng = BatchEngine(sc, env_seeds(seed, 1), params.load("lj"), mode="kernel")
-    eng.step()  # compile and size buffers (untimed)
+    # untimed: compiles, buffers, and the engine's first choice of step (world.kernel_choice
+    # tries one thread and every thread, each compiled at its first use)
+    t = time.perf_counter()
+    while True:
+        eng.step()
+        choice = eng.kernel_choice()
+        if (choice is None or not choice["measuring"]) and time.perf_counter() - t > 0.5:
+            break
     t = time.perf_counter()
     for _ in range(ticks):
         eng.step()
