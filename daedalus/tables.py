@@ -219,16 +219,19 @@ def _scale(raw: dict) -> list[str]:
     lines = ["Latency: from a perception's publication to its action's arrival, over every "
              "action, then per robot (each robot's own p50 and p99: the median over robots "
              "and the worst robot).", "",
-             "| robots | processes | ticks | rate | ticks/s | batch engine ticks/s | world serial "
-             "p50 | RSS per robot | latency p50 | p90 | p99 | robot p50 (median, worst) | "
-             "robot p99 (median, worst) | complete ticks | coasted |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| robots | processes | agents joined | ticks | rate | ticks/s | batch engine "
+             "ticks/s | world serial p50 | RSS per robot | latency p50 | p90 | p99 | "
+             "robot p50 (median, worst) | robot p99 (median, worst) | complete ticks | "
+             "coasted |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for row in raw.get("runs", []):
         lat = row.get("latency_ms") or {}
         p = [_num(lat.get(k, lat.get(int(k))), '.1f', ' ms') for k in ("50", "90", "99")]
         rate = row.get("rate_hz")
         lines.append(f"| {row.get('robots', row.get('agents'))} | "
-                     f"{_num(row.get('processes'), 'd')} | {row.get('ticks')} | "
+                     f"{_num(row.get('processes'), 'd')} | "
+                     f"{_num(row.get('joined'), 'd') if 'joined' in row else NOT_RECORDED} | "
+                     f"{row.get('ticks')} | "
                      f"{'lockstep' if rate is None else _num(rate, 'g', ' Hz')} | "
                      f"{_num(row.get('ticks_per_s'), '.1f')} | "
                      f"{_num(row.get('batch_ticks_per_s'), '.0f')} | "

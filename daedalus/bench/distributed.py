@@ -173,7 +173,7 @@ async def run_world(n: int, *, bare: bool = False, ticks: int = 300, seed: int =
             "latencies": np.array(world.latencies), "serial": serial,
             "robot_latencies": [np.array(d) for d in world.robot_latencies],
             "ticks": stats.ticks, "complete": stats.complete, "coasted": stats.coasted,
-            "overruns": stats.overruns,
+            "overruns": stats.overruns, "joined": int(stats.joins),
             "world_rss_mb": _rss_mb(os.getpid()),
             "cpu": _cpu_per_tick(*cpu, n) if len(cpu) == 2 else None}
 

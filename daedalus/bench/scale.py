@@ -95,6 +95,7 @@ def bench_scale(robots=(1000,), per_process=(DEFAULT_PER_PROCESS,), ticks: int =
         row = {
             "robots": n, "agents": n, "processes": r["processes"], "per_process": k,
             "scenario": scenario_name, "ticks": ticks, "ticks_done": r["ticks"],
+            "joined": r["joined"],
             "rate_hz": rate, "ticks_per_s": r["rate"], "batch_ticks_per_s": b_rate,
             "distributed/batch": r["rate"] / b_rate if b_rate else None,
             "world_serial_ms_p50": _serial_ms(r["serial"]).get("total"),
@@ -113,7 +114,8 @@ def bench_scale(robots=(1000,), per_process=(DEFAULT_PER_PROCESS,), ticks: int =
         }
         rows.append(row)
         lm = row["latency_ms"]
-        report(f"{n} robots in {row['processes']} processes: {r['rate']:.1f} ticks/s (batch "
+        report(f"{n} robots in {row['processes']} processes, {r['joined']} joined: "
+               f"{r['rate']:.1f} ticks/s (batch "
                f"engine {b_rate:.1f}); world serial p50 {row['world_serial_ms_p50'] or 0:.1f} "
                f"ms; RSS {row['rss_mb_per_robot'] or 0:.2f} MB/robot; latency p50 {lm['50']} "
                f"ms p99 {lm['99']} ms; complete ticks {r['complete']}/{r['ticks']} "
