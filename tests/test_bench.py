@@ -111,7 +111,9 @@ def test_bench_distributed_has_every_floor(tmp_path):
     assert row["world_serial_ms"]["total"] > 0
     costs = row["costs"]
     assert costs["robots"] == 3 and costs["world_ms"]["serial_total"] > 0
-    assert set(costs["agent_us_per_robot"]) == {"perception_decode", "mind", "action_encode"}
+    assert set(costs["agent_us_per_robot"]) == {"perception_decode", "perception_decode_columnar",
+                                                "mind", "action_encode"}
+    assert {"perception_encode_columnar", "action_decode_columnar"} <= set(costs["world_ms"])
     assert row["ratios"]["full/bare"] == pytest.approx(row["ticks_per_s"] /
                                                        row["bare_ticks_per_s"])
     assert {len(v) for v in row["samples"].values()} == {1}
