@@ -65,26 +65,7 @@ def tick_costs(n: int, scenario_name: str = "corridor", warm: int = 50, repeats:
         repeats)
     ms_wdecode, _ = _best_ms(lambda: [ActionMsg.decode(a, "costs", n, eng.D, sc.robots_vmax)
                                       for a in acts], repeats)
-    # the same perceptions and actions as hosts of 100 send them (columnar bundles,
-    # agents.protocol.bundle)
-    from agents.protocol.bundle import (
-        decode_actions,
-        decode_perceptions_columnar,
-        encode_actions,
-        encode_perceptions_columnar,
-    )
-
-    groups = [ids[i:i + 100] for i in range(0, n, 100)]
-    ms_cencode, pbundles = _best_ms(lambda: [encode_perceptions_columnar(
-        "costs", eng.tick, "h", n, p, flags, g, {}) for g in groups], repeats)
-    ms_cpdecode, _ = _best_ms(lambda: [decode_perceptions_columnar(b, "costs", "h")
-                                       for b in pbundles], repeats)
-
-    msgs_a = [ActionMsg("costs", eng.tick, k, c, worthiness=1000.0) for k, c in enumerate(cmds)]
-    bundles = [encode_actions("costs", eng.tick, "h", msgs_a[i:i + 100])
-               for i in range(0, n, 100)]
-    ms_cdecode, _ = _best_ms(lambda: [decode_actions(b, "costs", "h", n, eng.D, sc.robots_vmax)
-                                      for b in bundles], repeats)
+    cols = _columnar_ms(eng, p, flags, ids, cmds, repeats)
     commands = np.array(cmds, np.float64)[None]
     has = np.ones((1, n), bool)
     pos0, vel0 = eng.pos.copy(), eng.vel.copy()
@@ -98,13 +79,38 @@ def tick_costs(n: int, scenario_name: str = "corridor", warm: int = 50, repeats:
              "action_decode": ms_wdecode, "physics": ms_apply}
     world["serial_total"] = sum(world.values())
     # instead of perception_encode and action_decode, for hosts
-    world["perception_encode_columnar"] = ms_cencode
-    world["action_decode_columnar"] = ms_cdecode
+    world["perception_encode_columnar"] = cols["perception_encode"]
+    world["action_decode_columnar"] = cols["action_decode"]
     return {
         "robots": n, "scenario": scenario_name, "warm_ticks": warm, "repeats": repeats,
         "neighbours_mean": float(np.mean([len(v.robot_id) for v in views])),
         "world_ms": world,
         "agent_us_per_robot": {"perception_decode": ms_adecode / n * 1e3,
-                               "perception_decode_columnar": ms_cpdecode / n * 1e3,
+                               "perception_decode_columnar": cols["perception_decode"] / n * 1e3,
                                "mind": ms_mind / n * 1e3, "action_encode": ms_aencode / n * 1e3},
     }
+
+
+def _columnar_ms(eng, p, flags, ids: list[int], cmds: list, repeats: int) -> dict:
+    """The same perceptions and actions as hosts of 100 send them (columnar bundles,
+    agents.protocol.bundle): the world's encode and decode, the host's decode (ms)."""
+    from agents.protocol.bundle import (
+        decode_actions,
+        decode_perceptions_columnar,
+        encode_actions,
+        encode_perceptions_columnar,
+    )
+    from agents.protocol.tick import ActionMsg
+
+    n, vmax = len(ids), eng.sc.robots_vmax
+    groups = [ids[i:i + 100] for i in range(0, n, 100)]
+    ms_encode, bundles = _best_ms(lambda: [encode_perceptions_columnar(
+        "costs", eng.tick, "h", n, p, flags, g, {}) for g in groups], repeats)
+    ms_pdecode, _ = _best_ms(lambda: [decode_perceptions_columnar(b, "costs", "h")
+                                      for b in bundles], repeats)
+    acts = [ActionMsg("costs", eng.tick, k, c, worthiness=1000.0) for k, c in enumerate(cmds)]
+    abundles = [encode_actions("costs", eng.tick, "h", acts[i:i + 100]) for i in range(0, n, 100)]
+    ms_adecode, _ = _best_ms(lambda: [decode_actions(b, "costs", "h", n, eng.D, vmax)
+                                      for b in abundles], repeats)
+    return {"perception_encode": ms_encode, "perception_decode": ms_pdecode,
+            "action_decode": ms_adecode}
