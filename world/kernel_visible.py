@@ -6,7 +6,9 @@ world's perception then turns back into lists. :func:`visible_lists` tests only 
 pairs of neighbouring cells (the cells at least the range wide) with the same
 arithmetic in the same order (the pair from its lower id, the offset to the higher, the
 squared distance, the prefilter, the line of sight), so its lists are that matrix's
-rows exactly (tests/test_visible_lists.py): ids ascending, -1 padding.
+rows exactly (tests/test_visible_lists.py): ids ascending, -1 padding. The pair test is
+written here again, not shared with ``visibility``, on purpose: that loop over every pair
+is the independent check these lists are held to.
 """
 
 from __future__ import annotations
