@@ -198,26 +198,23 @@ def test_readme_tables_match_the_artifacts():
 def test_the_busy_loop_ends_with_its_parent(tmp_path):
     """A bench killed outright (kill -9) leaves no busy loop behind."""
     import os
+    import select
     import signal
-    import time
 
     script = tmp_path / "parent.py"
-    script.write_text("import sys, time\nfrom daedalus.bench.engine_busy import busy_core\n"
+    script.write_text("import sys\nfrom daedalus.bench.engine_busy import busy_core\n"
                       "with busy_core() as p:\n    print(p.pid, flush=True)\n"
-                      "    time.sleep(60)\n")
-    parent = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+                      "    sys.stdin.readline()  # held until killed\n")
+    parent = subprocess.Popen([sys.executable, str(script)], stdin=subprocess.PIPE,
+                              stdout=subprocess.PIPE, text=True)
     child = int(parent.stdout.readline())
-    os.kill(parent.pid, signal.SIGKILL)
-    parent.wait(timeout=10)
-    deadline = time.monotonic() + 10
-    while time.monotonic() < deadline:
-        try:
-            state = open(f"/proc/{child}/stat").read().rsplit(")", 1)[1].split()[0]
-        except FileNotFoundError:
-            break
-        if state == "Z":  # ended, not yet reaped (its new parent reaps it)
-            break
-        time.sleep(0.1)
-    else:
-        os.kill(child, signal.SIGKILL)
-        raise AssertionError("the busy loop outlived its parent")
+    ended = os.pidfd_open(child)  # readable once the loop has ended
+    try:
+        os.kill(parent.pid, signal.SIGKILL)
+        parent.wait(timeout=10)
+        if not select.select([ended], [], [], 10.0)[0]:
+            os.kill(child, signal.SIGKILL)
+            raise AssertionError("the busy loop outlived its parent")
+    finally:
+        os.close(ended)
+        parent.stdin.close()
