@@ -150,12 +150,13 @@ class Host:
         except ProtocolError as exc:
             self._count(f"bundle: {exc}")
             return
-        plain, rest = [], []
+        plain, rest, cfg = [], [], None
         for row, k in enumerate(cols.ids.tolist()):
             r = self.robots.get(k)
             if r is None:
                 self._count("perception of a robot this host does not run")
-            elif r.plain_ready() and not cols.paused:
+            elif r.plain_ready() and not cols.paused and (cfg is None or r.cfg == cfg):
+                cfg = r.cfg  # stepped together only under one mind configuration
                 plain.append((row, r))
             else:
                 rest.append((row, r))

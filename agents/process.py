@@ -416,9 +416,7 @@ class Agent:
                 return None
             self._last_seen = time.monotonic()
             self.body.act(command)
-            self.ticks += 1
-            if self.ticks % CHECKPOINT_EVERY == 0:
-                self._write_checkpoint(tick)
+            self._ticked(tick)
             return ActionMsg(self.run, tick, self.id, command, worthiness=self._report[0],
                              mutation_rate=self._report[1], rules_version=self._report[2])
 
@@ -431,10 +429,14 @@ class Agent:
             self.body.stop()
             return None
         out = self._plain_tick(v) if self._plain else self._full_tick(v)
+        self._ticked(v.tick)
+        return out
+
+    def _ticked(self, tick: int) -> None:
+        """One more tick answered; the checkpoint every CHECKPOINT_EVERY of them."""
         self.ticks += 1
         if self.ticks % CHECKPOINT_EVERY == 0:
-            self._write_checkpoint(v.tick)
-        return out
+            self._write_checkpoint(tick)
 
     def _plain_tick(self, v: PerceptionView) -> ActionMsg:
         """No learner and a body that adds no sensing: the controller straight from the
