@@ -87,4 +87,4 @@ def test_an_action_in_flight_from_an_agent_gone_is_late_not_invalid():
         w._take_action(k, ActionMsg("fd", 0, k, [0.1, 0.0]))
     assert w.stats.late == 1
     assert dict(w.stats.invalid) == {"action from an agent that has not joined": 1}
-    assert not w._actions
+    assert not w.table.got.any()

@@ -27,24 +27,28 @@ def _join(w: World, k: int, host: str | None) -> None:
     assert reply.accepted, reply.reason
 
 
+def _taken(w: World) -> set[int]:
+    return set(np.nonzero(w.table.got)[0].tolist())
+
+
 def test_a_host_bundle_counts_only_its_own_robots():
     w = _world()
     for k in range(6):
         _join(w, k, "ha" if k < 3 else ("hb" if k < 5 else None))
-    w._pending = set(range(6))
+    w.table.begin(np.arange(6))
     act = {k: ActionMsg("h", 0, k, [0.1, 0.0]) for k in range(6)}
     w._on_host_action(keys.host_action("h", "ha"),
                       encode_actions("h", 0, "ha", [act[0], act[3], act[5]]))
-    assert set(w._actions) == {0}
+    assert _taken(w) == {0}
     assert w.stats.invalid == {"action of a robot this host does not run": 2}
     # a hosted robot's action on its own key is refused too: its host speaks for it
     w._on_action(keys.action("h", 1), act[1].encode())
-    assert 1 not in w._actions and w.stats.invalid["action on the own key of a hosted robot"] == 1
+    assert 1 not in _taken(w) and w.stats.invalid["action on the own key of a hosted robot"] == 1
     # the robot of its own process answers on its own key, the other host in its bundle
     w._on_action(keys.action("h", 5), act[5].encode())
     w._on_host_action(keys.host_action("h", "hb"), encode_actions("h", 0, "hb", [act[3], act[4]]))
-    assert set(w._actions) == {0, 3, 4, 5}
-    assert w._actions[4].command == [0.1, 0.0] and w._actions[4].worthiness == 1000.0
+    assert _taken(w) == {0, 3, 4, 5}
+    assert w.table.cmd[4].tolist() == [0.1, 0.0] and w.table.w[4] == 1000.0
 
 
 def test_a_columnar_bundle_refuses_bad_rows_and_keeps_the_rest():
@@ -69,10 +73,10 @@ def test_a_columnar_bundle_refuses_bad_rows_and_keeps_the_rest():
 def test_a_bundle_on_another_hosts_key_is_refused():
     w = _world()
     _join(w, 0, "ha")
-    w._pending = {0}
+    w.table.begin(np.array([0]))
     data = encode_actions("h", 0, "ha", [ActionMsg("h", 0, 0, [0.0, 0.0])])
     w._on_host_action(keys.host_action("h", "hb"), data)  # the envelope says ha
-    assert not w._actions and w.stats.invalid == {"host bundle: wrong host": 1}
+    assert not _taken(w) and w.stats.invalid == {"host bundle: wrong host": 1}
 
 
 def test_the_world_sends_each_host_one_bundle(monkeypatch):

@@ -82,7 +82,7 @@ class Membership:
         self.last_heard[k] = time.monotonic()
         self.ever_joined[k] = True
         self.pid[k] = req.pid
-        self.host_of[k] = req.host
+        self._set_host(k, req.host)
         self.external[k] = req.body == "maxelbot"
         if self.external[k]:
             # Hardware reports odometry from where it started: anchor it at the body's
@@ -121,8 +121,7 @@ class Membership:
         self._event("death", k, detected=time.time(), cause=cause)
         log.warning("agent %d died at tick %d (%s); its body stays as an inert robot", k,
                     self.engine.tick, cause)
-        self._pending.discard(k)
-        if not self._pending:
+        if self.table.done_waiting(k):
             self._answered.set()
 
     def _bury_the_silent(self) -> None:

@@ -69,15 +69,14 @@ class WorldOutput:
         if self.record is None:
             return
         eng = self.engine
-        answered = np.zeros(self.N, bool)  # its action arrived in time (else it coasted)
-        answered[list(self._actions)] = True
+        answered = self.table.got  # its action arrived in time (else it coasted)
         flags = (res.inside[0] * 1 | res.hit[0] * 2 | res.at_goal[0] * 4 | res.active[0] * 8
                  | eng.damaged[0] * 16 | self.joined * 32 | answered * 64).astype(np.uint8)
         self.record.write({
             "t": "tick", "tick": eng.tick, "pos": f8(eng.pos[0]), "vel": f8(eng.vel[0]),
             "flags": flags.tobytes(), "stage": i4(eng.stage[0]), "lcc": int(res.lcc[0]),
             "closed": [[int(s), int(v), int(d)] for _, s, v, d in res.closed],
-            "commands": len(self._actions), "exchanges": self.exchanges,
+            "commands": int(answered.sum()), "exchanges": self.exchanges,
             "w": f8(self.worthiness), "mu": f8(self.mutation_rates),
             "rv": i4(self.rules_version), "stuck": self.stuck.astype(np.uint8).tobytes(),
         })

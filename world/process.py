@@ -33,7 +33,6 @@ from agents.protocol.messages import (
     FLAG_AT_GOAL,
     FLAG_DAMAGED,
     FLAG_HIT,
-    ActionMsg,
     CommandMsg,
     ProtocolError,
     StatusMsg,
@@ -48,6 +47,7 @@ from agents.protocol.transport import (
 )
 from world import medium
 from world.engine import BatchEngine
+from world.intake import ActionTable
 from world.membership import Membership
 from world.options import WorldOptions, WorldStats
 from world.output import WorldOutput
@@ -102,10 +102,6 @@ class World(Membership, TickTraffic, WorldOutput):
         self.exchanges_total = 0
         self.missed = np.zeros(self.N, np.int64)  # consecutive ticks without an action
         self.last_heard = np.zeros(self.N)  # monotonic s of the last join or action
-        # Perception published -> action received, seconds (the last 100k; benchmarks),
-        # and per robot (the last 1,000 of each).
-        self.latencies: deque[float] = deque(maxlen=100_000)
-        self.robot_latencies = [deque(maxlen=1000) for _ in range(self.N)]
         # The world's serial part of each tick, seconds: (perceive + encode + publish,
         # action decode, integrate + route + record) of the last 100k ticks.
         self.serial: deque[tuple[float, float, float]] = deque(maxlen=100_000)
@@ -113,8 +109,7 @@ class World(Membership, TickTraffic, WorldOutput):
         self._t_publish = 0.0
         self.telemetry_map: dict | None = None  # the last telemetry published (dashboards)
         self.survivors: list[int] = []
-        self._actions: dict[int, ActionMsg] = {}
-        self._pending: set[int] = set()
+        self.table = ActionTable(self.N, self.D)  # this tick's actions (world.intake)
         self._answered = asyncio.Event()
         self._stop = asyncio.Event()
         self._resume = asyncio.Event()
@@ -343,7 +338,7 @@ class World(Membership, TickTraffic, WorldOutput):
             if period is not None:  # real time: the actions are due at the period's end
                 next_tick += period
                 wait = max(0.0, next_tick - time.monotonic())
-            if self._pending:
+            if self.table.n_waiting > 0:
                 try:
                     await asyncio.wait_for(self._answered.wait(), timeout=wait)
                 except asyncio.TimeoutError:
@@ -404,19 +399,18 @@ class World(Membership, TickTraffic, WorldOutput):
 
     def _publish(self, t: int) -> tuple | None:
         """Send tick ``t``'s perceptions; returns the radio visibility lists for routing."""
-        self._actions = {}
         self._decode_s = 0.0
         self._answered.clear()
         live = np.nonzero(self.joined)[0]
         # An agent that missed MAX_MISSED deadlines in a row (a partition its lease has
         # not yet revealed) is no longer waited for; it still gets its perceptions, and
         # its next answer makes it a full member again.
-        self._pending = set(live[self.missed[live] < MAX_MISSED].tolist())
+        self.table.begin(live[self.missed[live] < MAX_MISSED])
         self._t_publish = time.monotonic()
-        if not self._pending:
+        if self.table.n_waiting <= 0:
             self._answered.set()
         if self.o.bare:
-            self._send(t, live.tolist(), _empty_perception(self.N, self.D),
+            self._send(t, live, _empty_perception(self.N, self.D),
                        np.full(self.N, FLAG_ACTIVE), {})
             return None
         eng, sc = self.engine, self.o.scenario
@@ -426,29 +420,23 @@ class World(Membership, TickTraffic, WorldOutput):
         p = _with_visible(eng, vis)
         flags = (p.hit * FLAG_HIT | p.damaged * FLAG_DAMAGED | p.at_goal * FLAG_AT_GOAL
                  | p.active * FLAG_ACTIVE).astype(int)
-        self._send(t, live.tolist(), p, flags, self.inbox)
+        self._send(t, live, p, flags, self.inbox)
         return radio
 
     def _integrate(self, t: int, radio: tuple | None) -> None:
-        eng = self.engine
-        commands = np.zeros((1, self.N, self.D))
-        has = np.zeros((1, self.N), bool)
-        outboxes: dict[int, list[dict]] = {}
-        for k, a in self._actions.items():
-            commands[0, k] = a.command
-            has[0, k] = True
-            self.worthiness[k] = a.worthiness
-            self.mutation_rates[k] = a.mutation_rate
-            self.rules_version[k] = a.rules_version
-            self.stuck[k] = a.stuck
-            if a.outbox:
-                outboxes[k] = a.outbox
-        missing = int(self.joined.sum()) - len(self._actions)
+        eng, table = self.engine, self.table
+        got = table.got
+        commands, has = table.cmd[None], got[None]
+        self.worthiness[got] = table.w[got]
+        self.mutation_rates[got] = table.mu[got]
+        self.rules_version[got] = table.rv[got]
+        self.stuck[got] = table.stuck[got]
+        outboxes = table.outboxes
+        n_got = int(got.sum())
+        missing = int(self.joined.sum()) - n_got
         self.stats.coasted += missing
         self.stats.complete += missing <= 0
-        answered = np.zeros(self.N, bool)
-        answered[list(self._actions)] = True
-        self.missed = np.where(answered | ~self.joined, 0, self.missed + 1)
+        self.missed = np.where(got | ~self.joined, 0, self.missed + 1)
         self._bury_the_silent()
         if self.o.bare:
             eng.tick += 1
@@ -490,8 +478,18 @@ class World(Membership, TickTraffic, WorldOutput):
             self.request_stop(c.verb)
 
     # ------------------------------------------------------------------ output
-    def _count(self, reason: str) -> None:
-        self.stats.invalid[reason] = self.stats.invalid.get(reason, 0) + 1
+    def _count(self, reason: str, n: int = 1) -> None:
+        self.stats.invalid[reason] = self.stats.invalid.get(reason, 0) + n
+
+    @property
+    def latencies(self) -> np.ndarray:
+        """Perception published -> action received, seconds, of the ticks kept (benches)."""
+        return self.table.latencies()
+
+    @property
+    def robot_latencies(self) -> list[np.ndarray]:
+        """The same per robot."""
+        return self.table.robot_latencies()
 
     def _event(self, kind: str, agent: int, **detail) -> None:
         ev = {"t": "event", "tick": self.engine.tick, "kind": kind, "id": int(agent),

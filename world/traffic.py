@@ -14,8 +14,10 @@ import functools
 import logging
 import time
 
+import numpy as np
+
 from agents.protocol import keys
-from agents.protocol.bundle import decode_actions, encode_perceptions_columnar
+from agents.protocol.bundle import decode_action_columns, encode_perceptions_columnar
 from agents.protocol.messages import ActionMsg, PoseMsg, ProtocolError
 from agents.protocol.tick import encode_perceptions
 
@@ -42,7 +44,20 @@ class TickTraffic:
 
     def _init_hosts(self) -> None:
         self.host_of: list[str | None] = [None] * self.N  # the host each robot joined with
+        # the same as indices into host_names (-1: a process of its own), for array work
+        self.host_ix = np.full(self.N, -1, np.int64)
+        self.host_names: list[str] = []
         self.host_pubs: dict[str, object] = {}
+
+    def _set_host(self, k: int, name: str | None) -> None:
+        """Robot ``k`` joined with host ``name`` (None: in a process of its own)."""
+        self.host_of[k] = name
+        if name is None:
+            self.host_ix[k] = -1
+            return
+        if name not in self.host_names:
+            self.host_names.append(name)
+        self.host_ix[k] = self.host_names.index(name)
 
     def _host_pub(self, name: str):
         """The publisher of host ``name``'s perception bundles, declared on first use."""
@@ -56,16 +71,13 @@ class TickTraffic:
             self.host_pubs[name] = pub
         return pub
 
-    def _split_by_host(self, ids: list[int]) -> tuple[list[int], dict[str, list[int]]]:
+    def _split_by_host(self, ids: np.ndarray) -> tuple[list[int], dict[str, list[int]]]:
         """``ids`` (ascending) as (robots of their own process, host -> its robots)."""
-        own: list[int] = []
-        hosted: dict[str, list[int]] = {}
-        for k in ids:
-            h = self.host_of[k]
-            if h is None:
-                own.append(k)
-            else:
-                hosted.setdefault(h, []).append(k)
+        ids = np.asarray(ids, np.int64)
+        hix = self.host_ix[ids]
+        own = ids[hix < 0].tolist()
+        hosted = {self.host_names[h]: ids[hix == h].tolist()
+                  for h in np.unique(hix[hix >= 0]).tolist()}
         return own, hosted
 
     def _send(self, t: int, ids: list[int], p, flags, inboxes: dict) -> None:
@@ -88,23 +100,19 @@ class TickTraffic:
             self._count("host action key")
             return
         try:
-            actions, refused = decode_actions(data, self.run, name, self.N, self.D,
-                                              self.o.scenario.robots_vmax)
+            cols, refused = decode_action_columns(data, self.run, name, self.N, self.D,
+                                                  self.o.scenario.robots_vmax)
         except ProtocolError as exc:
             self._count(f"host bundle: {exc}")
             return
         for _k, why in refused:
             self._count(why)
-        host_of = self.host_of
-        for a in actions:
-            if host_of[a.id] != name:
-                self._count("action of a robot this host does not run")
-                continue
-            self._take_action(a.id, a)
+        self._take_rows(name, cols)
 
     def _host_routes_waiting(self) -> list[str]:
         """Hosts with joined robots whose perception bundle has no subscriber yet."""
-        names = {self.host_of[k] for k in range(self.N) if self.joined[k]} - {None}
+        hix = self.host_ix[self.joined]
+        names = {self.host_names[h] for h in np.unique(hix[hix >= 0]).tolist()}
         return sorted(n for n in names if not self._host_pub(n).matching_status.matching)
 
     def _undeclare_hosts(self) -> None:
@@ -129,25 +137,55 @@ class TickTraffic:
         self._take_action(k, a)
 
     def _take_action(self, k: int, a: ActionMsg) -> None:
-        """Agent ``k``'s validated action for this tick (own key or host bundle)."""
+        """Agent ``k``'s validated action for this tick, on its own key. The rules are
+        :meth:`_take_rows`' for one robot, written for one (a per-robot process sends a
+        message per tick: array calls would cost more than the rule)."""
         if not self.joined[k]:
             if self.ever_joined[k]:  # in flight when its token dropped (or the run ended):
                 self.stats.late += 1  # stale, as an answer past its tick, not a forgery
             else:
                 self._count("action from an agent that has not joined")
             return
-        back = self.missed[k] >= MAX_MISSED and k not in self._actions  # not waited for
-        if a.tick != self.engine.tick or not (k in self._pending or back):
+        table = self.table
+        back = self.missed[k] >= MAX_MISSED and not table.got[k]  # not waited for
+        if a.tick != self.engine.tick or not (table.waiting[k] or back):
             self.stats.late += 1
             return
-        self._actions[k] = a
         self.last_heard[k] = now = time.monotonic()
-        self.latencies.append(now - self._t_publish)
-        self.robot_latencies[k].append(now - self._t_publish)
-        if back:
-            return  # counts this tick; waited for again from the next one
-        self._pending.discard(k)
-        if not self._pending:
+        table.take(k, a, now - self._t_publish)
+        if not back and table.done_waiting(k):  # a robot back counts, waited for next tick
+            self._answered.set()
+
+    def _take_rows(self, name: str, cols) -> None:
+        """Host ``name``'s validated action rows (``ActionColumns``) for this tick: a row
+        counts if its robot joined with this host, answers this tick and is waited for
+        (or is back after missing MAX_MISSED deadlines); else it is counted as late
+        (stale, or past its tick) or invalid (another host's robot, never joined)."""
+        ids = cols.ids
+        foreign = self.host_ix[ids] != (self.host_names.index(name)
+                                        if name in self.host_names else -2)
+        if foreign.any():
+            self._count("action of a robot this host does not run", int(foreign.sum()))
+        joined = self.joined[ids] & ~foreign
+        stale = ~joined & ~foreign
+        if stale.any():
+            ever = self.ever_joined[ids[stale]]
+            self.stats.late += int(ever.sum())  # in flight when its token dropped
+            if not ever.all():
+                self._count("action from an agent that has not joined", int((~ever).sum()))
+        table = self.table
+        back = (self.missed[ids] >= MAX_MISSED) & ~table.got[ids]
+        fresh = table.waiting[ids] | back
+        ok = joined & fresh if cols.tick == self.engine.tick else np.zeros_like(joined)
+        self.stats.late += int((joined & ~ok).sum())
+        rows = np.nonzero(ok)[0]
+        if not rows.size:
+            return
+        now = time.monotonic()
+        self.last_heard[ids[rows]] = now
+        table.take_rows(cols, rows, now - self._t_publish)
+        answered = ids[rows[~back[rows]]]  # robots back count, waited for from next tick
+        if answered.size and table.done_waiting(answered):
             self._answered.set()
 
     def _on_pose(self, key: str, data: bytes) -> None:

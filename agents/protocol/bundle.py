@@ -262,12 +262,38 @@ def encode_actions(run: str, tick: int, host: str, actions: list) -> bytes:
     }, use_bin_type=True)
 
 
-def decode_actions(data: bytes, run: str, host: str, n_robots: int, dim: int,
-                   vmax: float) -> tuple[list, list[tuple[int, str]]]:
-    """``(actions, refused)`` of a columnar bundle: ``ActionMsg`` per valid row, and
-    ``(id, reason)`` per row refused by the per-robot rules of ``ActionMsg.decode``
-    (finite command within vmax, worthiness, mutation rate, rules version, outbox).
-    ProtocolError if the envelope is malformed (the whole bundle is then dropped)."""
+@dataclass(frozen=True)
+class ActionColumns:
+    """The valid rows of one host's action bundle for ``tick``: ids ``(K,)`` int64
+    ascending; cmd ``(K, D)`` float64 (units/tick); w, mu ``(K,)`` float64; rv ``(K,)``
+    int64; stuck ``(K,)`` bool; outboxes: id -> radio messages (robots that sent any)."""
+
+    tick: int
+    ids: np.ndarray
+    cmd: np.ndarray
+    w: np.ndarray
+    mu: np.ndarray
+    rv: np.ndarray
+    stuck: np.ndarray
+    outboxes: dict
+
+    def messages(self, run: str) -> list:
+        """The rows as ``ActionMsg``, one per robot (Python values, as decoded alone)."""
+        ids, cmd = self.ids.tolist(), self.cmd.tolist()
+        w, mu, rv, st = self.w.tolist(), self.mu.tolist(), self.rv.tolist(), self.stuck.tolist()
+        return [ActionMsg(run, self.tick, k, cmd[i], outbox=self.outboxes.get(k, []),
+                          worthiness=w[i], mutation_rate=mu[i], rules_version=rv[i],
+                          stuck=bool(st[i]))
+                for i, k in enumerate(ids)]
+
+
+def decode_action_columns(data: bytes, run: str, host: str, n_robots: int, dim: int,
+                          vmax: float) -> tuple[ActionColumns, list[tuple[int, str]]]:
+    """``(columns, refused)`` of a columnar bundle: the valid rows as
+    :class:`ActionColumns`, and ``(id, reason)`` per row refused by the per-robot rules
+    of ``ActionMsg.decode`` (finite command within vmax, worthiness, mutation rate,
+    rules version, outbox). ProtocolError if the envelope is malformed (the whole
+    bundle is then dropped)."""
     m = _unpack(data, "actions")
     if _str(m, "run") != run:
         raise ProtocolError("wrong run")
@@ -308,10 +334,18 @@ def decode_actions(data: bytes, run: str, host: str, n_robots: int, dim: int,
                                              limit=MAX_OUTBOX)
         except ProtocolError as exc:
             bad.setdefault(row[entry[0]], f"outbox: {exc}")
-    ids_l, cmd_l = ids.tolist(), cmd.tolist()
-    w_l, mu_l, rv_l, st_l = w.tolist(), mu.tolist(), rv.tolist(), stuck.tolist()
-    actions = [ActionMsg(run, tick, ids_l[i], cmd_l[i], outbox=outboxes.get(ids_l[i], []),
-                         worthiness=w_l[i], mutation_rate=mu_l[i], rules_version=rv_l[i],
-                         stuck=bool(st_l[i]))
-               for i in range(k) if i not in bad]
-    return actions, [(ids_l[i], why) for i, why in sorted(bad.items())]
+    ids_l = ids.tolist()
+    keep = np.ones(k, bool)
+    keep[list(bad)] = False
+    cols = ActionColumns(tick=tick, ids=ids[keep].astype(np.int64), cmd=cmd[keep],
+                         w=w[keep], mu=mu[keep], rv=rv[keep], stuck=stuck[keep] != 0,
+                         outboxes={i: b for i, b in outboxes.items() if keep[row[i]]})
+    return cols, [(ids_l[i], why) for i, why in sorted(bad.items())]
+
+
+def decode_actions(data: bytes, run: str, host: str, n_robots: int, dim: int,
+                   vmax: float) -> tuple[list, list[tuple[int, str]]]:
+    """:func:`decode_action_columns` with the valid rows as ``ActionMsg`` (one robot's
+    message each, as ``ActionMsg.decode`` gives it)."""
+    cols, refused = decode_action_columns(data, run, host, n_robots, dim, vmax)
+    return cols.messages(run), refused
