@@ -57,6 +57,7 @@ from agents.protocol.messages import (
 from agents.protocol.tick import PerceptionView, read_perception
 from agents.protocol.transport import bridge, liveliness_bridge
 from agents.snapshots import MindHistory
+from agents.tick_profile import TickProfile
 
 log = logging.getLogger("daedalus.agent")
 CHECKPOINT_EVERY = 50
@@ -107,6 +108,7 @@ class Agent:
         self.history = MindHistory()  # minds a resumed world may take this robot back to
         self.rolled_back: list[tuple[int, int]] = []  # (from tick, to tick) per resume
         self._last_tick = -1  # the newest perception tick answered
+        self.profile = TickProfile.from_env(agent_id)  # opt-in (benchmarks)
 
     # ------------------------------------------------------------------ run
     def run_sync(self) -> int:
@@ -121,6 +123,8 @@ class Agent:
 
     def _cleanup(self) -> None:
         self.body.stop()
+        if self.profile is not None:
+            self.profile.write()
         with self._lock:
             self._write_checkpoint()
 
@@ -150,7 +154,9 @@ class Agent:
                 keys.alive(self.run, "world", 0),
                 liveliness_bridge(loop, lambda k, alive: self._on_world(alive))),
         ]
-        if self.tick_in_callback:
+        if self.tick_in_callback and self.profile is not None:
+            on_sample = self.profile.callback(self._answer_gated, self.send)
+        elif self.tick_in_callback:
             def on_sample(sample) -> None:
                 self._on_perception(sample.payload.to_bytes())
         else:
@@ -366,6 +372,11 @@ class Agent:
             out = self.answer_msg(data)
             if out is not None:
                 self.send(out)
+
+    def _answer_gated(self, data: bytes) -> ActionMsg | None:
+        """:meth:`answer_msg` under the tick gate (the profiled callback sends after)."""
+        with self.gate as open_:
+            return self.answer_msg(data) if open_ else None
 
     def send(self, action: ActionMsg) -> None:
         """Publish this robot's action on its own key (a host replaces this: its robots'

@@ -20,6 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
+from agents.tick_profile import PROFILE_ENV, read_profiles
+
 
 def _rss_mb(pid: int) -> float | None:
     try:
@@ -104,12 +106,15 @@ def _cpu_per_tick(a, b, robots: int) -> dict | None:
 async def run_world(n: int, *, bare: bool = False, ticks: int = 300, seed: int = 1,
                     scenario_name: str = "corridor", per_process: int = 1,
                     tick_thread: str = "callback", rate: float | None = None,
-                    host: str = "127.0.0.1", wrap=None, secure: bool = False) -> dict:
+                    host: str = "127.0.0.1", wrap=None, secure: bool = False,
+                    profile: bool = False) -> dict:
     """One lockstep run of ``n`` robots in agent processes of ``per_process`` robots each:
     ticks/s, the agents' RSS (per process, MB, sampled at half way), the world's serial
     part per tick and the perception -> action latencies (s), per tick and per robot.
     ``secure``: as ``daedalus run`` runs by default (fresh credentials, usrpwd + the
-    run's ACL on the router, each agent its own login); else open."""
+    run's ACL on the router, each agent its own login); else open. ``profile``: the
+    agents time their ticks' parts in situ (``agents.tick_profile``), returned as
+    ``tick_profile``."""
     from agents import params
     from agents.protocol.transport import free_port
     from daedalus.launcher import Launcher
@@ -147,7 +152,11 @@ async def run_world(n: int, *, bare: bool = False, ticks: int = 300, seed: int =
     extra = (["--noop"] if bare else []) + ["--tick-thread", tick_thread]
     la = Launcher(list(range(n)), listen, run, extra=extra, wrap=wrap, per_process=per_process,
                   credentials=creds)
-    await la.start()
+    folder = _profile_folder(profile)
+    try:
+        await la.start()
+    finally:
+        os.environ.pop(PROFILE_ENV, None)
     rss: list[float] = []
     cpu: list[tuple] = []
     pids = [ap.proc.pid for ap in la.procs.values()]
@@ -164,6 +173,7 @@ async def run_world(n: int, *, bare: bool = False, ticks: int = 300, seed: int =
     stats = await task
     if not await la.wait(30):
         await la.stop()
+    tick_profile = _read_profile_folder(folder)
     if creds is not None:
         import shutil
 
@@ -174,12 +184,37 @@ async def run_world(n: int, *, bare: bool = False, ticks: int = 300, seed: int =
             "robot_latencies": [np.array(d) for d in world.robot_latencies],
             "ticks": stats.ticks, "complete": stats.complete, "coasted": stats.coasted,
             "overruns": stats.overruns, "joined": int(stats.joins),
-            "world_rss_mb": _rss_mb(os.getpid()),
+            "world_rss_mb": _rss_mb(os.getpid()), "tick_profile": tick_profile,
             "cpu": _cpu_per_tick(*cpu, n) if len(cpu) == 2 else None}
 
 
-async def _one(n: int, bare: bool, ticks: int, seed: int, tick_thread: str = "callback"):
-    return await run_world(n, bare=bare, ticks=ticks, seed=seed, tick_thread=tick_thread)
+def _profile_folder(profile: bool) -> Path | None:
+    """A fresh folder for the agents' tick profiles, named in the environment the
+    launcher hands them (taken out again once they started); None if not profiling."""
+    if not profile:
+        return None
+    import tempfile
+
+    folder = Path(tempfile.mkdtemp(prefix="daedalus-tick-profile-"))
+    os.environ[PROFILE_ENV] = str(folder)
+    return folder
+
+
+def _read_profile_folder(folder: Path | None) -> dict | None:
+    if folder is None:
+        return None
+    import shutil
+
+    try:
+        return read_profiles(folder)
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+async def _one(n: int, bare: bool, ticks: int, seed: int, tick_thread: str = "callback",
+               profile: bool = False):
+    return await run_world(n, bare=bare, ticks=ticks, seed=seed, tick_thread=tick_thread,
+                           profile=profile)
 
 
 def _serial_ms(serial: np.ndarray) -> dict:
@@ -251,8 +286,9 @@ def bench_distributed(counts=(20, 60, 100), ticks: int = 300, repeats: int = 2, 
     with the tick on the callback thread (the default), the full run with the tick on
     the asyncio loop, both echo floors, and the same robots in hosts of ``host_size``
     (one process and one message each way per host); medians, ratios, agent RSS, the
-    world's serial part, CPU per tick, and where a tick's time goes
-    (``daedalus.bench.costs``)."""
+    world's serial part, CPU per tick, and where a tick's time goes: timed hot in one
+    process (``daedalus.bench.costs``) and in situ, by the agents of one more full run
+    (``agents.tick_profile``)."""
     from daedalus.bench.costs import tick_costs
 
     rows = []
@@ -273,6 +309,10 @@ def bench_distributed(counts=(20, 60, 100), ticks: int = 300, repeats: int = 2, 
                    f"callback echo {runs['callback_echo'][-1]:.1f}")
         row = _row(n, ticks, repeats, host_size, runs, rss, serial, cpu, echo_cpu,
                    tick_costs(n))
+        # one more full run, its agents timing their ticks' parts (not in the medians:
+        # the clocks cost a little): the same pieces as the costs', in situ
+        row["agent_tick_us_in_situ"] = asyncio.run(_one(n, False, ticks, seed,
+                                                        profile=True))["tick_profile"]
         rows.append(row)
         med, r = {k: statistics.median(v) for k, v in runs.items()}, row["ratios"]
         report(f"{n} agents (median of {repeats}): full {med['full']:.1f} ticks/s (secured "
