@@ -7,11 +7,10 @@ import re
 import time
 from pathlib import Path
 
+from agents.learner_kinds import LEARNERS
 from agents.protocol.keys import DEFAULT_RUN, check_run
 from daedalus.cli.common import non_negative_int, positive_int
 from daedalus.cli.errors import UserError
-
-LEARNERS = ("none", "obstacle", "mutate", "receive")
 
 
 def add_learner_options(p: argparse.ArgumentParser, default: str = "none") -> None:
@@ -92,7 +91,7 @@ def _plugin_learner(args):
 def learner_setup(args, sc):
     """``(OnlineSetup, LearnerConfig | None)`` from the DAEDALUS options."""
     from agents import params
-    from agents.learner import LearnerConfig
+    from agents.learner_kinds import SWITCHES, learner_of
     from world.online import OnlineSetup
 
     scheme = args.mutation
@@ -121,12 +120,8 @@ def learner_setup(args, sc):
         if getattr(args, "mutate_received", False):
             extra["mutate_received"] = True
         try:
-            lc = LearnerConfig(copy_obstacle=kind == "obstacle",
-                               survival={"obstacle": "none", "mutate": "mutate",
-                                         "receive": "receive"}[kind],
-                               panic_rate=None if kind == "receive" else 0.05,
-                               extended=args.extended, warn=args.warn, credit=args.credit,
-                               gas=args.gas, **extra)
+            lc = learner_of(kind, [s for s in SWITCHES if getattr(args, s)],
+                            extended=args.extended, **extra)
         except ValueError as exc:
             raise UserError(f"learner options: {exc}") from None
     base = params.load(sc.controller_law, sc.controller_rules)

@@ -41,6 +41,7 @@ import numpy as np
 
 from agents import params
 from agents.learner import LearnerConfig
+from agents.learner_kinds import learner_of
 from observer.evaluators import SerialEvaluator
 from observer.experiments.layer import Experiment, binomial, mean_se, run
 from world import scenario
@@ -68,11 +69,11 @@ class Cell:
             return None
         reading = self.reading or "range"
         if self.escape == "panic":
-            return LearnerConfig(survival="mutate", panic_rate=PANIC_RATE,
-                                 patience=self.patience, mutation=reading)
+            return learner_of("mutate", panic_rate=PANIC_RATE, patience=self.patience,
+                              mutation=reading)
         rate = PANIC_RATE if self.escape == "gas+panic" else 0.0
-        return LearnerConfig(survival="receive", gas=True, panic_rate=rate,
-                             patience=self.patience, mutation=reading)
+        return learner_of("receive", ("gas",), panic_rate=rate, patience=self.patience,
+                          mutation=reading)
 
     @property
     def label(self) -> str:

@@ -17,7 +17,8 @@ import numba
 import numpy as np
 
 from agents import params
-from agents.learner import COUNTS, HETEROGENEOUS_RATES, LearnerConfig
+from agents.learner import COUNTS, HETEROGENEOUS_RATES
+from agents.learner_kinds import learner_of
 from agents.learner_registry import learner_config
 from observer.experiments import layer
 from observer.experiments.losses import KEEP_POSITIONS, LossTracker
@@ -60,13 +61,8 @@ class Curve:
             return None
         if self.plugin:
             return learner_config(self.plugin, self.plugin_settings)
-        kind = dict(
-            copy_obstacle=self.learner == "obstacle",
-            survival={"obstacle": "none", "mutate": "mutate", "receive": "receive"}[self.learner],
-            panic_rate=None if self.learner == "receive" else 0.05, extended=self.extended,
-            warn="warn" in self.switches, credit="credit" in self.switches,
-            gas="gas" in self.switches)
-        return LearnerConfig(**{**kind, **self.learner_options})  # a setting wins
+        return learner_of(self.learner, self.switches,
+                          **{"extended": self.extended, **self.learner_options})
 
 
 NO_OCCLUSION = {"obstacles_occlusion": False}  # Ch. 6 has no obstructed perception
