@@ -58,9 +58,12 @@ def _git(*args: str) -> str | None:
 
 
 def tree() -> dict:
-    """``{"commit", "dirty"}`` of the checkout this code runs from."""
+    """``{"commit", "dirty"}`` of the checkout this code runs from. The artifacts
+    themselves do not count: they are the measurements' outputs, not code, and the
+    commands of ``docs/artifacts/regenerate.sh`` run one after another in one checkout."""
     commit = _git("rev-parse", "HEAD") or "unknown"
-    status = _git("status", "--porcelain", "--untracked-files=no")
+    status = _git("status", "--porcelain", "--untracked-files=no", "--", ".",
+                  ":(exclude)docs/artifacts")
     return {"commit": commit, "dirty": bool(status) if status is not None else None}
 
 
