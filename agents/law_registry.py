@@ -19,7 +19,7 @@ user law reaches agents only by ``module:attr`` or an entry point, like a fitnes
 
 A user law runs in the batch engine on its reference path (plain numpy), or, if it
 gives ``kernel`` (a numba ``@njit`` scalar twin of its magnitude), in the compiled
-batch kernel built for it by ``world.kernel_factory``; agent processes always run the
+batch kernel built for it by ``world.kernel.factory``; agent processes always run the
 reference path.
 """
 
@@ -72,7 +72,7 @@ def _builtin(law_id: int) -> ForceLaw:
                     zip(spec.names[:spec.block], spec.low, spec.high))
     name = {v: k for k, v in LAW_NAMES.items()}[law_id]
     return ForceLaw(name, alleles, lambda g, b, r, d: laws.pair_magnitude(law_id, g, b, r, d),
-                    kernel="world.kernels", id=law_id, spec=spec)
+                    kernel="world.kernel", id=law_id, spec=spec)
 
 
 LAWS: dict[str, ForceLaw] = {}  # user laws by name (by id: agents.law_table)

@@ -6,7 +6,7 @@ interaction.
 
 These functions are written with plain ``+ - * /`` and ``sqrt`` in a fixed evaluation
 order, and the Newtonian power through ``math.pow`` (the C library's ``pow``), so the
-compiled batch kernel (``world.kernels``) reproduces them bit for bit. numpy's own
+compiled batch kernel (``world.kernel.step``) reproduces them bit for bit. numpy's own
 ``np.power`` uses vector math on AVX-512 machines and differs in the last bit.
 
 Decisions (see docs/physics.md):

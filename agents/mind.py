@@ -13,7 +13,7 @@ Friction decision (SPEC §1): ``v <- (1 - Fr) v``: Fr is the *amount* of damping
 text and the physicomimetics NetLogo models say (Fig 3.4's ``FR = 0.9`` is Fr = 0.1 here).
 
 Summation order is fixed (robots by ascending id, then obstacles by ascending index,
-then the goal) and every expression is written exactly as in ``world.kernels`` so the
+then the goal) and every expression is written exactly as in ``world.kernel.step`` so the
 compiled kernel reproduces this function bit for bit.
 """
 

@@ -3,7 +3,7 @@
 Every random draw in daedalus is a pure function of its key, so the same robot at the
 same tick draws the same number whether it runs alone in an agent process, inside a
 batch of 100 environments, or on a Maxelbot. The mixer is SplitMix64's finaliser; the
-compiled kernel (``world.kernels``) carries a bit-identical copy.
+compiled kernel (``world.kernel.step``) carries a bit-identical copy.
 
 Uniform draws use only integer operations and one exact scaling, so numpy and numba
 agree bit for bit. Gaussian draws (Box-Muller) use numpy's ``log``/``cos``; they are

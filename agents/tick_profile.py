@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import os
+import statistics
 import time
 from pathlib import Path
 
@@ -68,8 +69,6 @@ class TickProfile:
 
 def read_profiles(folder: Path) -> dict | None:
     """The median over agents of each part's mean (us), and how many agents reported."""
-    import statistics
-
     rows = []
     for f in sorted(folder.glob("agent-*.json")):
         try:

@@ -295,6 +295,25 @@ def _costs(raw: dict) -> list[str]:
     return lines
 
 
+def _in_situ(raw: dict) -> list[str]:
+    """One agent's tick in a live run (``agents.tick_profile``) beside the same work
+    timed hot in one process (``daedalus.bench.costs``), microseconds per robot."""
+    lines = ["Microseconds of thread CPU per perception, median over the agents of one more "
+             "full run (their clocks on); hot: the same work timed alone in one process.", "",
+             "| agents | reporting | receive (live) | validate + controller (live) | "
+             "encode + put (live) | validate (hot) | controller (hot) | encode (hot) |",
+             "|---|---|---|---|---|---|---|---|"]
+    for row in raw.get("runs", []):
+        live = row.get("agent_tick_us_in_situ") or {}
+        hot = (row.get("costs") or {}).get("agent_us_per_robot") or {}
+        lines.append(f"| {row['agents']} | {_num(live.get('agents'), 'd')} | "
+                     f"{_num(live.get('receive'), '.1f')} | {_num(live.get('answer'), '.1f')} | "
+                     f"{_num(live.get('send'), '.1f')} | "
+                     f"{_num(hot.get('perception_decode'), '.1f')} | "
+                     f"{_num(hot.get('mind'), '.1f')} | {_num(hot.get('action_encode'), '.1f')} |")
+    return lines
+
+
 def _start(raw: dict) -> list[str]:
     """Command to first tick of ``daedalus run``, empty numba cache and filled."""
     tgt = raw.get("targets_s") or {}
@@ -334,6 +353,8 @@ BLOCKS = [
           "docs/artifacts/bench-engine.json", _engine),
     Block("kernel", "bench-kernel.json", "daedalus bench kernel --against 8541295 --artifact "
           "docs/artifacts/bench-kernel.json", _kernel),
+    Block("kernel-package", "bench-kernel-package.json", "daedalus bench kernel --against "
+          "48422e7 --artifact docs/artifacts/bench-kernel-package.json", _kernel),
     Block("distributed", "bench-distributed.json", "daedalus bench distributed --counts "
           "60,100 --ticks 300 --artifact docs/artifacts/bench-distributed.json", _distributed),
     Block("scale", "bench-scale.json", "daedalus bench scale --robots 1000 --per-process "
@@ -353,6 +374,8 @@ BLOCKS = [
 DOC_BLOCKS = [
     Block("costs", "bench-distributed.json", "daedalus bench distributed --counts 60,100 "
           "--ticks 300 --artifact docs/artifacts/bench-distributed.json", _costs),
+    Block("tick-in-situ", "bench-distributed.json", "daedalus bench distributed --counts "
+          "60,100 --ticks 300 --artifact docs/artifacts/bench-distributed.json", _in_situ),
     Block("costs-scale", "bench-scale.json", "daedalus bench scale --robots 1000 --per-process "
           "50,100,250,500 --ticks 300 --artifact docs/artifacts/bench-scale.json", _costs),
     Block("costs-scale-10000", "bench-scale-10000.json", "daedalus bench scale --robots 10000 "

@@ -8,7 +8,7 @@ is two alleles per block (``k``, ``fmax``) and the friction: 7 alleles.
 The batch engine runs a law on its reference path (plain numpy), or, given ``kernel``
 (a numba ``@njit`` scalar twin of the magnitude, the same expressions in the same
 order), in a compiled batch kernel built for it: the first use on a machine compiles
-for about a minute (``world.kernel_factory``), then it runs at the built-ins' speed and
+for about a minute (``world.kernel.factory``), then it runs at the built-ins' speed and
 equals the reference bit for bit (``--kernel`` below checks it).
 ``[controller] law = "custom_law:SPRING"`` in a scenario file names this law by import
 path (run with ``examples/`` on PYTHONPATH), and agent processes resolve it the same way

@@ -29,7 +29,7 @@ def small_field(**over):
     return scenario.load("field", **over)
 
 
-# The kernel of examples/custom_law.py's spring (world.kernel_factory), compiled beside
+# The kernel of examples/custom_law.py's spring (world.kernel.factory), compiled beside
 # the built-in kernels: tests/test_law_conformance.py then loads it from the user cache.
 SPRING_KERNEL = """
 import sys

@@ -23,8 +23,9 @@ from agents.protocol.messages import (
 )
 from agents.protocol.tick import encode_perceptions, read_perception
 from tests.test_tick_codec import _state as tick_state
-from world import kernels, scenario
+from world import scenario
 from world.engine import BatchEngine
+from world.kernel import laws as kernels
 from world.online import OnlineEngine, OnlineSetup
 
 MODELS = ("particle", "constant", "true-distance")

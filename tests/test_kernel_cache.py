@@ -5,7 +5,8 @@ from __future__ import annotations
 import importlib.util
 import sys
 
-from world import kernel_cache, kernel_wide, kernels
+from world.kernel import cache as kernel_cache
+from world.kernel import step
 
 MODULE = '''
 import numba as nb
@@ -42,8 +43,8 @@ def test_a_changed_source_digest_empties_the_cache_once(tmp_path):
 
 def test_the_digest_covers_every_kernel_file_and_the_kernels_stamp_is_current():
     names = {p.name for p in kernel_cache.SOURCES}
-    assert {"kernels.py", "kernel_parts.py", "kernel_geometry.py", "kernel_sight.py"} <= names
-    for anchor in (kernels.fused_step, kernel_wide.wide_step):
+    assert {"step.py", "wide.py", "laws.py", "motion.py", "geometry.py", "sight.py"} <= names
+    for anchor in (step.fused_step,):
         folder = anchor._cache.cache_path
         assert (folder and open(f"{folder}/{kernel_cache.stamp_name(anchor)}").read().strip()
                 == kernel_cache.sources_digest())

@@ -1,5 +1,5 @@
 """kernel_step="auto": one thread or every thread, whichever the engine's own steps
-measure faster (world.kernel_choice), with the same results bit for bit."""
+measure faster (world.kernel.choice), with the same results bit for bit."""
 
 from __future__ import annotations
 
@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 from agents import params
-from world import kernel_choice as kc
-from world import kernel_wide, scenario
+from world import scenario
 from world.engine import WIDE_MIN_ROBOTS, BatchEngine
+from world.kernel import choice as kc
+from world.kernel import wide as kernel_wide
 
 
 class Clock:

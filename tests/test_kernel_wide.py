@@ -9,9 +9,11 @@ import numpy as np
 import pytest
 
 from agents import params
-from world import kernel_wide, scenario
+from world import scenario
 from world.engine import BatchEngine
-from world.kernel_factory import wide_step_for
+from world.kernel import laws as kernel_laws
+from world.kernel import wide as kernel_wide
+from world.kernel.factory import wide_step_for
 
 OUTPUTS = ("lcc", "at_goal", "inside", "hit", "dist_nbrs", "active", "stage")
 CASES = [
@@ -73,7 +75,7 @@ def test_a_crowd_with_more_links_than_kept_is_joined_in_full():
     start = BatchEngine(sc, [5], params.load("lj")).pos[0]
     near = np.linalg.norm(start[:, None] - start[None], axis=-1) <= 1.5 * sc.R
     later_links = np.triu(near, 1).sum(axis=1)
-    assert later_links.max() > kernel_wide.LINKS_KEPT
+    assert later_links.max() > kernel_laws.LINKS_KEPT
     _lockstep(sc, params.load("lj"), 3, threads=2)
 
 
@@ -84,7 +86,7 @@ def test_an_unknown_kernel_step_is_refused():
 
 def test_a_users_law_has_its_own_wide_step(monkeypatch):
     """The spring of examples/custom_law.py with its compiled twin: the wide step built
-    for it (world.kernel_factory) equals its fused step."""
+    for it (world.kernel.factory) equals its fused step."""
     from dataclasses import replace
 
     from agents.law_registry import register_law

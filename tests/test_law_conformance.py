@@ -195,7 +195,7 @@ def test_agent_processes_run_a_users_law_by_import_path(user_path, monkeypatch, 
 
 def test_a_users_law_with_a_compiled_kernel_runs_compiled_and_conforms(monkeypatch):
     """examples/custom_law.py's spring with its @njit twin: the engine takes the kernel
-    built for it (world.kernel_factory), and the conformance test holds it equal to the
+    built for it (world.kernel.factory), and the conformance test holds it equal to the
     reference bit for bit. The first run on a machine compiles (about a minute)."""
     from dataclasses import replace
 

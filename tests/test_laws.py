@@ -9,7 +9,7 @@ import pytest
 
 from agents import laws
 from agents.genome import LENNARD_JONES, LJ_SPEC, NEWTONIAN, NEWTONIAN_SPEC
-from world import kernels
+from world.kernel import laws as kernels
 
 R = 50.0
 

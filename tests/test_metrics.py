@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from observer.metrics import Accumulator, aggregate
-from world.kernel_grids import connectivity
+from world.kernel.grids import connectivity
 from world.metrics_core import connectivity_stats
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from agents import rng
-from world import kernels
+from world.kernel import rng as kernel_rng
 
 
 def test_uniform_does_not_depend_on_layout():
@@ -33,8 +33,8 @@ def test_kernel_hash_matches_numpy():
     for seed, robot, tick, purpose, extra in [(0, 0, 0, 0, 0), (2**40 + 3, 77, 1999, 4, 12),
                                              (12345, 9999, 10**6, 15, 0)]:
         k = rng.key(seed, robot, tick, purpose, extra)
-        assert int(kernels.key(seed, robot, tick, purpose, extra)) == int(k)
+        assert int(kernel_rng.key(seed, robot, tick, purpose, extra)) == int(k)
         u = rng.uniform(seed, robot, tick, purpose, 3, extra)
         # np.uint64: a plain Python int would be typed int64 and promote to float.
-        kk = np.uint64(int(kernels.key(seed, robot, tick, purpose, extra)))
-        assert [kernels.uniform1(kk, i) for i in (1, 2, 3)] == list(u)
+        kk = np.uint64(int(kernel_rng.key(seed, robot, tick, purpose, extra)))
+        assert [kernel_rng.uniform1(kk, i) for i in (1, 2, 3)] == list(u)

@@ -1,4 +1,4 @@
-"""Line-of-sight certificates (world.kernel_sight): a reused answer is the reference's.
+"""Line-of-sight certificates (world.kernel.sight): a reused answer is the reference's.
 
 Property (hypothesis): in a scene of discs and walls, the certified test decides as
 ``world.medium.line_of_sight``, and after both ends move anywhere within the certified
@@ -16,9 +16,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from agents import params
-from world import kernel_sight, kernels, medium, scenario
+from world import medium, scenario
 from world.engine import BatchEngine
-from world.kernel_walls import _near_walls, _near_width
+from world.kernel import sight as kernel_sight
+from world.kernel.geometry import wall_grids
+from world.kernel.grids import obstacle_grids
+from world.kernel.walls import _near_walls, _near_width
 
 WREACH = 100.0  # sight lines here are at most this long
 coord = st.floats(-200.0, 200.0, allow_nan=False, allow_infinity=False)
@@ -33,8 +36,8 @@ def _scene(discs, walls):
     rad = np.array([d[2] for d in discs], float)
     wseg = np.array([w[:4] for w in walls], float).reshape(-1, 4)
     whalf = np.array([w[4] / 2 for w in walls], float)
-    ogrid = kernels.obstacle_grids(obs[None], rad[None], 45.0, WREACH + 40.0)
-    wgrid = kernels.wall_grids(wseg[None], whalf[None], WREACH, WREACH)
+    ogrid = obstacle_grids(obs[None], rad[None], 45.0, WREACH + 40.0)
+    wgrid = wall_grids(wseg[None], whalf[None], WREACH, WREACH)
     return obs, rad, wseg, whalf, [g[0] for g in ogrid], [g[0] for g in wgrid]
 
 
@@ -46,7 +49,7 @@ def _test(pos, scene, cache, cap):
     if wseg.shape[0]:
         _near_walls(pos, 2, wseg, whalf, wc, wi, wm, True, WREACH, cnt, items,
                     np.zeros((2, width, 2)))
-    return kernel_sight.sight_blocked(pos, 0, 1, obs, rad, oc, oi, om, wseg, whalf, cnt,
+    return kernel_sight.sight_blocked(pos, 0, 1, (obs, rad, oc, oi, om), wseg, whalf, cnt,
                                       items, WREACH, *cache, cap)
 
 

@@ -1,4 +1,4 @@
-"""The world's visibility lists (world.kernel_visible) are the rows of the visibility
+"""The world's visibility lists (world.kernel.visible) are the rows of the visibility
 matrix exactly, with obstacles, occlusion, walls and in 3-D; routing and perception
 from them equal routing and perception from the matrix."""
 

@@ -6,9 +6,11 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from world import kernel_geometry as kg
-from world import kernels, medium
-from world.kernel_sight import sight_cache
+from world import medium
+from world.kernel import geometry as kg
+from world.kernel.grids import obstacle_grids
+from world.kernel.sight import sight_cache
+from world.kernel.visible import visibility
 
 coord = st.floats(-500.0, 500.0, allow_nan=False, allow_infinity=False)
 point = st.tuples(coord, coord)
@@ -76,17 +78,16 @@ def test_kernel_visibility_with_walls_equals_the_medium(scene):
                                    halves[None])[0]
     assert np.array_equal(want, want.T) and not want.diagonal().any()
     obs, rad = np.zeros((0, 2)), np.zeros(0)
-    cells, items, meta = kernels.obstacle_grids(obs[None], rad[None], 100.0, rng)
+    cells, items, meta = obstacle_grids(obs[None], rad[None], 100.0, rng)
     for cell, reach in ((37.0, rng), (500.0, rng), (20.0, rng / 2)):  # grid, and brute
-        wg = kernels.wall_grids(walls[None], halves[None], cell, reach)
-        got = kernels.visibility(pos, obs, rad, cells[0], items[0], meta[0], rng, True,
-                                 walls, halves, *(g[0] for g in wg),
-                                 *(c[0] for c in sight_cache(1, 1, 2, False)), 20.0)
+        wg = kg.wall_grids(walls[None], halves[None], cell, reach)
+        scene = (obs, rad, cells[0], items[0], meta[0], walls, halves, *(g[0] for g in wg))
+        got = visibility(pos, scene, rng, True, *(c[0] for c in sight_cache(1, 1, 2, False)),
+                         20.0)
         assert np.array_equal(got, want)
         cache = [c[0] for c in sight_cache(1, len(pos), 2, True)]
         for _ in range(2):  # with certificates: made, then reused at the same positions
-            got = kernels.visibility(pos, obs, rad, cells[0], items[0], meta[0], rng, True,
-                                     walls, halves, *(g[0] for g in wg), *cache, 20.0)
+            got = visibility(pos, scene, rng, True, *cache, 20.0)
             assert np.array_equal(got, want)
 
 
@@ -108,7 +109,7 @@ def test_a_cell_lists_every_wall_within_reach(scene, cell, reach):
     """The wall grid is sound: every wall whose capsule comes within ``reach`` of a
     point is in the list of the point's cell, and each list is ascending."""
     pos, walls, halves, _ = scene
-    cells, items, meta = kernels.wall_grids(walls[None], halves[None], cell, reach)
+    cells, items, meta = kg.wall_grids(walls[None], halves[None], cell, reach)
     x0, y0, c, nx, ny, _ = meta[0]
     for p in pos:
         gx = min(max(int((p[0] - x0) / c), 0), int(nx) - 1)

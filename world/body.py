@@ -1,6 +1,6 @@
 """Simulated bodies: integrate velocity commands, detect collisions and goal arrival.
 
-The reference for the body half of ``world.kernels.fused_step`` (bit-identical):
+The reference for the body half of ``world.kernel.step.fused_step`` (bit-identical):
 actuation noise, the speed limit Vmax, ``p <- p + v dt``, walls, then contacts on the
 new position. A robot without a command coasts: ``v <- (1 - friction) v``.
 """
@@ -13,7 +13,8 @@ import numpy as np
 
 from agents import rng
 from agents.mind import norm
-from world.kernel_parts import P_ACTUATION, SQRT3
+from world.kernel.motion import P_ACTUATION
+from world.kernel.sensing import SQRT3
 from world.medium import segment_distance
 
 

@@ -24,13 +24,25 @@ from agents.genome import pad
 from agents.law_registry import get_law, law_id, spec_for
 from agents.laws import GOAL_MODELS
 from agents.mind import FORMATIONS, SQUARE, MindConfig, MindState, initial_state, mind_step
-from world import kernel_visible, kernels, medium, stages
+from world import medium, stages
 from world.body import BodyConfig, contacts, move
 from world.generator import Layout, generate
-from world.kernel_choice import StepChooser
-from world.kernel_factory import fused_step_for, wide_step_for
-from world.kernel_grids import connectivity, obstacle_hoods, same_rules
-from world.kernel_sight import SIGHT_CAP_R, sight_cache, sight_cache_fits
+from world.kernel import visible
+from world.kernel.choice import StepChooser
+from world.kernel.factory import fused_step_for, wide_step_for
+from world.kernel.geometry import wall_grids
+from world.kernel.grids import connectivity, obstacle_grids, obstacle_hoods, same_rules
+from world.kernel.inputs import (
+    Body,
+    Certificates,
+    Forces,
+    Obstacles,
+    Outputs,
+    Segments,
+    Swarm,
+    plain,
+)
+from world.kernel.sight import SIGHT_CAP_R, sight_cache, sight_cache_fits
 from world.metrics_core import connectivity_stats
 from world.perceive import perceive
 from world.scenario import Scenario
@@ -39,7 +51,7 @@ from world.scenario import Scenario
 # array is about 16 bytes times this: 64 MB)
 NUMPY_MEDIUM_MAX = 4_000_000
 # an environment alone with at least this many robots steps over the threads
-# (world.kernel_wide): the smallest of bench engine's lattices (1,000, 3,000, 10,000) at
+# (world.kernel.wide): the smallest of bench engine's lattices (1,000, 3,000, 10,000) at
 # which the wide step on two threads beat the fused step on one (docs/physics.md)
 WIDE_MIN_ROBOTS = 1000
 KERNEL_STEPS = ("auto", "fused", "wide")
@@ -110,8 +122,8 @@ class BatchEngine:
     kernel reports in ``vis_ids`` (message routing; 0 = none); kernel_step: ``"auto"``
     (the default: on more than one numba thread, the fused step on one thread or the
     step on every thread, whichever is measured faster on the engine's own steps
-    (``world.kernel_choice``); on every thread that is the wide step of
-    ``world.kernel_wide`` for one environment of at least ``WIDE_MIN_ROBOTS`` robots
+    (``world.kernel.choice``); on every thread that is the wide step of
+    ``world.kernel.wide`` for one environment of at least ``WIDE_MIN_ROBOTS`` robots
     without occlusion, else the fused step over the environments), ``"fused"`` or
     ``"wide"`` (that step on numba's threads); every choice gives the same results bit
     for bit.
@@ -157,7 +169,7 @@ class BatchEngine:
         self.spin = np.stack([lay.spin for lay in self.layouts])  # (B, N)
         self.compiled_medium = True  # False: visibility and connectivity in numpy
         self.visible_k = 0 if visible_k is None else visible_k
-        self.sight_cap = SIGHT_CAP_R * scenario.R  # units (world.kernel_sight)
+        self.sight_cap = SIGHT_CAP_R * scenario.R  # units (world.kernel.sight)
         self._certify = True
         if minds is None:
             if rules is None:
@@ -190,27 +202,27 @@ class BatchEngine:
 
     @cached_property
     def ogrid(self):
-        """The obstacles' static grid (``world.kernels.obstacle_grids``)."""
+        """The obstacles' static grid (``world.kernel.step.obstacle_grids``)."""
         rmax = self.radii.max() if self.radii.size else 0.0
-        return kernels.obstacle_grids(self.obstacles, self.radii, self._grid_reach[0],
+        return obstacle_grids(self.obstacles, self.radii, self._grid_reach[0],
                                       self.sc.sensor_range + rmax)
 
     @cached_property
     def ohood(self):
-        """The 3 x 3 neighbourhoods of :attr:`ogrid` (``world.kernel_grids.obstacle_hoods``)."""
+        """The 3 x 3 neighbourhoods of :attr:`ogrid` (``world.kernel.grids.obstacle_hoods``)."""
         return obstacle_hoods(*self.ogrid)
 
     @cached_property
     def wgrid(self):
         """The walls' grid within reach of sensing, collisions and sight."""
-        return kernels.wall_grids(self.walls, self.wall_half, self.sc.sensor_range,
+        return wall_grids(self.walls, self.wall_half, self.sc.sensor_range,
                                   self._grid_reach[1])
 
     @cached_property
     def wgrid_near(self):
         """The walls' grid within reach of sensing and collisions."""
         near = self._grid_reach[2]
-        return kernels.wall_grids(self.walls, self.wall_half, near, near)
+        return wall_grids(self.walls, self.wall_half, near, near)
 
     def numpy_medium_fits(self) -> bool:
         """Whether the numpy medium's arrays stay small (pairs x obstacles and walls of
@@ -349,18 +361,18 @@ class BatchEngine:
 
     @cached_property
     def _kernel_world(self) -> tuple:
-        """The fused step's arguments that stay fixed for the engine's life: the
-        obstacles, walls and their grids, and the law's and body's constants (read once:
-        the scenario's are properties)."""
+        """The step's inputs that stay fixed for the engine's life, as plain tuples
+        (``world.kernel.inputs``): the obstacles, the walls, the law and the body (read
+        once: the scenario's are properties)."""
         sc = self.sc
-        return (
-            (self.obstacles, self.radii, *self.ogrid, *self.ohood, self.walls,
-             self.wall_half, *self.wgrid, *self.wgrid_near),
-            (self.cfg.law, self.cfg.formation == SQUARE, sc.R, sc.sensor_range, 1.5 * sc.R,
-             sc.obstacles_occlusion, sc.obstacle_margin, sc.obstacles_safety_zone,
-             sc.robots_vmax, sc.robots_dt, sc.robots_mass, sc.robots_radius, sc.goal_radius,
-             sc.world_walls, self.body.wall_low, self.body.wall_high, sc.noise_sensor,
-             sc.noise_actuation),
+        return plain(
+            Obstacles(self.obstacles, self.radii, *self.ogrid, *self.ohood),
+            Segments(self.walls, self.wall_half, *self.wgrid, *self.wgrid_near),
+            Forces(self.cfg.law, self.cfg.formation == SQUARE, sc.R, self.cfg.goal_model),
+            Body(sc.sensor_range, 1.5 * sc.R, sc.obstacles_occlusion, sc.obstacle_margin,
+                 sc.obstacles_safety_zone, sc.robots_vmax, sc.robots_dt, sc.robots_mass,
+                 sc.robots_radius, sc.goal_radius, sc.world_walls, self.body.wall_low,
+                 self.body.wall_high, sc.noise_sensor, sc.noise_actuation),
         )
 
     def _kernel_step(self, goal):
@@ -379,19 +391,21 @@ class BatchEngine:
         out_lcc = np.empty(b, np.int64)
         self.vis_count = np.empty((b, n), np.int32)
         self.vis_ids = np.empty((b, n, self.visible_k), np.int64)
-        if self._sight is None:  # line-of-sight certificates (world.kernel_sight)
+        if self._sight is None:  # line-of-sight certificates (world.kernel.sight)
             self._sight = self._new_sight()
-        world, consts = self._kernel_world
+        obstacles, segments, forces, body = self._kernel_world
         kernel, threads = self._step_kernel()
         before = numba.get_num_threads()
         if threads != before:
             numba.set_num_threads(threads)
         t0 = time.perf_counter()
         kernel(
-            self.pos, self.vel, self.active, goal, self._genomes, self._same_rules, self.spin,
-            self.inside, self.seeds, self.tick, *world, *consts,
-            out_pos, out_vel, out_inside, out_hit, out_at_goal, out_dist, out_lcc,
-            self.vis_count, self.vis_ids, *self._sight, self.sight_cap, self.cfg.goal_model,
+            tuple(Swarm(self.pos, self.vel, self.active, goal, self._genomes, self._same_rules,
+                        self.spin, self.inside, self.seeds, self.tick)),
+            obstacles, segments, forces, body,
+            *Outputs(out_pos, out_vel, out_inside, out_hit, out_at_goal, out_dist, out_lcc,
+                     self.vis_count, self.vis_ids),
+            tuple(Certificates(*self._sight, self.sight_cap)),
         )
         seconds = time.perf_counter() - t0
         if threads != before:
@@ -406,7 +420,7 @@ class BatchEngine:
         does not take (one thread's work), the fused step on one thread; else, when
         threads can share the work (several environments, or one of at least
         ``WIDE_MIN_ROBOTS`` robots without occlusion for the wide step), the fused step
-        on one thread or that step on every thread, whichever ``world.kernel_choice``
+        on one thread or that step on every thread, whichever ``world.kernel.choice``
         measures faster on these very steps, re-measured as the machine's load moves."""
         every = numba.get_num_threads()
         wide_ok = self.B == 1 and self.N >= WIDE_MIN_ROBOTS and not self.sc.obstacles_occlusion
@@ -430,12 +444,12 @@ class BatchEngine:
         return self._wide_step
 
     def kernel_choice(self) -> dict | None:
-        """What ``kernel_step="auto"`` measured and keeps (``world.kernel_choice``), or
+        """What ``kernel_step="auto"`` measured and keeps (``world.kernel.choice``), or
         None when it has nothing to choose."""
         return None if self._chooser is None else self._chooser.state()
 
     def disable_sight_certificates(self) -> None:
-        """Test every line of sight anew each step (``world.kernel_sight``; the same
+        """Test every line of sight anew each step (``world.kernel.sight``; the same
         answers, slower: for benchmarks and tests of the certificates)."""
         self._certify = False
         self._sight = None
@@ -443,36 +457,37 @@ class BatchEngine:
 
     def visibility(self, e: int, rng: float) -> np.ndarray:
         """``(N, N)`` who perceives whom in environment ``e`` at range ``rng`` (units), at
-        the current positions: ``world.kernels.visibility`` with this engine's obstacle
+        the current positions: ``world.kernel.visible.visibility`` with this engine's obstacle
         and wall grids (the world's perception and radio, and the online driver's)."""
         if not self.compiled_medium:
             one = np.s_[e:e + 1]
             return medium.robot_visibility(self.pos[one], rng, self.obstacles[one],
                                            self.radii[one], self.sc.obstacles_occlusion,
                                            self.walls[one], self.wall_half[one])[0]
-        cells, items, meta = self.ogrid
-        return kernels.visibility(self.pos[e], self.obstacles[e], self.radii[e], cells[e],
-                                  items[e], meta[e], rng, self.sc.obstacles_occlusion,
-                                  self.walls[e], self.wall_half[e],
-                                  *(g[e] for g in self.wgrid),
+        return visible.visibility(self.pos[e], self.scene(e), rng, self.sc.obstacles_occlusion,
                                   *(c[e] for c in self.visibility_sight()), self.sight_cap)
 
     def visible_lists(self, e: int, rng: float) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`visibility` as per-robot lists, ``(ids (N, K), counts (N,))``: robot i
         perceives ``ids[i, :counts[i]]`` (ascending, -1 beyond), found in a cell grid
-        (``world.kernel_visible``; no ``(N, N)`` matrix, so 10,000 robots cost what
+        (``world.kernel.visible``; no ``(N, N)`` matrix, so 10,000 robots cost what
         their neighbours do)."""
         if not self.compiled_medium:
             return medium.lists_of(self.visibility(e, rng))
-        cells, items, meta = self.ogrid
-        return kernel_visible.visible_lists(
-            self.pos[e], self.obstacles[e], self.radii[e], cells[e], items[e], meta[e], rng,
-            self.sc.obstacles_occlusion, self.walls[e], self.wall_half[e],
-            *(g[e] for g in self.wgrid), *(c[e] for c in self.visibility_sight()),
-            self.sight_cap)
+        return visible.visible_lists(self.pos[e], self.scene(e), rng,
+                                     self.sc.obstacles_occlusion,
+                                     *(c[e] for c in self.visibility_sight()), self.sight_cap)
+
+    def scene(self, e: int | None = None) -> tuple:
+        """What ``world.kernel.visible`` reads of the obstacles and walls: centres, radii
+        and their grid, segments, half thicknesses and their grid (for lines of sight);
+        of environment ``e``, or stacked ``(B, ...)`` when None."""
+        parts = (self.obstacles, self.radii, *self.ogrid, self.walls, self.wall_half,
+                 *self.wgrid)
+        return parts if e is None else tuple(a[e] for a in parts)
 
     def visibility_sight(self):
-        """The line-of-sight certificates of :meth:`visibility` (``world.kernel_sight``;
+        """The line-of-sight certificates of :meth:`visibility` (``world.kernel.sight``;
         kept apart from the step's: both hold at any positions, and apart neither
         overwrites the pairs the other tested last)."""
         if self._vis_sight is None:

@@ -28,6 +28,7 @@ from agents.mind import mind_step
 from agents.perception import Perception
 from world import scenario
 from world.engine import BatchEngine
+from world.kernel.factory import BUILT_IN
 
 
 def sample_genomes(law: ForceLaw, k: int = 16, seed: int = 0) -> np.ndarray:
@@ -87,7 +88,7 @@ def check_law(law: ForceLaw | str, steps: int = 25, robots: int = 8) -> dict:
     seeds = [3, 11]
     _refuses(lambda: BatchEngine(sc, seeds, np.ones(spec.size + 1)), "a genome of wrong size")
     _refuses(lambda: BatchEngine(sc, seeds, spec.high + 1.0), "a genome out of bounds")
-    if law.kernel != "world.kernels":  # a user law's magnitude is checked on the way in
+    if law.kernel != BUILT_IN:  # a user law's magnitude is checked on the way in
         _refuses(lambda: laws.pair_magnitude(law.id, np.ones(spec.size + 1), 0, np.ones(2),
                                              np.ones(2)), "pair_magnitude on a wrong-size genome")
 

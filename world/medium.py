@@ -22,7 +22,7 @@ Visibility is symmetric by construction: the segment is always taken from the ro
 with the lower index to the one with the higher index, so rounding cannot make A see
 B while B does not see A.
 
-These functions are the specification; ``world.kernels`` computes the same sets with
+These functions are the specification; ``world.kernel.step`` computes the same sets with
 cell lists for large swarms, and a test holds the two equal.
 """
 

@@ -4,7 +4,7 @@ The learner runs on all B x N robots at once as one stacked mind state (robot id
 0..N-1 within each environment, each robot keyed by its environment's seed), then
 the compiled kernel moves the bodies with the updated rules, then the outboxes are
 routed through the medium with the same visibility function the world process uses
-(``world.kernels.visibility`` at the radio range, at the positions the tick started
+(``world.kernel.visible.visibility`` at the radio range, at the positions the tick started
 from). This is the distributed tick (docs/distributed.md) without the processes, so a
 batch run and a distributed run of the same seed agree (tests/integration).
 """
@@ -20,8 +20,8 @@ from agents.learner import LearnerConfig, initial_rules, mutation_rates
 from agents.learner_registry import LearnerChoice, init_learner, learn
 from agents.mind import MindState
 from agents.perception import Perception
-from world import kernels
 from world.engine import BatchEngine, StepResult, mind_config
+from world.kernel import visible
 from world.scenario import Scenario
 
 
@@ -96,10 +96,8 @@ class OnlineEngine:
     def _radio(self) -> np.ndarray:
         """``(B, N, N)`` radio visibility at the current positions (as the world does)."""
         e, sc = self.eng, self.sc
-        cells, items, meta = e.ogrid
-        return kernels.visibility_batch(e.pos, e.obstacles, e.radii, cells, items, meta,
-                                        sc.radio_range, sc.obstacles_occlusion, ~e.done,
-                                        e.walls, e.wall_half, *e.wgrid,
+        return visible.visibility_batch(e.pos, e.scene(), sc.radio_range,
+                                        sc.obstacles_occlusion, ~e.done,
                                         *e.visibility_sight(), e.sight_cap)
 
     @property

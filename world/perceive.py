@@ -11,8 +11,8 @@ import numpy as np
 from agents import rng
 from agents.perception import Perception
 from world import medium
-from world.kernel_parts import SQRT3
-from world.kernels import P_SENSOR_GOAL, P_SENSOR_OBSTACLE, P_SENSOR_ROBOT
+from world.kernel.laws import P_SENSOR_GOAL, P_SENSOR_OBSTACLE, P_SENSOR_ROBOT
+from world.kernel.sensing import SQRT3
 
 
 def _noise(sigma, seed, observer, tick, purpose, observed):
@@ -26,11 +26,11 @@ def _robots_seen(pos, spin, visible, noise, seed, tick, compiled=False):
     """The robots each robot sees (``visible``: ``(N, N)`` bool, or the lists ``(ids,
     counts)`` of ``medium.lists_of``): ids ``(N, K)`` (-1 padding), the noisy relative
     positions ``(N, K, D)`` and the spins ``(N, K)`` int8 (0.0 and 0 in empty slots).
-    ``compiled`` without noise: ``world.kernel_visible.robots_seen_plain``, the same."""
+    ``compiled`` without noise: ``world.kernel.visible.robots_seen_plain``, the same."""
     n = len(pos)
     ids = visible[0] if isinstance(visible, tuple) else medium.lists_of(visible)[0]
     if compiled and noise <= 0.0:
-        from world.kernel_visible import robots_seen_plain  # lazy: the world's path
+        from world.kernel.visible import robots_seen_plain  # lazy: the world's path
 
         rel, spins = robots_seen_plain(pos, ids, spin)
         return ids, rel, spins
@@ -49,7 +49,7 @@ def _obstacles_seen(pos, centres, radii, margin, noise, seed, tick, compiled=Fal
     centres ``(N, M', D)``, radii ``(M',)``."""
     n = len(pos)
     if len(radii) and compiled:
-        from world.kernel_visible import sensed_mask  # lazy: the world's path, compiled
+        from world.kernel.visible import sensed_mask  # lazy: the world's path, compiled
 
         seen = sensed_mask(pos, centres, radii, margin)
     elif len(radii):
@@ -101,7 +101,7 @@ def perceive(
     already computed. Robot ids are the indices 0..N-1.
     A wall is perceived as obstacle ``M + w`` of radius ``half`` centred at its axis point
     nearest to the robot (``world.medium``), after the M obstacles. ``compiled``: the
-    obstacles sensed by ``world.kernel_visible.sensed_mask`` (the same answers, compiled;
+    obstacles sensed by ``world.kernel.visible.sensed_mask`` (the same answers, compiled;
     the world's path), else in numpy (the reference).
     """
     n = len(pos)

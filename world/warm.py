@@ -37,9 +37,9 @@ def kernels_cached() -> bool | None:
     (a stale entry does not count); None if numba's cache cannot be asked (its layout is
     numba's own: then the wait itself tells)."""
     try:
-        from world import kernels  # lazy: numba loads in the warm child after its os.nice(10)
+        from world.kernel import visible  # lazy: numba loads in the warm child, niced
 
-        return bool(kernels.visibility._cache._cache_file._load_index())
+        return bool(visible.visibility._cache._cache_file._load_index())
     except Exception:  # noqa: BLE001  (any change of numba's internals: cannot tell)
         return None
 

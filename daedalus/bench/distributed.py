@@ -127,19 +127,8 @@ async def run_world(n: int, *, bare: bool = False, ticks: int = 300, seed: int =
     listen = f"tcp/{host}:{free_port(host)}"
     run = f"bench{n}{'b' if bare else 'f'}"
     processes = -(-n // per_process)
-    creds, login = None, {}
-    if secure:
-        import tempfile
-
-        from agents.host import host_name
-        from daedalus.launcher import chunks
-        from daedalus.security import credentials
-
-        groups = ({host_name(g): g for g in chunks(list(range(n)), per_process)}
-                  if per_process > 1 else {})
-        creds = credentials.create(Path(tempfile.mkdtemp(prefix="daedalus-bench-")), run,
-                                   range(n), listen=listen, groups=groups)
-        login = {"config_file": str(creds.router_config)}
+    creds = _credentials(n, run, listen, per_process) if secure else None
+    login = {"config_file": str(creds.router_config)} if creds else {}
     world = World(WorldOptions(
         scenario=sc, run=run, seed=env_seeds(seed, 1)[0],
         rules=np.broadcast_to(rules, (n, rules.size)).copy(), listen=listen, expected=n,
@@ -186,6 +175,20 @@ async def run_world(n: int, *, bare: bool = False, ticks: int = 300, seed: int =
             "overruns": stats.overruns, "joined": int(stats.joins),
             "world_rss_mb": _rss_mb(os.getpid()), "tick_profile": tick_profile,
             "cpu": _cpu_per_tick(*cpu, n) if len(cpu) == 2 else None}
+
+
+def _credentials(n: int, run: str, listen: str, per_process: int):
+    """Fresh credentials for a secured run, as ``daedalus run`` makes them."""
+    import tempfile
+
+    from agents.host import host_name
+    from daedalus.launcher import chunks
+    from daedalus.security import credentials
+
+    groups = ({host_name(g): g for g in chunks(list(range(n)), per_process)}
+              if per_process > 1 else {})
+    return credentials.create(Path(tempfile.mkdtemp(prefix="daedalus-bench-")), run,
+                              range(n), listen=listen, groups=groups)
 
 
 def _profile_folder(profile: bool) -> Path | None:

@@ -16,7 +16,7 @@
 - scale: 1,000, 3,000 and 10,000 robots with 100 obstacles, robots on a jittered
   hexagonal lattice at spacing R in a world sized for them (constant density), one
   thread; beside each repeat the same window on every thread through the wide step
-  (``world.kernel_wide``: one environment's robots over the threads), with the final
+  (``world.kernel.wide``: one environment's robots over the threads), with the final
   positions checked equal.
 
 Both sides are timed the same way: best (minimum wall time) of ``repeats`` runs, each
@@ -212,7 +212,7 @@ def _all_threads(s: _Setup, threads: int) -> dict:
 def _rooms_variants(s: _Setup) -> list[dict]:
     """Where the rooms' time goes: the same world without one of its parts each, beside a
     field run each repeat (the first: without line-of-sight certificates,
-    world.kernel_sight: the same trajectories bit for bit, so it measures what the
+    world.kernel.sight: the same trajectories bit for bit, so it measures what the
     certificates save)."""
     variants = []
     for label, over in (("no sight certificates", None),
@@ -279,7 +279,7 @@ def _reference(s: _Setup, window_rate: float) -> dict:
 def _scale_rows(s: _Setup, scale, scale_steps: int, full_rate: float) -> list[dict]:
     """Large lattices: steps/s on one thread (the fused step) and the cost per
     robot-step against the 40-robot field; beside each repeat, the same window on every
-    thread through the wide step (``world.kernel_wide``, whatever the engine would pick)."""
+    thread through the wide step (``world.kernel.wide``, whatever the engine would pick)."""
     import numba
 
     rows, per_robot_40, every = [], 1.0 / full_rate, numba.config.NUMBA_NUM_THREADS

@@ -1,5 +1,5 @@
 """``daedalus bench engine``'s rows beside load: the engine's own choice of step
-(``kernel_step="auto"``, world.kernel_choice) against the one-thread fused step, quiet
+(``kernel_step="auto"``, world.kernel.choice) against the one-thread fused step, quiet
 and beside one busy loop that the bench starts on one core and stops.
 
 A row per lattice of the scale rows (one environment, 1,000 to 10,000 robots, where

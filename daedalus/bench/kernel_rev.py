@@ -4,13 +4,16 @@ The machines this runs on are shared: two runs minutes apart differ by 2x. So bo
 kernels run here, on the same captured inputs, call after call in alternation, and the
 figure is the median of the paired ratios (old / new time), beside each side's best.
 
-How: ``git show REV:world/kernel*.py`` into a package of its own under the user cache
+How: the commit's kernel sources (``world/kernel/*.py``, or before the package the
+``world/kernel*.py`` files) into a package of its own under the user cache
 (``$XDG_CACHE_HOME/daedalus/rev-kernels/REV``, compiled once, then loaded from numba's
 cache), its ``world.kernel*`` imports renamed to that package. Inputs: an engine of this
 tree steps each world for ``warm`` steps, and its last call of the fused step is kept;
 the earlier kernel gets the same arguments by parameter name (the ones it does not know
-are dropped). Both kernels are bit-identical to the reference, so they also must give
-the same outputs, which is checked.
+are dropped): the step's input groups by their names (``world.kernel.inputs``) and each
+group's fields by theirs, so a kernel of either signature is fed. Both kernels are
+bit-identical to the reference, so they also must give the same outputs, which is
+checked.
 """
 
 from __future__ import annotations
@@ -55,25 +58,30 @@ def rev_kernel(rev: str, root: Path | None = None):
     commit id."""
     root = root or Path(__file__).resolve().parents[2]
     commit = _git(root, "rev-parse", "--verify", f"{rev}^{{commit}}").strip()
-    files = [f for f in _git(root, "ls-tree", "--name-only", commit, "world/").split()
-             if Path(f).name.startswith("kernel") and f.endswith(".py")]
-    if "world/kernels.py" not in files:
-        raise RevError(f"{rev}: no world/kernels.py in that commit")
+    files = _git(root, "ls-tree", "-r", "--name-only", commit, "world/").split()
     pkg = f"daedalus_rev_{commit[:12]}"
     base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
     folder = base / "daedalus" / "rev-kernels" / commit[:12]
-    (folder / pkg).mkdir(parents=True, exist_ok=True)
+    if "world/kernel/step.py" in files:  # the kernel package
+        sources = [f for f in files if f.startswith("world/kernel/") and f.endswith(".py")]
+        place, entry = (lambda f: folder / pkg / "kernel" / Path(f).name), f"{pkg}.kernel.step"
+        (folder / pkg / "kernel").mkdir(parents=True, exist_ok=True)
+    elif "world/kernels.py" in files:  # the files of world/ before the package
+        sources = [f for f in files if f.count("/") == 1 and Path(f).name.startswith("kernel")
+                   and f.endswith(".py")]
+        place, entry = (lambda f: folder / pkg / Path(f).name), f"{pkg}.kernels"
+        (folder / pkg).mkdir(parents=True, exist_ok=True)
+    else:
+        raise RevError(f"{rev}: no world/kernel/step.py or world/kernels.py in that commit")
     (folder / pkg / "__init__.py").write_text("")
-    for f in files:
-        text = _git(root, "show", f"{commit}:{f}").replace("from world.kernel",
-                                                          f"from {pkg}.kernel")
-        text = text.replace("import world.kernels", f"import {pkg}.kernels")
-        target = folder / pkg / Path(f).name
+    for f in sources:
+        text = _git(root, "show", f"{commit}:{f}").replace("world.kernel", f"{pkg}.kernel")
+        target = place(f)
         if not target.exists() or target.read_text() != text:  # keep numba's cache valid
             target.write_text(text)
     if str(folder) not in sys.path:
         sys.path.insert(0, str(folder))
-    module = __import__(f"{pkg}.kernels", fromlist=["fused_step"])
+    module = __import__(entry, fromlist=["fused_step"])
     return module.fused_step, commit
 
 
@@ -96,7 +104,19 @@ def _captured(name: str, over: dict, envs: int, warm: int):
     eng._fused_step = grab
     for _ in range(warm):
         eng.step()
-    return dict(zip(names, kept["args"])), eng.B * eng.N
+    return _by_name(dict(zip(names, kept["args"]))), eng.B * eng.N
+
+
+def _by_name(args: dict) -> dict:
+    """The step's arguments by name, and each input group's fields by theirs."""
+    from world.kernel.inputs import STEP_INPUTS
+
+    out = dict(args)
+    for group in STEP_INPUTS:
+        name = group.__name__.lower()
+        if name in args:
+            out.update(zip(group._fields, args[name]))
+    return out
 
 
 def _call(fn, by_name: dict) -> tuple:
@@ -117,7 +137,7 @@ def compare(rev: str, envs: int = 20, warm: int = 300, repeats: int = 7, calls: 
     """Time this tree's kernel and ``rev``'s on each world of :data:`WORLDS`."""
     import numba
 
-    from world.kernels import fused_step
+    from world.kernel.step import fused_step
 
     numba.set_num_threads(1)
     old, commit = rev_kernel(rev)

@@ -49,7 +49,7 @@ def batch_rate(n: int, ticks: int, seed: int, scenario_name: str) -> float:
 
     sc = scenario.load(scenario_name, robots_count=n)
     eng = BatchEngine(sc, env_seeds(seed, 1), params.load("lj"), mode="kernel")
-    # untimed: compiles, buffers, and the engine's first choice of step (world.kernel_choice
+    # untimed: compiles, buffers, and the engine's first choice of step (world.kernel.choice
     # tries one thread and every thread, each compiled at its first use)
     t = time.perf_counter()
     while True:

@@ -67,7 +67,7 @@ def add_parser(sub) -> None:
                    help="repetitions (engine: best of 3, both sides; distributed, start: "
                         "median of 2 alternated rounds)")
     p.add_argument("--against", default=None, metavar="REV",
-                   help="kernel: the git commit (or tag, branch) whose world/kernel*.py to "
+                   help="kernel: the git commit (or tag, branch) whose world/kernel/*.py to "
                         "time beside this tree's")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     add_artifact_option(p)

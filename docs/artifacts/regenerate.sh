@@ -55,6 +55,7 @@ daedalus bench engine --artifact docs/artifacts/bench-engine.json
 daedalus bench kernel --against 8541295 --artifact docs/artifacts/bench-kernel.json
 daedalus bench kernel --against 5e3e961 --artifact docs/artifacts/bench-kernel-move-piece.json
 daedalus bench kernel --against 6c12eb3 --artifact docs/artifacts/bench-kernel-skip.json
+daedalus bench kernel --against 48422e7 --artifact docs/artifacts/bench-kernel-package.json
 daedalus bench start --artifact docs/artifacts/bench-start.json
 daedalus bench tests --artifact docs/artifacts/test-suite.json
 daedalus bench first-hour --artifact docs/artifacts/first-hour.json

@@ -4,7 +4,7 @@ test lines of sight against.
 A near list holds, ascending, every wall within a reach beyond its thickness of the
 robot, with the axis point nearest to it (``world.medium.wall_points``' expressions,
 reused as they are by the sensing). Candidates come from the static cell lists of
-``world.kernel_geometry.wall_grids``.
+``world.kernel.geometry.wall_grids``.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from world.kernel_geometry import _cell_of, box_far, nearest_on_segment
+from world.kernel.geometry import _cell_of, box_far, nearest_on_segment
 
 
 @nb.njit(cache=True, error_model="numpy")

@@ -1,6 +1,6 @@
 """Who perceives whom in one environment as per-robot lists, found in a cell grid.
 
-``world.kernels.visibility`` answers with an ``(N, N)`` matrix from every pair: at
+``world.kernel.visible.visibility`` answers with an ``(N, N)`` matrix from every pair: at
 10,000 robots that is 50 million pair tests and a 100 MB matrix per tick, which the
 world's perception then turns back into lists. :func:`visible_lists` tests only the
 pairs of neighbouring cells (the cells at least the range wide) with the same
@@ -14,16 +14,14 @@ is the independent check these lists are held to.
 from __future__ import annotations
 
 import math
-import sys
 
 import numba as nb
 import numpy as np
 
-from world.kernel_cache import drop_stale
-from world.kernel_geometry import _blocked
-from world.kernel_parts import _PREFILTER, grid_robots, robot_grid
-from world.kernel_sight import _walls_between, sight_blocked
-from world.kernel_walls import _near_walls, _near_width
+from world.kernel.geometry import _blocked
+from world.kernel.neighbours import _PREFILTER, grid_robots, robot_grid
+from world.kernel.sight import _walls_between, sight_blocked
+from world.kernel.walls import _near_walls, _near_width
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -34,11 +32,11 @@ def _grow(a, need):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def visible_lists(pos, obs, rad, ocells, oitems, ometa, rng, occlusion, wseg, whalf, wcells,
-                  witems, wmeta, sight_state, sight_margin2, sight_at, sight_cap):
+def visible_lists(pos, scene, rng, occlusion, sight_state, sight_margin2, sight_at, sight_cap):
     """``(ids (N, K) int64, counts (N,) int64)``: robot i perceives ``ids[i, :counts[i]]``
     (ascending; -1 beyond), K the largest count. The arguments of
-    ``world.kernels.visibility``, the same answers."""
+    ``world.kernel.visible.visibility``, the same answers."""
+    obs, rad, ocells, oitems, ometa, wseg, whalf, wcells, witems, wmeta = scene
     n, dim = pos.shape
     pre2 = rng * rng * _PREFILTER
     nwall = wseg.shape[0]
@@ -63,7 +61,7 @@ def visible_lists(pos, obs, rad, ocells, oitems, ometa, rng, occlusion, wseg, wh
             if r2 > pre2 or not (math.sqrt(r2) <= rng):
                 continue
             if occlusion and (
-                    sight_blocked(pos, i, j, obs, rad, ocells, oitems, ometa, wseg, whalf,
+                    sight_blocked(pos, i, j, (obs, rad, ocells, oitems, ometa), wseg, whalf,
                                   wcnt, wnear, rng, sight_state, sight_margin2, sight_at,
                                   sight_cap) if certify else (
                     _blocked(pos, i, j, obs, rad, ocells, oitems, ometa, dim)
@@ -129,4 +127,66 @@ def robots_seen_plain(pos, ids, spin):
     return rel, spins
 
 
-drop_stale([sys.modules[__name__]], visible_lists)
+@nb.njit(cache=True, error_model="numpy")
+def visibility(pos, scene, rng, occlusion, sight_state, sight_margin2, sight_at, sight_cap):
+    """Who perceives whom in one environment: ``(N, N)`` bool, as ``world.medium``.
+
+    pos ``(N, D)``; scene: obs ``(M, D)``, rad ``(M,)``, the static grid of
+    ``world.kernel.grids.obstacle_grids`` for this environment (``ocells (C+1,)``,
+    ``oitems (M,)``, ``ometa (7,)``), walls ``wseg (W, 4)``, ``whalf (W,)`` and this
+    environment's ``world.kernel.geometry.wall_grids`` (``wcells, witems, wmeta``);
+    sight_*: the line-of-sight certificates of ``world.kernel.sight`` for this
+    environment (used when ``sight_state`` is ``(N, N)``; a certificate is geometry, so
+    one set serves every range). Pairs are tested once (i < j) and mirrored.
+    """
+    obs, rad, ocells, oitems, ometa, wseg, whalf, wcells, witems, wmeta = scene
+    n, dim = pos.shape
+    vis = np.zeros((n, n), np.bool_)
+    pre2 = rng * rng * _PREFILTER
+    nwall = wseg.shape[0]
+    certify = occlusion and sight_state.shape[0] == n
+    wcnt = np.zeros(n, np.int64)
+    wgrid = wmeta[5] >= rng
+    wnear = np.empty((n, _near_width(wcells, nwall, wgrid)), np.int64)
+    if occlusion and nwall > 0:
+        _near_walls(pos, n, wseg, whalf, wcells, witems, wmeta, wgrid, rng, wcnt, wnear,
+                    np.empty((n, wnear.shape[1], 2)))
+    for i in range(n):
+        for j in range(i + 1, n):
+            r2 = 0.0
+            for k in range(dim):
+                e = pos[j, k] - pos[i, k]
+                r2 = e * e if k == 0 else r2 + e * e
+            if r2 > pre2 or not (math.sqrt(r2) <= rng):
+                continue
+            if occlusion and (
+                    sight_blocked(pos, i, j, (obs, rad, ocells, oitems, ometa), wseg, whalf,
+                                  wcnt, wnear, rng, sight_state, sight_margin2, sight_at,
+                                  sight_cap) if certify else (
+                    _blocked(pos, i, j, obs, rad, ocells, oitems, ometa, dim)
+                    or (nwall > 0 and _walls_between(pos, i, j, wseg, whalf, wcnt, wnear)))):
+                continue
+            vis[i, j] = True
+            vis[j, i] = True
+    return vis
+
+
+@nb.njit(cache=True, error_model="numpy")
+def visibility_batch(pos, scene, rng, occlusion, live, sight_state, sight_margin2, sight_at,
+                     sight_cap):
+    """:func:`visibility` for B environments in one call: ``(B, N, N)`` bool.
+
+    pos ``(B, N, D)``; scene: :func:`visibility`'s, stacked (``(B, ...)`` each); live
+    ``(B,)``: environments to compute (others all False); sight_*: ``(B, ...)``
+    certificates (``world.kernel.sight.sight_cache``).
+    """
+    obs, rad, ocells, oitems, ometa, wseg, whalf, wcells, witems, wmeta = scene
+    b, n, _ = pos.shape
+    out = np.zeros((b, n, n), np.bool_)
+    for e in range(b):
+        if live[e]:
+            one = (obs[e], rad[e], ocells[e], oitems[e], ometa[e], wseg[e], whalf[e],
+                   wcells[e], witems[e], wmeta[e])
+            out[e] = visibility(pos[e], one, rng, occlusion, sight_state[e], sight_margin2[e],
+                                sight_at[e], sight_cap)
+    return out

@@ -4,19 +4,21 @@ A :class:`~agents.law_registry.ForceLaw` may carry ``kernel``: a numba-compiled 
 twin of its ``pair_magnitude``, ``kernel(g (G,), base, r, desired) -> float``, the same
 expressions in the same order (so the kernel equals the reference path bit for bit;
 ``world.law_conformance`` checks it). :func:`fused_step_for` returns
-``world.kernels.fused_step`` for the built-ins and, for such a law, the same step
+``world.kernel.step.fused_step`` for the built-ins and, for such a law, the same step
 compiled with that magnitude and the law's block size in place of the built-in laws;
-:func:`wide_step_for` the same for ``world.kernel_wide.wide_step``.
+:func:`wide_step_for` the same for ``world.kernel.wide.wide_step``.
 
-How: the steps' source, their pieces that call a law (``LAW_PIECES`` of both) and
-the three pair laws (``world.kernel_laws``) are
-written into a generated module under the user cache (``$XDG_CACHE_HOME/daedalus`` or
-``~/.cache/daedalus``, or ``DAEDALUS_KERNEL_CACHE``), with the law's magnitude and block
-bound as module globals, and compiled with numba's on-disk cache: the first use of a
-law on a machine compiles (about a minute), later processes load it. The file name
-holds a hash of the generated text, of every ``world/kernel*.py`` and of the
-magnitude's own source, so a change to any of them compiles anew (numba's cache alone
-would not see a change in another file). A magnitude that calls helpers of its own
+How: every piece that calls a law lives in ``world.kernel.laws``, and the steps reach
+them through that module (``laws.robot_pair``). The whole of ``laws``, then a
+``pair_magnitude`` and ``law_block`` of the user's law, then the whole of ``step`` and
+``wide`` with their ``laws`` bound to the generated module itself, are written into one
+generated module under the user cache (``$XDG_CACHE_HOME/daedalus`` or
+``~/.cache/daedalus``, or ``DAEDALUS_KERNEL_CACHE``) and compiled with numba's on-disk
+cache: the first use of a law on a machine compiles (about a minute), later processes
+load it. So a piece added to ``laws`` needs no list to be kept here. The file name
+holds a hash of the generated text, of every kernel source and of the magnitude's own
+source, so a change to any of them compiles anew (numba's cache alone would not see a
+change in another file). A magnitude that calls helpers of its own
 should be recompiled by hand when only a helper changes (delete the cache folder).
 """
 
@@ -27,19 +29,20 @@ import importlib.util
 import inspect
 import os
 import sys
-import textwrap
 import threading
 from pathlib import Path
 
 import numba
 
 from agents.law_registry import LawError
-from world import kernel_laws, kernel_wide, kernels
+from world.kernel import cache, laws, step, wide
 
+BUILT_IN = "world.kernel"  # ForceLaw.kernel of the built-in laws: the package's own steps
 _STEPS: dict[tuple, object] = {}
 _PENDING: dict[str, tuple] = {}  # module name -> (magnitude, block) while it is imported
 _LOCK = threading.Lock()
-_KERNEL_FILES = sorted(Path(kernels.__file__).parent.glob("kernel*.py"))
+# the line by which the steps reach the law pieces: bound to the generated module there
+LAWS_IMPORT = "from world.kernel import laws\n"
 
 
 class KernelError(LawError):
@@ -65,14 +68,14 @@ def fused_step_for(law):
 
 
 def wide_step_for(law):
-    """The wide step (``world.kernel_wide``: one environment over threads) of ``law``."""
+    """The wide step (``world.kernel.wide``: one environment over threads) of ``law``."""
     return _steps_for(law)[1]
 
 
 def _steps_for(law):
     """(fused step, wide step) of ``law``: the built-ins' or compiled for its magnitude."""
-    if law.kernel == "world.kernels":
-        return kernels.fused_step, kernel_wide.wide_step
+    if law.kernel == BUILT_IN:
+        return step.fused_step, wide.wide_step
     if law.kernel is None:
         raise KernelError(f"law {law.name!r} has no compiled kernel")
     if not is_compiled(law.kernel):
@@ -85,33 +88,33 @@ def _steps_for(law):
         return _STEPS[key]
 
 
-def _source() -> str:
-    parts = [inspect.getsource(f.py_func) for f in (
-        kernel_laws.robot_robot, kernel_laws.obstacle_robot, kernel_laws.goal_robot,
-        *kernels.LAW_PIECES, kernels.fused_step, *kernel_wide.LAW_PIECES,
-        kernel_wide.wide_step)]
-    return "\n\n".join(textwrap.dedent(p) for p in parts)
+def _module_text(module) -> str:
+    """A kernel module's whole source, as a part of the generated module: its
+    ``from __future__`` line dropped (only a file's first statement may be one) and its
+    ``laws`` bound to the generated module."""
+    text = inspect.getsource(module).replace("from __future__ import annotations\n", "")
+    if module is not laws and LAWS_IMPORT not in text:
+        raise KernelError(f"{module.__name__} does not reach the law pieces by "
+                          f"{LAWS_IMPORT.strip()!r}: a user's law would run the built-in there")
+    return text.replace(LAWS_IMPORT, "laws = sys.modules[__name__]  # the pieces built here\n")
 
 
-_HEADER = '''"""Generated by daedalus (world.kernel_factory) for force law {name!r}: do not edit.
+_HEADER = '''"""Generated by daedalus (world.kernel.factory) for force law {name!r}: do not edit.
 
-The batch kernel of world.kernels with the law's compiled magnitude; deleting this
-file (and its __pycache__) only costs a recompilation.
+world.kernel.laws with the law's compiled magnitude, then world.kernel.step and
+world.kernel.wide calling those pieces; deleting this file (and its __pycache__) only
+costs a recompilation.
 """
-import math
+import sys
 
-import numba as nb
-import numpy as np
+from world.kernel.factory import _PENDING
 
-import world.kernel_wide as _w
-import world.kernels as _k
-from world.kernel_factory import _PENDING
-
-for _m in (_k, _w):
-    globals().update({{k: v for k, v in vars(_m).items() if not k.startswith("__")}})
 _MAGNITUDE, _BLOCK = _PENDING[__name__]
+'''
 
+_OVERRIDE = '''
 
+# ----------------------------------------------------------------------------- the law
 @nb.njit(cache=True, error_model="numpy")
 def pair_magnitude(law, g, base, r, desired):
     return _MAGNITUDE(g, base, r, desired)
@@ -125,10 +128,15 @@ def law_block(law):
 '''
 
 
+def _source() -> str:
+    return (_module_text(laws) + _OVERRIDE + _module_text(step) + "\n\n"
+            + _module_text(wide))
+
+
 def _build(law):
     body = _HEADER.format(name=law.name) + _source() + "\n"
     digest = hashlib.sha256(body.encode())
-    for path in _KERNEL_FILES:
+    for path in cache.SOURCES:
         digest.update(path.read_bytes())
     try:
         digest.update(inspect.getsource(law.kernel.py_func).encode())

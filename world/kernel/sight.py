@@ -11,7 +11,7 @@ A pair's certificate stores those two positions and ``margin**2``; checking it c
 two squared distances. Sound by construction:
 
 - the decisions use ``world.medium``'s expressions unchanged (``_blocked`` and
-  ``wall_blocks`` of ``world.kernel_geometry`` decide; this module only measures how
+  ``wall_blocks`` of ``world.kernel.geometry`` decide; this module only measures how
   far each decision is from flipping), and the margin is cut by a slack (1e-6 plus
   1e-9 of the coordinates' size) that covers every rounding of the computed distances,
   so a certified answer is the answer the reference computes;
@@ -30,7 +30,7 @@ import math
 import numba as nb
 import numpy as np
 
-from world.kernel_geometry import (
+from world.kernel.geometry import (
     centre_distance,
     point_segment_distance,
     segment_cells,
@@ -164,15 +164,15 @@ def _wall_sight(pos, lo, hi, wseg, whalf, cnt, items, cap):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def sight_blocked(pos, lo, hi, obs, rad, ocells, oitems, ometa, wseg, whalf, cnt, items,
-                  wreach, state, margin2, at, cap):
+def sight_blocked(pos, lo, hi, ogrid, wseg, whalf, cnt, items, wreach, state, margin2, at,
+                  cap):
     """True if an obstacle or a wall blocks the sight line pos[lo] -> pos[hi] (lo < hi),
     from the pair's certificate when it holds; else tested and certified anew.
 
-    obs ``(M, D)``, rad ``(M,)`` with their static grid; walls ``wseg (W, 4)``,
-    ``whalf (W,)`` with each robot's near list (``cnt (N,)``, ``items (N, K)``, built
-    for ``wreach`` >= the segment's length beyond a wall's thickness); state, margin2
-    ``(N, N)``, at ``(N, N, 2 D)`` (``sight_cache``).
+    ogrid: obs ``(M, D)``, rad ``(M,)`` and their static grid (ocells, oitems, ometa);
+    walls ``wseg (W, 4)``, ``whalf (W,)`` with each robot's near list (``cnt (N,)``,
+    ``items (N, K)``, built for ``wreach`` >= the segment's length beyond a wall's
+    thickness); state, margin2 ``(N, N)``, at ``(N, N, 2 D)`` (``sight_cache``).
     """
     dim = pos.shape[1]
     st = state[lo, hi]
@@ -186,14 +186,14 @@ def sight_blocked(pos, lo, hi, obs, rad, ocells, oitems, ometa, wseg, whalf, cnt
             d_hi = d_hi + e * e
         if d_lo <= margin2[lo, hi] and d_hi <= margin2[lo, hi]:
             return st == 2
-    return _sight_test(pos, lo, hi, obs, rad, ocells, oitems, ometa, wseg, whalf, cnt, items,
-                       wreach, state, margin2, at, cap)
+    return _sight_test(pos, lo, hi, ogrid, wseg, whalf, cnt, items, wreach, state, margin2,
+                       at, cap)
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _sight_test(pos, lo, hi, obs, rad, ocells, oitems, ometa, wseg, whalf, cnt, items,
-                wreach, state, margin2, at, cap):
+def _sight_test(pos, lo, hi, ogrid, wseg, whalf, cnt, items, wreach, state, margin2, at, cap):
     """The test behind :func:`sight_blocked`: decide, measure the margin, certify."""
+    obs, rad, ocells, oitems, ometa = ogrid
     dim = pos.shape[1]
     blocked = False
     margin = cap

@@ -1,6 +1,6 @@
 """The batch step for one large environment, spread over threads (numba ``prange``).
 
-``world.kernels.fused_step`` runs its environments in parallel and each environment on
+``world.kernel.step.fused_step`` runs its environments in parallel and each environment on
 one thread: one environment of 10,000 robots keeps one core busy. :func:`wide_step`
 takes the same arguments and writes the same outputs, bit for bit
 (tests/test_kernel_wide.py), but splits the robots of each environment into chunks that
@@ -25,38 +25,21 @@ cells go to ``CHUNKS`` interleaved chunks, so every thread works all over the sw
 Each pair's distance and force are computed twice (once per side), so on one thread
 this is slower than the fused step; it pays when a second core is there (bench engine's
 scale rows). Lines of sight are tested directly (pure), never through the certificates
-of ``world.kernel_sight``: with occlusion on, the engine keeps the fused step.
+of ``world.kernel.sight``: with occlusion on, the engine keeps the fused step.
 """
 
 from __future__ import annotations
 
 import math
-import sys
 
 import numba as nb
 import numpy as np
 
-from world.kernel_cache import drop_stale
-from world.kernel_grids import _sort_by_id, largest_component, link
-from world.kernel_laws import law_block
-from world.kernel_parts import (
-    at_goal,
-    control,
-    grid_robots,
-    inside_after_move,
-    move,
-    near_walls,
-    obstacle_hood,
-    occluded,
-    reaches,
-    robot_grid,
-    saw,
-    settle,
-)
-from world.kernels import _goal_force, _obstacle_forces, _side, _wall_forces
+from world.kernel import laws
+from world.kernel.grids import _sort_by_id, largest_component, link
+from world.kernel.laws import LINKS_KEPT
+from world.kernel.neighbours import grid_robots, near_walls, reaches, robot_grid
 
-# links to later robots a robot keeps for the serial union-find; more are found again
-LINKS_KEPT = 16
 # parallel chunks; chunk c takes the cell rows c, c + CHUNKS, c + 2 CHUNKS, ...: numba
 # hands each thread an equal run of chunks, and interleaved rows spread every thread
 # over the whole swarm (contiguous ones would give one thread the dearer part of it).
@@ -64,37 +47,6 @@ LINKS_KEPT = 16
 # it): at most this many threads share one environment.
 CHUNKS = 8
 
-
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def _gather_robot(i, cnt, buf, rbuf, p, dim, genomes_b, active_b, spin_b, law, square,
-                  desired, ranges, occlusion, geo, sight, noise, force, nvis, ndist, vis_ids,
-                  links, nlinks):
-    """Robot ``i``'s side of every pair it is in, ascending partner id: its force
-    ``force[i]``, whom it sees, how many robots it is linked to, and its links to later
-    robots (``links (N, LINKS_KEPT)``, ``nlinks (N,)`` counting those not kept). Each
-    row is written only here, and zeroed here first rather than filled array-wide before
-    the loop: in a parallel function every such fill is a parallel region of its own.
-    buf, rbuf: its partners and their squared distances (:func:`_block_robots`)."""
-    sensor_range, conn_range = ranges
-    force[i, 0] = force[i, 1] = force[i, 2] = 0.0
-    nvis[i] = ndist[i] = nlinks[i] = 0
-    for t in range(cnt):
-        j = buf[t]
-        r = math.sqrt(rbuf[t])
-        if active_b[i] and active_b[j] and r <= conn_range:
-            ndist[i] += 1
-            if j > i:
-                if nlinks[i] < LINKS_KEPT:
-                    links[i, nlinks[i]] = j
-                nlinks[i] += 1
-        if not (r <= sensor_range) or (occlusion and occluded(p, i, j, dim, False, geo,
-                                                               sight)):
-            continue
-        saw(vis_ids, nvis, i, j)
-        e0 = p[j, 0] - p[i, 0]
-        e1 = p[j, 1] - p[i, 1]
-        e2 = p[j, 2] - p[i, 2] if dim == 3 else 0.0
-        _side(i, j, e0, e1, e2, r, dim, genomes_b, spin_b, law, square, desired, noise, force)
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -122,52 +74,6 @@ def _block_robots(si, i, cx, cy, nx, ny, cstart, citems, sxyz, dim, pre2, buf, r
     return cnt
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def _move_robot(i, p, dim, force, g, law, wb, bodyc, noise, goal_b, desired, goal_model,
-                vel_b, active_b, out_pos_b, out_vel_b, out_inside_b, out_hit_b, was_inside_b,
-                out_at_goal_b):
-    """Robot ``i`` (genome row ``g``): the obstacles', walls' and goal's forces added to
-    its robot forces ``force[i]``, the controller, the move and the contacts, as the fused
-    step does them. Grouped, made once per environment: wb (obstacles, their grid and
-    neighbourhoods, walls, the near lists, the obstacle count), bodyc (friction allele,
-    dt, mass, vmax, actuation noise, robot radius, one step's travel, goal reach, walls
-    on, wall low/high, margin, safety zone). The outputs come one by one: numba's
-    parallel loop lost the writes of an inlined piece to arrays it took from a tuple."""
-    obs_b, rad_b, ometa_b, hcells_b, hood_b, wseg_b, whalf_b, wcnt_all, wnear, wpoint, nobs = wb
-    (fri, dt, mass, vmax, noise_act, robot_radius, travel, reach, walls, wall_low, wall_high,
-     margin, safety) = bodyc
-    noisy, seed, tick, noise_sensor = noise
-    lo, hi = obstacle_hood(p[i, 0], p[i, 1], ometa_b, hcells_b)
-    f0, f1, f2 = force[i, 0], force[i, 1], force[i, 2]
-    wcnt = wcnt_all[i]
-    if active_b[i]:  # a robot off the task stands still: control zeroes it anyway
-        f0, f1, f2 = _obstacle_forces(f0, f1, f2, i, p, dim, g, law, obs_b, rad_b, hood_b, lo,
-                                      hi, margin, safety, noisy, seed, tick, noise_sensor)
-        if wcnt > 0:
-            f0, f1 = _wall_forces(f0, f1, i, p, g, law, whalf_b, wnear[i], wpoint[i], wcnt,
-                                  margin, safety, noisy, seed, tick, noise_sensor, nobs)
-        f0, f1, f2 = _goal_force(f0, f1, f2, i, p, goal_b[i], dim, g, law, desired, goal_model,
-                                 noisy, seed, tick, noise_sensor)
-    v0, v1, v2 = control(f0, f1, f2, vel_b[i, 0], vel_b[i, 1],
-                         vel_b[i, 2] if dim == 3 else 0.0, g[fri], dt, mass, vmax, dim,
-                         active_b[i])
-    v0, v1, v2, q0, q1, q2 = move(v0, v1, v2, p[i, 0], p[i, 1], p[i, 2] if dim == 3 else 0.0,
-                                  seed, i, tick, noise_act, vmax, dt, dim, walls, wall_low,
-                                  wall_high)
-    settle(i, q0, q1, q2, v0, v1, v2, dim, out_pos_b, out_vel_b)
-    inside = inside_after_move(q0, q1, q2, p[i, 0], p[i, 1], dim, obs_b, rad_b, hood_b, lo,
-                               hi, wseg_b, whalf_b, wnear[i], wpoint[i], wcnt, robot_radius,
-                               travel)
-    out_inside_b[i] = inside
-    out_hit_b[i] = inside and not was_inside_b[i]
-    out_at_goal_b[i] = at_goal(q0, q1, q2, goal_b[i], dim, reach)
-
-
-# the pieces here that call a force law (compiled anew for a user law's magnitude by
-# world.kernel_factory, with wide_step)
-LAW_PIECES = (_gather_robot, _move_robot)
-
-
 @nb.njit(cache=True, error_model="numpy")
 def _in_item_order(p, n, dim, citems):
     """``(3, N)``: the robots' coordinates in the grid's item order (z 0 in 2D)."""
@@ -181,7 +87,7 @@ def _in_item_order(p, n, dim, citems):
 @nb.njit(cache=True, error_model="numpy")
 def _most_in_a_block(rgrid):
     """The most robots in the 3 x 3 cells around any cell of the robot grid (``rgrid``
-    of ``world.kernel_parts.robot_grid``): room enough for any robot's scan, so a
+    of ``world.kernel.neighbours.robot_grid``): room enough for any robot's scan, so a
     chunk's scratch need not hold ``N``."""
     _, _, _, nx, ny, cstart, _ = rgrid
     most = 1
@@ -216,18 +122,20 @@ def _join_links(n, links, nlinks, active_b, conn_range, dim, pre2, p, rgrid):
 
 @nb.njit(cache=True, parallel=True, error_model="numpy")
 def wide_step(
-    pos, vel, active, goal, genomes, same_rules, spin, was_inside, seeds, tick,
-    obs, rad, ocells, oitems, ometa, hcells, hitems, wseg, whalf, wcells, witems, wmeta,
-    ncells, nitems, nmeta, law, square, desired, sensor_range, conn_range, occlusion,
-    margin, safety, vmax, dt, mass, robot_radius, reach, walls, wall_low, wall_high,
-    noise_sensor, noise_act, out_pos, out_vel, out_inside, out_hit, out_at_goal, out_dist_nbrs,
-    out_lcc, out_vis_count, out_vis_ids, sight_state, sight_margin2, sight_at, sight_cap,
-    goal_model=0,
+    swarm, obstacles, segments, forces, body, out_pos, out_vel, out_inside, out_hit,
+    out_at_goal, out_dist_nbrs, out_lcc, out_vis_count, out_vis_ids, certificates,
 ):
-    """One step, the arguments and outputs of ``world.kernels.fused_step``; the
+    """One step, the inputs and outputs of ``world.kernel.step.fused_step``; the
     environments one after another, the robots of each in parallel chunks."""
+    pos, vel, active, goal, genomes, same_rules, spin, was_inside, seeds, tick = swarm
+    obs, rad, ocells, oitems, ometa, hcells, hitems = obstacles
+    wseg, whalf, wcells, witems, wmeta, ncells, nitems, nmeta = segments
+    law, square, desired, goal_model = forces
+    (sensor_range, conn_range, occlusion, margin, safety, vmax, dt, mass, robot_radius, reach,
+     walls, wall_low, wall_high, noise_sensor, noise_act) = body
+    sight_state, sight_margin2, sight_at, sight_cap = certificates
     nb_env, n, dim = pos.shape
-    fri = 3 * law_block(law)  # the friction allele follows the three blocks
+    fri = 3 * laws.law_block(law)  # the friction allele follows the three blocks
     reach_cell, pre2, wreach, travel = reaches(sensor_range, conn_range, margin, robot_radius,
                                                vmax, dt, occlusion)
     noisy, nobs, nwall = noise_sensor > 0.0, obs.shape[1], wseg.shape[1]
@@ -252,6 +160,10 @@ def wide_step(
               wpoint, nobs)
         bodyc = (fri, dt, mass, vmax, noise_act, robot_radius, travel, reach, walls,
                  wall_low, wall_high, margin, safety)
+        swarm_b, lawc = (genomes_b, active_b, spin_b), (law, square, desired)
+        ranges, lawm = (sensor_range, conn_range, occlusion), (law, desired, goal_model)
+        robots_b = (goal_b, vel_b, active_b, was_inside[b])
+        out_inside_b, out_hit_b, out_at_goal_b = out_inside[b], out_hit[b], out_at_goal[b]
         block = _most_in_a_block(rgrid)
         _, _, _, nx, ny, cstart, citems = rgrid
         sxyz = _in_item_order(p, n, dim, citems)
@@ -264,15 +176,11 @@ def wide_step(
                     i = citems[si]
                     cnt = _block_robots(si, i, cx, cy, nx, ny, cstart, citems, sxyz, dim, pre2,
                                         buf, rbuf)
-                    _gather_robot(i, cnt, buf, rbuf, p, dim, genomes_b, active_b, spin_b, law,
-                                  square, desired, (sensor_range, conn_range), occlusion, geo,
-                                  sight, noise, force, nvis, ndist, vis_ids, links, nlinks)
-                    _move_robot(i, p, dim, force, genomes_b[i], law, wb, bodyc, noise, goal_b,
-                                desired, goal_model, vel_b, active_b, out_pos_b, out_vel_b,
-                                out_inside[b], out_hit[b], was_inside[b], out_at_goal[b])
+                    laws.gather_robot(i, (buf, rbuf, cnt), p, dim, swarm_b, lawc, ranges, geo,
+                                      sight, noise, force, nvis, ndist, vis_ids, links, nlinks)
+                    laws.move_robot(i, p, dim, force, genomes_b[i], lawm, wb, bodyc, noise,
+                                    robots_b, out_pos_b, out_vel_b, out_inside_b, out_hit_b,
+                                    out_at_goal_b)
         parent = _join_links(n, links, nlinks, active_b, conn_range, dim, pre2, p, rgrid)
         out_lcc[b] = largest_component(parent, active_b, n)
 
-
-# world.kernels drops the stale code of the kernels it holds; these are dropped here
-drop_stale([sys.modules[__name__]], wide_step)

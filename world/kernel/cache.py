@@ -2,12 +2,12 @@
 
 numba keys a cached function on the file that defines it (its modification time and
 size), not on the files of the functions it inlines or calls: the fused step of
-``world/kernels.py`` inlines the pieces of ``world/kernel_parts.py``, and a change there
-alone would leave the old machine code in use. So a digest of every ``world/kernel*.py``
-(and numba's version) is kept beside the cache; when it differs, the cache index of
-every compiled kernel function is emptied once, before any is loaded, and the kernels
-compile anew on their first call. ``world.kernel_wide``, imported after ``world.kernels``,
-keeps a stamp of its own for its own kernels.
+``world/kernel/step.py`` inlines the pieces of ``world/kernel/motion.py``, and a change
+there alone would leave the old machine code in use. So a digest of every kernel source
+of ``world/kernel/`` (and numba's version) is kept beside the cache; when it differs, the
+cache index of every compiled kernel function is emptied once, before any is loaded
+(``world.kernel`` does it on import, for all its modules), and the kernels compile anew
+on their first call.
 """
 
 from __future__ import annotations
@@ -19,11 +19,12 @@ from pathlib import Path
 import numba
 
 STAMP = "daedalus-kernel-sources.sha256"
-SOURCES = sorted(Path(__file__).parent.glob("kernel*.py"))
+# the package's modules that hold compiled code (the others choose or build kernels)
+SOURCES = sorted(p for p in Path(__file__).parent.glob("*.py") if "@nb.njit" in p.read_text())
 
 
 def sources_digest() -> str:
-    """sha256 of every ``world/kernel*.py`` file's bytes and numba's version."""
+    """sha256 of every ``world/kernel/*.py`` file's bytes and numba's version."""
     h = hashlib.sha256(numba.__version__.encode())
     for path in SOURCES:
         h.update(path.name.encode())
@@ -52,8 +53,8 @@ def _read(stamp: Path) -> str | None:
 
 
 def stamp_name(anchor) -> str:
-    """The stamp's file name: one per anchor, so each module that drops its own stale
-    kernels (``world.kernels``, ``world.kernel_wide``) sees the change."""
+    """The stamp's file name: one per anchor, so each caller that drops its own stale
+    kernels sees the change."""
     return f"{anchor.py_func.__module__}.{STAMP}"
 
 
