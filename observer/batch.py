@@ -8,6 +8,7 @@ import numpy as np
 
 from agents import rng
 from observer.metrics import Accumulator, RunMetrics
+from observer.stepping import Metrics, run_to_end
 from world.engine import BatchEngine
 from world.scenario import Scenario
 
@@ -29,12 +30,7 @@ def run_envs(
     """Run one batch of environments to the end; ``progress(steps)`` after each step."""
     eng = BatchEngine(scenario, seeds, rules, mode=mode)
     acc = Accumulator(eng.B, eng.N)
-    while not eng.done.all():
-        live = ~eng.done
-        res = eng.step()
-        acc.update(res.tick, res.lcc, res.at_goal, res.inside, live, res.closed)
-        if progress is not None:
-            progress(1)
+    run_to_end(eng, Metrics(acc), progress=progress)
     out = acc.results()
     if not keep_series:
         for r in out:

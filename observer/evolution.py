@@ -35,6 +35,7 @@ from agents import params, rng
 from agents.law_registry import spec_for
 from observer.ea import EAConfig, next_generation, random_population
 from observer.fitness import Weights, evaluate_task, get_fitness, reached
+from observer.stepping import run_to_end
 from world import scenario as scenario_mod
 from world.engine import BatchEngine
 
@@ -70,9 +71,7 @@ def probe_seeds(seed: int, n: int = PROBE_ENVS) -> list[int]:
 def reached_share(scenario, genome: np.ndarray, seeds: list[int]) -> float:
     """Mean share of the robots that one genome ``(G,)`` brings to the goal (the corridor:
     the last stage's survivors) on the environments ``seeds``; one thread, this process."""
-    eng = BatchEngine(scenario, seeds, np.asarray(genome, np.float64))
-    while not eng.done.all():
-        eng.step()
+    eng = run_to_end(BatchEngine(scenario, seeds, np.asarray(genome, np.float64)))
     return float(reached(eng).mean() / eng.N)
 
 

@@ -39,6 +39,7 @@ import numpy as np
 
 from agents.plugins import entry_point, import_path
 from observer.metrics import TIME_TO_GOAL_FRACTION
+from observer.stepping import Reporter, run_to_end
 from world.engine import BatchEngine
 from world.scenario import Scenario
 
@@ -84,17 +85,30 @@ def penalties(eng: BatchEngine, weights: Weights = Weights()) -> np.ndarray:
             + weights.notreach * t["notreach"]) / t["permitted"]
 
 
+class _Penalties(Reporter):
+    """Eq 4.2's collision and cohesion sums ``(B,)``, step by step, over the robots on
+    the task (active, in an environment not done)."""
+
+    def __init__(self, eng: BatchEngine) -> None:
+        self.eng = eng
+        self.collide = np.zeros(eng.B)
+        self.cohesion = np.zeros(eng.B)
+
+    def before(self, live: np.ndarray) -> None:
+        self.on_task = self.eng.active & live[:, None]  # (B, N)
+
+    def after(self, res, live: np.ndarray) -> None:
+        self.collide += (res.inside & self.on_task).sum(axis=1)
+        self.cohesion += np.where(self.on_task, np.abs(res.dist_nbrs - 6), 0).sum(axis=1)
+
+
 def penalty_terms(eng: BatchEngine) -> dict:
     """Eq 4.2's three sums ``(B,)`` unweighted (``collision``, ``cohesion``, ``notreach``,
     the last already times T) and ``permitted`` (T), from a fresh engine run to its end."""
     sc = eng.sc
-    collide = np.zeros(eng.B)
-    cohesion = np.zeros(eng.B)
-    while not eng.done.all():
-        on_task = eng.active & ~eng.done[:, None]  # (B, N)
-        res = eng.step()
-        collide += (res.inside & on_task).sum(axis=1)
-        cohesion += np.where(on_task, np.abs(res.dist_nbrs - 6), 0).sum(axis=1)
+    terms = _Penalties(eng)
+    run_to_end(eng, terms)
+    collide, cohesion = terms.collide, terms.cohesion
     permitted = sc.world_steps * sc.world_stages
     quota = math.ceil(TIME_TO_GOAL_FRACTION * eng.N - 1e-9)
     missing = np.maximum(quota - reached(eng), 0) * permitted

@@ -22,6 +22,7 @@ from agents.genome import LENNARD_JONES, NEWTONIAN
 from agents.law_registry import spec_for
 from observer.evolution import _env_seeds
 from observer.fitness import Weights, penalty_terms
+from observer.stepping import run_to_end
 from world import scenario
 from world.engine import BatchEngine
 
@@ -95,9 +96,7 @@ def empty_field_reached(law_name: str, genome: np.ndarray, robots: int = 100,
     (``robots`` robots, 2000 steps): the disc's capacity for this law in practice."""
     sc = scenario.load("field", controller_law=law_name, robots_count=robots,
                        obstacles_count=0)
-    eng = BatchEngine(sc, list(seeds), np.asarray(genome, np.float64))
-    while not eng.done.all():
-        eng.step()
+    eng = run_to_end(BatchEngine(sc, list(seeds), np.asarray(genome, np.float64)))
     got = eng.at_goal.sum(axis=1)
     return {"robots": robots, "runs": len(seeds), "reached_mean": float(got.mean()),
             "reached_min": int(got.min()), "reached_max": int(got.max())}

@@ -66,3 +66,23 @@ def test_an_unknown_fitness_is_one_line(tmp_path):
     out = _evolve(tmp_path, "nope", workers=1)
     assert out.returncode == 2
     assert out.stderr.count("\n") == 1 and "unknown fitness 'nope'" in out.stderr
+
+
+def test_a_users_study_takes_at_most_60_lines_of_code():
+    """examples/custom_experiment.py is a whole study on the experiment layer (cells,
+    a reporter on the shared step loop, paired statistics, files): its code, without
+    docstrings, comments and blank lines, fits in 60 lines."""
+    import ast
+
+    path = ROOT / "examples" / "custom_experiment.py"
+    tree = ast.parse(path.read_text())
+    docs = set()
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        first = body[0] if isinstance(body, list) and body else None
+        if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) \
+                and isinstance(first.value.value, str):
+            docs.update(range(first.lineno, first.end_lineno + 1))
+    code = [n for n, line in enumerate(path.read_text().splitlines(), 1)
+            if line.strip() and not line.strip().startswith("#") and n not in docs]
+    assert len(code) <= 60, len(code)

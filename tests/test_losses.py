@@ -34,7 +34,7 @@ def test_each_lost_robot_gets_the_first_class_that_fits():
         eng.pos[0, 1, 0] += 40.0 / WINDOW  # robot 1 toward the goal (+x)
         eng.tick += 1
     eng.active[0, :7] = False  # the stage closes: all but robot 7 are left behind
-    tr.after([(0, 0, 1, 0)])
+    tr.after(SimpleNamespace(closed=[(0, 0, 1, 0)]))
     got = tr.counts[0, 0].tolist()
     assert dict(zip(CLASSES, got)) == {"near goal": 1, "still moving": 1,
                                        "stuck at obstacle": 2, "cut off": 1, "other": 2}
@@ -49,5 +49,5 @@ def test_a_robot_that_goes_on_is_never_counted():
     tr = LossTracker(eng, stages=1)
     tr.before()
     eng.tick += 1
-    tr.after([(0, 0, 2, 0)])  # both went on (still active)
+    tr.after(SimpleNamespace(closed=[(0, 0, 2, 0)]))  # both went on (still active)
     assert tr.counts.sum() == 0 and tr.points == []

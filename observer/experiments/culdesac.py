@@ -44,13 +44,14 @@ from agents.learner import LearnerConfig
 from agents.learner_kinds import learner_of
 from observer.evaluators import SerialEvaluator
 from observer.experiments.layer import Experiment, binomial, mean_se, run
+from observer.experiments.sweeps import PATIENCES
+from observer.stepping import Reporter, run_to_end
 from world import scenario
 from world.online import OnlineEngine, OnlineSetup
 from world.scenario import ScenarioError
 
 GOAL_MODELS = ("particle", "constant", "true-distance")
 READINGS = ("range", "per-allele")
-PATIENCES = (5, 10, 20, 40, 80)
 ESCAPES = ("panic", "gas", "neither")
 ESCAPE_CHOICES = ("panic", "gas", "gas+panic", "neither")
 PANIC_RATE = 0.05  # thesis line 1183
@@ -171,31 +172,42 @@ def cell_runs(cell: Cell, seeds: list[int], grid: Grid) -> dict:
         raise ScenarioError(f"{sc.source}: the robot starts outside the trap box "
                             f"{lo.tolist()} .. {hi.tolist()} in {int(outside.sum())} of "
                             f"{b} seeds; the placed obstacles must enclose the start")
-    escape_tick = np.full(b, -1, np.int64)
-    goal_tick = np.full(b, -1, np.int64)
-    side = np.full(b, -1, np.int64)
-    collided = np.zeros(b, bool)  # inside an obstacle at some tick so far
-    through = np.zeros(b, bool)  # ... up to the escape tick
-    while not oe.done.all():
-        live = ~oe.done
-        res = oe.step()
-        pos = oe.eng.pos[:, 0]
-        collided |= res.inside[:, 0] & live
-        below, above = pos < lo, pos > hi
-        new = live & (escape_tick < 0) & (below | above).any(axis=1)
-        if new.any():
-            escape_tick[new] = res.tick
-            through[new] = collided[new]
-            # the first bound crossed in the order x-, x+, y-, y+ (, z-, z+)
-            crossed = np.stack([m for k in range(d) for m in (below[:, k], above[:, k])], 1)
-            side[new] = np.argmax(crossed[new], axis=1)
-        got = live & (goal_tick < 0) & res.at_goal[:, 0]
-        goal_tick[got] = res.tick
+    w = _TrapWatch(oe, lo, hi)
+    run_to_end(oe, w)
     version = (oe.state.rules_version.reshape(b, -1).mean(axis=1).astype(np.float64)
                if oe.learning else np.zeros(b))
-    return {"escape_tick": escape_tick, "goal_tick": goal_tick, "side": side,
-            "collided": collided, "through": through, "rules_version": version,
+    return {"escape_tick": w.escape_tick, "goal_tick": w.goal_tick, "side": w.side,
+            "collided": w.collided, "through": w.through, "rules_version": version,
             "dims": d}
+
+
+class _TrapWatch(Reporter):
+    """Per run of one robot, step by step: the tick it left the trap box ``lo``..``hi``
+    (-1: never) and by which side, the tick it reached the goal, whether it was ever
+    inside an obstacle (``collided``) and so before its escape (``through``)."""
+
+    def __init__(self, oe, lo, hi) -> None:
+        b = oe.B
+        self.oe, self.lo, self.hi, self.d = oe, lo, hi, oe.eng.D
+        self.escape_tick = np.full(b, -1, np.int64)
+        self.goal_tick = np.full(b, -1, np.int64)
+        self.side = np.full(b, -1, np.int64)
+        self.collided = np.zeros(b, bool)  # inside an obstacle at some tick so far
+        self.through = np.zeros(b, bool)  # ... up to the escape tick
+
+    def after(self, res, live) -> None:
+        pos, d = self.oe.eng.pos[:, 0], self.d
+        self.collided |= res.inside[:, 0] & live
+        below, above = pos < self.lo, pos > self.hi
+        new = live & (self.escape_tick < 0) & (below | above).any(axis=1)
+        if new.any():
+            self.escape_tick[new] = res.tick
+            self.through[new] = self.collided[new]
+            # the first bound crossed in the order x-, x+, y-, y+ (, z-, z+)
+            crossed = np.stack([m for k in range(d) for m in (below[:, k], above[:, k])], 1)
+            self.side[new] = np.argmax(crossed[new], axis=1)
+        got = live & (self.goal_tick < 0) & res.at_goal[:, 0]
+        self.goal_tick[got] = res.tick
 
 
 def cell_row(index: int, cell: Cell, grid: Grid, v: dict, seconds: float) -> dict:

@@ -27,16 +27,18 @@ from __future__ import annotations
 
 import numpy as np
 
+from observer.stepping import Reporter
+
 CLASSES = ("near goal", "still moving", "stuck at obstacle", "cut off", "other")
 WINDOW = 100  # ticks of displacement that decide "still moving"
 STUCK_SPEED = 0.25  # units per tick: LearnerConfig.stuck_speed's default
 KEEP_POSITIONS = 25  # runs whose lost robots' positions are kept for the picture
 
 
-class LossTracker:
+class LossTracker(Reporter):
     """Follows one batch of corridor runs (``world.online.OnlineEngine`` or a
-    ``BatchEngine``) tick by tick; call :meth:`before` before each step and
-    :meth:`after` with the step's result.
+    ``BatchEngine``) tick by tick: a reporter of ``observer.stepping.run_to_end``
+    (:meth:`before` before each step, :meth:`after` with the step's result).
 
     ``counts``: ``(B, stages, classes)`` lost robots per run, stage and class;
     ``alone``: ``(B, stages)`` of those, the ones with no robot within sensing range;
@@ -52,12 +54,12 @@ class LossTracker:
         self.points: list[tuple[int, int, float, float, int]] = []
         self._active = engine.active.copy()
 
-    def before(self) -> None:
+    def before(self, live=None) -> None:
         self._active = self.eng.active.copy()
         self.ring[self.eng.tick % WINDOW] = self.eng.pos
 
-    def after(self, closed) -> None:
-        for env, stage, _surv, _dmg in closed:
+    def after(self, res, live=None) -> None:
+        for env, stage, _surv, _dmg in res.closed:
             lost = np.nonzero(self._active[env] & ~self.eng.active[env])[0]
             if lost.size:
                 self._classify(int(env), int(stage), lost)

@@ -24,6 +24,7 @@ from observer.experiments import layer
 from observer.experiments.losses import KEEP_POSITIONS, LossTracker
 from observer.experiments.losses import summary as loss_summary
 from observer.metrics import Accumulator
+from observer.stepping import Metrics, Reporter, run_to_end
 from world import scenario
 from world.online import OnlineEngine, OnlineSetup
 
@@ -111,6 +112,25 @@ def curve_setup(curve: Curve, steps: int | None, robots: int | None):
     return sc, OnlineSetup(base, curve.learner_config(), curve.scheme, init)
 
 
+class _RatesOnArrival(Reporter):
+    """At each stage's close, the robots that arrived counted by the mutation rate they
+    carry (``by_rate``) and by the group they started in (``by_group``), both
+    ``(B, stages + 1, rates)``."""
+
+    def __init__(self, oe, start, rates, by_rate, by_group) -> None:
+        self.oe, self.start, self.rates = oe, start, rates
+        self.by_rate, self.by_group = by_rate, by_group
+
+    def after(self, res, live) -> None:
+        for env, stage, _surv, _dmg in res.closed:
+            arrived = self.oe.eng.active[env]
+            mu = self.oe.mutation_rates()[env]
+            for j, r in enumerate(self.rates):
+                self.by_rate[env, stage + 1, j] = int((arrived & np.isclose(mu, r)).sum())
+                self.by_group[env, stage + 1, j] = int(
+                    (arrived & np.isclose(self.start[env], r)).sum())
+
+
 def run_curve(task: tuple) -> dict:
     """``task = (curve, seeds, steps, robots)``: the curve on those environments (picklable)."""
     curve, seeds, steps, robots = task
@@ -127,18 +147,7 @@ def run_curve(task: tuple) -> dict:
     for j, r in enumerate(rates):
         by_rate[:, 0, j] = by_group[:, 0, j] = np.isclose(start, r).sum(axis=1)
     losses = LossTracker(oe.eng, stages)
-    while not oe.done.all():
-        live = ~oe.done
-        losses.before()
-        res = oe.step()
-        losses.after(res.closed)
-        acc.update(res.tick, res.lcc, res.at_goal, res.inside, live, res.closed)
-        for env, stage, _surv, _dmg in res.closed:
-            arrived = oe.eng.active[env]
-            mu = oe.mutation_rates()[env]
-            for j, r in enumerate(rates):
-                by_rate[env, stage + 1, j] = int((arrived & np.isclose(mu, r)).sum())
-                by_group[env, stage + 1, j] = int((arrived & np.isclose(start[env], r)).sum())
+    run_to_end(oe, losses, Metrics(acc), _RatesOnArrival(oe, start, rates, by_rate, by_group))
     runs = acc.results()
     surv = np.zeros((len(runs), stages))
     dmg = np.zeros((len(runs), stages))

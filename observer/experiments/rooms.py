@@ -35,6 +35,7 @@ import numpy as np
 from agents import params
 from observer.experiments.layer import Experiment, mean_se, paired, run
 from observer.experiments.online import Curve
+from observer.stepping import Reporter, run_to_end
 from world import scenario
 from world.medium import wall_blocks
 from world.online import OnlineEngine, OnlineSetup
@@ -70,6 +71,49 @@ def room_index(pos: np.ndarray, sc, room: float = ROOM) -> np.ndarray:
     return r * cols + c
 
 
+class _RoomsWatch(Reporter):
+    """Per robot of one batch, step by step: the rooms it entered ``(B, N, rooms)``,
+    its first tick at the goal (-1: never), whether it ever touched a wall or an
+    obstacle; per run the room changes by a door and through a wall; every
+    ``keep_every``-th tick's positions (0: none)."""
+
+    def __init__(self, oe, sc, keep_every: int) -> None:
+        b, n = oe.B, oe.N
+        self.oe, self.sc, self.keep_every = oe, sc, keep_every
+        n_rooms = room_index(np.array([sc.world_width, sc.world_height]) - 1e-9, sc) + 1
+        self.entered = np.zeros((b, n, int(n_rooms)), bool)
+        self.first = np.full((b, n), -1, np.int64)
+        self.collided = np.zeros((b, n), bool)
+        self.kept: list[np.ndarray] = []
+        self.ix = np.arange(b)[:, None], np.arange(n)[None, :]
+        self.room = room_index(oe.eng.pos, sc)
+        self.entered[(*self.ix, self.room)] = True
+        self.by_door = np.zeros(b, np.int64)
+        self.by_wall = np.zeros(b, np.int64)
+        self.walls, self.half = oe.eng.walls, oe.eng.wall_half  # (B, W, 4), (B, W)
+
+    def before(self, live) -> None:
+        self.old = self.oe.eng.pos[..., :2].copy()
+
+    def after(self, res, live) -> None:
+        pos = self.oe.eng.pos
+        new_room = room_index(pos, self.sc)
+        moved = (new_room != self.room) & live[:, None]
+        if moved.any():
+            e, i = np.nonzero(moved)
+            through = _through_wall(self.old[e, i], pos[e, i, :2], self.walls[e],
+                                    self.half[e])
+            np.add.at(self.by_wall, e[through], 1)
+            np.add.at(self.by_door, e[~through], 1)
+        self.room = new_room
+        self.entered[(*self.ix, self.room)] |= live[:, None]
+        arrive = res.at_goal & (self.first < 0) & live[:, None]
+        self.first[arrive] = res.tick
+        self.collided |= res.inside & live[:, None]
+        if self.keep_every and res.tick % self.keep_every == 0:
+            self.kept.append(pos[..., :2].copy())
+
+
 def run_curve(task: tuple) -> dict:
     """``task = (curve, seeds, steps, robots, scenario_name, keep_every)``: one curve on
     those environments (picklable). ``keep_every`` > 0 also returns the positions of
@@ -79,37 +123,11 @@ def run_curve(task: tuple) -> dict:
     t0 = time.monotonic()
     sc, st = setup(curve, name, steps, robots)
     oe = OnlineEngine(sc, seeds, st)
-    b, n = oe.B, oe.N
-    n_rooms = room_index(np.array([sc.world_width, sc.world_height]) - 1e-9, sc) + 1
-    entered = np.zeros((b, n, int(n_rooms)), bool)
-    first = np.full((b, n), -1, np.int64)
-    collided = np.zeros((b, n), bool)
-    kept = []
-    ix = np.arange(b)[:, None], np.arange(n)[None, :]
-    room = room_index(oe.eng.pos, sc)
-    entered[(*ix, room)] = True
-    by_door = np.zeros(b, np.int64)
-    by_wall = np.zeros(b, np.int64)
-    walls, half = oe.eng.walls, oe.eng.wall_half  # (B, W, 4), (B, W)
-    while not oe.done.all():
-        live = ~oe.done
-        old = oe.eng.pos[..., :2].copy()
-        res = oe.step()
-        pos = oe.eng.pos
-        new_room = room_index(pos, sc)
-        moved = (new_room != room) & live[:, None]
-        if moved.any():
-            e, i = np.nonzero(moved)
-            through = _through_wall(old[e, i], pos[e, i, :2], walls[e], half[e])
-            np.add.at(by_wall, e[through], 1)
-            np.add.at(by_door, e[~through], 1)
-        room = new_room
-        entered[(*ix, room)] |= live[:, None]
-        arrive = res.at_goal & (first < 0) & live[:, None]
-        first[arrive] = res.tick
-        collided |= res.inside & live[:, None]
-        if keep_every and res.tick % keep_every == 0:
-            kept.append(pos[..., :2].copy())
+    n = oe.N
+    w = _RoomsWatch(oe, sc, keep_every)
+    run_to_end(oe, w)
+    by_door, by_wall, entered, first, collided, kept = (w.by_door, w.by_wall, w.entered,
+                                                        w.first, w.collided, w.kept)
     at_end = oe.eng.at_goal & oe.eng.active  # (B, N)
     survivors = at_end.sum(axis=1)
     clean = (at_end & ~collided).sum(axis=1)  # arrived without touching a wall or obstacle
