@@ -93,3 +93,18 @@ def test_an_unwritable_artifact_path_fails_before_measuring(tmp_path):
     assert proc.returncode == 2
     assert proc.stderr.strip().count("\n") == 0 and "--artifact" in proc.stderr
     assert not (tmp_path / "out").exists()  # nothing ran
+
+
+def test_every_sweep_value_has_its_command_and_no_other():
+    """The sweeps' values are written once (observer/experiments/sweeps.py): the script
+    runs one command per value, and no sweep artifact outside them."""
+    from observer.experiments.sweeps import SWEEPS, artifact_name
+
+    listed = {ln.split("--artifact docs/artifacts/")[1].strip() for ln in SCRIPT.splitlines()
+              if ln.startswith("daedalus ") and "--learner-set" in ln and "sweep-" in ln}
+    want = {artifact_name(field, v) for field, values, _ in SWEEPS.values() for v in values}
+    assert listed == want
+    for field, values, _ in SWEEPS.values():
+        for v in values:
+            line = next(ln for ln in SCRIPT.splitlines() if artifact_name(field, v) in ln)
+            assert f"--learner-set {field}={v:g} " in line, line

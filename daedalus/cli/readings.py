@@ -12,6 +12,7 @@ from pathlib import Path
 
 from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
 from daedalus.cli.errors import UserError
+from observer.experiments.sweeps import PATIENCES, SIGMAS, SWEEPS, artifact_name
 
 A = Path("docs/artifacts")
 P = A / "previous-defaults"
@@ -35,9 +36,8 @@ FIG72 = {
     "defaults (the full set)": A / "experiment-online.json",
     "defaults, 30 runs (every curve)": A / "fig72-30.json",
     "defaults, 400 runs": A / "defaults-400.json",
-    **{f"defaults, patience {k}": A / f"sweep-patience-{k}.json" for k in (5, 10, 20, 40, 80)},
-    **{f"defaults, sigma {k:g}": A / f"sweep-sigma-{k:g}.json"
-       for k in (0.025, 0.05, 0.1, 0.2, 0.4)},
+    **{f"defaults, patience {k}": A / artifact_name("patience", k) for k in PATIENCES},
+    **{f"defaults, sigma {k:g}": A / artifact_name("allele_sigma", k) for k in SIGMAS},
     "defaults, rules events as before (empty_events=restart)": A / "reading-empty-restart.json",
     "defaults, a mutated allele reflected at its bound": A / "reading-reflect.json",
     "defaults, no left-behind penalty": A / "reading-no-left-behind.json",
@@ -52,9 +52,6 @@ FIG72 = {
     "previous defaults (the full set)": P / "experiment-online.json",
     "previous defaults, 400 runs": P / "defaults-400.json",
 }
-# the silent parameters' sweeps (docs/physics.md's rule): name -> (field, values, integer)
-SWEEPS = {"patience": ("patience", (5, 10, 20, 40, 80), True),
-          "mutation sigma": ("allele_sigma", (0.025, 0.05, 0.1, 0.2, 0.4), False)}
 BLOCK = re.compile(r"(<!-- readings:begin -->\n).*?(<!-- readings:end -->)", re.S)
 
 
@@ -90,7 +87,7 @@ def main(args) -> int:
     for name, (field, values, integer) in SWEEPS.items():
         pts = []
         for v in values:
-            raw = _raw(A / f"sweep-{field.replace('allele_', '')}-{v:g}.json")
+            raw = _raw(A / artifact_name(field, v))
             pts.append((v, None if raw is None else rd.difference(
                 raw, "7.2", "DAEDALUS small/large 5%", "7.2", "NO DAEDALUS small/large")))
         if any(g is not None for _, g in pts):
