@@ -40,12 +40,35 @@ def non_negative_int(text: str) -> int:
     return value
 
 
+# a command-line option -> the scenario knob it sets, for every command that takes one
+SCENARIO_KNOBS = {"law": "controller_law", "rules": "controller_rules",
+                  "robots": "robots_count", "obstacles": "obstacles_count",
+                  "steps": "world_steps", "safety_zone": "obstacles_safety_zone",
+                  "occlusion": "obstacles_occlusion", "seed": "world_seed"}
+
+
+def add_robots_option(p, default: str) -> None:
+    """``--robots N``, the swarm's size, as every command declares it; ``default`` says
+    what it is when not given."""
+    p.add_argument("--robots", type=positive_int, help=f"robots (default: {default})")
+
+
+def scenario_overrides(args, only=tuple(SCENARIO_KNOBS)) -> dict:
+    """The scenario knobs that the options ``only`` of ``args`` set (those given)."""
+    out = {}
+    for opt in only:
+        value = getattr(args, opt, None)
+        if value is not None:
+            out[SCENARIO_KNOBS[opt]] = value
+    return out
+
+
 def add_scenario_options(p: argparse.ArgumentParser, default: str = "field") -> None:
     p.add_argument("--scenario", default=default,
                    help=f"built-in scenario name or a .toml file (default: {default})")
     p.add_argument("--law", choices=["lj", "newtonian"], help="force law (default: the scenario's)")
     p.add_argument("--rules", help="parameter set: 'default', a shipped name or a JSON file")
-    p.add_argument("--robots", type=positive_int, help="number of robots")
+    add_robots_option(p, "the scenario's")
     p.add_argument("--obstacles", type=non_negative_int, help="obstacles per stage")
     p.add_argument("--steps", type=positive_int, help="steps allowed per stage")
     p.add_argument("--safety-zone", action="store_true", default=None,
@@ -57,15 +80,7 @@ def add_scenario_options(p: argparse.ArgumentParser, default: str = "field") -> 
 def scenario_from_args(args):
     from world import scenario
 
-    over = {}
-    for opt, key in [("law", "controller_law"), ("rules", "controller_rules"),
-                     ("robots", "robots_count"), ("obstacles", "obstacles_count"),
-                     ("steps", "world_steps"), ("safety_zone", "obstacles_safety_zone"),
-                     ("occlusion", "obstacles_occlusion"), ("seed", "world_seed")]:
-        value = getattr(args, opt, None)
-        if value is not None:
-            over[key] = value
-    return scenario.load(args.scenario, **over)
+    return scenario.load(args.scenario, **scenario_overrides(args))
 
 
 def rules_for(sc):

@@ -14,7 +14,14 @@ import time
 from pathlib import Path
 
 from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
-from daedalus.cli.common import DefaultsHelp, non_negative_int, positive_int, print_json
+from daedalus.cli.common import (
+    DefaultsHelp,
+    add_robots_option,
+    non_negative_int,
+    positive_int,
+    print_json,
+    scenario_overrides,
+)
 from daedalus.cli.errors import UserError
 
 
@@ -63,7 +70,7 @@ def add_parser(sub) -> None:
     p.add_argument("--fitness", default="thesis",
                    help="the penalty to minimise: thesis (eq 4.2), a registered name, or "
                         "package.module:function (docs/api.md)")
-    p.add_argument("--robots", type=positive_int, help="robots (default: the scenario's, 40)")
+    add_robots_option(p, "the scenario's, 40")
     p.add_argument("--obstacles", type=non_negative_int,
                    help="obstacles (default: the scenario's, 90 in the field)")
     p.add_argument("--steps", type=positive_int, help="permitted time (default: 2000 steps)")
@@ -99,9 +106,7 @@ def _build(args):
         from daedalus.cli.experiment_online import learner_settings
 
         over = learner_settings(args.scenario_set, "--scenario-set", "obstacles_occlusion=false")
-        over.update({k: v for k, v in (("robots_count", args.robots),
-                                       ("obstacles_count", args.obstacles),
-                                       ("world_steps", args.steps)) if v is not None})
+        over.update(scenario_overrides(args, ("robots", "obstacles", "steps")))
         command = "daedalus evolve " + " ".join(shlex.quote(a) for a in sys.argv[2:])
         from daedalus.artifacts import tree
 

@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
-from daedalus.cli.common import DefaultsHelp, positive_int, print_json
+from daedalus.cli.common import DefaultsHelp, add_robots_option, positive_int, print_json
 from daedalus.cli.errors import UserError
 
 _Help = DefaultsHelp
@@ -31,7 +31,7 @@ def add_parser(kinds) -> None:
                     help="small version for tests: 2 runs, 20 robots, 300 steps per stage; "
                          "--runs, --robots and --steps override each")
     on.add_argument("--steps", type=positive_int, help="steps allowed per stage (default 2000)")
-    on.add_argument("--robots", type=positive_int, help="robots (default 60)")
+    add_robots_option(on, "60")
     on.add_argument("--seed", type=int, default=1, help="seed of the environments")
     on.add_argument("--workers", type=positive_int, help="local processes (default: all cores)")
     on.add_argument("--dask", metavar="ADDRESS", help="run on a Dask cluster")

@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 
 from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
-from daedalus.cli.common import positive_int, print_json
+from daedalus.cli.common import add_robots_option, positive_int, print_json
 from daedalus.cli.errors import UserError
 from observer.experiments.rooms_table import fmt, markdown, title
 
@@ -25,7 +25,7 @@ def add_parser(kinds) -> None:
     ro.add_argument("--runs", type=positive_int, help="runs per curve (default 100; quick 4)")
     ro.add_argument("--steps", type=positive_int,
                     help="steps allowed (default: the scenario's, 3000; quick 300)")
-    ro.add_argument("--robots", type=positive_int, help="robots (default: the scenario's, 60)")
+    add_robots_option(ro, "the scenario's, 60")
     ro.add_argument("--seed", type=int, default=1, help="seed of the environments (default 1)")
     ro.add_argument("--scenario", default="rooms",
                     help="a built-in name or a .toml file with [walls] (default rooms)")

@@ -10,7 +10,13 @@ from dataclasses import replace
 
 from agents.protocol.transport import add_zenoh_arguments, check_endpoint, port_free
 from daedalus import run_registry
-from daedalus.cli.common import non_negative_int, positive_int, print_json, security_words
+from daedalus.cli.common import (
+    add_robots_option,
+    non_negative_int,
+    positive_int,
+    print_json,
+    security_words,
+)
 from daedalus.cli.errors import UserError
 from daedalus.cli.security_opts import add_world_security, resumed_security, secure_world
 from daedalus.cli.worldopts import (
@@ -32,7 +38,7 @@ def add_parser(sub) -> None:
     add_world_options(p, default_scenario="corridor", learner_default="receive")
     p.add_argument("--agents", type=non_negative_int, default=None,
                    help="agents to wait for before tick 0 (default: the scenario's robots)")
-    p.add_argument("--robots", type=positive_int, default=None, help="robots in the world")
+    add_robots_option(p, "the scenario's")
     p.add_argument("--bare", action="store_true", help="benchmark floor: no physics, no mind")
     p.add_argument("--per-process", type=positive_int, default=None, metavar="K",
                    help="robots will come in hosts of K (daedalus launch --per-process K): a "

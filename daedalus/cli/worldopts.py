@@ -9,7 +9,7 @@ from pathlib import Path
 
 from agents.learner_kinds import LEARNERS
 from agents.protocol.keys import DEFAULT_RUN, check_run
-from daedalus.cli.common import non_negative_int, positive_int
+from daedalus.cli.common import non_negative_int, positive_int, scenario_overrides
 from daedalus.cli.errors import UserError
 
 
@@ -177,16 +177,9 @@ def scenario_of(args, robots: int | None):
             check_run(args.run)
         except ValueError as exc:
             raise UserError(str(exc)) from None
-    over = {}
-    for opt, key in [("law", "controller_law"), ("rules", "controller_rules"),
-                     ("obstacles", "obstacles_count"), ("steps", "world_steps")]:
-        v = getattr(args, opt, None)
-        if v is not None:
-            over[key] = v
+    over = scenario_overrides(args, ("law", "rules", "obstacles", "steps", "seed"))
     if robots is not None:
         over["robots_count"] = robots
-    if args.seed is not None:
-        over["world_seed"] = args.seed
     sc = scenario.load(args.scenario, **over)
     args.seed = sc.world_seed
     return sc
