@@ -76,6 +76,9 @@ def rev_kernel(rev: str, root: Path | None = None):
     (folder / pkg / "__init__.py").write_text("")
     for f in sources:
         text = _git(root, "show", f"{commit}:{f}").replace("world.kernel", f"{pkg}.kernel")
+        # the flat layout's imports of its sibling modules through the package
+        text = text.replace("from world import (\n    kernel_", f"from {pkg} import (\n    kernel_")
+        text = text.replace("from world import kernel_", f"from {pkg} import kernel_")
         target = place(f)
         if not target.exists() or target.read_text() != text:  # keep numba's cache valid
             target.write_text(text)
