@@ -108,8 +108,8 @@ def robot_side(i, j, e0, e1, e2, r, dim, genomes_b, spin_b, law, square, desired
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def robot_pair(i, j, r2, p, dim, swarm_b, lawc, ranges, parent, geo, sight, noise, force, nvis,
-               ndist, vis_ids):
+def robot_pair(i, j, r2, p, genomes_b, active_b, spin_b, consts, parent, geo, sight, noise, force,
+               nvis, ndist, vis_ids):
     """Robots ``i < j`` at squared distance ``r2`` (within the prefilter's reach), both
     sides at once: linked and counted within the connection range (both active), each
     seen by the other within the sensor range and line of sight, and each one's force
@@ -119,17 +119,15 @@ def robot_pair(i, j, r2, p, dim, swarm_b, lawc, ranges, parent, geo, sight, nois
     (the lower ones while they are visited, then its own), the order the reference sums
     in. ``same`` (one genome, no sensor noise): ``j``'s magnitude is ``i``'s (the same
     distance, ``p[i] - p[j] == -(p[j] - p[i])`` exactly). Grouped (at most 16 arguments a
-    piece): swarm_b (genomes, same, active, spin of the environment); lawc (law, square,
-    desired); ranges (sensor range, connection range, occlusion on, certificates used);
-    geo, sight: as :func:`world.kernel.sensing.occluded`; noise (noisy, seed, tick,
-    sigma). Written:
+    piece; scalars only, since a tuple of arrays built in the loop measured slower):
+    consts (dim, same, law, square, desired, sensor range, connection range, occlusion
+    on, certificates used); geo, sight: as :func:`world.kernel.sensing.occluded`; noise
+    (noisy, seed, tick, sigma). Written:
     force ``(N, 3)``, seen counts ``nvis (N,)``, linked counts ``ndist (N,)``, seen ids
     ``vis_ids (N, K)``, passed one by one: numba's parallel loop lost the writes of an
     inlined piece to arrays it took from a tuple built in the loop.
     """
-    genomes_b, same, active_b, spin_b = swarm_b
-    law, square, desired = lawc
-    sensor_range, conn_range, occlusion, certify = ranges
+    dim, same, law, square, desired, sensor_range, conn_range, occlusion, certify = consts
     r = math.sqrt(r2)
     if active_b[i] and active_b[j] and r <= conn_range:
         ndist[i] += 1
@@ -155,11 +153,11 @@ def robot_pair(i, j, r2, p, dim, swarm_b, lawc, ranges, parent, geo, sight, nois
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def obstacle_forces(f0, f1, f2, i, p, dim, g, law, obst, lo, hi, margin, safety, noise):
+def obstacle_forces(f0, f1, f2, i, p, dim, g, law, obs_b, rad_b, hood, lo, hi, margin, safety,
+                    noise):
     """``f`` plus the obstacle-robot forces on robot ``i`` from the candidates
-    ``hood[lo:hi]`` (ascending index) it senses within ``margin`` of their surface.
-    obst: (centres, radii, hood) of the environment; noise as :func:`robot_side`'s."""
-    obs_b, rad_b, hood = obst
+    ``hood[lo:hi]`` (ascending index) it senses within ``margin`` of their surface;
+    noise as :func:`robot_side`'s."""
     noisy, seed, tick, noise_sensor = noise
     for t in range(lo, hi):
         m = hood[t]
@@ -231,20 +229,21 @@ def goal_force(f0, f1, f2, i, p, goal_i, dim, g, law, desired, goal_model, noise
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def gather_robot(i, partners, p, dim, swarm_b, lawc, ranges, geo, sight, noise, force, nvis,
+def gather_robot(i, buf, rbuf, p, genomes_b, active_b, spin_b, consts, geo, sight, force, nvis,
                  ndist, vis_ids, links, nlinks):
     """Robot ``i``'s side of every pair it is in, ascending partner id: its force
     ``force[i]``, whom it sees, how many robots it is linked to, and its links to later
     robots (``links (N, LINKS_KEPT)``, ``nlinks (N,)`` counting those not kept). Each
     row is written only here, and zeroed here first rather than filled array-wide before
     the loop: in a parallel function every such fill is a parallel region of its own.
-    partners: (buf, rbuf, cnt), its ``cnt`` partners and their squared distances
-    (``world.kernel.wide._block_robots``); swarm_b (genomes, active, spin); lawc and noise
-    as :func:`robot_pair`'s; ranges (sensor range, connection range, occlusion on)."""
-    buf, rbuf, cnt = partners
-    genomes_b, active_b, spin_b = swarm_b
-    law, square, desired = lawc
-    sensor_range, conn_range, occlusion = ranges
+    buf, rbuf: its ``cnt`` partners and their squared distances
+    (``world.kernel.wide._block_robots``); consts (scalars: cnt, dim, law, square, desired,
+    sensor range, connection range, occlusion on, then noise's four as
+    :func:`robot_side` takes them; flat: a tuple in this one trips numba's array analysis
+    in the parallel loop)."""
+    (cnt, dim, law, square, desired, sensor_range, conn_range, occlusion, noisy, seed, tick,
+     noise_sensor) = consts
+    noise = (noisy, seed, tick, noise_sensor)
     force[i, 0] = force[i, 1] = force[i, 2] = 0.0
     nvis[i] = ndist[i] = nlinks[i] = 0
     for t in range(cnt):
@@ -268,28 +267,27 @@ def gather_robot(i, partners, p, dim, swarm_b, lawc, ranges, geo, sight, noise, 
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def move_robot(i, p, dim, force, g, lawc, wb, bodyc, noise, robots_b, out_pos_b, out_vel_b,
-               out_inside_b, out_hit_b, out_at_goal_b):
+def move_robot(i, p, force, g, consts, wb, bodyc, goal_b, vel_b, active_b, was_inside_b,
+               out_pos_b, out_vel_b, out_inside_b, out_hit_b, out_at_goal_b):
     """Robot ``i`` (genome row ``g``): the obstacles', walls' and goal's forces added to
     its robot forces ``force[i]``, the controller, the move and the contacts, as the fused
     step does them. Grouped, made once per environment: wb (obstacles, their grid and
     neighbourhoods, walls, the near lists, the obstacle count), bodyc (friction allele,
     dt, mass, vmax, actuation noise, robot radius, one step's travel, goal reach, walls
-    on, wall low/high, margin, safety zone), lawc (law, desired, goal model), robots_b
-    (goals, velocities, active, inside before the move). The outputs come one by one:
-    numba's parallel loop lost the writes of an inlined piece to arrays it took from a
-    tuple."""
-    law, desired, goal_model = lawc
-    goal_b, vel_b, active_b, was_inside_b = robots_b
+    on, wall low/high, margin, safety zone), consts (scalars: dim, law, desired, goal
+    model, then noise's four as :func:`robot_side` takes them). The outputs come one by
+    one: numba's parallel loop lost the writes of an inlined piece to arrays it took from
+    a tuple."""
+    dim, law, desired, goal_model, noisy, seed, tick, noise_sensor = consts
+    noise = (noisy, seed, tick, noise_sensor)
     obs_b, rad_b, ometa_b, hcells_b, hood_b, wseg_b, whalf_b, wcnt_all, wnear, wpoint, nobs = wb
     (fri, dt, mass, vmax, noise_act, robot_radius, travel, reach, walls, wall_low, wall_high,
      margin, safety) = bodyc
-    seed, tick = noise[1], noise[2]
     lo, hi = obstacle_hood(p[i, 0], p[i, 1], ometa_b, hcells_b)
     f0, f1, f2 = force[i, 0], force[i, 1], force[i, 2]
     wcnt = wcnt_all[i]
     if active_b[i]:  # a robot off the task stands still: control zeroes it anyway
-        f0, f1, f2 = obstacle_forces(f0, f1, f2, i, p, dim, g, law, (obs_b, rad_b, hood_b), lo,
+        f0, f1, f2 = obstacle_forces(f0, f1, f2, i, p, dim, g, law, obs_b, rad_b, hood_b, lo,
                                      hi, margin, safety, noise)
         if wcnt > 0:
             f0, f1 = wall_forces(f0, f1, i, p, g, law, whalf_b, wnear[i], wpoint[i], wcnt,
@@ -303,9 +301,9 @@ def move_robot(i, p, dim, force, g, lawc, wb, bodyc, noise, robots_b, out_pos_b,
                                   seed, i, tick, noise_act, vmax, dt, dim, walls, wall_low,
                                   wall_high)
     settle(i, q0, q1, q2, v0, v1, v2, dim, out_pos_b, out_vel_b)
-    inside = inside_after_move(q0, q1, q2, p[i, 0], p[i, 1], dim, (obs_b, rad_b, hood_b), lo,
-                               hi, wseg_b, whalf_b, wnear[i], wpoint[i], wcnt, robot_radius,
-                               travel)
+    inside = inside_after_move(q0, q1, q2, p[i, 0], p[i, 1], dim, obs_b, rad_b, hood_b,
+                               wseg_b, whalf_b, wnear[i], wpoint[i], (lo, hi, wcnt),
+                               (robot_radius, travel))
     out_inside_b[i] = inside
     out_hit_b[i] = inside and not was_inside_b[i]
     out_at_goal_b[i] = at_goal(q0, q1, q2, goal_b[i], dim, reach)

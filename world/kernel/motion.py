@@ -92,12 +92,14 @@ def _inside(q, v, low, high):
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def inside_after_move(q0, q1, q2, x0, x1, dim, obst, lo, hi, wseg_b, whalf_b, wnear_i,
-                      wpoint_i, wcnt, robot_radius, travel):
+def inside_after_move(q0, q1, q2, x0, x1, dim, obs_b, rad_b, hood, wseg_b, whalf_b, wnear_i,
+                      wpoint_i, span, radii):
     """Whether the robot at its new position ``q`` is inside an obstacle (of the
     candidates ``hood[lo:hi]`` of its old position ``x``: the grid cell is >= max radius +
-    robot radius + vmax dt; obst: (centres, radii, hood)) or a wall of its near list."""
-    obs_b, rad_b, hood = obst
+    robot radius + vmax dt) or a wall of its near list (its first ``wcnt``). span: (lo,
+    hi, wcnt); radii: (the robot's radius, one step's travel)."""
+    lo, hi, wcnt = span
+    robot_radius, travel = radii
     inside = False
     for t in range(lo, hi):
         m = hood[t]

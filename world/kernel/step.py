@@ -93,21 +93,20 @@ def fused_step(
         noise = (noisy, seed, tick, noise_sensor)
         vis_ids = out_vis_ids[b]
         spin_b = spin[b]
-        swarm_b = (genomes_b, not noisy and same_rules[b], active_b, spin_b)
-        ranges = (sensor_range, conn_range, occlusion, certify)
-        obst = (obs_b, rad_b, hood_b)
+        consts = (dim, not noisy and same_rules[b], law, square, desired, sensor_range,
+                  conn_range, occlusion, certify)
         for i in range(n):  # every pair within reach once, ascending (i, j)
             cnt = later_robots(i, n, brute, cols, dim, pre2, p, rgrid, buf, rbuf)
             for t in range(cnt):
-                laws.robot_pair(i, buf[t], rbuf[t], p, dim, swarm_b, (law, square, desired),
-                                ranges, parent, geo, sight, noise, force, nvis, ndist, vis_ids)
+                laws.robot_pair(i, buf[t], rbuf[t], p, genomes_b, active_b, spin_b, consts,
+                                parent, geo, sight, noise, force, nvis, ndist, vis_ids)
         for i in range(n):
             g = genomes_b[i]
             lo, hi = obstacle_hood(p[i, 0], p[i, 1], ometa_b, hcells_b)
             f0, f1, f2, wcnt = force[i, 0], force[i, 1], force[i, 2], wcnt_all[i]
             if active_b[i]:  # a robot off the task stands still: control zeroes it anyway
-                f0, f1, f2 = laws.obstacle_forces(f0, f1, f2, i, p, dim, g, law, obst, lo, hi,
-                                                  margin, safety, noise)
+                f0, f1, f2 = laws.obstacle_forces(f0, f1, f2, i, p, dim, g, law, obs_b, rad_b,
+                                                  hood_b, lo, hi, margin, safety, noise)
                 if wcnt > 0:
                     f0, f1 = laws.wall_forces(f0, f1, i, p, g, law, whalf_b, wnear[i],
                                               wpoint[i], wcnt, margin, safety, noise, nobs)
@@ -121,9 +120,9 @@ def fused_step(
                                           noise_act, vmax, dt, dim, walls, wall_low,
                                           wall_high)
             settle(i, q0, q1, q2, v0, v1, v2, dim, out_pos_b, out_vel_b)
-            inside = inside_after_move(q0, q1, q2, p[i, 0], p[i, 1], dim, obst, lo, hi, wseg_b,
-                                       whalf_b, wnear[i], wpoint[i], wcnt, robot_radius,
-                                       travel)
+            inside = inside_after_move(q0, q1, q2, p[i, 0], p[i, 1], dim, obs_b, rad_b, hood_b,
+                                       wseg_b, whalf_b, wnear[i], wpoint[i], (lo, hi, wcnt),
+                                       (robot_radius, travel))
             out_inside[b, i] = inside
             out_hit[b, i] = inside and not was_inside[b, i]
             out_at_goal[b, i] = at_goal(q0, q1, q2, goal_b[i], dim, reach)

@@ -153,16 +153,14 @@ def wide_step(
         geo = (obs_b, rad_b, ocells[b], oitems[b], ometa_b, wseg_b, whalf_b, wcnt_all, wnear,
                wreach, nobs, nwall)
         sight = (sight_state[b], sight_margin2[b], sight_at[b], sight_cap)
-        noise = (noisy, seed, tick, noise_sensor)
         nvis, ndist, vis_ids = out_vis_count[b], out_dist_nbrs[b], out_vis_ids[b]
         links, nlinks = np.empty((n, LINKS_KEPT), np.int64), np.empty(n, np.int64)
         wb = (obs_b, rad_b, ometa_b, hcells_b, hood_b, wseg_b, whalf_b, wcnt_all, wnear,
               wpoint, nobs)
         bodyc = (fri, dt, mass, vmax, noise_act, robot_radius, travel, reach, walls,
                  wall_low, wall_high, margin, safety)
-        swarm_b, lawc = (genomes_b, active_b, spin_b), (law, square, desired)
-        ranges, lawm = (sensor_range, conn_range, occlusion), (law, desired, goal_model)
-        robots_b = (goal_b, vel_b, active_b, was_inside[b])
+        lawm = (dim, law, desired, goal_model, noisy, seed, tick, noise_sensor)
+        was_inside_b = was_inside[b]
         out_inside_b, out_hit_b, out_at_goal_b = out_inside[b], out_hit[b], out_at_goal[b]
         block = _most_in_a_block(rgrid)
         _, _, _, nx, ny, cstart, citems = rgrid
@@ -176,11 +174,13 @@ def wide_step(
                     i = citems[si]
                     cnt = _block_robots(si, i, cx, cy, nx, ny, cstart, citems, sxyz, dim, pre2,
                                         buf, rbuf)
-                    laws.gather_robot(i, (buf, rbuf, cnt), p, dim, swarm_b, lawc, ranges, geo,
-                                      sight, noise, force, nvis, ndist, vis_ids, links, nlinks)
-                    laws.move_robot(i, p, dim, force, genomes_b[i], lawm, wb, bodyc, noise,
-                                    robots_b, out_pos_b, out_vel_b, out_inside_b, out_hit_b,
-                                    out_at_goal_b)
+                    laws.gather_robot(i, buf, rbuf, p, genomes_b, active_b, spin_b,
+                                      (cnt, dim, law, square, desired, sensor_range, conn_range,
+                                       occlusion, noisy, seed, tick, noise_sensor), geo, sight,
+                                      force, nvis, ndist, vis_ids, links, nlinks)
+                    laws.move_robot(i, p, force, genomes_b[i], lawm, wb, bodyc, goal_b, vel_b,
+                                    active_b, was_inside_b, out_pos_b, out_vel_b, out_inside_b,
+                                    out_hit_b, out_at_goal_b)
         parent = _join_links(n, links, nlinks, active_b, conn_range, dim, pre2, p, rgrid)
         out_lcc[b] = largest_component(parent, active_b, n)
 
