@@ -8,7 +8,6 @@ and, with ``--pictures``, one run per curve drawn (``rooms-runs.png``) into ``--
 
 from __future__ import annotations
 
-import csv
 import sys
 import time
 from pathlib import Path
@@ -16,7 +15,7 @@ from pathlib import Path
 from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
 from daedalus.cli.common import add_robots_option, positive_int, print_json
 from daedalus.cli.errors import UserError
-from observer.experiments.rooms_table import fmt, markdown, title
+from observer.experiments.rooms_table import fmt, write_tables
 
 
 def add_parser(kinds) -> None:
@@ -87,15 +86,8 @@ def main(args) -> int:
               "steps": sc.world_steps, "robots": sc.robots_count,
               "walls": len(sc.walls_segments), "obstacles": sc.obstacles_count,
               "seconds": round(wall, 1), "files": files, "curves": rows}
-    md = out / "rooms.md"
-    md.write_text(markdown(rows, title(result)), encoding="utf-8")
-    with open(out / "rooms.csv", "w", newline="", encoding="utf-8") as f:
-        w = csv.writer(f)
-        w.writerow(["curve", "seed_index", "survivors"])
-        for r in rows:
-            for k, s in enumerate(r["survivors_runs"]):
-                w.writerow([r["label"], k, s])
-    files += [str(md), str(out / "rooms.csv")]
+    md, table = write_tables(out, rows, result)
+    files += [str(md), str(table)]
     write_artifact(args, "experiment-rooms", {**result, "workers": evaluator.workers,
                                               "quick": bool(args.quick)})
     if args.json:

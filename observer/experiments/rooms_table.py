@@ -1,7 +1,11 @@
 """The rooms experiment's tables (``rooms.md``, the README's and results.md's block):
-markdown from its rows, read back from an artifact as well as from a fresh run."""
+markdown from its rows, read back from an artifact as well as from a fresh run, and the
+files a run writes (``rooms.md``, ``rooms.csv``)."""
 
 from __future__ import annotations
+
+import csv
+from pathlib import Path
 
 
 def fmt(x, se=None, spec=".1f") -> str:
@@ -57,3 +61,17 @@ def markdown(rows: list[dict], title: str) -> str:
         cells = [fmt(m, s) for m, s in zip(r["rooms_entered"], r["rooms_se"])]
         lines.append(f"| {r['label']} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def write_tables(out: Path, rows: list[dict], result: dict) -> tuple[Path, Path]:
+    """``out/rooms.md`` (the table) and ``out/rooms.csv`` (every run's survivors, one row
+    per curve and seed); their paths."""
+    md, table = out / "rooms.md", out / "rooms.csv"
+    md.write_text(markdown(rows, title(result)), encoding="utf-8")
+    with open(table, "w", newline="", encoding="utf-8") as f:
+        w = csv.writer(f)
+        w.writerow(["curve", "seed_index", "survivors"])
+        for r in rows:
+            for k, s in enumerate(r["survivors_runs"]):
+                w.writerow([r["label"], k, s])
+    return md, table
