@@ -155,7 +155,7 @@ class Agent:
                 liveliness_bridge(loop, lambda k, alive: self._on_world(alive))),
         ]
         if self.tick_in_callback and self.profile is not None:
-            on_sample = self.profile.callback(self._answer_gated, self.send)
+            on_sample = self.profile.callback(self.gate, self.answer_msg, self.send)
         elif self.tick_in_callback:
             def on_sample(sample) -> None:
                 self._on_perception(sample.payload.to_bytes())
@@ -372,11 +372,6 @@ class Agent:
             out = self.answer_msg(data)
             if out is not None:
                 self.send(out)
-
-    def _answer_gated(self, data: bytes) -> ActionMsg | None:
-        """:meth:`answer_msg` under the tick gate (the profiled callback sends after)."""
-        with self.gate as open_:
-            return self.answer_msg(data) if open_ else None
 
     def send(self, action: ActionMsg) -> None:
         """Publish this robot's action on its own key (a host replaces this: its robots'

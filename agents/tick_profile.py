@@ -13,12 +13,14 @@ caches.
 from __future__ import annotations
 
 import json
+import logging
 import os
 import statistics
 import time
 from pathlib import Path
 
 PROFILE_ENV = "DAEDALUS_TICK_PROFILE"
+log = logging.getLogger("daedalus.agent")
 PARTS = ("receive", "answer", "send")
 
 
@@ -35,20 +37,24 @@ class TickProfile:
         folder = os.environ.get(PROFILE_ENV)
         return cls(Path(folder), agent_id) if folder else None
 
-    def callback(self, answer, send):
-        """A subscriber callback that runs ``answer(bytes) -> action | None`` then
-        ``send(action)``, timing each part on this thread's CPU clock."""
+    def callback(self, gate, answer, send):
+        """A subscriber callback that, inside ``gate`` (the tick against the agent's
+        undeclaring, ``agents.lifecycle.TickGate``), runs ``answer(bytes) -> action |
+        None`` then ``send(action)``, timing each part on this thread's CPU clock."""
         clock, ns = time.thread_time_ns, self.ns
 
         def on_sample(sample) -> None:
-            t0 = clock()
-            data = sample.payload.to_bytes()
-            t1 = clock()
-            out = answer(data)
-            t2 = clock()
-            if out is not None:
-                send(out)
-            t3 = clock()
+            with gate as open_:
+                if not open_:
+                    return
+                t0 = clock()
+                data = sample.payload.to_bytes()
+                t1 = clock()
+                out = answer(data)
+                t2 = clock()
+                if out is not None:
+                    send(out)
+                t3 = clock()
             ns["receive"] += t1 - t0
             ns["answer"] += t2 - t1
             ns["send"] += t3 - t2
@@ -63,8 +69,9 @@ class TickProfile:
         us = {k: v / self.ticks / 1e3 for k, v in self.ns.items()}
         try:
             self.path.write_text(json.dumps({"ticks": self.ticks, "us": us}))
-        except OSError:
-            pass  # a benchmark's folder gone: nothing to report to
+        except OSError as exc:  # the benchmark's folder gone: say so, the agent goes on
+            log.warning("tick profile not written to %s: %s", self.path,
+                        exc.strerror or exc)
 
 
 def read_profiles(folder: Path) -> dict | None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 
+from agents.lifecycle import TickGate
 from agents.tick_profile import PARTS, PROFILE_ENV, TickProfile, read_profiles
 
 
@@ -34,9 +35,13 @@ def test_each_part_is_timed_and_an_unanswered_perception_sends_nothing(tmp_path,
         _burn(20_000)  # the answer costs far more than the receive
         return None if data == b"skip" else data.upper()
 
-    cb = prof.callback(answer, sent.append)
+    gate = TickGate()
+    cb = prof.callback(gate, answer, sent.append)
     for data in (b"a", b"skip", b"b"):
         cb(_Sample(data))
+    assert sent == [b"A", b"B"] and prof.ticks == 3
+    gate.close()  # the agent undeclares: a late perception is neither answered nor sent
+    cb(_Sample(b"c"))
     assert sent == [b"A", b"B"] and prof.ticks == 3
     prof.write()
     got = json.loads((tmp_path / "agent-7.json").read_text())
