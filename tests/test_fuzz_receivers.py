@@ -27,6 +27,7 @@ from agents.protocol.bundle import (
     encode_perceptions_columnar,
 )
 from agents.protocol.messages import (
+    MAX_ID,
     MAX_INBOX,
     MAX_MESSAGE,
     MAX_NEIGHBOURS,
@@ -45,6 +46,7 @@ from agents.protocol.messages import (
     encode_map,
     f8,
 )
+from tests import tick_wire
 
 SEED = 20261214
 
@@ -126,14 +128,21 @@ DECODERS = {
     "check_radio": (None, lambda item: check_radio(item, N, sent=False)),
 }
 
-# Every field each decoder checks, by kind (the wrong values below are wrong for it).
+# The tick records are binary (``agents.protocol.tick``): no field has a type on the
+# wire, so their "wrong type" is a header value out of its range or a length that does
+# not match the body, and a radio tail that is not a list.
+BINARY = ("perception", "action")
+BINARY_WRONG = {
+    "perception": [("dim", 1), ("dim", 4), ("paused", 2), ("flags", 200), ("stage", 1001),
+                   ("tick", -5), ("k", 3), ("k", 1), ("l", 2), ("run_len", 2),
+                   ("run_len", 300), ("inbox_len", 3), ("tail", {"k": "beacon"}),
+                   ("tail", 3), ("tail", [None]), ("tail", [1, 2]), ("tail", b"\xc1")],
+    "action": [("dim", 3), ("dim", 1), ("stuck", 2), ("tick", -1), ("rv", 2**41),
+               ("w", 2e9), ("mu", -0.1), ("run_len", 0), ("outbox_len", 1),
+               ("tail", "x"), ("tail", [None]), ("tail", {"k": "req"}), ("tail", b"\xc1")],
+}
+# Every field each msgpack decoder checks, by kind (the wrong values below are wrong for it).
 FIELDS = {
-    "perception": {"run": "str", "tick": "int", "id": "int", "n": "int", "vel": "bin",
-                   "goal": "bin", "rid": "bin", "rrel": "bin", "rspin": "bin", "orel": "bin",
-                   "orad": "bin", "flags": "int", "stage": "int", "inbox": "list",
-                   "paused": "bool"},
-    "action": {"run": "str", "tick": "int", "id": "int", "cmd": "bin", "outbox": "list",
-               "w": "num", "mu": "num", "rv": "int", "stuck": "bool"},
     "pose": {"run": "str", "tick": "int", "id": "int", "pos": "bin", "vel": "bin"},
     "join": {"run": "str", "id": "int", "body": "choice", "pid": "int", "state": "state"},
     "welcome": {"run": "str", "id": "int", "seed": "int", "tick": "int", "n": "int",
@@ -148,8 +157,7 @@ FIELDS = {
     "actions": {"run": "str", "tick": "int", "host": "choice", "ids": "bin", "cmd": "bin",
                 "w": "bin", "mu": "bin", "rv": "bin", "stuck": "bin", "outbox": "list"},
 }
-FLOAT_FIELDS = {"perception": ["vel", "goal", "rrel", "orel", "orad"],
-                "action": ["cmd", "w", "mu"], "pose": ["pos", "vel"],
+FLOAT_FIELDS = {"pose": ["pos", "vel"],
                 "welcome": ["rules", "w", "mu", "silence"], "join": ["state"],
                 "bundle": ["vel", "goal", "rrel", "orel", "orad"]}
 WRONG = {
@@ -190,7 +198,8 @@ class Corpus:
     def __init__(self, seed: int):
         self.rng = np.random.default_rng(seed)
         self.orig = _originals()
-        self.maps = {k: msgpack.unpackb(v, raw=False) for k, v in self.orig.items()}
+        self.maps = {k: (tick_wire.parts(v) if k in BINARY else msgpack.unpackb(v, raw=False))
+                     for k, v in self.orig.items()}
 
     def pick(self, seq):
         return seq[int(self.rng.integers(len(seq)))]
@@ -227,6 +236,9 @@ class Corpus:
             m = dict(self.maps[key])
             m[self.pick(["v", "t"])] = self.pick([None, "1", [1], {"v": 1}, b"telemetry", 2])
             return _pack(m)
+        if key in BINARY:
+            field, value = self.pick(BINARY_WRONG[key])
+            return tick_wire.join(self.maps[key], **{field: value})
         m = dict(self.maps[key])
         field = self.pick(sorted(FIELDS[key]))
         m[field] = self.pick(WRONG[FIELDS[key][field]])
@@ -238,6 +250,8 @@ class Corpus:
             item = dict(_RULES)
             item["g"] = f8(np.zeros(int(self.rng.integers(14, 20000))))
             return item
+        if key in BINARY:
+            return self.huge_record(key, r)
         m = dict(self.maps[key])
         if r == 0:  # more elements than any msgpack array may hold here
             m[self.pick(sorted(m))] = list(range(9000))
@@ -260,6 +274,20 @@ class Corpus:
         m[big[0]] = big[1]
         return _pack(m)
 
+    def huge_record(self, key, r):
+        p = self.maps[key]
+        if r == 2 and self.rng.random() < 0.02:  # over the message size limit (rarely: 4 MB)
+            return tick_wire.join(p, tail=b"\x00" * (MAX_MESSAGE + 1))
+        if key == "action":
+            return tick_wire.join(p, tail=[{"k": "req", "to": 1, "what": "or"}] * (MAX_OUTBOX + 1))
+        if r == 0:  # a count no message may hold, its body included
+            k = MAX_NEIGHBOURS + 1
+            return tick_wire.join(p, rid=list(range(k)), rspin=[0] * k,
+                                  floats=p["floats"][:4] + [0.0] * (2 * k) + p["floats"][8:])
+        if r == 1:  # a run name longer than any may be
+            return tick_wire.join(p, run=b"x" * int(self.rng.integers(257, 2000)))
+        return tick_wire.join(p, tail=[dict(_BEACON)] * (MAX_INBOX + 1))
+
     def non_finite(self, name, key):
         bad = self.pick([math.nan, math.inf, -math.inf])
         if name == "check_radio":
@@ -272,6 +300,14 @@ class Corpus:
             else:
                 item[field] = bad
             return item
+        if key in BINARY:
+            p = self.maps[key]
+            block = "floats" if key == "perception" else self.pick(["cmd", "w", "mu"])
+            if block in ("w", "mu"):
+                return tick_wire.join(p, **{block: bad})
+            values = list(p[block])
+            values[int(self.rng.integers(len(values)))] = bad
+            return tick_wire.join(p, **{block: values})
         if key not in FLOAT_FIELDS:
             return None
         m = dict(self.maps[key])
@@ -299,17 +335,22 @@ class Corpus:
             field = self.pick(["to", "from"])
             item[field] = self.pick([N, N + 5, -2, 10**9] if field == "to" else [N, -1, 10**9])
             return item
+        if key in BINARY:
+            p = self.maps[key]
+            options = {
+                "perception": [("id", ME + 1), ("id", MAX_ID + 1), ("n", 4), ("n", 0),
+                               ("rid", [4, 1]), ("rid", [2, 2]), ("rid", [-1, 4]),
+                               ("tail", [{**_BEACON, "from": N}]), ("run", b"other"),
+                               ("flags", 16), ("floats", p.get("floats", [])[:-1] + [-0.5])],
+                "action": [("id", N), ("id", 2**32 - 1), ("run", b"other"),
+                           ("cmd", [VMAX, VMAX]),
+                           ("tail", [{"k": "req", "to": N, "what": "or"}]),
+                           ("tail", [{"k": "nope", "to": 1}]), ("mu", 1.5)],
+            }[key]
+            field, value = self.pick(options)
+            return tick_wire.join(p, **{field: value})
         m = dict(self.maps[key])
         options = {
-            "perception": [("id", ME + 1), ("id", -1), ("n", 4), ("n", 0),
-                           ("rid", np.array([4, 1], "<i4").tobytes()),
-                           ("rid", np.array([2, 2], "<i4").tobytes()),
-                           ("rid", np.array([-1, 4], "<i4").tobytes()),
-                           ("inbox", [{**_BEACON, "from": N}]), ("run", "other"),
-                           ("flags", 16), ("orad", f8([-0.5]))],
-            "action": [("id", N), ("id", -1), ("run", "other"), ("cmd", f8([VMAX, VMAX])),
-                       ("outbox", [{"k": "req", "to": N, "what": "or"}]),
-                       ("outbox", [{"k": "nope", "to": 1}]), ("mu", 1.5)],
             "pose": [("id", N), ("id", 10**7), ("run", "other")],
             "join": [("id", 10**7), ("id", -5), ("pid", 2**40)],
             "welcome": [("id", 10**7), ("n", 0), ("dim", 4), ("spin", 2), ("silence", 0.0)],
@@ -337,6 +378,11 @@ class Corpus:
             item = self.radio()
             item["k"] = self.pick(["", "Beacon", "rule", None, 3, ["beacon"], b"beacon"])
             return item
+        if key in BINARY:
+            field = self.pick(["magic", "version"])
+            value = self.pick([b"DX", b"\x80\x81", b"DA" if key == "perception" else b"DP"]
+                              if field == "magic" else [0, 2, 255])
+            return tick_wire.join(self.maps[key], **{field: value})
         m = dict(self.maps[key])
         what = self.rng.integers(3)
         if what == 0:
@@ -360,6 +406,8 @@ class Corpus:
             return item
         if self.rng.random() < 0.3:
             return _nested(depth)  # not a map (or deeper than msgpack's stack)
+        if key in BINARY:  # the radio tail nested deeper than msgpack's stack
+            return tick_wire.join(self.maps[key], tail=_nested(depth))
         m = dict(self.maps[key])
         field = self.pick(sorted(set(FIELDS.get(key, {"v": 0, "t": 0})) - {"mind"}))
         return _pack_raw(m, field, _nested(depth))

@@ -19,6 +19,7 @@ from agents.protocol.messages import (
     ProtocolError,
     StatusMsg,
 )
+from tests import tick_wire
 
 PERCEPTION = PerceptionMsg(
     "r1", 7, 3, 60, np.array([1.0, -2.0]), np.array([300.0, 4.0]), np.array([1, 4, 9]),
@@ -71,29 +72,44 @@ def test_round_trips(msg, decode):
             assert got == value, name
 
 
-def _mutated(field, value):
-    raw = msgpack.unpackb(PERCEPTION.encode(), raw=False)
-    raw[field] = value
-    return msgpack.packb(raw, use_bin_type=True)
+def _mutated(**raw):
+    return tick_wire.join(tick_wire.parts(PERCEPTION.encode()), **raw)
 
 
-@pytest.mark.parametrize("field,value,reason", [
-    ("v", 2, "schema version"),
-    ("vel", np.array([np.nan, 0.0]).tobytes(), "non-finite vel"),
-    ("rid", np.array([4, 1, 9], "<i4").tobytes(), "bad rid"),
-    ("rid", np.array([1, 4, 99], "<i4").tobytes(), "bad rid"),
-    ("rrel", b"\x00" * 7, "bad rrel size"),
-    ("id", 4, "wrong id"),
-    ("run", "other", "wrong run"),
-    ("tick", -1, "bad tick"),
-    ("orad", np.array([-1.0]).tobytes(), "bad orad"),
-    ("inbox", [{"k": "sing", "to": -1, "from": 1}], "radio kind"),
-    ("inbox", [{"k": "beacon", "to": 70, "from": 1, "w": 1.0, "mu": 0.1, "mv": True, "rv": 0}],
-     "radio to"),
+FLOATS = tick_wire.parts(PERCEPTION.encode())["floats"]  # vel, goal, rrel, orel, orad
+
+
+@pytest.mark.parametrize("raw,reason", [
+    ({"version": 2}, "schema version"),
+    ({"magic": b"DA"}, "not a perception"),
+    ({"floats": [float("nan")] + FLOATS[1:]}, "non-finite vel"),
+    ({"floats": FLOATS[:4] + [float("inf")] + FLOATS[5:]}, "non-finite rrel"),
+    ({"rid": [4, 1, 9]}, "bad rid"),
+    ({"rid": [1, 4, 99]}, "bad rid"),
+    ({"k": 4}, "bad perception size"),
+    ({"l": 0}, "bad perception size"),
+    ({"id": 4}, "wrong id"),
+    ({"run": b"other"}, "wrong run"),
+    ({"run": b"\xff\xfe"}, "bad run"),
+    ({"tick": -1}, "bad tick"),
+    ({"flags": 16}, "bad tick, flags"),
+    ({"dim": 4}, "bad dim"),
+    ({"floats": FLOATS[:-1] + [-1.0]}, "bad orad"),
+    ({"tail": [{"k": "sing", "to": -1, "from": 1}]}, "radio kind"),
+    ({"tail": [{"k": "beacon", "to": 70, "from": 1, "w": 1.0, "mu": 0.1, "mv": True,
+                "rv": 0}]}, "radio to"),
+    ({"tail": b"\xc1"}, "malformed inbox"),
+    ({"tail": {"k": "beacon"}}, "bad inbox"),
 ])
-def test_invalid_perceptions_are_rejected_with_a_reason(field, value, reason):
+def test_invalid_perceptions_are_rejected_with_a_reason(raw, reason):
     with pytest.raises(ProtocolError, match=reason):
-        PerceptionMsg.decode(_mutated(field, value), "r1", 3)
+        PerceptionMsg.decode(_mutated(**raw), "r1", 3)
+
+
+def test_a_valid_rebuilt_perception_is_accepted():
+    """The mutations above start from a record the decoder takes back unchanged."""
+    assert _mutated() == PERCEPTION.encode()
+    PerceptionMsg.decode(_mutated(), "r1", 3)
 
 
 def test_command_above_vmax_is_rejected():

@@ -62,6 +62,20 @@ def _unpack(data: bytes, kind: str) -> dict:
     return obj
 
 
+def _unpack_list(blob: bytes, key: str, limit: int) -> list:
+    """A msgpack list of at most ``limit`` items (a binary tick message's radio tail)."""
+    try:
+        obj = msgpack.unpackb(
+            blob, raw=False, strict_map_key=True, max_array_len=max(limit, 16),
+            max_map_len=64, max_str_len=256, max_bin_len=MAX_MESSAGE, max_ext_len=0,
+        )
+    except Exception:  # msgpack raises many types on garbage; all mean the same here
+        raise ProtocolError(f"malformed {key}") from None
+    if not isinstance(obj, list) or len(obj) > limit:
+        raise ProtocolError(f"bad {key}")
+    return obj
+
+
 def _int(obj: dict, key: str, lo: int = 0, hi: int = 2**62) -> int:
     v = obj.get(key)
     if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:

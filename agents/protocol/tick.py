@@ -1,9 +1,26 @@
 """The two messages of every tick: the world's perception, the agent's action.
 
-They cross a process boundary a hundred times a tick, so their codecs avoid numpy on
-the hot side: a hundred agent processes share two cores, every tick runs with cold
-caches, and a numpy call on a tiny array then costs about ten times its warm price
-(measured: a bare decode + encode with numpy halved the lockstep rate at 100 agents).
+They cross a process boundary a hundred times a tick, so they are not msgpack maps but
+fixed-layout binary records (little-endian), read with one ``struct`` unpack of a
+header and one cast per array: with a hundred agent processes on two cores every tick
+runs with cold caches, and every Python step of the decoder (a map's keys, a dozen
+field checks) then costs many times its warm price (docs/distributed.md, "The tick
+messages"). They check the same rules the msgpack messages do (``codec``): sizes,
+ranges, finiteness, ids, the run; the radio messages they carry (inbox, outbox) stay
+msgpack maps, in a tail checked by ``codec.check_radio``.
+
+Perception, ``PERCEPTION`` then the body::
+
+    magic "DP", version, dim D, flags, paused, stage, run bytes, neighbours K,
+    obstacles L, tick, id, n robots, inbox bytes
+    run (UTF-8) | float64: vel D, goal D, robot_rel K*D, obstacle_rel L*D,
+    obstacle_radius L | int32: robot_id K | int8: robot_spin K | inbox (msgpack list)
+
+Action, ``ACTION`` then the body::
+
+    magic "DA", version, dim D, stuck, run bytes, tick, id, worthiness, mutation rate,
+    rules version, outbox bytes
+    run (UTF-8) | float64: command D | outbox (msgpack list)
 
 - :func:`read_perception` validates a perception into plain Python values
   (:class:`PerceptionView`); it is the one validator: ``PerceptionMsg.decode`` builds
@@ -16,6 +33,8 @@ caches, and a numpy call on a tiny array then costs about ten times its warm pri
 from __future__ import annotations
 
 import math
+import struct
+import sys
 from dataclasses import dataclass, field
 
 import msgpack
@@ -24,23 +43,65 @@ import numpy as np
 from agents.protocol.codec import (
     MAX_ID,
     MAX_INBOX,
+    MAX_MESSAGE,
     MAX_NEIGHBOURS,
+    MAX_OBSTACLES,
     MAX_OUTBOX,
-    SCHEMA_VERSION,
     ProtocolError,
-    _bool,
-    _floats,
-    _int,
-    _ints,
-    _num,
     _pack_radio,
     _radio_list,
-    _str,
-    _unpack,
+    _unpack_list,
     f8,
     f8_bytes,
     i4,
 )
+
+TICK_VERSION = 1  # the layout of the two binary tick records
+PERCEPTION = struct.Struct("<2sBBBBHHHIqIII")
+ACTION = struct.Struct("<2sBBBxHqIddQI")
+_PH, _AH = PERCEPTION.size, ACTION.size
+MAX_RUN = 256  # bytes of a run name on the wire
+MAX_TICK = 2**62
+# The arrays are read by casting the bytes in place: the wire is little-endian.
+_LITTLE = sys.byteorder == "little"
+
+
+def _bytes_of(data) -> bytes:
+    if type(data) is bytes:
+        return data
+    if isinstance(data, (bytearray, memoryview)):
+        return bytes(data)
+    raise ProtocolError("not bytes")
+
+
+def _run_of(data: bytes, start: int, end: int, run: str | None) -> str:
+    try:
+        r = data[start:end].decode()
+    except UnicodeDecodeError:
+        raise ProtocolError("bad run") from None
+    if run is not None and r != run:
+        raise ProtocolError("wrong run")
+    return r
+
+
+def _finite_fields(floats: list, bounds, names) -> None:
+    """The finiteness rule of every float field (``codec._finite``): each field's
+    left-to-right sum is finite."""
+    for (a, b), name in zip(bounds, names):
+        if b > a and not math.isfinite(sum(floats[a:b])):
+            raise ProtocolError(f"non-finite {name}")
+
+
+def _tail(items: list) -> bytes:
+    return msgpack.packb(_pack_radio(items), use_bin_type=True) if items else b""
+
+
+def _perception_bytes(run: bytes, tick: int, ident: int, n: int, dim: int, flags: int,
+                      stage: int, paused: bool, k: int, m: int, *body: bytes) -> bytes:
+    """``body``: the float64 block, robot ids, spins and the inbox tail, as bytes."""
+    return b"".join((PERCEPTION.pack(b"DP", TICK_VERSION, dim, flags, paused, stage,
+                                     len(run), k, m, tick, ident, n, len(body[-1])),
+                     run, *body))
 
 
 @dataclass
@@ -69,15 +130,13 @@ class PerceptionMsg:
     paused: bool = False
 
     def encode(self) -> bytes:
-        return msgpack.packb({
-            "v": SCHEMA_VERSION, "t": "perception", "run": self.run, "tick": self.tick,
-            "id": self.id, "n": self.n_robots, "vel": f8(self.vel), "goal": f8(self.goal),
-            "rid": i4(self.robot_id), "rrel": f8(self.robot_rel),
-            "rspin": np.ascontiguousarray(self.robot_spin, dtype="i1").tobytes(),
-            "orel": f8(self.obstacle_rel), "orad": f8(self.obstacle_radius),
-            "flags": self.flags, "stage": self.stage, "inbox": _pack_radio(self.inbox),
-            "paused": self.paused,
-        }, use_bin_type=True)
+        k, m = len(self.robot_id), len(self.obstacle_radius)
+        floats = b"".join((f8(self.vel), f8(self.goal), f8(self.robot_rel),
+                           f8(self.obstacle_rel), f8(self.obstacle_radius)))
+        return _perception_bytes(
+            self.run.encode(), self.tick, self.id, self.n_robots, len(self.vel), self.flags,
+            self.stage, self.paused, k, m, floats, i4(self.robot_id),
+            np.ascontiguousarray(self.robot_spin, dtype="i1").tobytes(), _tail(self.inbox))
 
     @classmethod
     def decode(cls, data: bytes, run: str | None = None, agent_id: int | None = None):
@@ -123,36 +182,56 @@ class PerceptionView:
 def read_perception(data: bytes, run: str | None = None,
                     agent_id: int | None = None) -> PerceptionView:
     """Validate a perception message (raises :class:`ProtocolError`)."""
-    m = _unpack(data, "perception")
-    r = _str(m, "run")
-    if run is not None and r != run:
-        raise ProtocolError("wrong run")
-    ident = _int(m, "id", 0, MAX_ID)
+    data = _bytes_of(data)
+    size = len(data)
+    if size < _PH:
+        raise ProtocolError("short perception")
+    if size > MAX_MESSAGE:
+        raise ProtocolError("too large")
+    (magic, version, dim, flags, paused, stage, rlen, k, m, tick, ident, n,
+     ilen) = PERCEPTION.unpack_from(data)
+    if magic != b"DP":
+        raise ProtocolError("not a perception")
+    if version != TICK_VERSION:
+        raise ProtocolError("schema version")
+    if dim != 2 and dim != 3:
+        raise ProtocolError("bad dim")
+    if not (1 <= n <= MAX_ID and ident <= MAX_ID):
+        raise ProtocolError("bad n or id")
     if agent_id is not None and ident != agent_id:
         raise ProtocolError("wrong id")
-    n = _int(m, "n", 1, MAX_ID)
-    vel = _floats(m, "vel")
-    dim = len(vel)
-    if dim not in (2, 3):
-        raise ProtocolError("bad vel size")
-    goal = _floats(m, "goal", dim)
-    rid = _ints(m, "rid", 4, max_count=MAX_NEIGHBOURS)
-    k = len(rid)
+    if not (0 <= tick <= MAX_TICK and flags <= 15 and paused <= 1 and stage <= 1000):
+        raise ProtocolError("bad tick, flags, paused or stage")
+    if k > MAX_NEIGHBOURS or m > MAX_OBSTACLES or rlen > MAX_RUN:
+        raise ProtocolError("too many neighbours or obstacles")
+    o = _PH + rlen
+    nf = dim * (2 + k + m) + m
+    o_rid = o + 8 * nf
+    o_spin = o_rid + 4 * k
+    o_tail = o_spin + k
+    if o_tail + ilen != size:
+        raise ProtocolError("bad perception size")
+    r = _run_of(data, _PH, o, run)
+    view = memoryview(data)
+    f = (view[o:o_rid].cast("d").tolist() if _LITTLE
+         else list(struct.unpack_from(f"<{nf}d", data, o)))
+    d2, rr, ro = 2 * dim, 2 * dim + k * dim, 2 * dim + (k + m) * dim
+    _finite_fields(f, ((0, dim), (dim, d2), (d2, rr), (rr, ro), (ro, nf)),
+                   ("vel", "goal", "rrel", "orel", "orad"))
+    rid = (view[o_rid:o_spin].cast("i").tolist() if _LITTLE
+           else list(struct.unpack_from(f"<{k}i", data, o_rid)))
     if k and (rid[0] < 0 or rid[-1] >= n or any(a >= b for a, b in zip(rid, rid[1:]))):
         raise ProtocolError("bad rid")
-    rrel = _floats(m, "rrel", k * dim)
-    rspin = _ints(m, "rspin", 1, k)
-    orad = _floats(m, "orad")
-    if orad and min(orad) <= 0.0:
+    orad = f[ro:]
+    if m and min(orad) <= 0.0:
         raise ProtocolError("bad orad")
-    orel = _floats(m, "orel", len(orad) * dim)
+    inbox = (_radio_list({"i": _unpack_list(data[o_tail:], "inbox", MAX_INBOX)}, "i", n,
+                         sent=False, limit=MAX_INBOX) if ilen else [])
     return PerceptionView(
-        run=r, tick=_int(m, "tick"), id=ident, n_robots=n, dim=dim, vel=vel, goal=goal,
-        robot_id=rid, robot_rel=rrel, robot_spin=rspin, obstacle_rel=orel,
-        obstacle_radius=orad, flags=_int(m, "flags", 0, 15), stage=_int(m, "stage", 0, 1000),
-        inbox=_radio_list(m, "inbox", n, sent=False, limit=MAX_INBOX),
-        paused=_bool(m, "paused"),
-    )
+        run=r, tick=tick, id=ident, n_robots=n, dim=dim, vel=f[:dim], goal=f[dim:d2],
+        robot_id=rid, robot_rel=f[d2:rr], robot_spin=view[o_spin:o_tail].cast("b").tolist(),
+        obstacle_rel=f[rr:ro], obstacle_radius=orad, flags=flags, stage=stage, inbox=inbox,
+        paused=bool(paused))
 
 
 def encode_perceptions(run: str, tick: int, n_robots: int, p, flags, ids, inboxes: dict,
@@ -162,7 +241,7 @@ def encode_perceptions(run: str, tick: int, n_robots: int, p, flags, ids, inboxe
     ``p``: a ``Perception`` of N robots whose neighbour lists are packed at the front
     (``robot_id >= 0`` first, then -1 padding; obstacles likewise by radius > 0);
     ``flags``: ``(N,)`` ints; ``inboxes``: id -> radio messages. Every message equals
-    ``PerceptionMsg(...).encode()`` byte for byte (tests/test_protocol.py)."""
+    ``PerceptionMsg(...).encode()`` byte for byte (tests/test_tick_codec.py)."""
     n, kmax, dim = p.robot_rel.shape
     lmax = p.obstacle_rel.shape[1]
     counts = (p.robot_id >= 0).sum(axis=1).tolist()
@@ -176,19 +255,18 @@ def encode_perceptions(run: str, tick: int, n_robots: int, p, flags, ids, inboxe
     orad = f8(p.obstacle_radius)
     flags = np.asarray(flags).tolist()
     stage = np.asarray(p.stage).tolist()
+    run_b = run.encode()
     v8 = dim * 8
     out = []
     for k in ids:
         c, oc = counts[k], ocounts[k]
         r0, o0 = k * kmax, k * lmax
-        out.append(msgpack.packb({
-            "v": SCHEMA_VERSION, "t": "perception", "run": run, "tick": tick, "id": k,
-            "n": n_robots, "vel": vel[k * v8:(k + 1) * v8], "goal": goal[k * v8:(k + 1) * v8],
-            "rid": rid[r0 * 4:(r0 + c) * 4], "rrel": rrel[r0 * v8:(r0 + c) * v8],
-            "rspin": rspin[r0:r0 + c], "orel": orel[o0 * v8:(o0 + oc) * v8],
-            "orad": orad[o0 * 8:(o0 + oc) * 8], "flags": flags[k], "stage": stage[k],
-            "inbox": _pack_radio(inboxes.get(k, [])), "paused": paused,
-        }, use_bin_type=True))
+        floats = b"".join((vel[k * v8:(k + 1) * v8], goal[k * v8:(k + 1) * v8],
+                           rrel[r0 * v8:(r0 + c) * v8], orel[o0 * v8:(o0 + oc) * v8],
+                           orad[o0 * 8:(o0 + oc) * 8]))
+        out.append(_perception_bytes(run_b, tick, k, n_robots, dim, flags[k], stage[k], paused,
+                                     c, oc, floats, rid[r0 * 4:(r0 + c) * 4],
+                                     rspin[r0:r0 + c], _tail(inboxes.get(k, []))))
     return out
 
 
@@ -209,24 +287,43 @@ class ActionMsg:
     stuck: bool = False
 
     def encode(self) -> bytes:
-        return msgpack.packb({
-            "v": SCHEMA_VERSION, "t": "action", "run": self.run, "tick": self.tick,
-            "id": self.id, "cmd": f8_bytes(self.command), "outbox": _pack_radio(self.outbox),
-            "w": float(self.worthiness), "mu": float(self.mutation_rate),
-            "rv": int(self.rules_version), "stuck": bool(self.stuck),
-        }, use_bin_type=True)
+        cmd = f8_bytes(self.command)
+        run, tail = self.run.encode(), _tail(self.outbox)
+        return b"".join((ACTION.pack(b"DA", TICK_VERSION, len(cmd) // 8, bool(self.stuck),
+                                     len(run), self.tick, self.id, float(self.worthiness),
+                                     float(self.mutation_rate), int(self.rules_version),
+                                     len(tail)), run, cmd, tail))
 
     @classmethod
     def decode(cls, data: bytes, run: str, n_robots: int, dim: int, vmax: float):
-        m = _unpack(data, "action")
-        if _str(m, "run") != run:
-            raise ProtocolError("wrong run")
-        cmd = _floats(m, "cmd", dim)
+        data = _bytes_of(data)
+        size = len(data)
+        if size < _AH:
+            raise ProtocolError("short action")
+        if size > MAX_MESSAGE:
+            raise ProtocolError("too large")
+        magic, version, d, stuck, rlen, tick, ident, w, mu, rv, olen = ACTION.unpack_from(data)
+        if magic != b"DA":
+            raise ProtocolError("not an action")
+        if version != TICK_VERSION:
+            raise ProtocolError("schema version")
+        if d != dim:
+            raise ProtocolError("bad cmd size")
+        if rlen > MAX_RUN or _AH + rlen + 8 * dim + olen != size:
+            raise ProtocolError("bad action size")
+        o = _AH + rlen
+        _run_of(data, _AH, o, run)
+        if not (0 <= tick <= MAX_TICK and ident < n_robots):
+            raise ProtocolError("bad tick or id")
+        if not (-1e9 <= w <= 1e9 and 0.0 <= mu <= 1.0 and rv <= 2**40 and stuck <= 1):
+            raise ProtocolError("bad worthiness, mutation rate, rules version or stuck")
+        cmd = (memoryview(data)[o:o + 8 * dim].cast("d").tolist() if _LITTLE
+               else list(struct.unpack_from(f"<{dim}d", data, o)))
+        if not math.isfinite(sum(cmd)):
+            raise ProtocolError("non-finite cmd")
         if math.sqrt(sum(c * c for c in cmd)) > vmax * (1.0 + 1e-6):
             raise ProtocolError("command above vmax")
-        return cls(
-            run=run, tick=_int(m, "tick"), id=_int(m, "id", 0, n_robots - 1), command=cmd,
-            outbox=_radio_list(m, "outbox", n_robots, sent=True, limit=MAX_OUTBOX),
-            worthiness=_num(m, "w", -1e9, 1e9), mutation_rate=_num(m, "mu", 0.0, 1.0),
-            rules_version=_int(m, "rv", 0, 2**40), stuck=_bool(m, "stuck"),
-        )
+        outbox = (_radio_list({"o": _unpack_list(data[o + 8 * dim:], "outbox", MAX_OUTBOX)},
+                              "o", n_robots, sent=True, limit=MAX_OUTBOX) if olen else [])
+        return cls(run=run, tick=tick, id=ident, command=cmd, outbox=outbox, worthiness=w,
+                   mutation_rate=mu, rules_version=rv, stuck=bool(stuck))
