@@ -61,8 +61,8 @@ class SimBody(Body):
         self.stopped = True
 
     def act(self, command) -> None:
-        c = tuple(float(v) for v in command)
-        if not all(math.isfinite(v) for v in c):
+        c = tuple(map(float, command))
+        if not all(map(math.isfinite, c)):
             self.stop()  # refused: a malformed command is never carried out
             return
         self.last_command = c

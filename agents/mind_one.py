@@ -63,7 +63,21 @@ def control_lists(cfg, g: list, spin: int, vel: list, goal: list, robot_rel: lis
     and ``obstacle_rel`` flat (``K * D``, ``L * D``), ids -1 and radii 0 for empty slots.
 
     An agent process calls this straight from the validated message
-    (``agents.protocol.tick.PerceptionView``): no numpy on the tick path."""
+    (``agents.protocol.tick.PerceptionView``): no numpy on the tick path. Plane robots
+    under a built-in law take :func:`_control_plane`, the same operations written for
+    two coordinates."""
+    law = cfg.law
+    if len(vel) == 2 and (law == LENNARD_JONES or law == NEWTONIAN):
+        return _control_plane(cfg, g, spin, vel, goal, robot_rel, robot_id, robot_spin,
+                              obstacle_rel, obstacle_radius, active)
+    return control_any(cfg, g, spin, vel, goal, robot_rel, robot_id, robot_spin,
+                       obstacle_rel, obstacle_radius, active)
+
+
+def control_any(cfg, g: list, spin: int, vel: list, goal: list, robot_rel: list,
+                robot_id: list, robot_spin: list, obstacle_rel: list,
+                obstacle_radius: list, active: bool) -> list:
+    """:func:`control_lists` for any dimension and any registered law."""
     law = cfg.law
     newtonian = law == NEWTONIAN
     block = 4 if law == LENNARD_JONES else 3 if newtonian else spec_for(law).block
@@ -128,3 +142,70 @@ def control_lists(cfg, g: list, spin: int, vel: list, goal: list, robot_rel: lis
         v = [0.0] * dim
     return v
 
+
+
+def _control_plane(cfg, g: list, spin: int, vel: list, goal: list, robot_rel: list,
+                   robot_id: list, robot_spin: list, obstacle_rel: list,
+                   obstacle_radius: list, active: bool) -> list:
+    """:func:`control_lists` for D = 2 and a built-in law, every operation in the same
+    order (so bit-identical), with the coordinates as locals instead of lists: an agent
+    process runs this once a tick with cold caches, where each list, slice and loop
+    costs many times its warm price (docs/distributed.md, "The tick messages")."""
+    law = cfg.law
+    newtonian = law == NEWTONIAN
+    block = 4 if law == LENNARD_JONES else 3
+    square = cfg.formation == 1
+    fx = fy = 0.0
+    for j in range(len(robot_id)):
+        x, y = robot_rel[2 * j], robot_rel[2 * j + 1]
+        r = math.sqrt(x * x + y * y)
+        ok = robot_id[j] >= 0 and r > 0.0
+        rs = r if ok else 1.0
+        desired = cfg.desired
+        if square and robot_spin[j] == spin:  # SQUARE: like spins at sqrt 2 R
+            desired = SQRT2 * cfg.desired
+        f = 0.0
+        if ok:
+            f = _pair(law, g, 0, rs, desired)
+            if newtonian and not (rs <= 1.5 * desired):
+                f = 0.0
+        s = f * (1.0 / rs)
+        fx, fy = fx - s * x, fy - s * y
+    for j in range(len(obstacle_radius)):
+        radius = obstacle_radius[j]
+        x, y = obstacle_rel[2 * j], obstacle_rel[2 * j + 1]
+        r = math.sqrt(x * x + y * y)
+        ok = radius > 0.0 and r > 0.0
+        rs = r if ok else 1.0
+        f = 0.0
+        if ok:
+            f = max(_pair(law, g, block, rs, radius + cfg.obstacle_margin), 0.0)
+            inner = radius + 10.0 if cfg.safety_zone else 0.0
+            if rs < inner:
+                f = g[2 * block - 1]
+        s = f * (1.0 / rs)
+        fx, fy = fx - s * x, fy - s * y
+    x, y = goal[0], goal[1]
+    r = math.sqrt(x * x + y * y)
+    ok = r > 0.0
+    rs = r if ok else 1.0
+    f = 0.0
+    if ok:
+        model = cfg.goal_model
+        if model == 1:
+            f = -g[3 * block - 1]
+        elif model == 2:
+            f = _pair(law, g, 2 * block, rs, cfg.desired)
+        else:
+            f = _pair(law, g, 2 * block, min(rs, 1.5 * cfg.desired), cfg.desired)
+    s = f * (1.0 / rs)
+    fx, fy = fx - s * x, fy - s * y
+    fr = g[3 * block]
+    vx, vy = (1.0 - fr) * vel[0], (1.0 - fr) * vel[1]
+    vx, vy = vx + cfg.dt * fx / cfg.mass, vy + cfg.dt * fy / cfg.mass
+    speed = math.sqrt(vx * vx + vy * vy)
+    if speed > cfg.vmax:
+        vx, vy = vx * cfg.vmax / speed, vy * cfg.vmax / speed
+    if not active:
+        return [0.0, 0.0]
+    return [vx, vy]

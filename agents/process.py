@@ -54,7 +54,7 @@ from agents.protocol.messages import (
     ProtocolError,
     StatusMsg,
 )
-from agents.protocol.tick import PerceptionView, read_perception
+from agents.protocol.tick import ActionBuffer, PerceptionView, read_perception
 from agents.protocol.transport import bridge, liveliness_bridge
 from agents.snapshots import MindHistory
 from agents.tick_profile import TickProfile
@@ -363,6 +363,9 @@ class Agent:
         self._spin = int(st.spin[0])
         self._report = (float(st.worthiness[0]), float(st.mutation_rate[0]),
                         int(st.rules_version[0]))
+        # the own-key answer of the plain path: its record built once, a tick writes
+        # its number and command into it
+        self._wire = ActionBuffer(self.run, self.id, self.dim, *self._report)
 
     # ------------------------------------------------------------------ tick
     def _on_perception(self, data: bytes) -> None:
@@ -373,14 +376,15 @@ class Agent:
             if out is not None:
                 self.send(out)
 
-    def send(self, action: ActionMsg) -> None:
-        """Publish this robot's action on its own key (a host replaces this: its robots'
-        actions travel in its bundle)."""
-        self._pub.put(action.encode())
+    def send(self, action: ActionMsg | bytes) -> None:
+        """Publish this robot's action (a message, or the plain path's record) on its own
+        key (a host replaces this: its robots' actions travel in its bundle)."""
+        self._pub.put(action if type(action) is bytes else action.encode())
 
 
-    def answer_msg(self, data: bytes) -> ActionMsg | None:
-        """The action answering perception ``data``, or None (invalid, paused, not
+    def answer_msg(self, data: bytes) -> ActionMsg | bytes | None:
+        """The action answering perception ``data`` (on the plain path its encoded
+        record, ``agents.protocol.tick.ActionBuffer``), or None (invalid, paused, not
         joined yet: then kept and answered once the join reply is adopted). Safe on any
         one thread at a time beside the loop."""
         if self._stop.is_set():
@@ -394,7 +398,7 @@ class Agent:
             except ProtocolError as exc:
                 self._count(str(exc))
                 return None
-            return self._answer(v)
+            return self._answer(v, wire=True)
 
     def answer_view(self, v: PerceptionView) -> ActionMsg | None:
         """:meth:`answer_msg` for a perception already validated (a host's columnar
@@ -426,15 +430,16 @@ class Agent:
             return ActionMsg(self.run, tick, self.id, command, worthiness=self._report[0],
                              mutation_rate=self._report[1], rules_version=self._report[2])
 
-    def _answer(self, v: PerceptionView) -> ActionMsg | None:
-        """The action for the validated perception ``v`` (under the lock)."""
+    def _answer(self, v: PerceptionView, wire: bool = False) -> ActionMsg | bytes | None:
+        """The action for the validated perception ``v`` (under the lock); ``wire``: on
+        the plain path, as its encoded record."""
         self._last_seen = time.monotonic()
         if self.noop:
             return ActionMsg(self.run, v.tick, self.id, [0.0] * v.dim)
         if v.paused:
             self.body.stop()
             return None
-        out = self._plain_tick(v) if self._plain else self._full_tick(v)
+        out = self._plain_tick(v, wire) if self._plain else self._full_tick(v)
         self._ticked(v.tick)
         return out
 
@@ -444,7 +449,7 @@ class Agent:
         if self.ticks % CHECKPOINT_EVERY == 0:
             self._write_checkpoint(tick)
 
-    def _plain_tick(self, v: PerceptionView) -> ActionMsg:
+    def _plain_tick(self, v: PerceptionView, wire: bool) -> ActionMsg | bytes:
         """No learner and a body that adds no sensing: the controller straight from the
         validated message, in Python floats (``mind.control`` for N = 1 does the same
         arithmetic: ``agents.mind_one``)."""
@@ -452,6 +457,8 @@ class Agent:
                                 v.robot_id, v.robot_spin, v.obstacle_rel, v.obstacle_radius,
                                 bool(v.flags & FLAG_ACTIVE))
         self.body.act(command)
+        if wire:
+            return self._wire.encode(v.tick, command)
         return ActionMsg(self.run, v.tick, self.id, command, worthiness=self._report[0],
                          mutation_rate=self._report[1], rules_version=self._report[2])
 

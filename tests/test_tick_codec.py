@@ -12,7 +12,7 @@ import pytest
 
 from agents import params
 from agents.mind import MindConfig, control
-from agents.mind_one import control_lists
+from agents.mind_one import control_any, control_lists
 from agents.perception import Perception
 from agents.protocol.messages import (
     FLAG_ACTIVE,
@@ -23,7 +23,7 @@ from agents.protocol.messages import (
     PerceptionMsg,
     ProtocolError,
 )
-from agents.protocol.tick import encode_perceptions, read_perception
+from agents.protocol.tick import ActionBuffer, encode_perceptions, read_perception
 from world import scenario
 from world.engine import BatchEngine
 from world.process import _with_visible
@@ -95,6 +95,10 @@ def test_plain_controller_equals_the_vectorized_mind(name, over):
                             v.robot_id, v.robot_spin, v.obstacle_rel, v.obstacle_radius,
                             bool(v.flags & FLAG_ACTIVE))
         assert got == want[k].tolist(), k
+        # the plane path and the general one are the same arithmetic
+        assert control_any(cfg, rules[k].tolist(), int(spin[k]), v.vel, v.goal, v.robot_rel,
+                           v.robot_id, v.robot_spin, v.obstacle_rel, v.obstacle_radius,
+                           bool(v.flags & FLAG_ACTIVE)) == got, k
 
 
 def test_one_robot_perception_path_equals_too():
@@ -105,6 +109,14 @@ def test_one_robot_perception_path_equals_too():
         one = Perception(*(getattr(p, f)[k:k + 1] for f in Perception.__dataclass_fields__))
         got = control(eng.cfg, eng.rules()[0][k:k + 1], eng.spin[0][k:k + 1], one)
         assert np.array_equal(got[0], want[k])
+
+
+def test_the_action_buffer_writes_what_the_message_encodes():
+    buf = ActionBuffer("run-7", 12, 2, 815.5, 0.03, 4)
+    for tick, cmd in ((0, [0.0, 0.0]), (9, [0.25, -1.5]), (2**40, [1e-300, -0.0])):
+        assert buf.encode(tick, cmd) == ActionMsg("run-7", tick, 12, cmd, worthiness=815.5,
+                                                  mutation_rate=0.03,
+                                                  rules_version=4).encode()
 
 
 def test_action_with_a_list_command_round_trips_and_is_checked():

@@ -60,6 +60,8 @@ TICK_VERSION = 1  # the layout of the two binary tick records
 PERCEPTION = struct.Struct("<2sBBBBHHHIqIII")
 ACTION = struct.Struct("<2sBBBxHqIddQI")
 _PH, _AH = PERCEPTION.size, ACTION.size
+_TICK_AT = struct.calcsize("<2sBBBxH")  # where an action's tick sits
+_TICK = struct.Struct("<q")
 MAX_RUN = 256  # bytes of a run name on the wire
 MAX_TICK = 2**62
 # The arrays are read by casting the bytes in place: the wire is little-endian.
@@ -327,3 +329,24 @@ class ActionMsg:
                               "o", n_robots, sent=True, limit=MAX_OUTBOX) if olen else [])
         return cls(run=run, tick=tick, id=ident, command=cmd, outbox=outbox, worthiness=w,
                    mutation_rate=mu, rules_version=rv, stuck=bool(stuck))
+
+
+class ActionBuffer:
+    """One robot's action record with an empty outbox, built once: a tick writes only its
+    number and the command into it (the plain tick path, whose self-report stays fixed).
+    ``encode(tick, command)`` equals ``ActionMsg(run, tick, id, command, worthiness=w,
+    mutation_rate=mu, rules_version=rv).encode()`` byte for byte."""
+
+    def __init__(self, run: str, ident: int, dim: int, worthiness: float,
+                 mutation_rate: float, rules_version: int) -> None:
+        self._buf = bytearray(ActionMsg(run, 0, ident, [0.0] * dim, worthiness=worthiness,
+                                        mutation_rate=mutation_rate,
+                                        rules_version=rules_version).encode())
+        self._cmd_at = _AH + len(run.encode())
+        self._cmd = struct.Struct(f"<{dim}d").pack_into
+
+    def encode(self, tick: int, command: list) -> bytes:
+        buf = self._buf
+        _TICK.pack_into(buf, _TICK_AT, tick)
+        self._cmd(buf, self._cmd_at, *command)
+        return bytes(buf)
