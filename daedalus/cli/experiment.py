@@ -9,11 +9,10 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 
-from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
-from daedalus.cli.common import DefaultsHelp, positive_int, print_json
+from daedalus.cli.artifact_opt import add_artifact_option
+from daedalus.cli.common import DefaultsHelp, positive_int
 from daedalus.cli.errors import UserError
 
 
@@ -68,15 +67,9 @@ def add_parser(sub) -> None:
 def main_offline(args) -> int:
     from agents import params
     from daedalus.cli.common import progress_bar
-    from observer.evaluators import make_evaluator
-    from observer.experiments.offline import (
-        OfflineGrid,
-        paired_differences,
-        run_grid,
-        write_csv,
-        write_paired_csv,
-    )
-    from observer.experiments.offline_report import plot_series, tables_markdown
+    from daedalus.cli.study_run import StudyRun
+    from observer.experiments.offline import OfflineGrid, run_grid
+    from observer.experiments.offline_report import headline_text, write_outputs
 
     laws = tuple(x.strip() for x in args.laws.split(",") if x.strip())
     bad = [x for x in laws if x not in ("lj", "newtonian")]
@@ -90,55 +83,27 @@ def main_offline(args) -> int:
                               ("obstacles", args.obstacles), ("steps", args.steps)) if v}
     common = dict(laws=laws, safety=safety, seed=args.seed, rules=rules, **over)
     grid = OfflineGrid.quick(**common) if args.quick else OfflineGrid(**common)
-    out = args.out or Path("runs") / f"experiment-offline-{time.strftime('%Y%m%d-%H%M%S')}"
-    out.mkdir(parents=True, exist_ok=True)
     cells = grid.cells()
-    try:
-        evaluator = make_evaluator(args.workers, args.dask)
-    except RuntimeError as exc:
-        raise UserError(str(exc)) from None
     tty = sys.stderr.isatty()
-    t0 = time.monotonic()
-    try:
-        with progress_bar(enabled=tty) as bar:
-            task = bar.add_task("Chapter 5 grid", total=len(cells), info="")
+    with StudyRun(args, "offline") as run, progress_bar(enabled=tty) as bar:
+        task = bar.add_task("Chapter 5 grid", total=len(cells), info="")
+        done = [0]
 
-            done = [0]
+        def progress(row: dict) -> None:
+            done[0] += 1
+            msg = (f"{row['law']} {'safety ' if row['safety_zone'] else ''}{row['robots']}r "
+                   f"{row['obstacles']}o: reach {row['reachability']:.0f}%")
+            bar.update(task, advance=1, info=msg)
+            if not tty:  # logs and CI: a line per cell, with how far and how long
+                run.say(f"cell {done[0]}/{len(cells)} {msg} "
+                        f"(about {run.left(done[0], len(cells)):.0f} s left)")
 
-            def progress(row: dict) -> None:
-                done[0] += 1
-                msg = (f"{row['law']} {'safety ' if row['safety_zone'] else ''}{row['robots']}r "
-                       f"{row['obstacles']}o: reach {row['reachability']:.0f}%")
-                bar.update(task, advance=1, info=msg)
-                if not tty:  # logs and CI: a line per cell, with how far and how long
-                    left = (time.monotonic() - t0) / done[0] * (len(cells) - done[0])
-                    print(f"cell {done[0]}/{len(cells)} {msg} (about {left:.0f} s left)",
-                          file=sys.stderr, flush=True)
-
-            rows = run_grid(grid, evaluator, progress)
-    finally:
-        evaluator.close()
-    wall = time.monotonic() - t0
-    pairs = paired_differences(rows)
-    files = [write_csv(rows, out / "offline.csv"), write_paired_csv(pairs, out / "paired.csv")]
+        rows = run_grid(grid, run.evaluator, progress)
     title = (f"Chapter 5 performance study ({'quick' if args.quick else 'full'} grid, "
              f"seed {args.seed})")
-    md = out / "tables.md"
-    md.write_text(tables_markdown(rows, title) + f"\nWall time: {wall:.0f} s with "
-                  f"{evaluator.workers} workers.\n", encoding="utf-8")
-    files.append(md)
-    for s in safety:
-        files += plot_series(rows, s, out)
-    result = {"out": str(out), "cells": len(rows), "seconds": round(wall, 1),
+    pairs, files, md = write_outputs(run.out, rows, safety, title, run.wall, run.workers)
+    result = {"out": str(run.out), "cells": len(rows), "seconds": round(run.wall, 1),
               "files": [str(f) for f in files]}
-    write_artifact(args, "experiment-offline", {**result, "workers": evaluator.workers,
-                                                "quick": bool(args.quick), "rows": rows,
-                                                "paired": pairs})
-    if args.json:
-        print_json(result)
-    else:
-        from observer.experiments.offline_report import headline_text
-
-        print(headline_text(rows))
-        print(f"{len(rows)} cells in {wall:.0f} s; tables in {md}")
-    return 0
+    return run.finish(result, lambda: f"{headline_text(rows)}\n{len(rows)} cells in "
+                                      f"{run.wall:.0f} s; tables in {md}",
+                      quick=bool(args.quick), rows=rows, paired=pairs)

@@ -10,12 +10,10 @@ table with binomial standard errors) and ``culdesac.csv`` into ``--out``.
 from __future__ import annotations
 
 import argparse
-import sys
-import time
 from pathlib import Path
 
-from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
-from daedalus.cli.common import positive_int, print_json
+from daedalus.cli.artifact_opt import add_artifact_option
+from daedalus.cli.common import positive_int
 from daedalus.cli.errors import UserError
 
 
@@ -71,8 +69,9 @@ def add_parser(kinds) -> None:
 
 
 def main(args) -> int:
-    from observer.evaluators import make_evaluator
-    from observer.experiments.culdesac import Grid, markdown, run_grid, write_csv
+    from daedalus.cli.study_run import StudyRun
+    from observer.experiments.culdesac import Grid, run_grid
+    from observer.experiments.culdesac_report import write_outputs
 
     over = {k: v for k, v in (("seeds", args.seeds), ("ticks", args.ticks),
                               ("goal_models", args.goal_models), ("readings", args.readings),
@@ -83,48 +82,27 @@ def main(args) -> int:
     except ValueError as exc:
         raise UserError(f"experiment culdesac: {exc}") from None
     cells = grid.cells()
-    out = args.out or Path("runs") / f"experiment-culdesac-{time.strftime('%Y%m%d-%H%M%S')}"
-    out.mkdir(parents=True, exist_ok=True)
-    print(f"culdesac: {len(cells)} cells x {grid.seeds} seeds x {grid.ticks} ticks "
-          f"({args.workers} worker{'s' if args.workers > 1 else ''}) ...",
-          file=sys.stderr, flush=True)
-    t0 = time.monotonic()
+    with StudyRun(args, "culdesac") as run:
+        run.say(f"culdesac: {len(cells)} cells x {grid.seeds} seeds x {grid.ticks} ticks "
+                f"({run.workers} worker{'s' if run.workers > 1 else ''}) ...")
 
-    def progress(row: dict, done: int, total: int) -> None:
-        rate = row["escape_rate"]
-        print(f"  [{done}/{total}] {row['goal_model']} {row['escape']} {row['reading']} "
-              f"patience {row['patience']}: escaped {row['escaped']}/{row['seeds']} "
-              f"({100 * rate:.0f}%), reached goal {row['reached_goal']}, "
-              f"{row['seconds']:.1f} s; about "
-              f"{(time.monotonic() - t0) / done * (total - done):.0f} s left",
-              file=sys.stderr, flush=True)
+        def progress(row: dict, done: int, total: int) -> None:
+            run.say(f"  [{done}/{total}] {row['goal_model']} {row['escape']} {row['reading']} "
+                    f"patience {row['patience']}: escaped {row['escaped']}/{row['seeds']} "
+                    f"({100 * row['escape_rate']:.0f}%), reached goal {row['reached_goal']}, "
+                    f"{row['seconds']:.1f} s; about {run.left(done, total):.0f} s left")
 
-    evaluator = make_evaluator(args.workers)
-    try:
-        rows = run_grid(grid, evaluator, progress)
-    finally:
-        evaluator.close()
-    wall = time.monotonic() - t0
+        rows = run_grid(grid, run.evaluator, progress)
     title = (f"Cul-de-sac unit experiment ({'quick' if args.quick else 'full'} grid: "
              f"{grid.seeds} seeds from {grid.seed}, {grid.ticks} ticks, {grid.scenario})")
-    md = out / "culdesac.md"
-    md.write_text(markdown(rows, title) + f"\nWall time: {wall:.0f} s with "
-                  f"{evaluator.workers} worker(s).\n", encoding="utf-8")
-    files = [str(write_csv(rows, out / "culdesac.csv")), str(md)]
-    result = {"out": str(out), "cells": len(rows), "seconds": round(wall, 1), "files": files,
-              "rows": rows}
-    grid_doc = {"goal_models": list(grid.goal_models), "readings": list(grid.readings),
-                "patiences": list(grid.patiences), "escapes": list(grid.escapes),
-                "seeds": grid.seeds, "ticks": grid.ticks, "seed": grid.seed,
-                "scenario": grid.scenario, "rules": grid.rules}
-    write_artifact(args, "experiment-culdesac", {**result, "grid": grid_doc,
-                                                 "workers": evaluator.workers,
-                                                 "quick": bool(args.quick)})
-    if args.json:
-        print_json({**result, "grid": grid_doc})
-    else:
+    files = write_outputs(run.out, rows, title, run.wall, run.workers)
+    result = {"out": str(run.out), "cells": len(rows), "seconds": round(run.wall, 1),
+              "files": [str(f) for f in files], "rows": rows, "grid": grid.doc()}
+
+    def text() -> str:
         best = max(rows, key=lambda r: r["escape_rate"])
-        print(f"{len(rows)} cells in {wall:.0f} s; highest escape rate "
-              f"{100 * best['escape_rate']:.1f}% ({best['goal_model']} {best['escape']} "
-              f"{best['reading']} patience {best['patience']}); table in {md}")
-    return 0
+        return (f"{len(rows)} cells in {run.wall:.0f} s; highest escape rate "
+                f"{100 * best['escape_rate']:.1f}% ({best['goal_model']} {best['escape']} "
+                f"{best['reading']} patience {best['patience']}); table in {files[-1]}")
+
+    return run.finish(result, text, quick=bool(args.quick))

@@ -10,12 +10,10 @@ emulator's kinematics (no pty; seconds). Writes ``fig-8.9-triangular.png``,
 
 from __future__ import annotations
 
-import sys
-import time
 from pathlib import Path
 
-from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
-from daedalus.cli.common import DefaultsHelp, positive_int, print_json
+from daedalus.cli.artifact_opt import add_artifact_option
+from daedalus.cli.common import DefaultsHelp, positive_int
 
 
 def add_parser(kinds) -> None:
@@ -33,27 +31,25 @@ def add_parser(kinds) -> None:
 
 
 def main(args) -> int:
+    from daedalus.cli.study_run import StudyRun
     from observer.experiments.maxelbot_report import write_results
 
-    out = args.out or Path("runs") / f"experiment-maxelbot-{time.strftime('%Y%m%d-%H%M%S')}"
-    t0 = time.monotonic()
-    print(f"maxelbot: formations ({2 if args.quick else args.runs} runs each) and the reflex "
-          "...", file=sys.stderr, flush=True)
-    res = write_results(out, runs=args.runs, seed=args.seed, quick=args.quick)
-    wall = time.monotonic() - t0
-    result = {"out": res["out"], "seconds": round(wall, 1), "files": res["files"],
+    with StudyRun(args, "maxelbot", pool=False) as run:
+        run.say(f"maxelbot: formations ({2 if args.quick else args.runs} runs each) and the "
+                "reflex ...")
+        res = write_results(run.out, runs=args.runs, seed=args.seed, quick=args.quick)
+    result = {"out": res["out"], "seconds": round(run.wall, 1), "files": res["files"],
               "formations": res["formations"], "reflex": res["reflex"],
               "halt_rates": res["halt_rates"]}
-    write_artifact(args, "experiment-maxelbot", {**result, "runs": args.runs, "seed": args.seed,
-                                                 "quick": bool(args.quick)})
-    if args.json:
-        print_json(result)
-    else:
-        for name, rows in res["formations"].items():
-            errs = ", ".join(f"F{r['follower']} {r['mean_cm']:.1f} cm" for r in rows)
-            print(f"{name}: mean error after settling {errs}")
+
+    def text() -> str:
+        lines = [f"{name}: mean error after settling "
+                 + ", ".join(f"F{r['follower']} {r['mean_cm']:.1f} cm" for r in rows)
+                 for name, rows in res["formations"].items()]
         ok = [n for n, c in res["reflex"].items() if c["ok"]]
-        print(f"reflex as the thesis describes: {', '.join(ok) or 'none'} "
-              f"of {', '.join(res['reflex'])}")
-        print(f"done in {wall:.0f} s; table in {Path(res['out']) / 'maxelbot.md'}")
-    return 0
+        lines.append(f"reflex as the thesis describes: {', '.join(ok) or 'none'} "
+                     f"of {', '.join(res['reflex'])}")
+        lines.append(f"done in {run.wall:.0f} s; table in {Path(res['out']) / 'maxelbot.md'}")
+        return "\n".join(lines)
+
+    return run.finish(result, text, runs=args.runs, seed=args.seed, quick=bool(args.quick))

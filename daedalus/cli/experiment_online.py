@@ -11,8 +11,8 @@ import sys
 import time
 from pathlib import Path
 
-from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
-from daedalus.cli.common import DefaultsHelp, add_robots_option, positive_int, print_json
+from daedalus.cli.artifact_opt import add_artifact_option
+from daedalus.cli.common import DefaultsHelp, add_robots_option, positive_int
 from daedalus.cli.errors import UserError
 
 _Help = DefaultsHelp
@@ -103,7 +103,7 @@ def _plugin_settings(args) -> dict:
 
 
 def main(args) -> int:
-    from observer.evaluators import SerialEvaluator, make_evaluator
+    from daedalus.cli.study_run import StudyRun
     from observer.experiments.online import FIGURES
 
     if args.distributed and (args.workers or args.dask):
@@ -114,41 +114,38 @@ def main(args) -> int:
     robots = args.robots or (20 if args.quick else None)
     plan = _Plan(args, runs, steps, robots)
     n_curves = {fig: _check_figure(plan, fig) for fig in figures}
-    out = args.out or Path("runs") / f"experiment-online-{time.strftime('%Y%m%d-%H%M%S')}"
-    out.mkdir(parents=True, exist_ok=True)
-    evaluator = None  # --distributed: one run after another through processes, no pool
-    if not args.distributed:
-        try:
-            evaluator = make_evaluator(args.workers, args.dask) if runs > 1 else SerialEvaluator()
-        except RuntimeError as exc:
-            raise UserError(str(exc)) from None
-    workers = evaluator.workers if evaluator is not None else 1
     results: dict[str, list[dict]] = {}
-    t0 = time.monotonic()
     md = ["# Chapters 6-7: DAEDALUS online learning", ""]
     files = []
-    try:
+    # --distributed: one run after another through processes, no pool
+    with StudyRun(args, "online", pool=not args.distributed,
+                  workers=1 if runs == 1 else None) as run:
         for fig in figures:
             t1 = time.monotonic()
-            print(f"figure {fig}: {n_curves[fig]} curve(s) x {runs} runs ...", file=sys.stderr,
-                  flush=True)
-            results[fig] = rows = _figure_rows(plan, fig, results, evaluator)
-            md, files = _report_figure(plan, fig, rows, out, md, files)
-            md.append(f"({time.monotonic() - t1:.0f} s)\n")
-            print(f"figure {fig}: done in {time.monotonic() - t1:.0f} s", file=sys.stderr,
-                  flush=True)
-    finally:
-        if evaluator is not None:
-            evaluator.close()
-    wall = time.monotonic() - t0
-    md.append(f"Wall time: {wall:.0f} s with {workers} worker(s), "
+            run.say(f"figure {fig}: {n_curves[fig]} curve(s) x {runs} runs ...")
+            results[fig] = rows = _figure_rows(plan, fig, results, run.evaluator)
+            part, pics = _report_figure(plan, fig, rows, run.out)
+            md += [*part, f"({time.monotonic() - t1:.0f} s)\n"]
+            files += pics
+            run.say(f"figure {fig}: done in {time.monotonic() - t1:.0f} s")
+    md.append(f"Wall time: {run.wall:.0f} s with {run.workers} worker(s), "
               f"{'distributed' if args.distributed else 'batch engine'}, seed {args.seed}.\n")
-    result = _write_outputs(plan, results, out, md, files, wall, workers)
-    if args.json:
-        print_json(result)
-    else:
-        print(f"{len(results)} figure(s) in {wall:.0f} s; tables in {out / 'online.md'}")
-    return 0
+    from observer.experiments.online_report import write_outputs
+
+    files = [*write_outputs(run.out, results, md), *files]
+    keep = ("label", "learner", "rules", "rules_provenance", "runs", "survivors",
+            "survivors_std", "surviving_pct", "colliding_pct", "losses", "paired",
+            "paired_all", "paired_difference", "paired_se", "rules_events")
+    curves = {fig: [{k: r[k] for k in keep if k in r} for r in rows]
+              for fig, rows in results.items()}
+    result = {"out": str(run.out), "figures": list(results), "seconds": round(run.wall, 1),
+              "files": [str(f) for f in files], "curves": curves}
+    return run.finish(
+        result, lambda: f"{len(results)} figure(s) in {run.wall:.0f} s; tables in "
+                        f"{run.out / 'online.md'}",
+        runs=plan.runs, seed=args.seed, learner_set=plan.options, scenario_set=plan.overrides,
+        rules=args.rules, only_paired=bool(args.only_paired),
+        distributed=bool(args.distributed), results=results)
 
 
 class _Plan:
@@ -205,45 +202,17 @@ def _figure_rows(plan: _Plan, fig: str, results: dict, evaluator) -> list[dict]:
                       plugin_settings=plan.plugin_settings)
 
 
-def _report_figure(plan: _Plan, fig: str, rows, out: Path, md: list, files: list):
-    """The figure's table, loss table and pictures (and the loss table on stdout)."""
+def _report_figure(plan: _Plan, fig: str, rows, out: Path) -> tuple[list[str], list]:
+    """The figure's part of online.md and its pictures (and its tables on stdout)."""
     from observer.experiments import losses_report
     from observer.experiments import online_report as rep
     from observer.experiments.online import curve_setup, figure_curves
 
-    md.append(rep.figure_markdown(fig, rows))
-    md += losses_report.loss_markdown(rows)
-    files.append(rep.plot_figure(fig, rows, out))
     sc = curve_setup(figure_curves(fig)[0], plan.steps, plan.robots)[0]
-    pic = losses_report.plot_losses(fig, rows, out, sc.world_width, sc.world_height)
-    if pic is not None:
-        files.append(pic)
+    md, files = rep.figure_report(fig, rows, out, (sc.world_width, sc.world_height))
     if not plan.args.json:
         print(rep.headline_text(fig, rows), flush=True)
         table = losses_report.loss_text(fig, rows)
         if table:
             print(table, flush=True)
-    return md, files
-
-
-def _write_outputs(plan: _Plan, results, out: Path, md, files, wall, workers) -> dict:
-    """online.md, online.csv, online.json and the artifact; the --json summary."""
-    from observer.experiments import online_report as rep
-
-    a = plan.args
-    (out / "online.md").write_text("\n".join(md), encoding="utf-8")
-    files = [rep.write_csv(results, out / "online.csv"), out / "online.md", *files]
-    (out / "online.json").write_text(json.dumps(results, indent=1), encoding="utf-8")
-    keep = ("label", "learner", "rules", "rules_provenance", "runs", "survivors",
-            "survivors_std", "surviving_pct", "colliding_pct", "losses", "paired",
-            "paired_all", "paired_difference", "paired_se", "rules_events")
-    curves = {fig: [{k: r[k] for k in keep if k in r} for r in rows]
-              for fig, rows in results.items()}
-    result = {"out": str(out), "figures": list(results), "seconds": round(wall, 1),
-              "files": [str(f) for f in files], "curves": curves}
-    write_artifact(a, "experiment-online", {
-        **result, "workers": workers, "runs": plan.runs, "seed": a.seed,
-        "learner_set": plan.options, "scenario_set": plan.overrides, "rules": a.rules,
-        "only_paired": bool(a.only_paired),
-        "distributed": bool(a.distributed), "results": results})
-    return result
+    return md, [f for f in files if f is not None]

@@ -8,12 +8,10 @@ and, with ``--pictures``, one run per curve drawn (``rooms-runs.png``) into ``--
 
 from __future__ import annotations
 
-import sys
-import time
 from pathlib import Path
 
-from daedalus.cli.artifact_opt import add_artifact_option, write_artifact
-from daedalus.cli.common import add_robots_option, positive_int, print_json
+from daedalus.cli.artifact_opt import add_artifact_option
+from daedalus.cli.common import add_robots_option, positive_int
 from daedalus.cli.errors import UserError
 from observer.experiments.rooms_table import fmt, write_tables
 
@@ -41,7 +39,7 @@ def add_parser(kinds) -> None:
 
 
 def main(args) -> int:
-    from observer.evaluators import make_evaluator
+    from daedalus.cli.study_run import StudyRun
     from observer.experiments.rooms import CURVES, run_rooms, setup
     from world.scenario import ScenarioError
 
@@ -56,42 +54,26 @@ def main(args) -> int:
         raise UserError(str(exc)) from None
     if not sc.walls_segments and not sc.walls_map:
         raise UserError(f"{sc.source}: the rooms experiment needs a world with [walls]")
-    out = args.out or Path("runs") / f"experiment-rooms-{time.strftime('%Y%m%d-%H%M%S')}"
-    out.mkdir(parents=True, exist_ok=True)
-    evaluator = make_evaluator(args.workers)
-    print(f"rooms: {len(CURVES)} curves x {runs} runs x {sc.world_steps} steps, "
-          f"{sc.robots_count} robots ({evaluator.workers} worker(s)) ...", file=sys.stderr,
-          flush=True)
-    t0 = time.monotonic()
-
-    def progress(line: str) -> None:
-        print(f"  {line}", file=sys.stderr, flush=True)
-
-    try:
-        rows = run_rooms(runs, args.seed, evaluator, steps, args.robots, args.scenario, progress)
-    finally:
-        evaluator.close()
+    with StudyRun(args, "rooms") as run:
+        run.say(f"rooms: {len(CURVES)} curves x {runs} runs x {sc.world_steps} steps, "
+                f"{sc.robots_count} robots ({run.workers} worker(s)) ...")
+        rows = run_rooms(runs, args.seed, run.evaluator, steps, args.robots, args.scenario,
+                         lambda line: run.say(f"  {line}"))
     for row in rows:
-        print(f"  {row['label']}: survivors {fmt(row['survivors'], row['se'], '.2f')}, "
-              f"{row['seconds']:.0f} s", file=sys.stderr, flush=True)
+        run.say(f"  {row['label']}: survivors {fmt(row['survivors'], row['se'], '.2f')}, "
+                f"{row['seconds']:.0f} s")
     files = []
     if args.pictures:
         from observer.experiments.rooms_plots import plot_runs
 
-        print("  drawing one run per curve ...", file=sys.stderr, flush=True)
-        files.append(str(plot_runs(CURVES, args.seed, out / "rooms-runs.png", steps,
+        run.say("  drawing one run per curve ...")
+        files.append(str(plot_runs(CURVES, args.seed, run.out / "rooms-runs.png", steps,
                                    args.robots, args.scenario)))
-    wall = time.monotonic() - t0
-    result = {"out": str(out), "runs": runs, "seed": args.seed, "scenario": args.scenario,
+    result = {"out": str(run.out), "runs": runs, "seed": args.seed, "scenario": args.scenario,
               "steps": sc.world_steps, "robots": sc.robots_count,
               "walls": len(sc.walls_segments), "obstacles": sc.obstacles_count,
-              "seconds": round(wall, 1), "files": files, "curves": rows}
-    md, table = write_tables(out, rows, result)
+              "seconds": round(run.wall, 1), "files": files, "curves": rows}
+    md, table = write_tables(run.out, rows, result)
     files += [str(md), str(table)]
-    write_artifact(args, "experiment-rooms", {**result, "workers": evaluator.workers,
-                                              "quick": bool(args.quick)})
-    if args.json:
-        print_json(result)
-    else:
-        print(f"{len(rows)} curves in {wall:.0f} s; table in {md}")
-    return 0
+    return run.finish(result, lambda: f"{len(rows)} curves in {run.wall:.0f} s; table in {md}",
+                      quick=bool(args.quick))

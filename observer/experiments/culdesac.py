@@ -31,10 +31,8 @@ obstacle centre) was set at some tick up to the escape tick, else *around*;
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass
 from functools import partial
-from pathlib import Path
 
 import numba
 import numpy as np
@@ -120,6 +118,13 @@ class Grid:
             raise ValueError("patiences must be integers >= 1")
         if self.seeds < 1 or self.ticks < 1:
             raise ValueError("seeds and ticks must be >= 1")
+
+    def doc(self) -> dict:
+        """The grid as a JSON map (the artifact's and ``--json``'s ``grid``)."""
+        return {"goal_models": list(self.goal_models), "readings": list(self.readings),
+                "patiences": list(self.patiences), "escapes": list(self.escapes),
+                "seeds": self.seeds, "ticks": self.ticks, "seed": self.seed,
+                "scenario": self.scenario, "rules": self.rules}
 
     def cells(self) -> list[Cell]:
         out: list[Cell] = []
@@ -270,46 +275,3 @@ def run_grid(grid: Grid, evaluator=None, progress=None) -> list[dict]:
     for label, row in rows.items():
         row["seconds"] = round(result.seconds[label], 2)
     return [rows[c.label] for c in cells]
-
-
-# ---------------------------------------------------------------- output
-CSV_FIELDS = ("goal_model", "escape", "reading", "patience", "seeds", "ticks", "escaped",
-              "escape_rate", "escape_se", "reached_goal", "goal_rate", "goal_se",
-              "mean_escape_tick", "escape_tick_se", "around", "through", "through_share",
-              "through_se", "exit_x-", "exit_x+", "exit_y-", "exit_y+", "collided",
-              "collided_rate", "collided_se", "mutation_events", "seconds")
-
-
-def write_csv(rows: list[dict], path: Path) -> Path:
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=CSV_FIELDS, extrasaction="ignore")
-        w.writeheader()
-        for r in rows:
-            flat = {**r, **{f"exit_{s}": v for s, v in r["exits"].items()}}
-            w.writerow({k: "" if flat.get(k) is None else flat.get(k) for k in CSV_FIELDS})
-    return path
-
-
-def _pct(p, se) -> str:
-    return "-" if p is None else f"{100 * p:.1f} ± {100 * se:.1f}"
-
-
-def markdown(rows: list[dict], title: str) -> str:
-    head = ("| goal model | escape | reading | patience | escaped % | reached goal % | "
-            "mean escape tick | around / through | exits x- / x+ / y- / y+ | collided % |")
-    lines = [f"# {title}", "", head, "|" + "---|" * 10]
-    for r in rows:
-        t = ("-" if r["mean_escape_tick"] is None else f"{r['mean_escape_tick']:.0f}"
-             + ("" if r["escape_tick_se"] is None else f" ± {r['escape_tick_se']:.0f}"))
-        ex = r["exits"]
-        lines.append(
-            f"| {r['goal_model']} | {r['escape']} | {r['reading']} | {r['patience']} | "
-            f"{_pct(r['escape_rate'], r['escape_se'])} | {_pct(r['goal_rate'], r['goal_se'])} "
-            f"| {t} | {r['around']} / {r['through']} | "
-            f"{ex['x-']} / {ex['x+']} / {ex['y-']} / {ex['y+']} | "
-            f"{_pct(r['collided_rate'], r['collided_se'])} |")
-    lines += ["", "Rates over the seeds with binomial standard errors; escape = the robot left "
-              "the trap box (docs/culdesac.md); through = it was inside an obstacle's disc at "
-              "some tick up to its escape, around = it never was; exits: the side of the box "
-              "it left by (x- is the mouth, x+ the base)."]
-    return "\n".join(lines) + "\n"

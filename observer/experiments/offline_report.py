@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from observer.experiments.offline import paired_differences, write_csv, write_paired_csv
 from observer.thesis_offline import COUNTS, TABLES, thesis_given, thesis_value
 
 
@@ -123,3 +124,18 @@ def headline_text(rows: list[dict]) -> str:
            line(h.ljust(w) for h, w in zip(head, widths))]
     out += [line(c.ljust(w) for c, w in zip(cells_, widths)) for cells_ in body]
     return "\n".join(out)
+
+
+def write_outputs(out: Path, rows: list[dict], safety, title: str, wall: float,
+                  workers: int) -> tuple[list[dict], list[Path], Path]:
+    """The study's files in ``out``: offline.csv, paired.csv, tables.md and the plots of
+    each safety setting; returns ``(paired differences, files, tables.md)``."""
+    pairs = paired_differences(rows)
+    files = [write_csv(rows, out / "offline.csv"), write_paired_csv(pairs, out / "paired.csv")]
+    md = out / "tables.md"
+    md.write_text(tables_markdown(rows, title) + f"\nWall time: {wall:.0f} s with "
+                  f"{workers} workers.\n", encoding="utf-8")
+    files.append(md)
+    for s in safety:
+        files += plot_series(rows, s, out)
+    return pairs, files, md

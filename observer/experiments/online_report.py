@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import csv
+import json
 from pathlib import Path
 
+from observer.experiments import losses_report
 from observer.thesis_online import TABLE_7_1, THESIS_ONLINE, UPPER_BOUND
 
 TITLES = {
@@ -179,3 +181,23 @@ def headline_text(figure: str, rows: list[dict]) -> str:
                        f"{p['difference'][-1]:+.2f} +- {'n/a' if se is None else f'{se:.2f}'} "
                        f"({p['better_runs'][-1]} runs better, {p['worse_runs'][-1]} worse)")
     return "\n".join(out)
+
+
+def figure_report(figure: str, rows: list[dict], out: Path,
+                  world: tuple[float, float]) -> tuple[list[str], list[Path]]:
+    """One figure's part of online.md (its table, then its loss table) and its pictures
+    (the curves, and where the robots were lost in a world of ``world`` = (width,
+    height)), written into ``out``."""
+    md = [figure_markdown(figure, rows), *losses_report.loss_markdown(rows)]
+    files = [plot_figure(figure, rows, out)]
+    pic = losses_report.plot_losses(figure, rows, out, *world)
+    if pic is not None:
+        files.append(pic)
+    return md, files
+
+
+def write_outputs(out: Path, results: dict[str, list[dict]], md: list[str]) -> list[Path]:
+    """online.md (the figures' parts, ``md``), online.csv and online.json in ``out``."""
+    (out / "online.md").write_text("\n".join(md), encoding="utf-8")
+    (out / "online.json").write_text(json.dumps(results, indent=1), encoding="utf-8")
+    return [write_csv(results, out / "online.csv"), out / "online.md", out / "online.json"]
