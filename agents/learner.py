@@ -55,6 +55,7 @@ travels with received rules, §7.6). Beyond the thesis (§9.3): ``warn``, ``cred
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, fields
+from typing import ClassVar
 
 import numpy as np
 
@@ -78,6 +79,12 @@ COUNTS = ("drawn_rr", "drawn_or", "drawn_gr", "replies")
 
 @dataclass(frozen=True)
 class LearnerConfig:
+    """The DAEDALUS learner's settings, and the learner choice that names it: like
+    ``agents.learner_registry.LearnerChoice`` it answers ``name`` ("daedalus") and
+    ``settings`` (itself), so a ``MindConfig.learner`` has one shape whichever learner
+    it names."""
+
+    name: ClassVar[str] = "daedalus"
     copy_obstacle: bool = False
     survival: str = "none"
     extended: bool = False
@@ -140,6 +147,10 @@ class LearnerConfig:
             raise ValueError("smoothing must be in (0, 1]")
         if self.patience < 1 or self.reply_timeout < 1 or self.gas_ticks < 1:
             raise ValueError("patience, reply_timeout and gas_ticks must be >= 1")
+
+    @property
+    def settings(self) -> LearnerConfig:
+        return self
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -234,7 +245,8 @@ class _Step:
     decide for the later ones (every array ``(N,)`` unless noted)."""
 
     def __init__(self, state, p, inbox, tick: int, cfg):
-        self.lc, self.law, self.tick, self.p, self.state = cfg.learner, cfg.law, tick, p, state
+        self.lc, self.law, self.tick, self.p = cfg.learner.settings, cfg.law, tick, p
+        self.state = state
         self.spec = spec_for(cfg.law)
         self.genes = self.spec.size
         if inbox is None or isinstance(inbox, list):

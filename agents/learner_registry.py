@@ -4,13 +4,12 @@ A :class:`Learner` is a name, ``init`` and ``learn`` with the array contracts of
 ``agents.learner`` (below), and optionally the two functions that turn its settings
 into a map and back (the settings cross to agent processes as that map).
 
-How a mind names its learner (``MindConfig.learner``):
-
-- a ``agents.learner.LearnerConfig``: the built-in DAEDALUS learner, exactly as before
-  (the dispatch below calls ``agents.learner.learn`` itself: bit for bit unchanged);
-- a :class:`LearnerChoice` ``(name, settings)``: any other learner, resolved by
-  :func:`get_learner`; :func:`learner_config` builds the right one of the two;
-- None: fixed rules, no learner.
+How a mind names its learner (``MindConfig.learner``): one shape, a *learner choice*
+with a ``name`` (what :func:`get_learner` resolves) and its ``settings``, or None for
+fixed rules. :func:`learner_config` builds it: for ``daedalus`` the
+``agents.learner.LearnerConfig`` itself (its name is "daedalus", its settings itself),
+for any other learner a :class:`LearnerChoice` ``(name, settings)``. Everything below
+dispatches by the name.
 
 ``get_learner(name)`` resolves, in order: the built-in ``daedalus``, a registered name,
 an importable ``package.module:attr`` (a Learner, registered on first use), an entry
@@ -47,7 +46,7 @@ The contracts (N robots: 1 in an agent process, B x N stacked in ``world.online`
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 from agents import radio
 from agents.law_registry import spec_for
@@ -97,7 +96,8 @@ class Learner:
 
 @dataclass(frozen=True)
 class LearnerChoice:
-    """``MindConfig.learner`` for a learner other than the built-in LearnerConfig.
+    """``MindConfig.learner`` for a learner other than the built-in one (whose
+    ``LearnerConfig`` is its own choice: the same two attributes).
 
     name: what :func:`get_learner` resolves, and what agent processes resolve again (a
     registered name, ``package.module:attr`` or an entry-point name); settings: the
@@ -113,17 +113,9 @@ class LearnerChoice:
         return get_learner(self.name).settings_map(self.settings)
 
 
-def _as_daedalus(cfg):
-    lc = cfg.learner
-    return cfg if isinstance(lc, LearnerConfig) else replace(cfg, learner=lc.settings)
-
-
-DAEDALUS = Learner(
-    BUILTIN,
-    init=lambda state, cfg: _daedalus_init(state, _as_daedalus(cfg)),
-    learn=lambda state, p, inbox, tick, cfg: _daedalus_learn(state, p, inbox, tick,
-                                                             _as_daedalus(cfg)),
-    config_from_dict=LearnerConfig.from_dict, config_to_dict=LearnerConfig.to_dict)
+DAEDALUS = Learner(BUILTIN, init=_daedalus_init, learn=_daedalus_learn,
+                   config_from_dict=LearnerConfig.from_dict,
+                   config_to_dict=LearnerConfig.to_dict)
 
 LEARNERS: dict[str, Learner] = {}  # user learners by name
 _IMPORTED: dict[str, Learner] = {}  # "module:attr" -> learner, once imported
@@ -202,35 +194,32 @@ def learner_config(name: str, settings=None):
 
 def name_of(lc) -> str:
     """The name a ``MindConfig.learner`` (not None) is resolved by."""
-    return BUILTIN if isinstance(lc, LearnerConfig) else lc.name
+    name = getattr(lc, "name", None)
+    if not isinstance(name, str) or not hasattr(lc, "settings"):
+        raise LearnerError(f"MindConfig.learner must be a learner choice (a name and its "
+                           f"settings: learner_config(name, settings)), got "
+                           f"{type(lc).__name__}")
+    return name
 
 
 def learner_of(lc) -> Learner:
     """The :class:`Learner` of a ``MindConfig.learner`` (not None)."""
-    if isinstance(lc, LearnerConfig):
-        return DAEDALUS
-    if not isinstance(lc, LearnerChoice):
-        raise LearnerError(f"MindConfig.learner must be a LearnerConfig or a LearnerChoice, "
-                           f"got {type(lc).__name__}")
-    return get_learner(lc.name)
+    return get_learner(name_of(lc))
 
 
 # ------------------------------------------------------------------ the dispatch
 def init_learner(state, cfg):
-    """``init`` of the learner ``cfg.learner`` names (``agents.learner.init_learner``
-    for a LearnerConfig)."""
-    if isinstance(cfg.learner, LearnerConfig):
-        return _daedalus_init(state, cfg)
+    """``init`` of the learner ``cfg.learner`` names."""
     return learner_of(cfg.learner).init(state, cfg)
 
 
 def learn(state, perception, inbox, tick: int, cfg):
     """``learn`` of the learner ``cfg.learner`` names; ``(state, outbox)``.
 
-    A LearnerConfig runs ``agents.learner.learn`` as it is. Another learner gets the
-    stacked inbox (an agent's message list is converted) and its outbox is completed
-    to every kind of ``agents.radio.FIELDS`` (None: no rows)."""
-    if isinstance(cfg.learner, LearnerConfig):
+    DAEDALUS runs ``agents.learner.learn`` as it is. Another learner gets the stacked
+    inbox (an agent's message list is converted) and its outbox is completed to every
+    kind of ``agents.radio.FIELDS`` (None: no rows)."""
+    if name_of(cfg.learner) == BUILTIN:
         return _daedalus_learn(state, perception, inbox, tick, cfg)
     genes = spec_for(cfg.law).size
     if inbox is None or isinstance(inbox, list):

@@ -59,3 +59,31 @@ def test_an_option_wins_over_the_kind_and_a_bad_one_is_named():
         learner_of("mutate", ("fly",))
     with pytest.raises(UserError, match="learner options"):
         _cli("--learner", "mutate", "--mutation-reading", "range", "--allele-sigma", "-1")
+
+
+def test_every_learner_choice_has_one_shape_and_is_dispatched_by_its_name():
+    """A mind's learner is a name and its settings, whichever learner it is: DAEDALUS's
+    settings are their own choice, and the same settings wrapped as a LearnerChoice of
+    that name learn exactly the same (no dispatch on the type)."""
+    import numpy as np
+
+    from agents import params
+    from agents.learner_registry import BUILTIN, LearnerChoice, name_of
+    from world.online import OnlineEngine, OnlineSetup
+
+    lc = learner_of("receive", ("gas",), patience=5)
+    assert (lc.name, lc.settings, name_of(lc)) == (BUILTIN, lc, BUILTIN)
+    sc = scenario.load("corridor", robots_count=12, world_steps=40)
+    base = params.load("lj")
+    runs = []
+    for choice in (lc, LearnerChoice(BUILTIN, lc)):
+        eng = OnlineEngine(sc, [3, 4], OnlineSetup(base, choice, 0.2))
+        for _ in range(40):
+            eng.step()
+        runs.append((eng.state.rules.copy(), eng.state.rules_version.copy(),
+                     eng.eng.pos.copy()))
+    for a, b in zip(*runs):
+        assert np.array_equal(a, b)
+    assert runs[0][1].sum() > 0, "no robot changed its rules: nothing was compared"
+    with pytest.raises(ValueError, match="learner choice"):
+        name_of(object())

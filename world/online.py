@@ -17,7 +17,7 @@ import numpy as np
 
 from agents import radio
 from agents.learner import LearnerConfig, initial_rules, mutation_rates
-from agents.learner_registry import LearnerChoice, init_learner, learn
+from agents.learner_registry import BUILTIN, LearnerChoice, init_learner, learn, name_of
 from agents.mind import MindState
 from agents.perception import Perception
 from world.engine import BatchEngine, StepResult, mind_config
@@ -43,9 +43,10 @@ def start_rules(sc: Scenario, setup: OnlineSetup, env_seed: int) -> tuple[np.nda
     cfg = mind_config(sc)
     n = sc.robots_count
     lc = setup.learner
-    if not isinstance(lc, LearnerConfig) or lc.mutation == "range":  # today's call
+    if lc is None or name_of(lc) != BUILTIN or lc.settings.mutation == "range":  # today's
         rules = initial_rules(setup.base, cfg.law, env_seed, n, setup.init_rate)
     else:  # the initial copy mutated by the same reading (thesis line 1152, Fig 4.2)
+        lc = lc.settings
         rules = initial_rules(setup.base, cfg.law, env_seed, n, setup.init_rate, lc.mutation,
                               lc.allele_sigma)
     return rules, mutation_rates(n, setup.scheme)
