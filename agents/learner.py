@@ -61,6 +61,7 @@ import numpy as np
 
 from agents import laws, radio
 from agents.law_registry import spec_for
+from agents.learner_state import COUNTS, LearnerArrays  # noqa: F401  (COUNTS re-exported)
 from agents.mutation import (  # noqa: F401  (the learner's operators, re-exported)
     BOUNDS,
     HETEROGENEOUS_RATES,
@@ -72,9 +73,6 @@ from agents.mutation import (  # noqa: F401  (the learner's operators, re-export
 
 SURVIVAL = ("none", "mutate", "receive")
 EMPTY_EVENTS = ("ignore", "restart")
-# the learner's counts of rules events (``state.learner``): per block, mutations drawn
-# (``drawn_rr`` ...) and, ``*_changed``, those that changed the rules; replies likewise
-COUNTS = ("drawn_rr", "drawn_or", "drawn_gr", "replies")
 
 
 @dataclass(frozen=True)
@@ -168,24 +166,10 @@ class LearnerConfig:
 
 # ------------------------------------------------------------------ set-up
 def init_learner(state, cfg):
-    """Add the learner's per-robot arrays to a mind state (all shapes ``(N,)``)."""
+    """Add the learner's per-robot arrays to a mind state (``LearnerArrays``)."""
     n = state.n
     block = spec_for(cfg.law).block
-    state.learner = {
-        "ema": np.zeros(n), "age": np.zeros(n, np.int64), "stuck": np.zeros(n, bool),
-        "prev_stage": np.full(n, -1, np.int64), "prev_at_goal": np.zeros(n, bool),
-        "pend_from": np.full(n, -1, np.int64), "pend_what": np.zeros(n, np.int64),
-        "pend_tick": np.zeros(n, np.int64), "teacher": np.full(n, -1, np.int64),
-        "teacher_rv": np.full(n, -1, np.int64), "gas_left": np.zeros(n, np.int64),
-        "saved_rr": np.zeros((n, block)), "saved_fr": np.zeros(n), "gas_used": np.zeros(n, bool),
-        "adopted_tick": np.full(n, -1, np.int64),
-        "prev_mu": state.mutation_rate.copy(), "bad_mu": np.full(n, -1.0),
-        "bad_until": np.full(n, -1, np.int64), "initial_mu": state.mutation_rate.copy(),
-        "prev_nbrs": np.full(n, -1, np.int64), "prev_gs": np.zeros(n),
-        # counts per robot (read by the experiments, never by the learner): mutations
-        # drawn per block and those that changed the acted-by rules; replies, and changed
-        **{f"{k}{c}": np.zeros(n, np.int64) for k in COUNTS for c in ("", "_changed")},
-    }
+    state.learner = LearnerArrays.start(n, block, state.mutation_rate)
     return state
 
 
@@ -229,12 +213,12 @@ def _goal_speed(velocity: np.ndarray, goal: np.ndarray) -> np.ndarray:
 def _true_rules(state, block_rr: np.ndarray, fr: int) -> np.ndarray:
     """Rules as shared with others: the saved robot-robot block and friction in gas mode."""
     L = state.learner
-    gas = L["gas_left"] > 0
+    gas = L.gas_left > 0
     if not gas.any():
         return state.rules
     out = state.rules.copy()
-    out[np.ix_(gas, block_rr)] = L["saved_rr"][gas]
-    out[gas, fr] = L["saved_fr"][gas]
+    out[np.ix_(gas, block_rr)] = L.saved_rr[gas]
+    out[gas, fr] = L.saved_fr[gas]
     return out
 
 
@@ -293,8 +277,8 @@ def learn(state, p, inbox, tick: int, cfg):
     _act(t)
     _beyond_the_thesis(t)
     t.rv = t.rv + t.changed
-    t.L["prev_stage"] = p.stage.copy()
-    t.L["prev_at_goal"] = p.at_goal.copy()
+    t.L.prev_stage = p.stage.copy()
+    t.L.prev_at_goal = p.at_goal.copy()
     state.rules, state.worthiness, state.mutation_rate, state.rules_version = (
         t.rules, t.w, t.mu, t.rv)
     return state, _outbox(t)
@@ -303,12 +287,12 @@ def learn(state, p, inbox, tick: int, cfg):
 def _motion(t: _Step) -> None:
     """Stage start (or first tick): reset the motion estimate; then smooth it."""
     L, lc = t.L, t.lc
-    t.fresh = t.p.stage != L["prev_stage"]
-    L["ema"] = np.where(t.fresh, 0.0, L["ema"])
-    L["gas_used"] = L["gas_used"] & ~t.fresh  # one gas escape per stage
-    L["age"] = np.where(t.fresh, 0, L["age"] + 1)
+    t.fresh = t.p.stage != L.prev_stage
+    L.ema = np.where(t.fresh, 0.0, L.ema)
+    L.gas_used = L.gas_used & ~t.fresh  # one gas escape per stage
+    L.age = np.where(t.fresh, 0, L.age + 1)
     t.gs = _goal_speed(t.p.velocity, t.p.goal)
-    L["ema"] = (1.0 - lc.smoothing) * L["ema"] + lc.smoothing * t.gs
+    L.ema = (1.0 - lc.smoothing) * L.ema + lc.smoothing * t.gs
 
 
 def _adopt_replies(t: _Step) -> None:
@@ -319,25 +303,25 @@ def _adopt_replies(t: _Step) -> None:
     before = t.rules.copy() if R["recv"].size else None
     got = np.zeros(t.n, bool)  # a matching reply arrived
     if R["recv"].size:
-        match = (L["pend_from"][R["recv"]] == R["from"]) & (L["pend_what"][R["recv"]] == R["what"])
+        match = (L.pend_from[R["recv"]] == R["from"]) & (L.pend_what[R["recv"]] == R["what"])
         best = _best_per_receiver(R["recv"], R["from"], R["w"], t.n, match)
         got = best >= 0
         for i in np.nonzero(best >= 0)[0]:
             row = best[i]
             c = t.cols[int(R["what"][row])]
             block = np.clip(R["g"][row, c], spec.low[c], spec.high[c])
-            L["pend_from"][i] = -1
-            L["teacher"][i], L["teacher_rv"][i] = R["from"][row], R["rv"][row]
+            L.pend_from[i] = -1
+            L.teacher[i], L.teacher_rv[i] = R["from"][row], R["rv"][row]
             same = np.array_equal(block[t.acted[c]], t.rules[i, c][t.acted[c]])
             if same and not (t.restart or lc.mutate_received):
                 continue  # the block it acts by already: no rules event (module doc)
-            if L["gas_left"][i] > 0 and int(R["what"][row]) == 2:
-                L["gas_left"][i] = 0  # the received robot-robot block ends gas mode
+            if L.gas_left[i] > 0 and int(R["what"][row]) == 2:
+                L.gas_left[i] = 0  # the received robot-robot block ends gas mode
             t.rules[i, c] = block
-            bad = lc.warn and R["mu"][row] == L["bad_mu"][i] and t.tick <= L["bad_until"][i]
+            bad = lc.warn and R["mu"][row] == L.bad_mu[i] and t.tick <= L.bad_until[i]
             if lc.extended and not bad and R["mu"][row] != t.mu[i]:
-                L["prev_mu"][i], t.mu[i] = t.mu[i], R["mu"][row]
-                L["adopted_tick"][i] = t.tick
+                L.prev_mu[i], t.mu[i] = t.mu[i], R["mu"][row]
+                L.adopted_tick[i] = t.tick
             received[i] = int(R["what"][row])
     if lc.mutate_received and received.any():
         # the received block mutated at the receiver's rate (after an extended adoption,
@@ -352,13 +336,13 @@ def _adopt_replies(t: _Step) -> None:
     event = taken.copy()
     if event.any():  # what it now acts by differs from what it held
         event &= (t.rules[:, t.acted] != before[:, t.acted]).any(axis=1)
-    _count(L, "replies", got, event)
+    L.count("replies", got, event)
     if t.restart:
         event = taken
     t.changed |= event
-    L["age"][event] = 0
-    lapsed = (L["pend_from"] >= 0) & (t.tick - L["pend_tick"] > lc.reply_timeout)
-    L["pend_from"] = np.where(lapsed, -1, L["pend_from"])
+    L.age[event] = 0
+    lapsed = (L.pend_from >= 0) & (t.tick - L.pend_tick > lc.reply_timeout)
+    L.pend_from = np.where(lapsed, -1, L.pend_from)
 
 
 def _own_experience(t: _Step) -> None:
@@ -366,9 +350,9 @@ def _own_experience(t: _Step) -> None:
     L, lc = t.L, t.lc
     t.hit = t.p.hit & t.active
     t.w = t.w - lc.collision_cost * t.hit
-    t.stuck = t.learning & (L["age"] >= lc.patience) & (L["ema"] < lc.stuck_speed)
+    t.stuck = t.learning & (L.age >= lc.patience) & (L.ema < lc.stuck_speed)
     t.w = t.w - lc.stuck_cost * t.stuck
-    L["stuck"] = t.stuck
+    L.stuck = t.stuck
 
 
 def _hear_neighbours(t: _Step) -> None:
@@ -380,15 +364,15 @@ def _hear_neighbours(t: _Step) -> None:
     if lc.left_behind_cost > 0.0:
         # neighbours heard last tick and not this tick, while the robot moved toward the
         # goal (its goal-directed speed at the previous tick > 0): docs/learning.md
-        lost = np.where((L["prev_nbrs"] >= 0) & ~t.fresh & t.learning & (L["prev_gs"] > 0.0),
-                        np.maximum(L["prev_nbrs"] - t.nbrs, 0), 0)
+        lost = np.where((L.prev_nbrs >= 0) & ~t.fresh & t.learning & (L.prev_gs > 0.0),
+                        np.maximum(L.prev_nbrs - t.nbrs, 0), 0)
         t.w = t.w - lc.left_behind_cost * lost
-    L["prev_nbrs"] = t.nbrs
-    L["prev_gs"] = t.gs
+    L.prev_nbrs = t.nbrs
+    L.prev_gs = t.gs
     ranked = _rank(B["recv"], B["from"], B["w"])
     t.best_any = _best_per_receiver(B["recv"], B["from"], B["w"], t.n, order=ranked)
     t.best_mv = _best_per_receiver(B["recv"], B["from"], B["w"], t.n, B["mv"], order=ranked)
-    t.free = t.learning & (L["pend_from"] < 0)
+    t.free = t.learning & (L.pend_from < 0)
 
 
 def _survive(t: _Step) -> None:
@@ -402,15 +386,15 @@ def _survive(t: _Step) -> None:
         t.req_what = np.where(ask, 2, t.req_what)
         alone = free & stuck & (t.best_mv < 0)
         if lc.gas:
-            start_gas = alone & (L["gas_left"] == 0) & ~L["gas_used"]
-            L["gas_used"] = L["gas_used"] | start_gas
+            start_gas = alone & (L.gas_left == 0) & ~L.gas_used
+            L.gas_used = L.gas_used | start_gas
             if start_gas.any():
-                L["saved_rr"][start_gas] = t.rules[np.ix_(start_gas, t.rr_cols)]
-                L["saved_fr"][start_gas] = t.rules[start_gas, t.spec.friction_index]
+                L.saved_rr[start_gas] = t.rules[np.ix_(start_gas, t.rr_cols)]
+                L.saved_fr[start_gas] = t.rules[start_gas, t.spec.friction_index]
                 t.rules[start_gas] = gas_rules(t.rules[start_gas], t.law, lc.gas_friction)
-                L["gas_left"][start_gas] = lc.gas_ticks
-                L["age"][start_gas] = 0
-            alone = alone & ~start_gas & (L["gas_left"] == 0)
+                L.gas_left[start_gas] = lc.gas_ticks
+                L.age[start_gas] = 0
+            alone = alone & ~start_gas & (L.gas_left == 0)
         t.mutate["gr"] = alone
     elif lc.survival == "mutate":
         t.mutate["rr"] = free & stuck & (t.nbrs > 0)
@@ -426,7 +410,7 @@ def _copy_obstacle(t: _Step) -> None:
     bw = np.where(has, B["w"][safe] if B["w"].size else 0.0, -np.inf)
     bid = np.where(has, B["from"][safe] if B["from"].size else -1, -1)
     brv = np.where(has, B["rv"][safe] if B["rv"].size else -1, -1)
-    new_teacher = (bid != L["teacher"]) | (brv != L["teacher_rv"])
+    new_teacher = (bid != L.teacher) | (brv != L.teacher_rv)
     ask = t.free & (t.req_to < 0) & has & (bw > t.w) & new_teacher
     t.req_to = np.where(ask, bid, t.req_to)
     t.req_what = np.where(ask, 1, t.req_what)
@@ -449,33 +433,25 @@ def _act(t: _Step) -> None:
         if not t.restart:  # a draw on an ignored allele is empty; so is a clipped one
             new[:, ~t.acted] = old[:, ~t.acted]
         event[sel] = (new[:, t.acted] != old[:, t.acted]).any(axis=1)
-        _count(L, f"drawn_{block}", sel, event)
+        L.count(f"drawn_{block}", sel, event)
         if t.restart:
             event = sel
         t.rules[sel] = new
         t.changed |= event
         if block != "or":
-            L["age"][event] = 0
+            L.age[event] = 0
     t.asking = t.req_to >= 0
-    L["pend_from"] = np.where(t.asking, t.req_to, L["pend_from"])
-    L["pend_what"] = np.where(t.asking, t.req_what, L["pend_what"])
-    L["pend_tick"] = np.where(t.asking, t.tick, L["pend_tick"])
+    L.pend_from = np.where(t.asking, t.req_to, L.pend_from)
+    L.pend_what = np.where(t.asking, t.req_what, L.pend_what)
+    L.pend_tick = np.where(t.asking, t.tick, L.pend_tick)
     if t.restart:
-        L["age"] = np.where(t.asking, 0, L["age"])
-    gas = L["gas_left"] > 0
-    L["gas_left"] = np.where(gas, L["gas_left"] - 1, 0)
-    ending = gas & (L["gas_left"] == 0)
+        L.age = np.where(t.asking, 0, L.age)
+    gas = L.gas_left > 0
+    L.gas_left = np.where(gas, L.gas_left - 1, 0)
+    ending = gas & (L.gas_left == 0)
     if ending.any():
-        t.rules[np.ix_(ending, t.rr_cols)] = L["saved_rr"][ending]
-        t.rules[ending, t.spec.friction_index] = L["saved_fr"][ending]
-
-
-def _count(L: dict, what: str, tried: np.ndarray, changed: np.ndarray) -> None:
-    """Add one to ``L[what]`` where tried and to ``L[what + "_changed"]`` where the
-    acted-by rules changed (learners saved before these counts have none)."""
-    if what in L:
-        L[what] = L[what] + tried
-        L[what + "_changed"] = L[what + "_changed"] + changed
+        t.rules[np.ix_(ending, t.rr_cols)] = L.saved_rr[ending]
+        t.rules[ending, t.spec.friction_index] = L.saved_fr[ending]
 
 
 def _beyond_the_thesis(t: _Step) -> None:
@@ -488,26 +464,26 @@ def _beyond_the_thesis(t: _Step) -> None:
         if C["recv"].size:
             np.add.at(got, C["recv"], C["amt"])
         t.w = t.w + got
-        arrived = t.p.at_goal & ~L["prev_at_goal"] & t.active & (L["teacher"] >= 0)
-        fwd = (got * lc.credit_decay >= 1.0) & (L["teacher"] >= 0)
+        arrived = t.p.at_goal & ~L.prev_at_goal & t.active & (L.teacher >= 0)
+        fwd = (got * lc.credit_decay >= 1.0) & (L.teacher >= 0)
         t.credit_amt = (np.where(arrived, lc.credit_amount, 0.0)
                         + np.where(fwd, got * lc.credit_decay, 0))
-        t.credit_to = np.where(t.credit_amt > 0, L["teacher"], -1)
+        t.credit_to = np.where(t.credit_amt > 0, L.teacher, -1)
     t.warn_out = np.zeros(n, bool)
     t.warn_mu = t.mu.copy()
     if lc.warn:
         Wn = t.inbox["warn"]
         if Wn["recv"].size:
-            L["bad_mu"][Wn["recv"]] = Wn["mu"]
-            L["bad_until"][Wn["recv"]] = tick + lc.warn_window
-        regret = (t.stuck & (L["adopted_tick"] >= 0)
-                  & (tick - L["adopted_tick"] <= lc.warn_window))
+            L.bad_mu[Wn["recv"]] = Wn["mu"]
+            L.bad_until[Wn["recv"]] = tick + lc.warn_window
+        regret = (t.stuck & (L.adopted_tick >= 0)
+                  & (tick - L.adopted_tick <= lc.warn_window))
         t.warn_out = regret
         t.warn_mu = np.where(regret, t.mu, t.warn_mu)
-        t.mu = np.where(regret, L["prev_mu"], t.mu)
-        L["bad_mu"] = np.where(regret, t.warn_mu, L["bad_mu"])
-        L["bad_until"] = np.where(regret, tick + lc.warn_window, L["bad_until"])
-        L["adopted_tick"] = np.where(regret, -1, L["adopted_tick"])
+        t.mu = np.where(regret, L.prev_mu, t.mu)
+        L.bad_mu = np.where(regret, t.warn_mu, L.bad_mu)
+        L.bad_until = np.where(regret, tick + lc.warn_window, L.bad_until)
+        L.adopted_tick = np.where(regret, -1, L.adopted_tick)
 
 
 def _outbox(t: _Step) -> dict:
@@ -518,7 +494,7 @@ def _outbox(t: _Step) -> dict:
     # the robot's own motion, not "not stuck": stuck waits for the patience window,
     # which restarts at every rules event, so a still robot would say "moving" for
     # patience ticks after each one (module doc)
-    moving = active & (t.p.at_goal | (L["ema"] >= lc.stuck_speed))
+    moving = active & (t.p.at_goal | (L.ema >= lc.stuck_speed))
     out = {}
     a = np.nonzero(active)[0]
     out["beacon"] = radio.outbox_rows("beacon", a, -1, genes, w=w[a], mu=mu[a], mv=moving[a],
@@ -534,7 +510,7 @@ def _outbox(t: _Step) -> dict:
     out["warn"] = radio.outbox_rows("warn", wo, -1, genes, mu=t.warn_mu[wo])
     co = np.nonzero(t.credit_to >= 0)[0]
     out["credit"] = radio.outbox_rows("credit", co, t.credit_to[co], genes,
-                                      amt=t.credit_amt[co], rv=L["teacher_rv"][co])
+                                      amt=t.credit_amt[co], rv=L.teacher_rv[co])
     return out
 
 

@@ -75,7 +75,8 @@ class MindState:
     worthiness: ``(N,)`` self-worth (DAEDALUS, starts at 1000);
     mutation_rate: ``(N,)`` fraction of each allele's range used as mutation sigma;
     rules_version: ``(N,)`` int64, bumped whenever the rules change;
-    learner: learner-specific arrays (``agents.learner``), empty without a learner.
+    learner: the learner's per-robot arrays: ``agents.learner_state.LearnerArrays``
+    for DAEDALUS, a user learner's dict of arrays, empty without a learner.
     """
 
     ids: np.ndarray
@@ -85,7 +86,7 @@ class MindState:
     worthiness: np.ndarray
     mutation_rate: np.ndarray
     rules_version: np.ndarray
-    learner: dict = field(default_factory=dict)
+    learner: object = field(default_factory=dict)
 
     @property
     def n(self) -> int:
@@ -101,7 +102,8 @@ class MindState:
             worthiness=self.worthiness[index].copy(),
             mutation_rate=self.mutation_rate[index].copy(),
             rules_version=self.rules_version[index].copy(),
-            learner={k: v[index].copy() for k, v in self.learner.items()},
+            # a DAEDALUS mind's LearnerArrays or a user learner's dict: rebuilt alike
+            learner=type(self.learner)(**{k: v[index].copy() for k, v in self.learner.items()}),
         )
 
 

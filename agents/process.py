@@ -474,7 +474,7 @@ class Agent:
             self.run, v.tick, self.id, command[0], outbox=_outbox_list(outbox),
             worthiness=float(st.worthiness[0]), mutation_rate=float(st.mutation_rate[0]),
             rules_version=int(st.rules_version[0]),
-            stuck=bool(st.learner["stuck"][0]) if "stuck" in st.learner else False,
+            stuck=_stuck(st.learner),
         )
         measured = self.body.pose()
         if measured is not None:
@@ -559,6 +559,13 @@ class Agent:
             os.replace(tmp, self.checkpoint)
         except OSError as exc:
             log.warning("agent %d: cannot write checkpoint %s (%s)", self.id, self.checkpoint, exc)
+
+
+def _stuck(learner) -> bool:
+    """The robot's stuck flag, if its learner keeps one (DAEDALUS's ``stuck`` array, or
+    a user learner's ``"stuck"`` entry)."""
+    flag = learner.get("stuck") if isinstance(learner, dict) else getattr(learner, "stuck", None)
+    return False if flag is None else bool(flag[0])
 
 
 def _outbox_list(outbox) -> list:

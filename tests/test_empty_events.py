@@ -39,7 +39,7 @@ def _lone(lc, model, ticks=200):
     for t in range(ticks):
         before = st.rules.copy()
         st, _ = learn(st, p, inbox, t, cfg)
-        rows.append((before, int(st.rules_version[0]), int(st.learner["age"][0]), st.rules.copy()))
+        rows.append((before, int(st.rules_version[0]), int(st.learner.age[0]), st.rules.copy()))
     return rows
 
 
@@ -96,8 +96,8 @@ def test_a_draw_on_an_ignored_allele_is_empty():
         cfg = MindConfig(law=LENNARD_JONES, learner=lc, goal_model=model)
         st = init_learner(initial_state(np.arange(1), 7, rules.copy(), mutation_rate=0.05),
                           cfg)
-        st.learner["age"][0] = lc.patience + 1  # stuck now, and has been
-        st.learner["prev_stage"][0] = 0
+        st.learner.age[0] = lc.patience + 1  # stuck now, and has been
+        st.learner.prev_stage[0] = 0
         st, _ = learn(st, _p(np.zeros((1, 2)), np.zeros((1, 2))), radio.empty_inbox(13), t,
                       cfg)
         assert bool(st.rules_version[0] == 1) is changes
@@ -119,7 +119,7 @@ def _pair(lc, teacher_rr=None, ticks=40):
     for t in range(ticks):
         st, out = learn(st, p, inbox, t, cfg)
         asked = int((out["req"]["send"] == 0).sum())
-        rows.append((int(st.rules_version[0]), int(st.learner["age"][0]), asked))
+        rows.append((int(st.rules_version[0]), int(st.learner.age[0]), asked))
         inbox = radio.route_stacked(out, vis)
     return rows, st
 

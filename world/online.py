@@ -132,6 +132,7 @@ class OnlineEngine:
         return self.state.mutation_rate.reshape(self.B, self.N)
 
     def initial_rates(self) -> np.ndarray:
-        if self.learning and "initial_mu" in self.state.learner:
-            return self.state.learner["initial_mu"].reshape(self.B, self.N)
+        initial = getattr(self.state.learner, "initial_mu", None) if self.learning else None
+        if initial is not None:  # DAEDALUS keeps the rates it started from
+            return initial.reshape(self.B, self.N)
         return self.mutation_rates()

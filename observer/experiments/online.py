@@ -168,7 +168,8 @@ def run_curve(task: tuple) -> dict:
 def rules_events(oe: OnlineEngine) -> dict:
     """The learner's counts per run ``{count: (B,)}`` (agents.learner.COUNTS: mutations
     drawn per block and replies, each with ``*_changed``); empty without DAEDALUS."""
-    L = getattr(oe.state, "learner", None) or {}
+    learner = getattr(oe.state, "learner", None)
+    L = dict(learner.items()) if learner is not None else {}
     keys = [f"{k}{c}" for k in COUNTS for c in ("", "_changed")]
     if not all(k in L for k in keys):
         return {}
