@@ -68,12 +68,23 @@ MAX_TICK = 2**62
 _LITTLE = sys.byteorder == "little"
 
 
-def _bytes_of(data) -> bytes:
-    if type(data) is bytes:
-        return data
-    if isinstance(data, (bytearray, memoryview)):
-        return bytes(data)
-    raise ProtocolError("not bytes")
+def _record(data, layout: struct.Struct, tag: bytes, what: str) -> tuple[bytes, tuple]:
+    """``(data as bytes, header values)`` of a tick record of kind ``what`` (e.g. "an
+    action"), its size bounded, its tag and layout version checked."""
+    if type(data) is not bytes:
+        if not isinstance(data, (bytearray, memoryview)):
+            raise ProtocolError("not bytes")
+        data = bytes(data)
+    if len(data) < layout.size:
+        raise ProtocolError(f"short {what.split()[-1]}")
+    if len(data) > MAX_MESSAGE:
+        raise ProtocolError("too large")
+    head = layout.unpack_from(data)
+    if head[0] != tag:
+        raise ProtocolError(f"not {what}")
+    if head[1] != TICK_VERSION:
+        raise ProtocolError("schema version")
+    return data, head
 
 
 def _run_of(data: bytes, start: int, end: int, run: str | None) -> str:
@@ -184,18 +195,9 @@ class PerceptionView:
 def read_perception(data: bytes, run: str | None = None,
                     agent_id: int | None = None) -> PerceptionView:
     """Validate a perception message (raises :class:`ProtocolError`)."""
-    data = _bytes_of(data)
+    data, head = _record(data, PERCEPTION, b"DP", "a perception")
     size = len(data)
-    if size < _PH:
-        raise ProtocolError("short perception")
-    if size > MAX_MESSAGE:
-        raise ProtocolError("too large")
-    (magic, version, dim, flags, paused, stage, rlen, k, m, tick, ident, n,
-     ilen) = PERCEPTION.unpack_from(data)
-    if magic != b"DP":
-        raise ProtocolError("not a perception")
-    if version != TICK_VERSION:
-        raise ProtocolError("schema version")
+    _, _, dim, flags, paused, stage, rlen, k, m, tick, ident, n, ilen = head
     if dim != 2 and dim != 3:
         raise ProtocolError("bad dim")
     if not (1 <= n <= MAX_ID and ident <= MAX_ID):
@@ -298,17 +300,9 @@ class ActionMsg:
 
     @classmethod
     def decode(cls, data: bytes, run: str, n_robots: int, dim: int, vmax: float):
-        data = _bytes_of(data)
+        data, head = _record(data, ACTION, b"DA", "an action")
         size = len(data)
-        if size < _AH:
-            raise ProtocolError("short action")
-        if size > MAX_MESSAGE:
-            raise ProtocolError("too large")
-        magic, version, d, stuck, rlen, tick, ident, w, mu, rv, olen = ACTION.unpack_from(data)
-        if magic != b"DA":
-            raise ProtocolError("not an action")
-        if version != TICK_VERSION:
-            raise ProtocolError("schema version")
+        _, _, d, stuck, rlen, tick, ident, w, mu, rv, olen = head
         if d != dim:
             raise ProtocolError("bad cmd size")
         if rlen > MAX_RUN or _AH + rlen + 8 * dim + olen != size:
