@@ -38,7 +38,11 @@ class StudyRun:
     def __enter__(self) -> StudyRun:
         from observer.evaluators import make_evaluator
 
-        self.out.mkdir(parents=True, exist_ok=True)
+        try:
+            self.out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:  # a file there, or no right to write: one line, before any run
+            raise UserError(f"--out {self.out}: cannot make the folder "
+                            f"({exc.strerror or exc})") from None
         if self.pool:
             workers = self._workers or getattr(self.args, "workers", None)
             try:
