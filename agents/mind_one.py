@@ -17,6 +17,7 @@ import numpy as np
 from agents.genome import LENNARD_JONES, NEWTONIAN
 from agents.law_registry import spec_for
 from agents.laws import pair_magnitude
+from agents.plane import pair_builtin, plane_command
 
 SQRT2 = math.sqrt(2.0)
 
@@ -24,19 +25,7 @@ SQRT2 = math.sqrt(2.0)
 def _pair(law: int, g: list, base: int, r: float, desired: float) -> float:
     if law != LENNARD_JONES and law != NEWTONIAN:  # a registered law (agents.law_registry)
         return float(pair_magnitude(law, np.array(g), base, np.float64(r), np.float64(desired)))
-    if law == LENNARD_JONES:
-        eps, c, d, fmax = g[base], g[base + 1], g[base + 2], g[base + 3]
-        inv = 1.0 / r
-        q = desired * inv
-        q2 = q * q
-        q6 = q2 * q2 * q2
-        q12 = q6 * q6
-        f = 24.0 * eps * (2.0 * d * q12 - c * q6) * inv
-    else:
-        big_g, p, fmax = g[base], g[base + 1], g[base + 2]
-        mag = big_g / math.pow(r, p)
-        f = mag if r < desired else -mag
-    return min(max(f, -fmax), fmax)
+    return pair_builtin(law, g, base, r, desired)
 
 
 def _norm(v) -> float:
@@ -147,65 +136,22 @@ def control_any(cfg, g: list, spin: int, vel: list, goal: list, robot_rel: list,
 def _control_plane(cfg, g: list, spin: int, vel: list, goal: list, robot_rel: list,
                    robot_id: list, robot_spin: list, obstacle_rel: list,
                    obstacle_radius: list, active: bool) -> list:
-    """:func:`control_lists` for D = 2 and a built-in law, every operation in the same
-    order (so bit-identical), with the coordinates as locals instead of lists: an agent
-    process runs this once a tick with cold caches, where each list, slice and loop
-    costs many times its warm price (docs/distributed.md, "The tick messages")."""
-    law = cfg.law
-    newtonian = law == NEWTONIAN
-    block = 4 if law == LENNARD_JONES else 3
-    square = cfg.formation == 1
-    fx = fy = 0.0
-    for j in range(len(robot_id)):
-        x, y = robot_rel[2 * j], robot_rel[2 * j + 1]
-        r = math.sqrt(x * x + y * y)
-        ok = robot_id[j] >= 0 and r > 0.0
-        rs = r if ok else 1.0
-        desired = cfg.desired
-        if square and robot_spin[j] == spin:  # SQUARE: like spins at sqrt 2 R
-            desired = SQRT2 * cfg.desired
-        f = 0.0
-        if ok:
-            f = _pair(law, g, 0, rs, desired)
-            if newtonian and not (rs <= 1.5 * desired):
-                f = 0.0
-        s = f * (1.0 / rs)
-        fx, fy = fx - s * x, fy - s * y
-    for j in range(len(obstacle_radius)):
-        radius = obstacle_radius[j]
-        x, y = obstacle_rel[2 * j], obstacle_rel[2 * j + 1]
-        r = math.sqrt(x * x + y * y)
-        ok = radius > 0.0 and r > 0.0
-        rs = r if ok else 1.0
-        f = 0.0
-        if ok:
-            f = max(_pair(law, g, block, rs, radius + cfg.obstacle_margin), 0.0)
-            inner = radius + 10.0 if cfg.safety_zone else 0.0
-            if rs < inner:
-                f = g[2 * block - 1]
-        s = f * (1.0 / rs)
-        fx, fy = fx - s * x, fy - s * y
-    x, y = goal[0], goal[1]
-    r = math.sqrt(x * x + y * y)
-    ok = r > 0.0
-    rs = r if ok else 1.0
-    f = 0.0
-    if ok:
-        model = cfg.goal_model
-        if model == 1:
-            f = -g[3 * block - 1]
-        elif model == 2:
-            f = _pair(law, g, 2 * block, rs, cfg.desired)
-        else:
-            f = _pair(law, g, 2 * block, min(rs, 1.5 * cfg.desired), cfg.desired)
-    s = f * (1.0 / rs)
-    fx, fy = fx - s * x, fy - s * y
-    fr = g[3 * block]
-    vx, vy = (1.0 - fr) * vel[0], (1.0 - fr) * vel[1]
-    vx, vy = vx + cfg.dt * fx / cfg.mass, vy + cfg.dt * fy / cfg.mass
-    speed = math.sqrt(vx * vx + vy * vy)
-    if speed > cfg.vmax:
-        vx, vy = vx * cfg.vmax / speed, vy * cfg.vmax / speed
-    if not active:
-        return [0.0, 0.0]
+    """:func:`control_lists` for D = 2 and a built-in law: ``agents.plane.plane_command``,
+    the source the compiled tick is built from (``agents.tick_compiled``), every
+    operation in the same order as :func:`control_any` (so bit-identical)."""
+    vx, vy = plane_command(plane_ints(cfg), plane_reals(cfg), g, spin,
+                           (vel[0], vel[1], goal[0], goal[1]), robot_rel, 0, robot_id,
+                           robot_spin, len(robot_id), obstacle_rel, 0, obstacle_radius, 0,
+                           len(obstacle_radius), active)
     return [vx, vy]
+
+
+def plane_ints(cfg) -> tuple:
+    """The integer settings of ``agents.plane.plane_command`` from a MindConfig."""
+    return (cfg.law, int(cfg.formation == 1), int(bool(cfg.safety_zone)), cfg.goal_model)
+
+
+def plane_reals(cfg) -> tuple:
+    """The real settings of ``agents.plane.plane_command`` from a MindConfig."""
+    return (float(cfg.desired), float(cfg.obstacle_margin), float(cfg.dt), float(cfg.mass),
+            float(cfg.vmax))

@@ -33,15 +33,16 @@ import threading
 import time
 from pathlib import Path
 
-import msgpack
 import numpy as np
 
+from agents import checkpoint_file
 from agents.body import Body, SimBody
 from agents.discovery import live_runs
+from agents.genome import LENNARD_JONES, NEWTONIAN
 from agents.lifecycle import TickGate, run_session, undeclare_all
 from agents.mind import MindConfig, MindState, initial_state, mind_step
 from agents.mind_config import mind_config_of, perception_of
-from agents.mind_one import control_lists
+from agents.mind_one import control_lists, plane_ints, plane_reals
 from agents.protocol import keys
 from agents.protocol.messages import (
     FLAG_ACTIVE,
@@ -65,6 +66,10 @@ CHECKPOINT_EVERY = 50
 # when a hundred agents start at once on two cores, is given at least this long.
 SEEN_JOIN_TIMEOUT = 60.0
 TICK_THREADS = ("callback", "asyncio")
+# auto: the compiled plain tick loads on a thread of its own once the robot joined (the
+# first ticks run the same arithmetic in Python); compiled: loaded before the join (a
+# benchmark's steady state from the first tick); python: never
+TICK_KERNELS = ("auto", "compiled", "python")
 
 
 class Agent:
@@ -75,9 +80,15 @@ class Agent:
                  body: Body | None = None, noop: bool = False, checkpoint: str | None = None,
                  zenoh_kwargs: dict | None = None, join_timeout: float = 15.0,
                  parent_pid: int | None = None, tick_thread: str = "callback",
-                 host: str | None = None):
+                 host: str | None = None, tick_kernel: str = "auto"):
         if tick_thread not in TICK_THREADS:
             raise ValueError(f"tick thread {tick_thread!r}: one of {', '.join(TICK_THREADS)}")
+        if tick_kernel not in TICK_KERNELS:
+            raise ValueError(f"tick kernel {tick_kernel!r}: one of {', '.join(TICK_KERNELS)}")
+        self.tick_kernel = tick_kernel
+        self._compiled_fn = None  # agents.tick_compiled's function, once loaded
+        self._loading = False
+        self._fast = None  # this robot's CompiledTick while on the plain path
         self.run = None if run is None else keys.check_run(run)
         self.host = None if host is None else keys.check_host(host)
         self.tick_thread = tick_thread
@@ -102,6 +113,7 @@ class Agent:
         self.silence = 3.0
         self.invalid: dict[str, int] = {}
         self.ticks = 0
+        self.compiled_ticks = 0  # of them answered by the compiled tick
         self.exit_reason = ""
         self.parent_pid = parent_pid
         self.world = 0  # the incarnation of the world this robot joined (0: none yet)
@@ -122,6 +134,8 @@ class Agent:
         return await run_session(self, self._serve, self._cleanup)
 
     def _cleanup(self) -> None:
+        log.info("agent %d: %d ticks answered, %d of them by the compiled tick", self.id,
+                 self.ticks, self.compiled_ticks)
         self.body.stop()
         if self.profile is not None:
             self.profile.write()
@@ -145,6 +159,8 @@ class Agent:
         import zenoh
 
         own = self.declare_own(session, stop)  # first: answer() needs the stop event
+        if self.tick_kernel == "compiled" and not self.noop:
+            await loop.run_in_executor(None, self._load_compiled)
         shared = [
             session.declare_subscriber(keys.status(self.run),
                                        bridge(loop, lambda k, d: self._on_status(d))),
@@ -366,6 +382,46 @@ class Agent:
         # the own-key answer of the plain path: its record built once, a tick writes
         # its number and command into it
         self._wire = ActionBuffer(self.run, self.id, self.dim, *self._report)
+        self._fast = None
+        if not self._compiled_wanted():
+            return
+        if self._compiled_fn is not None:
+            self._fast = self._compiled_tick()
+        elif not self._loading:
+            self._loading = True
+            threading.Thread(target=self._load_compiled, name="tick-kernel",
+                             daemon=True).start()
+
+    def _compiled_wanted(self) -> bool:
+        """The compiled tick can answer this robot: the plain path of a plane robot under
+        a built-in law, and not turned off."""
+        return (self._plain and not self.noop and self.dim == 2 and self.tick_kernel != "python"
+                and self.cfg.law in (LENNARD_JONES, NEWTONIAN))
+
+    def _compiled_tick(self):
+        """This robot's ``agents.tick_compiled.CompiledTick`` for its current rules."""
+        # lazy: numba loads only for an agent that uses the compiled tick
+        from agents.tick_compiled import CompiledTick
+
+        return CompiledTick(self._compiled_fn, self.run, self.id, plane_ints(self.cfg),
+                            plane_reals(self.cfg), self._genes, self._spin, *self._report)
+
+    def _load_compiled(self) -> None:
+        """Load the compiled tick (a thread of its own, or before the join); the robot
+        takes it at once if it is on the plain path. A failure leaves the Python path."""
+        try:
+            # lazy: numba loads only for an agent that uses the compiled tick
+            from agents import tick_compiled
+
+            fn = tick_compiled.load()
+        except Exception as exc:  # noqa: BLE001  (no numba, a compile error: Python ticks)
+            log.warning("agent %d: compiled tick not available (%s); ticking in Python",
+                        self.id, exc)
+            return
+        with self._lock:
+            self._compiled_fn = fn
+            if self.state is not None and self._compiled_wanted():
+                self._fast = self._compiled_tick()
 
     # ------------------------------------------------------------------ tick
     def _on_perception(self, data: bytes) -> None:
@@ -393,6 +449,16 @@ class Agent:
             if self.state is None:
                 self._early = data
                 return None
+            fast = self._fast
+            if fast is not None:  # the plain tick compiled: the same bytes out, or None
+                got = fast(data)
+                if got is not None:
+                    out, tick, command = got
+                    self._last_seen = time.monotonic()
+                    self.body.act(command)
+                    self.compiled_ticks += 1
+                    self._ticked(tick)
+                    return out
             try:
                 v = read_perception(data, self.run, self.id)
             except ProtocolError as exc:
@@ -530,35 +596,14 @@ class Agent:
 
     # ------------------------------------------------------------------ checkpoint
     def _checkpoint_state(self) -> dict | None:
-        if self.checkpoint is None or not self.checkpoint.is_file():
+        if self.checkpoint is None:
             return None
-        try:
-            raw = msgpack.unpackb(self.checkpoint.read_bytes(), raw=False)
-            return {"rules": np.frombuffer(raw["rules"], "<f8").copy(),
-                    "worthiness": float(raw["worthiness"]),
-                    "mutation_rate": float(raw["mutation_rate"]),
-                    "rules_version": int(raw["rules_version"]), "tick": int(raw["tick"])}
-        except (OSError, ValueError, KeyError, TypeError, msgpack.UnpackException) as exc:
-            log.warning("agent %d: ignoring unreadable checkpoint %s (%s)",
-                        self.id, self.checkpoint, exc)
-            return None
+        return checkpoint_file.read(self.checkpoint, self.label)
 
     def _write_checkpoint(self, tick: int = 0) -> None:
         if self.checkpoint is None or self.state is None:
             return
-        st = self.state
-        data = msgpack.packb({
-            "v": 1, "id": self.id, "run": self.run, "tick": tick,
-            "rules": st.rules[0].astype("<f8").tobytes(), "worthiness": float(st.worthiness[0]),
-            "mutation_rate": float(st.mutation_rate[0]), "rules_version": int(st.rules_version[0]),
-        }, use_bin_type=True)
-        tmp = self.checkpoint.with_suffix(".tmp")
-        try:
-            self.checkpoint.parent.mkdir(parents=True, exist_ok=True)
-            tmp.write_bytes(data)
-            os.replace(tmp, self.checkpoint)
-        except OSError as exc:
-            log.warning("agent %d: cannot write checkpoint %s (%s)", self.id, self.checkpoint, exc)
+        checkpoint_file.write(self.checkpoint, self.label, self.run, self.id, tick, self.state)
 
 
 def _stuck(learner) -> bool:

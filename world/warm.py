@@ -26,7 +26,7 @@ import time
 
 import numpy as np
 
-from agents import params
+from agents import params, tick_compiled
 from world import scenario
 
 QUIET_LOAD_S = 3.0  # s: a child still busy this long when the cache could not be read
@@ -64,6 +64,7 @@ def warm(sc, seed: int = 1, fused: bool = True) -> float:
              stage=eng.stage[0], active=eng.active[0], visible=vis, walls=eng.walls[0],
              wall_half=eng.wall_half[0])
     eng.apply(np.zeros((1, eng.N, eng.D)), np.ones((1, eng.N), bool))
+    tick_compiled.load()  # the agents' compiled plain tick: they load it from the cache
     if not fused:
         return time.perf_counter() - t0
     try:

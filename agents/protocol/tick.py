@@ -60,7 +60,7 @@ TICK_VERSION = 1  # the layout of the two binary tick records
 PERCEPTION = struct.Struct("<2sBBBBHHHIqIII")
 ACTION = struct.Struct("<2sBBBxHqIddQI")
 _PH, _AH = PERCEPTION.size, ACTION.size
-_TICK_AT = struct.calcsize("<2sBBBxH")  # where an action's tick sits
+TICK_AT = _TICK_AT = struct.calcsize("<2sBBBxH")  # where an action's tick sits
 _TICK = struct.Struct("<q")
 MAX_RUN = 256  # bytes of a run name on the wire
 MAX_TICK = 2**62

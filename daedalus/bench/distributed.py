@@ -138,7 +138,10 @@ async def run_world(n: int, *, bare: bool = False, ticks: int = 300, seed: int =
     task = asyncio.ensure_future(world.run_async())
     await asyncio.wait({task, asyncio.ensure_future(world.ready.wait())},
                        return_when=asyncio.FIRST_COMPLETED)
-    extra = (["--noop"] if bare else []) + ["--tick-thread", tick_thread]
+    # the compiled plain tick loaded before the join: the steady state a run's agents
+    # reach a few seconds after joining (agents.tick_compiled), from the first tick
+    extra = (["--noop"] if bare else ["--tick-kernel", "compiled"]) + ["--tick-thread",
+                                                                         tick_thread]
     la = Launcher(list(range(n)), listen, run, extra=extra, wrap=wrap, per_process=per_process,
                   credentials=creds)
     folder = _profile_folder(profile)

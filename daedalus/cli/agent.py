@@ -29,6 +29,11 @@ def add_parser(sub) -> None:
     p.add_argument("--tick-thread", choices=["callback", "asyncio"], default="callback",
                    help="where the tick runs: on the Zenoh callback thread (default) or on "
                         "the asyncio loop; a hardware body always uses the loop")
+    p.add_argument("--tick-kernel", choices=["auto", "compiled", "python"], default="auto",
+                   help="the plain tick (no learner, a plane robot): compiled by numba once "
+                        "joined, the first ticks in Python (auto, default); compiled before "
+                        "joining (compiled); or always in Python (python). The same "
+                        "command bit for bit")
     p.add_argument("--run", default=None,
                    help="run name (default: the only world's on the router; none or several "
                         "is an error naming the runs there)")
@@ -93,7 +98,7 @@ def main(args) -> int:
     agent = Agent(args.run, args.id, connect, body=body, noop=args.noop,
                   checkpoint=args.checkpoint, join_timeout=args.join_timeout,
                   parent_pid=args.parent_pid, tick_thread=args.tick_thread,
-                  zenoh_kwargs=login)
+                  tick_kernel=args.tick_kernel, zenoh_kwargs=login)
     code = agent.run_sync()
     if code == 2:  # no world to join, or none reachable: the user's to fix
         raise UserError(agent.exit_reason)

@@ -36,10 +36,17 @@ def cluster_factory(tmp_path):
 
 
 def test_distributed_run_equals_the_batch_engine(cluster_factory):
-    """20 agent processes, 220 ticks: every pose equal to the batch engine's, exactly."""
+    """20 agent processes, 220 ticks: every pose equal to the batch engine's, exactly;
+    half of them answer every tick with the compiled tick, half in Python."""
     c = cluster_factory(robots=20, seed=3, max_ticks=220)
-    c.start_agents(range(20))
+    for k in range(20):
+        c.start_agent(k, "--tick-kernel", "compiled" if k < 10 else "python")
     _equals_the_batch_engine(c, 220, 20, 3)
+    for k, p in c.procs.items():
+        assert p.wait(timeout=20) == 0
+        said = (c.logs / f"agent-{k}.log").read_text()
+        compiled = 220 if k < 10 else 0
+        assert f"220 ticks answered, {compiled} of them by the compiled tick" in said, said
 
 
 def test_hosts_and_both_tick_threads_equal_the_batch_engine(cluster_factory):
