@@ -23,8 +23,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 SQRT2 = math.sqrt(2.0)
 LJ = 1  # agents.genome.LENNARD_JONES (a test holds the two equal)
 
@@ -161,7 +159,7 @@ def _field_finite(f, a, b):
     return b <= a or math.isfinite(s)
 
 
-def answer_record(ints, reals, g, f, ids, spins, out, rec):
+def answer_record(ints, reals, g, f, fb, ids, spins, out, rec):
     """Answer perception record ``rec`` (bytes) of this robot: the tick, with the tick
     and the command written into its action record ``out`` (uint8) and the command into
     ``f[0:2]``; or -1: not answered here (a record the Python path must read: malformed,
@@ -170,7 +168,8 @@ def answer_record(ints, reals, g, f, ids, spins, out, rec):
 
     ``ints``: :func:`plane_command`'s, then ``I_SPIN``, ``I_ID``, the limits ``L_*`` and
     the run's bytes from ``I_RUN``; ``reals`` and ``g``: :func:`plane_command`'s.
-    Scratch: ``f`` float64, ``ids`` and ``spins`` int64. Every rule of
+    Scratch: ``f`` float64 and ``fb`` the same memory as uint8, ``ids`` and ``spins``
+    int64. Every rule of
     ``agents.protocol.tick.read_perception`` that could refuse a record is checked here
     too, so a record answered here is one the Python path accepts
     (tests/test_tick_compiled.py)."""
@@ -206,7 +205,6 @@ def answer_record(ints, reals, g, f, ids, spins, out, rec):
     for i in range(rlen):
         if rec[HEAD + i] != ints[I_RUN + i]:
             return -1
-    fb = f.view(np.uint8)
     for i in range(8 * nf):
         fb[i] = rec[o + i]
     rr = 4 + 2 * k

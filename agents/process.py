@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from agents import checkpoint_file
+from agents import checkpoint_file, tick_native
 from agents.body import Body, SimBody
 from agents.discovery import live_runs
 from agents.genome import LENNARD_JONES, NEWTONIAN
@@ -58,6 +58,7 @@ from agents.protocol.messages import (
 from agents.protocol.tick import ActionBuffer, PerceptionView, read_perception
 from agents.protocol.transport import bridge, liveliness_bridge
 from agents.snapshots import MindHistory
+from agents.tick_native import NativeError, NativeTick
 from agents.tick_profile import TickProfile
 
 log = logging.getLogger("daedalus.agent")
@@ -66,9 +67,9 @@ CHECKPOINT_EVERY = 50
 # when a hundred agents start at once on two cores, is given at least this long.
 SEEN_JOIN_TIMEOUT = 60.0
 TICK_THREADS = ("callback", "asyncio")
-# auto: the compiled plain tick loads on a thread of its own once the robot joined (the
-# first ticks run the same arithmetic in Python); compiled: loaded before the join (a
-# benchmark's steady state from the first tick); python: never
+# auto: the compiled plain tick (agents.tick_native) is taken at the join, or built on a
+# thread of its own if this machine has not built it yet (the ticks meanwhile run the
+# same arithmetic in Python); compiled: built if need be before the join; python: never
 TICK_KERNELS = ("auto", "compiled", "python")
 
 
@@ -385,12 +386,16 @@ class Agent:
         self._fast = None
         if not self._compiled_wanted():
             return
-        if self._compiled_fn is not None:
-            self._fast = self._compiled_tick()
-        elif not self._loading:
-            self._loading = True
-            threading.Thread(target=self._load_compiled, name="tick-kernel",
-                             daemon=True).start()
+        if self._compiled_fn is None:
+            try:  # a millisecond when the library is built (tick_native)
+                self._compiled_fn = tick_native.load(build_missing=False)
+            except NativeError:
+                if not self._loading:  # built on a thread of its own, then taken
+                    self._loading = True
+                    threading.Thread(target=self._load_compiled, name="tick-build",
+                                     daemon=True).start()
+                return
+        self._fast = self._compiled_tick()
 
     def _compiled_wanted(self) -> bool:
         """The compiled tick can answer this robot: the plain path of a plane robot under
@@ -398,23 +403,17 @@ class Agent:
         return (self._plain and not self.noop and self.dim == 2 and self.tick_kernel != "python"
                 and self.cfg.law in (LENNARD_JONES, NEWTONIAN))
 
-    def _compiled_tick(self):
-        """This robot's ``agents.tick_compiled.CompiledTick`` for its current rules."""
-        # lazy: numba loads only for an agent that uses the compiled tick
-        from agents.tick_compiled import CompiledTick
-
-        return CompiledTick(self._compiled_fn, self.run, self.id, plane_ints(self.cfg),
-                            plane_reals(self.cfg), self._genes, self._spin, *self._report)
+    def _compiled_tick(self) -> NativeTick:
+        """This robot's compiled tick for its current rules."""
+        return NativeTick(self._compiled_fn, self.run, self.id, plane_ints(self.cfg),
+                          plane_reals(self.cfg), self._genes, self._spin, *self._report)
 
     def _load_compiled(self) -> None:
-        """Load the compiled tick (a thread of its own, or before the join); the robot
-        takes it at once if it is on the plain path. A failure leaves the Python path."""
+        """Build (if missing) and load the compiled tick; the robot takes it at once if it
+        is on the plain path. A failure leaves the Python path, said once."""
         try:
-            # lazy: numba loads only for an agent that uses the compiled tick
-            from agents import tick_compiled
-
-            fn = tick_compiled.load()
-        except Exception as exc:  # noqa: BLE001  (no numba, a compile error: Python ticks)
+            fn = tick_native.load()
+        except (NativeError, OSError) as exc:
             log.warning("agent %d: compiled tick not available (%s); ticking in Python",
                         self.id, exc)
             return

@@ -1,20 +1,24 @@
 """The compiled plain tick answers exactly what the Python path answers, and nothing else.
 
-``agents.tick_compiled`` runs ``agents.plane.answer_record`` compiled by numba: on real
-world states its action record is byte-identical to the Python path's (validate, the
-controller, ``ActionBuffer``), and on thousands of broken records it never answers one
-the Python validator refuses (it may hand a record back: the Python path then reads it).
+``agents.tick_native`` runs ``agents.plane.answer_record`` compiled into a shared library:
+on real world states its action record is byte-identical to the Python path's
+(validate, the controller, ``ActionBuffer``), and on thousands of broken records it never
+answers one the Python validator refuses (it may hand a record back: the Python path
+then reads it). An agent process loads it without numba.
 """
 
 from __future__ import annotations
 
 import math
 import random
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from agents import plane, tick_compiled
+from agents import plane, tick_native
 from agents.genome import LENNARD_JONES
 from agents.mind_one import control_lists, plane_ints, plane_reals
 from agents.protocol import messages, tick
@@ -24,15 +28,16 @@ from tests import tick_wire
 from tests.test_tick_codec import CASES, INBOX, _state
 
 RUN = "r"
+ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
 def fn():
-    return tick_compiled.load()
+    return tick_native.load()
 
 
 def _ticks(fn, cfg, rules, spin, k):
-    ct = tick_compiled.CompiledTick(fn, RUN, k, plane_ints(cfg), plane_reals(cfg),
+    ct = tick_native.NativeTick(fn, RUN, k, plane_ints(cfg), plane_reals(cfg),
                                     rules[k].tolist(), int(spin[k]), 990.0, 0.05, 3)
     return ct, ActionBuffer(RUN, k, 2, 990.0, 0.05, 3)
 
@@ -147,3 +152,23 @@ def test_no_broken_record_is_answered_that_the_python_path_refuses(fn):
         assert got == (buf.encode(v.tick, cmd), v.tick, tuple(cmd))
         answered += 1
     assert refused > 2000 and answered > 100, (refused, answered, handed_back)
+
+
+def test_an_agent_process_loads_it_without_numba(fn):
+    """The library is loaded by ctypes alone: numba stays out of a ticking agent."""
+    code = ("import sys; from agents import tick_native; tick_native.load(build_missing=False);"
+            " print('numba' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=60, cwd=ROOT)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "False"
+
+
+def test_a_changed_source_is_another_library(tmp_path, monkeypatch):
+    """The library's name hashes the source it is compiled from: an edit of
+    agents/plane.py cannot leave a stale library in use."""
+    before = tick_native.library_path()
+    copy = tmp_path / "plane.py"
+    copy.write_bytes(Path(plane.__file__).read_bytes() + b"\n# edited\n")
+    monkeypatch.setattr(plane, "__file__", str(copy))
+    assert tick_native.library_path() != before

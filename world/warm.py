@@ -26,7 +26,7 @@ import time
 
 import numpy as np
 
-from agents import params, tick_compiled
+from agents import params, tick_native
 from world import scenario
 
 QUIET_LOAD_S = 3.0  # s: a child still busy this long when the cache could not be read
@@ -42,6 +42,16 @@ def kernels_cached() -> bool | None:
         return bool(visible.visibility._cache._cache_file._load_index())
     except Exception:  # noqa: BLE001  (any change of numba's internals: cannot tell)
         return None
+
+
+def build_plain_tick() -> None:
+    """Build the agents' compiled plain tick (``agents.tick_native``) if it is missing;
+    a machine that cannot build it (no C compiler) leaves its agents on the Python
+    tick, and each of them says so."""
+    try:
+        tick_native.load()
+    except (tick_native.NativeError, OSError) as exc:
+        print(f"the agents' compiled tick cannot be built here: {exc}", file=sys.stderr)
 
 
 def warm(sc, seed: int = 1, fused: bool = True) -> float:
@@ -64,7 +74,7 @@ def warm(sc, seed: int = 1, fused: bool = True) -> float:
              stage=eng.stage[0], active=eng.active[0], visible=vis, walls=eng.walls[0],
              wall_half=eng.wall_half[0])
     eng.apply(np.zeros((1, eng.N, eng.D)), np.ones((1, eng.N), bool))
-    tick_compiled.load()  # the agents' compiled plain tick: they load it from the cache
+    build_plain_tick()  # the agents' compiled plain tick: they load it, built
     if not fused:
         return time.perf_counter() - t0
     try:

@@ -30,10 +30,11 @@ def add_parser(sub) -> None:
                    help="where the tick runs: on the Zenoh callback thread (default) or on "
                         "the asyncio loop; a hardware body always uses the loop")
     p.add_argument("--tick-kernel", choices=["auto", "compiled", "python"], default="auto",
-                   help="the plain tick (no learner, a plane robot): compiled by numba once "
-                        "joined, the first ticks in Python (auto, default); compiled before "
-                        "joining (compiled); or always in Python (python). The same "
-                        "command bit for bit")
+                   help="the plain tick (no learner, a plane robot): the compiled library "
+                        "(agents.tick_native), built on a thread first if this machine has "
+                        "none, the ticks meanwhile in Python (auto, default); built before "
+                        "joining (compiled); or always Python (python). The same command "
+                        "bit for bit")
     p.add_argument("--run", default=None,
                    help="run name (default: the only world's on the router; none or several "
                         "is an error naming the runs there)")

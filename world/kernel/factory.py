@@ -30,11 +30,11 @@ import inspect
 import os
 import sys
 import threading
-from pathlib import Path
 
 import numba
 
 from agents.law_registry import LawError
+from agents.tick_native import cache_dir
 from world.kernel import cache, laws, step, wide
 
 BUILT_IN = "world.kernel"  # ForceLaw.kernel of the built-in laws: the package's own steps
@@ -52,14 +52,6 @@ class KernelError(LawError):
 def is_compiled(fn) -> bool:
     """True for a numba ``@njit`` dispatcher (what ``ForceLaw.kernel`` must be)."""
     return isinstance(fn, numba.core.registry.CPUDispatcher)
-
-
-def cache_dir() -> Path:
-    env = os.environ.get("DAEDALUS_KERNEL_CACHE")
-    if env:
-        return Path(env)
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "daedalus" / "kernels"
 
 
 def fused_step_for(law):
