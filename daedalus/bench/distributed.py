@@ -107,7 +107,7 @@ async def run_world(n: int, *, bare: bool = False, ticks: int = 300, seed: int =
                     scenario_name: str = "corridor", per_process: int = 1,
                     tick_thread: str = "callback", rate: float | None = None,
                     host: str = "127.0.0.1", wrap=None, secure: bool = False,
-                    profile: bool = False) -> dict:
+                    profile: bool = False, nice: int = 0) -> dict:
     """One lockstep run of ``n`` robots in agent processes of ``per_process`` robots each:
     ticks/s, the agents' RSS (per process, MB, sampled at half way), the world's serial
     part per tick and the perception -> action latencies (s), per tick and per robot.
@@ -143,7 +143,7 @@ async def run_world(n: int, *, bare: bool = False, ticks: int = 300, seed: int =
     extra = (["--noop"] if bare else ["--tick-kernel", "compiled"]) + ["--tick-thread",
                                                                          tick_thread]
     la = Launcher(list(range(n)), listen, run, extra=extra, wrap=wrap, per_process=per_process,
-                  credentials=creds)
+                  credentials=creds, nice=nice)
     folder = _profile_folder(profile)
     try:
         await la.start()

@@ -66,11 +66,13 @@ def batch_rate(n: int, ticks: int, seed: int, scenario_name: str) -> float:
 def bench_scale(robots=(1000,), per_process=(DEFAULT_PER_PROCESS,), ticks: int = 100,
                 seed: int = 1, report=print, host: str = "127.0.0.1",
                 agent_netns: list[str] | None = None, rate: float | None = None,
-                scenario_name: str = "swarm", tick_thread: str = "callback") -> dict:
+                scenario_name: str = "swarm", tick_thread: str = "callback",
+                nice: int = 0) -> dict:
     """One row per robot count and robots-per-process value (``per_process``: ints).
     ``agent_netns``: namespaces the agent processes are spread over (round robin by
     process), the world listening on ``host`` in its own: every message crosses veths
-    and a bridge, as between machines."""
+    and a bridge, as between machines. ``nice``: the agent processes' CPU priority
+    lowered by this much (the world keeps its own)."""
     if isinstance(per_process, int):
         per_process = (per_process,)
     wrap = None
@@ -89,11 +91,12 @@ def bench_scale(robots=(1000,), per_process=(DEFAULT_PER_PROCESS,), ticks: int =
         k = min(want, n)
         r = asyncio.run(run_world(n, ticks=ticks, seed=seed, scenario_name=scenario_name,
                                   per_process=k, tick_thread=tick_thread, rate=rate,
-                                  host=host, wrap=wrap))
+                                  host=host, wrap=wrap, nice=nice))
         b_rate = batch_rate(n, ticks, seed, scenario_name)
         rss = r["rss"]
         row = {
             "robots": n, "agents": n, "processes": r["processes"], "per_process": k,
+            "agent_nice": nice,
             "scenario": scenario_name, "ticks": ticks, "ticks_done": r["ticks"],
             "joined": r["joined"],
             "rate_hz": rate, "ticks_per_s": r["rate"], "batch_ticks_per_s": b_rate,

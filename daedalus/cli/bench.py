@@ -48,6 +48,9 @@ def add_parser(sub) -> None:
     p.add_argument("--rate", type=float, default=None, metavar="HZ",
                    help="scale: real time at HZ ticks/s (default: lockstep, as fast as it goes)")
     p.add_argument("--scenario", default="swarm", help="scale: the world (default swarm)")
+    p.add_argument("--nice", type=int, default=0, metavar="N",
+                   help="scale: lower the agent processes' CPU priority by N, the world's "
+                        "unchanged (default 0)")
     p.add_argument("--ticks", type=positive_int, default=None,
                    help="distributed, scale, start: ticks per run (default: "
                         f"{DEFAULT_TICKS['distributed']}; start {DEFAULT_TICKS['start']})")
@@ -170,7 +173,7 @@ def main(args) -> int:
                 out = bench_scale(counts, per_process=per, ticks=args.ticks,
                                   report=report, host=args.inner_host or "127.0.0.1",
                                   agent_netns=agent_netns, rate=args.rate,
-                                  scenario_name=args.scenario)
+                                  scenario_name=args.scenario, nice=args.nice)
     except EchoFloorError as exc:
         print(f"daedalus bench: error: echo floor: {exc}", file=sys.stderr)
         return 1
