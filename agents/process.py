@@ -399,8 +399,9 @@ class Agent:
 
     def _compiled_wanted(self) -> bool:
         """The compiled tick can answer this robot: the plain path of a plane robot under
-        a built-in law, and not turned off."""
+        a built-in law, alone in its process, and not turned off."""
         return (self._plain and not self.noop and self.dim == 2 and self.tick_kernel != "python"
+                and self.host is None  # a host steps its robots' controllers together
                 and self.cfg.law in (LENNARD_JONES, NEWTONIAN))
 
     def _compiled_tick(self) -> NativeTick:

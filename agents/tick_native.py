@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import ctypes
 import fcntl
+import functools
 import hashlib
 import json
 import os
@@ -96,8 +97,10 @@ def _versions() -> str:
     return ", ".join(out)
 
 
+@functools.cache
 def library_path() -> Path:
-    """The library of this source, these compilers and this machine."""
+    """The library of this source, these compilers and this machine (computed once per
+    process: it reads two files and two packages' metadata)."""
     h = hashlib.sha256()
     for f in (Path(plane.__file__), Path(__file__)):
         h.update(f.read_bytes())

@@ -171,4 +171,8 @@ def test_a_changed_source_is_another_library(tmp_path, monkeypatch):
     copy = tmp_path / "plane.py"
     copy.write_bytes(Path(plane.__file__).read_bytes() + b"\n# edited\n")
     monkeypatch.setattr(plane, "__file__", str(copy))
-    assert tick_native.library_path() != before
+    tick_native.library_path.cache_clear()
+    try:
+        assert tick_native.library_path() != before
+    finally:
+        tick_native.library_path.cache_clear()
