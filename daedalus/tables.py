@@ -300,8 +300,9 @@ def _in_situ(raw: dict) -> list[str]:
     timed hot in one process (``daedalus.bench.costs``), microseconds per robot."""
     lines = ["Microseconds of thread CPU per perception, median over the agents of one more "
              "full run (their clocks on); hot: the same work timed alone in one process.", "",
-             "| agents | reporting | receive (live) | validate + controller (live) | "
-             "encode + put (live) | validate (hot) | controller (hot) | encode (hot) |",
+             "| agents | reporting | receive (live) | answer: the compiled tick and its "
+             "bookkeeping (live) | put (live) | Python path: validate (hot) | controller (hot) "
+             "| encode (hot) |",
              "|---|---|---|---|---|---|---|---|"]
     for row in raw.get("runs", []):
         live = row.get("agent_tick_us_in_situ") or {}
