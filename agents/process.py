@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from agents import checkpoint_file, tick_native
+from agents.agent_voices import RunVoices
 from agents.body import Body, SimBody
 from agents.discovery import live_runs
 from agents.genome import LENNARD_JONES, NEWTONIAN
@@ -47,13 +48,11 @@ from agents.protocol import keys
 from agents.protocol.messages import (
     FLAG_ACTIVE,
     ActionMsg,
-    CommandMsg,
     JoinReply,
     JoinRequest,
     PerceptionMsg,
     PoseMsg,
     ProtocolError,
-    StatusMsg,
 )
 from agents.protocol.tick import ActionBuffer, PerceptionView, read_perception
 from agents.protocol.transport import bridge, liveliness_bridge
@@ -73,7 +72,7 @@ TICK_THREADS = ("callback", "asyncio")
 TICK_KERNELS = ("auto", "compiled", "python")
 
 
-class Agent:
+class Agent(RunVoices):
     """Robot ``agent_id`` of run ``run`` (None: the only world's), connected to the
     router at ``connect``."""
 
@@ -547,49 +546,6 @@ class Agent:
             self._pose_pub.put(PoseMsg(self.run, v.tick, self.id, measured[0],
                                        measured[1]).encode())
         return out
-
-    def _on_status(self, data: bytes) -> None:
-        try:
-            s = StatusMsg.decode(data)
-        except ProtocolError as exc:
-            self._count(f"status: {exc}")
-            return
-        if s.run != self.run:
-            return
-        if s.world and self.world and s.world != self.world:
-            # Another world process runs this run now (resumed after its predecessor
-            # died): its "waiting" status must not pass for the joined world's voice.
-            if self.state is not None and not self._world_gone:
-                self.body.stop()
-                self._world_gone = "restarted"
-            return
-        if s.checkpoint > 0:
-            with self._lock:
-                self.history.checkpointed(s.checkpoint)
-        if s.state != "running":
-            # A running world proves itself by this agent's perceptions alone: one that
-            # declared the agent dead (a cut shorter than the agent's own lease) still
-            # sends status to everyone, and must not keep the agent from rejoining.
-            self._last_seen = time.monotonic()
-        if s.state in ("ended", "aborted") and self.state is not None:
-            log.info("agent %d: run %s at tick %d", self.id, s.state, s.tick)
-            self._finish(0, s.state)
-        elif s.state == "paused":
-            self.body.stop()
-
-    def _on_command(self, data: bytes) -> None:
-        try:
-            c = CommandMsg.decode(data)
-        except ProtocolError as exc:
-            self._count(f"command: {exc}")
-            return
-        if c.run != self.run:
-            return
-        if c.verb in ("abort", "stop", "pause"):
-            self.body.stop()
-            log.warning("agent %d: operator %s: %s (body stopped)", self.id, c.operator, c.verb)
-        if c.verb == "abort":
-            self._finish(0, "aborted")
 
     def _count(self, reason: str) -> None:
         self.invalid[reason] = self.invalid.get(reason, 0) + 1
