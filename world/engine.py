@@ -28,6 +28,7 @@ from world import medium, stages
 from world.body import BodyConfig, contacts, move
 from world.generator import Layout, generate
 from world.kernel import visible
+from world.kernel.bodies import body_step
 from world.kernel.choice import StepChooser
 from world.kernel.factory import fused_step_for, wide_step_for
 from world.kernel.geometry import wall_grids
@@ -306,6 +307,18 @@ class BatchEngine:
         new_pos, new_vel = np.empty((b, n, d)), np.empty((b, n, d))
         inside, at_goal = np.empty((b, n), bool), np.empty((b, n), bool)
         dist_nbrs, lcc = np.empty((b, n), np.int32), np.empty(b, np.int64)
+        if self.compiled_medium and (external is None or not external.any()):
+            # the body half compiled (world.kernel.bodies): the same numbers, no (N, M)
+            # distance matrix; external poses can jump past its obstacle lists
+            hit = np.empty((b, n), bool)
+            obstacles, segments, _forces, body = self._kernel_world
+            body_step(self.pos, self.vel, goal, self.inside, self.seeds, self.tick,
+                      (np.ascontiguousarray(commands, np.float64),
+                       np.ascontiguousarray(has_command, np.bool_), self.body.friction),
+                      obstacles, segments, body, new_pos, new_vel, inside, hit, at_goal)
+            for e in range(b):
+                dist_nbrs[e], lcc[e] = linked(self.pos[e], self.active[e], 1.5 * self.sc.R)
+            return self._finish(new_pos, new_vel, inside, hit, at_goal, dist_nbrs, lcc)
         for e in range(b):
             new_pos[e], new_vel[e] = move(self.body, self.pos[e], self.vel[e], commands[e],
                                           has_command[e], int(self.seeds[e]), np.arange(n),
