@@ -31,7 +31,10 @@ def test_artifact_has_provenance_and_its_command_is_listed(path):
     assert len(prov["commit"]) == 40, prov["commit"]
     listed = [ln.strip() for ln in SCRIPT.splitlines() if ln.startswith("daedalus ")]
     assert prov["command"] in listed, f"{path.name}: {prov['command']!r} not in regenerate.sh"
-    assert "--artifact docs/artifacts/" + path.name in prov["command"]
+    sweep = doc["raw"].get("sweep") if isinstance(doc["raw"], dict) else None
+    command = (prov["command"].replace("{value}", f"{sweep['value']:g}").replace("'", "")
+               if sweep else prov["command"])  # a sweep's value: its template filled in
+    assert "--artifact docs/artifacts/" + path.name in command
 
 
 @pytest.mark.parametrize("artifact, shipped_name", [
@@ -95,16 +98,19 @@ def test_an_unwritable_artifact_path_fails_before_measuring(tmp_path):
     assert not (tmp_path / "out").exists()  # nothing ran
 
 
-def test_every_sweep_value_has_its_command_and_no_other():
+def test_every_sweep_is_one_command_and_its_values_are_written_once():
     """The sweeps' values are written once (observer/experiments/sweeps.py): the script
-    runs one command per value, and no sweep artifact outside them."""
-    from observer.experiments.sweeps import SWEEPS, artifact_name
+    runs one ``--sweep NAME`` command per sweep, sets no swept field by hand, and every
+    sweep artifact there is one value's of those commands."""
+    from observer.experiments.sweeps import BY_NAME, artifact_name
 
-    listed = {ln.split("--artifact docs/artifacts/")[1].strip() for ln in SCRIPT.splitlines()
-              if ln.startswith("daedalus ") and "--learner-set" in ln and "sweep-" in ln}
-    want = {artifact_name(field, v) for field, values, _ in SWEEPS.values() for v in values}
-    assert listed == want
-    for field, values, _ in SWEEPS.values():
-        for v in values:
-            line = next(ln for ln in SCRIPT.splitlines() if artifact_name(field, v) in ln)
-            assert f"--learner-set {field}={v:g} " in line, line
+    commands = [ln for ln in SCRIPT.splitlines() if ln.startswith("daedalus ")]
+    swept = [ln for ln in commands if "--sweep " in ln]
+    assert sorted(ln.split("--sweep ")[1].split()[0] for ln in swept) == sorted(BY_NAME)
+    for name, (field, _values, _) in BY_NAME.items():
+        assert not any(f"--learner-set {field}=" in ln for ln in commands), field
+        line = next(ln for ln in swept if f"--sweep {name} " in ln)
+        assert f"--artifact 'docs/artifacts/sweep-{name}-{{value}}.json'" in line, line
+    want = {artifact_name(field, v) for field, values, _ in BY_NAME.values() for v in values}
+    there = {p.name for p in (ROOT / "docs" / "artifacts").glob("sweep-*.json")}
+    assert there == want

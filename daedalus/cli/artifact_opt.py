@@ -43,6 +43,7 @@ def write_artifact(args, kind: str, raw) -> Path | None:
     if path is None:
         return None
     try:
-        return artifacts.write(path, kind, raw, started=_STARTED)
+        # a sweep's values each give their own seconds (daedalus.cli.experiment_sweep)
+        return artifacts.write(path, kind, raw, started=getattr(args, "started", _STARTED))
     except OSError as exc:
         raise UserError(f"--artifact {path}: cannot write ({exc.strerror or exc})") from None

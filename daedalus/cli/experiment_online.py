@@ -14,6 +14,7 @@ from pathlib import Path
 from daedalus.cli.artifact_opt import add_artifact_option
 from daedalus.cli.common import DefaultsHelp, add_robots_option, positive_int
 from daedalus.cli.errors import UserError
+from observer.experiments.sweeps import BY_NAME as SWEEP_NAMES
 
 _Help = DefaultsHelp
 
@@ -53,6 +54,10 @@ def add_parser(kinds) -> None:
                          "with a set of its own keeps it), e.g. lj-evolved-particle")
     on.add_argument("--only-paired", action="store_true",
                     help="run only the curves of the figure's paired comparisons (sweeps)")
+    on.add_argument("--sweep", choices=sorted(SWEEP_NAMES), default=None,
+                    help="run once per value of this silent learner parameter "
+                         "(observer/experiments/sweeps.py), each its own folder and "
+                         "artifact: {value} in --out and --artifact is the value")
     on.add_argument("--learner-plugin", metavar="NAME", default="",
                     help="a learner of your own on every learning curve instead of DAEDALUS "
                          "(a registered name, an entry point or package.module:attr; "
@@ -103,6 +108,14 @@ def _plugin_settings(args) -> dict:
 
 
 def main(args) -> int:
+    if args.sweep:
+        from daedalus.cli.experiment_sweep import run_sweep
+
+        return run_sweep(args, main)
+    return _run(args)
+
+
+def _run(args) -> int:
     from daedalus.cli.study_run import StudyRun
     from observer.experiments.online import FIGURES
 
@@ -145,7 +158,8 @@ def main(args) -> int:
                         f"{run.out / 'online.md'}",
         runs=plan.runs, seed=args.seed, learner_set=plan.options, scenario_set=plan.overrides,
         rules=args.rules, only_paired=bool(args.only_paired),
-        distributed=bool(args.distributed), results=results)
+        distributed=bool(args.distributed), results=results,
+        **({"sweep": args.sweep_value} if getattr(args, "sweep_value", None) else {}))
 
 
 class _Plan:

@@ -79,7 +79,10 @@ class StudyRun:
         The command's exit code."""
         write_artifact(self.args, f"experiment-{self.name}",
                        {**result, "workers": self.workers, **artifact_extra})
-        if getattr(self.args, "json", False):
+        collect = getattr(self.args, "collect", None)
+        if collect is not None:  # one value of a sweep under --json: printed with the rest
+            collect.append(result)
+        elif getattr(self.args, "json", False):
             print_json(result)
         else:
             print(text(), flush=True)

@@ -25,16 +25,8 @@ daedalus experiment maxelbot --out docs/artifacts/experiment-maxelbot --artifact
 daedalus shapes --artifact docs/artifacts/law-shapes.json
 daedalus experiment online --figure all --runs 100 --workers 2 --out docs/artifacts/experiment-online --artifact docs/artifacts/experiment-online.json
 # the sweeps of the silent parameters that choose their defaults (docs/physics.md)
-daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set patience=5 --workers 2 --out docs/artifacts/sweep-patience-5 --artifact docs/artifacts/sweep-patience-5.json
-daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set patience=10 --workers 2 --out docs/artifacts/sweep-patience-10 --artifact docs/artifacts/sweep-patience-10.json
-daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set patience=20 --workers 2 --out docs/artifacts/sweep-patience-20 --artifact docs/artifacts/sweep-patience-20.json
-daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set patience=40 --workers 2 --out docs/artifacts/sweep-patience-40 --artifact docs/artifacts/sweep-patience-40.json
-daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set patience=80 --workers 2 --out docs/artifacts/sweep-patience-80 --artifact docs/artifacts/sweep-patience-80.json
-daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set allele_sigma=0.025 --workers 2 --out docs/artifacts/sweep-sigma-0.025 --artifact docs/artifacts/sweep-sigma-0.025.json
-daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set allele_sigma=0.05 --workers 2 --out docs/artifacts/sweep-sigma-0.05 --artifact docs/artifacts/sweep-sigma-0.05.json
-daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set allele_sigma=0.1 --workers 2 --out docs/artifacts/sweep-sigma-0.1 --artifact docs/artifacts/sweep-sigma-0.1.json
-daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set allele_sigma=0.2 --workers 2 --out docs/artifacts/sweep-sigma-0.2 --artifact docs/artifacts/sweep-sigma-0.2.json
-daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set allele_sigma=0.4 --workers 2 --out docs/artifacts/sweep-sigma-0.4 --artifact docs/artifacts/sweep-sigma-0.4.json
+daedalus experiment online --figure 7.2 --runs 100 --only-paired --sweep patience --workers 2 --out 'docs/artifacts/sweep-patience-{value}' --artifact 'docs/artifacts/sweep-patience-{value}.json'
+daedalus experiment online --figure 7.2 --runs 100 --only-paired --sweep sigma --workers 2 --out 'docs/artifacts/sweep-sigma-{value}' --artifact 'docs/artifacts/sweep-sigma-{value}.json'
 # Fig 7.2 under the earlier reading of a rules event, the reflected bounds, and the
 # settings beyond the text (docs/results.md)
 daedalus experiment online --figure 7.2 --runs 100 --only-paired --learner-set empty_events=restart --workers 2 --out docs/artifacts/reading-empty-restart --artifact docs/artifacts/reading-empty-restart.json
@@ -69,3 +61,4 @@ daedalus readings --docs docs/results.md --artifact docs/artifacts/readings.json
 daedalus tables
 # rooms joined by doors (docs/results.md section 6)
 daedalus experiment rooms --runs 100 --workers 2 --pictures --out docs/artifacts/experiment-rooms --artifact docs/artifacts/experiment-rooms.json
+

@@ -20,3 +20,14 @@ SIGMAS = SWEEPS["mutation sigma"][1]
 def artifact_name(field: str, value: float) -> str:
     """The sweep artifact's file name of one value: sweep-patience-40.json."""
     return f"sweep-{field.replace('allele_', '')}-{value:g}.json"
+
+
+def sweep_name(field: str) -> str:
+    """A sweep's name on the command line and in its artifacts' names: the field without
+    ``allele_`` (``patience``, ``sigma``)."""
+    return field.replace("allele_", "")
+
+
+# command-line name -> (the LearnerConfig field, its values, whether they are integers)
+BY_NAME = {sweep_name(field): (field, values, integer)
+           for field, values, integer in SWEEPS.values()}

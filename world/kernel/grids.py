@@ -174,6 +174,7 @@ def connectivity(pos, active, rng):
     items = np.empty(n, np.int64)
     build_grid(pos, n, cell, x0, y0, nx, ny, start, items)
     parent = np.arange(n)
+    far2 = rng * rng * (1.0 + 1e-9)  # beyond it, sqrt(r2) > rng for sure: no sqrt
     for i in range(n):
         if not active[i]:
             continue
@@ -184,14 +185,17 @@ def connectivity(pos, active, rng):
                 c = gy * nx + gx
                 for t in range(start[c], start[c + 1]):
                     j = items[t]
-                    if j == i or not active[j]:
+                    # each pair once, from its lower id, for both sides: the squared
+                    # offsets are the same either way round (negation is exact)
+                    if j <= i or not active[j]:
                         continue
                     r2 = 0.0
                     for k in range(dim):
                         e = pos[j, k] - pos[i, k]
                         r2 = e * e if k == 0 else r2 + e * e
-                    if math.sqrt(r2) <= rng:
+                    if r2 <= far2 and math.sqrt(r2) <= rng:
                         counts[i] += 1
+                        counts[j] += 1
                         link(parent, i, j)
     return counts, largest_component(parent, active, n)
 
