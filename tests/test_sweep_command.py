@@ -58,15 +58,17 @@ def test_a_sweep_runs_every_value_as_its_single_command_does(tmp_path):
     assert _rows(tmp_path / "one.json") == _rows(tmp_path / f"s-{v:g}.json")
 
 
-def test_a_sweep_refuses_what_it_cannot_do_in_one_line(tmp_path):
+def test_a_sweep_refuses_what_it_cannot_do_in_one_line(tmp_path, capsys):
+    from daedalus.cli.main import main
+
     cases = [
         ["--out", str(tmp_path / "flat")],  # one folder for every value
         ["--out", str(tmp_path / "o-{value}"), "--artifact", str(tmp_path / "a.json")],
         ["--out", str(tmp_path / "o-{value}"), "--learner-set", "patience=3"],
+        ["--out", str(tmp_path / "o-{value}"), "--distributed"],
     ]
     for extra in cases:
-        proc = daedalus(*QUICK, "--sweep", "patience", *extra)
-        assert proc.returncode == 2, (extra, proc.stderr)
-        assert "Traceback" not in proc.stderr
-        assert proc.stderr.strip().count("\n") == 0, proc.stderr
+        assert main([*QUICK, "--sweep", "patience", *extra]) == 2, extra
+        err = capsys.readouterr().err
+        assert err.strip().count("\n") == 0 and "--sweep" in err, err
     assert not list(tmp_path.iterdir())  # refused before any folder is made
