@@ -26,7 +26,7 @@ import numpy as np
 
 from agents.lifecycle import TickGate, run_session, undeclare_all
 from agents.mind import control
-from agents.process import Agent
+from agents.process import Agent, JoinProgress
 from agents.protocol import keys
 from agents.protocol.bundle import decode_perceptions_columnar, encode_actions
 from agents.protocol.messages import ProtocolError
@@ -66,6 +66,9 @@ class Host:
                                 checkpoint=str(ckpt / f"agent-{k}.ckpt") if ckpt else None,
                                 tick_thread=tick_thread, host=self.name)
                        for k in self.ids}
+        progress = JoinProgress()  # the world admitting any of them keeps all waiting
+        for r in self.robots.values():
+            r.join_progress = progress
         self.invalid: dict[str, int] = {}
         self.exit_reason = ""
         self._gate = TickGate()

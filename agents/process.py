@@ -121,6 +121,9 @@ class Agent(RunVoices):
         self.rolled_back: list[tuple[int, int]] = []  # (from tick, to tick) per resume
         self._last_tick = -1  # the newest perception tick answered
         self.profile = TickProfile.from_env(agent_id)  # opt-in (benchmarks)
+        # A host's robots share one JoinProgress: while the world admits any of them, it
+        # is alive and busy, and none of them gives up its first join
+        self.join_progress: JoinProgress | None = None
 
     # ------------------------------------------------------------------ run
     def run_sync(self) -> int:
@@ -288,6 +291,8 @@ class Agent(RunVoices):
                     early, self._early = self._early, None
                     early_view, self._early_view = self._early_view, None
                 log.info("agent %d: joined run %s at tick %d", self.id, self.run, reply.tick)
+                if self.join_progress is not None:
+                    self.join_progress.last = time.monotonic()
                 if early is not None:  # a stale tick's answer is only counted late
                     self._on_perception(early)
                 if early_view is not None:
@@ -299,7 +304,8 @@ class Agent(RunVoices):
                 seen = seen or bool(await loop.run_in_executor(None, live_runs, session,
                                                                self.run, 1.0))
                 limit = max(self.join_timeout, SEEN_JOIN_TIMEOUT) if seen else self.join_timeout
-                if time.monotonic() - t0 >= limit:
+                since = t0 if self.join_progress is None else max(t0, self.join_progress.last)
+                if time.monotonic() - since >= limit:
                     self.exit_reason = await loop.run_in_executor(
                         None, self._no_world, session, seen, limit)
                     return 2
@@ -560,6 +566,15 @@ class Agent(RunVoices):
         if self.checkpoint is None or self.state is None:
             return
         checkpoint_file.write(self.checkpoint, self.label, self.run, self.id, tick, self.state)
+
+
+class JoinProgress:
+    """When the world last admitted one of a host's robots (monotonic s; 0: none yet).
+    A hosted robot's first join is bounded from then, not from its own first ask: a
+    world admitting thousands of robots answers the last of them after a minute."""
+
+    def __init__(self) -> None:
+        self.last = 0.0
 
 
 def _stuck(learner) -> bool:
