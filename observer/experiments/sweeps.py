@@ -2,10 +2,11 @@
 
 The thesis gives no value for the learner's patience (ticks a robot waits before it may
 count as stuck) nor for the mutation's sigma (a fraction of each allele's range): the
-sweep rule of docs/physics.md picks them from these values. ``daedalus readings`` reads
-one artifact per value, the cul-de-sac experiment crosses its patience cells with
-them, and tests/test_artifacts.py holds docs/artifacts/regenerate.sh to one command per
-value.
+sweep rule of docs/physics.md picks them from these values. ``daedalus experiment
+online --sweep NAME`` runs one study per value (``daedalus.cli.experiment_sweep``),
+``daedalus readings`` reads one artifact per value, the cul-de-sac experiment crosses
+its patience cells with them, and tests/test_artifacts.py holds
+docs/artifacts/regenerate.sh to one ``--sweep`` command per sweep.
 """
 
 from __future__ import annotations
