@@ -293,6 +293,7 @@ class Agent(RunVoices):
                 log.info("agent %d: joined run %s at tick %d", self.id, self.run, reply.tick)
                 if self.join_progress is not None:
                     self.join_progress.last = time.monotonic()
+                    self.join_progress.seen = True
                 if early is not None:  # a stale tick's answer is only counted late
                     self._on_perception(early)
                 if early_view is not None:
@@ -301,10 +302,14 @@ class Agent(RunVoices):
                         self.send(out)
                 return None
             if bounded:
-                seen = seen or bool(await loop.run_in_executor(None, live_runs, session,
-                                                               self.run, 1.0))
+                shared = self.join_progress
+                seen = seen or (shared is not None and shared.seen) or bool(
+                    await loop.run_in_executor(None, live_runs, session, self.run, 1.0))
+                if shared is not None and seen:
+                    shared.seen = True  # a router busy with thousands of joins answers
+                    # a liveliness query late: one robot of the host seeing it is enough
                 limit = max(self.join_timeout, SEEN_JOIN_TIMEOUT) if seen else self.join_timeout
-                since = t0 if self.join_progress is None else max(t0, self.join_progress.last)
+                since = t0 if shared is None else max(t0, shared.last)
                 if time.monotonic() - since >= limit:
                     self.exit_reason = await loop.run_in_executor(
                         None, self._no_world, session, seen, limit)
@@ -569,12 +574,16 @@ class Agent(RunVoices):
 
 
 class JoinProgress:
-    """When the world last admitted one of a host's robots (monotonic s; 0: none yet).
-    A hosted robot's first join is bounded from then, not from its own first ask: a
-    world admitting thousands of robots answers the last of them after a minute."""
+    """What a host's robots learnt of their world while joining: when it last admitted
+    one of them (monotonic s; 0: none yet), and whether any of them has seen it on the
+    router. A hosted robot's first join is bounded from that admission, not from its own
+    first ask, and by the seen world's bound once any of them saw it: a world admitting
+    thousands of robots answers the last of them after a minute, and a router that busy
+    answers some robots' liveliness queries too late."""
 
     def __init__(self) -> None:
         self.last = 0.0
+        self.seen = False
 
 
 def _stuck(learner) -> bool:

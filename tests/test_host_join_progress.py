@@ -15,12 +15,14 @@ from agents.process import Agent, JoinProgress
 BOUND = 0.4  # s: the seen world's join bound, shortened for the test
 
 
-def _first_join(agent: Agent, progress_for: float, monkeypatch) -> tuple[int | None, float]:
-    """Run ``agent``'s first join against a world that never answers it but is seen,
-    while another robot of the host is admitted every 0.1 s for ``progress_for`` s;
-    (exit code, seconds until it gave up)."""
+def _first_join(agent: Agent, progress_for: float, monkeypatch,
+                seen_here: bool = True) -> tuple[int | None, float]:
+    """Run ``agent``'s first join against a world that never answers it but is seen
+    (by this robot's own liveliness query if ``seen_here``), while another robot of the
+    host is admitted every 0.1 s for ``progress_for`` s; (exit code, seconds until it
+    gave up)."""
     monkeypatch.setattr(process, "SEEN_JOIN_TIMEOUT", BOUND)
-    monkeypatch.setattr(process, "live_runs", lambda *a, **k: ["r"])
+    monkeypatch.setattr(process, "live_runs", lambda *a, **k: ["r"] if seen_here else [])
     monkeypatch.setattr(Agent, "_query_join", lambda self, session, payload: [])
     monkeypatch.setattr(Agent, "_no_world", lambda self, session, seen, waited: "gave up")
 
@@ -33,6 +35,7 @@ def _first_join(agent: Agent, progress_for: float, monkeypatch) -> tuple[int | N
             while time.monotonic() < end:
                 if agent.join_progress is not None:
                     agent.join_progress.last = time.monotonic()
+                    agent.join_progress.seen = True
                 await asyncio.sleep(0.1)
 
         feeder = asyncio.ensure_future(others_admitted())
@@ -53,6 +56,15 @@ def test_a_hosted_robot_waits_while_its_host_is_being_admitted(monkeypatch):
     assert code == 2 and agent.exit_reason == "gave up"
     assert took >= 2.0 + BOUND - 0.15, took  # the bound counts from the last admission
     assert took < 2.0 + BOUND + 2.0, took
+
+
+def test_a_hosted_robot_takes_the_world_for_seen_when_its_host_has(monkeypatch):
+    """Its own liveliness query answered nothing in time (a router busy with thousands
+    of joins): another robot of the host saw the world, so the seen bound holds."""
+    agent = Agent("r", 3, "tcp/127.0.0.1:1", join_timeout=0.05)
+    agent.join_progress = JoinProgress()
+    code, took = _first_join(agent, 1.0, monkeypatch, seen_here=False)
+    assert code == 2 and took >= 1.0 + BOUND - 0.15, took
 
 
 def test_a_robot_alone_keeps_its_own_bound(monkeypatch):

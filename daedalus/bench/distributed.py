@@ -142,8 +142,10 @@ async def run_world(n: int, *, bare: bool = False, ticks: int = 300, seed: int =
     # reach a few seconds after joining (agents.tick_compiled), from the first tick
     extra = (["--noop"] if bare else ["--tick-kernel", "compiled"]) + ["--tick-thread",
                                                                          tick_thread]
+    early: dict[int, int] = {}  # processes that exited while the world ran: id -> code
     la = Launcher(list(range(n)), listen, run, extra=extra, wrap=wrap, per_process=per_process,
-                  credentials=creds, nice=nice)
+                  credentials=creds, nice=nice,
+                  on_exit=lambda k, code: early.setdefault(k, code) if not task.done() else None)
     folder = _profile_folder(profile)
     try:
         await la.start()
@@ -177,7 +179,9 @@ async def run_world(n: int, *, bare: bool = False, ticks: int = 300, seed: int =
             "ticks": stats.ticks, "complete": stats.complete, "coasted": stats.coasted,
             "overruns": stats.overruns, "joined": int(stats.joins),
             "world_rss_mb": _rss_mb(os.getpid()), "tick_profile": tick_profile,
-            "cpu": _cpu_per_tick(*cpu, n) if len(cpu) == 2 else None}
+            "cpu": _cpu_per_tick(*cpu, n) if len(cpu) == 2 else None,
+            "early_exits": [{"first_id": k, "code": code, "reason": la.procs[k].reason}
+                            for k, code in sorted(early.items())]}
 
 
 def _credentials(n: int, run: str, listen: str, per_process: int):

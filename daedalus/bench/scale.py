@@ -114,8 +114,12 @@ def bench_scale(robots=(1000,), per_process=(DEFAULT_PER_PROCESS,), ticks: int =
             "complete_share": r["complete"] / r["ticks"] if r["ticks"] else None,
             "cpu_per_tick": r["cpu"], "costs": costs[n],
             "wall_s": round(time.monotonic() - t0, 1),
+            "early_exits": r["early_exits"],
         }
         rows.append(row)
+        for e in r["early_exits"]:  # a process that left mid-run: why, in its own words
+            report(f"the process of robot {e['first_id']} exited with {e['code']} during the "
+                   f"run: {e['reason'] or '(nothing on stderr)'}")
         lm = row["latency_ms"]
         report(f"{n} robots in {row['processes']} processes, {r['joined']} joined: "
                f"{r['rate']:.1f} ticks/s (batch "
