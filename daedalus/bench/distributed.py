@@ -40,6 +40,7 @@ def _rss_total_mb(pid: int) -> float | None:
 
 
 _TICK_S = os.sysconf("SC_CLK_TCK")
+JOIN_WINDOW_S = 180.0  # s: how long the world waits for its agents, and they for it
 
 
 def _cpu_s(pid: int) -> float | None:
@@ -132,7 +133,7 @@ async def run_world(n: int, *, bare: bool = False, ticks: int = 300, seed: int =
     world = World(WorldOptions(
         scenario=sc, run=run, seed=env_seeds(seed, 1)[0],
         rules=np.broadcast_to(rules, (n, rules.size)).copy(), listen=listen, expected=n,
-        join_timeout=180.0, deadline=5.0 if rate is None else 1.0, max_ticks=ticks,
+        join_timeout=JOIN_WINDOW_S, deadline=5.0 if rate is None else 1.0, max_ticks=ticks,
         bare=bare, rate=rate, sessions=processes + 8, zenoh_kwargs=login,
         security=creds.security if creds else "open"))
     task = asyncio.ensure_future(world.run_async())
@@ -140,8 +141,10 @@ async def run_world(n: int, *, bare: bool = False, ticks: int = 300, seed: int =
                        return_when=asyncio.FIRST_COMPLETED)
     # the compiled plain tick loaded before the join: the steady state a run's agents
     # reach a few seconds after joining (agents.tick_compiled), from the first tick
-    extra = (["--noop"] if bare else ["--tick-kernel", "compiled"]) + ["--tick-thread",
-                                                                         tick_thread]
+    # the agents look for the world as long as it waits for them: at 10,000 robots the
+    # router answers no liveliness query for the first tens of seconds of the joins
+    extra = (["--noop"] if bare else ["--tick-kernel", "compiled"]) + [
+        "--tick-thread", tick_thread, "--join-timeout", f"{JOIN_WINDOW_S:g}"]
     early: dict[int, int] = {}  # processes that exited while the world ran: id -> code
     la = Launcher(list(range(n)), listen, run, extra=extra, wrap=wrap, per_process=per_process,
                   credentials=creds, nice=nice,
