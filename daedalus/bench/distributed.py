@@ -145,10 +145,14 @@ async def run_world(n: int, *, bare: bool = False, ticks: int = 300, seed: int =
     # router answers no liveliness query for the first tens of seconds of the joins
     extra = (["--noop"] if bare else ["--tick-kernel", "compiled"]) + [
         "--tick-thread", tick_thread, "--join-timeout", f"{JOIN_WINDOW_S:g}"]
-    early: dict[int, int] = {}  # processes that exited while the world ran: id -> code
+    early: dict[int, int] = {}  # processes that failed while the world ran: id -> code
+
+    def failed(k: int, code: int) -> None:
+        if code and not task.done():
+            early.setdefault(k, code)
+
     la = Launcher(list(range(n)), listen, run, extra=extra, wrap=wrap, per_process=per_process,
-                  credentials=creds, nice=nice,
-                  on_exit=lambda k, code: early.setdefault(k, code) if not task.done() else None)
+                  credentials=creds, nice=nice, on_exit=failed)
     folder = _profile_folder(profile)
     try:
         await la.start()
