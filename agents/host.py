@@ -24,9 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-from agents.lifecycle import TickGate, run_session, undeclare_all
+from agents.lifecycle import JoinProgress, TickGate, run_session, undeclare_all
 from agents.mind import control
-from agents.process import Agent, JoinProgress
+from agents.process import Agent
 from agents.protocol import keys
 from agents.protocol.bundle import decode_perceptions_columnar, encode_actions
 from agents.protocol.messages import ProtocolError

@@ -121,3 +121,16 @@ def undeclare_all(items) -> None:
             item.undeclare()
         except Exception as exc:  # noqa: BLE001 - one failure must not leak the rest
             log.warning("undeclare %r: %s", item, exc)
+
+
+class JoinProgress:
+    """What a host's robots learnt of their world while joining: when it last admitted
+    one of them (monotonic s; 0: none yet), and whether any of them has seen it on the
+    router. A hosted robot's first join is bounded from that admission, not from its own
+    first ask, and by the seen world's bound once any of them saw it: a world admitting
+    thousands of robots answers the last of them after a minute, and a router that busy
+    answers some robots' liveliness queries too late."""
+
+    def __init__(self) -> None:
+        self.last = 0.0
+        self.seen = False

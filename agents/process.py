@@ -40,7 +40,7 @@ from agents.agent_voices import RunVoices
 from agents.body import Body, SimBody
 from agents.discovery import live_runs
 from agents.genome import LENNARD_JONES, NEWTONIAN
-from agents.lifecycle import TickGate, run_session, undeclare_all
+from agents.lifecycle import JoinProgress, TickGate, run_session, undeclare_all
 from agents.mind import MindConfig, MindState, initial_state, mind_step
 from agents.mind_config import mind_config_of, perception_of
 from agents.mind_one import control_lists, plane_ints, plane_reals
@@ -571,19 +571,6 @@ class Agent(RunVoices):
         if self.checkpoint is None or self.state is None:
             return
         checkpoint_file.write(self.checkpoint, self.label, self.run, self.id, tick, self.state)
-
-
-class JoinProgress:
-    """What a host's robots learnt of their world while joining: when it last admitted
-    one of them (monotonic s; 0: none yet), and whether any of them has seen it on the
-    router. A hosted robot's first join is bounded from that admission, not from its own
-    first ask, and by the seen world's bound once any of them saw it: a world admitting
-    thousands of robots answers the last of them after a minute, and a router that busy
-    answers some robots' liveliness queries too late."""
-
-    def __init__(self) -> None:
-        self.last = 0.0
-        self.seen = False
 
 
 def _stuck(learner) -> bool:

@@ -10,7 +10,8 @@ import time
 
 import agents.process as process
 from agents.host import Host
-from agents.process import Agent, JoinProgress
+from agents.lifecycle import JoinProgress
+from agents.process import Agent
 
 BOUND = 0.4  # s: the seen world's join bound, shortened for the test
 
@@ -30,13 +31,18 @@ def _first_join(agent: Agent, progress_for: float, monkeypatch,
         loop = asyncio.get_running_loop()
         stopper = asyncio.ensure_future(asyncio.Event().wait())
 
+        never = asyncio.Event()  # the pace of the other robots' admissions: 0.1 s
+
         async def others_admitted():
             end = time.monotonic() + progress_for
             while time.monotonic() < end:
                 if agent.join_progress is not None:
                     agent.join_progress.last = time.monotonic()
                     agent.join_progress.seen = True
-                await asyncio.sleep(0.1)
+                try:
+                    await asyncio.wait_for(never.wait(), timeout=0.1)
+                except asyncio.TimeoutError:
+                    pass
 
         feeder = asyncio.ensure_future(others_admitted())
         t0 = time.monotonic()

@@ -146,13 +146,8 @@ async def run_world(n: int, *, bare: bool = False, ticks: int = 300, seed: int =
     extra = (["--noop"] if bare else ["--tick-kernel", "compiled"]) + [
         "--tick-thread", tick_thread, "--join-timeout", f"{JOIN_WINDOW_S:g}"]
     early: dict[int, int] = {}  # processes that failed while the world ran: id -> code
-
-    def failed(k: int, code: int) -> None:
-        if code and not task.done():
-            early.setdefault(k, code)
-
     la = Launcher(list(range(n)), listen, run, extra=extra, wrap=wrap, per_process=per_process,
-                  credentials=creds, nice=nice, on_exit=failed)
+                  credentials=creds, nice=nice, on_exit=_failures_while(task, early))
     folder = _profile_folder(profile)
     try:
         await la.start()
@@ -189,6 +184,16 @@ async def run_world(n: int, *, bare: bool = False, ticks: int = 300, seed: int =
             "cpu": _cpu_per_tick(*cpu, n) if len(cpu) == 2 else None,
             "early_exits": [{"first_id": k, "code": code, "reason": la.procs[k].reason}
                             for k, code in sorted(early.items())]}
+
+
+def _failures_while(task, early: dict[int, int]):
+    """A launcher's ``on_exit`` that notes into ``early`` (id -> exit code) every
+    process that fails while ``task`` (the world) still runs."""
+    def failed(k: int, code: int) -> None:
+        if code and not task.done():
+            early.setdefault(k, code)
+
+    return failed
 
 
 def _credentials(n: int, run: str, listen: str, per_process: int):
