@@ -38,6 +38,7 @@ import subprocess
 import tempfile
 from importlib import metadata
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -66,12 +67,31 @@ void *numba_runtime_build_excinfo_struct(void *a, void *b) {
     unreachable("numba_runtime_build_excinfo_struct"); return 0; }
 void *numba_unpickle(const char *d, int n, const char *h) {
     unreachable("numba_unpickle"); return 0; }
+
+/* The call an agent makes per perception: three arguments, a pointer, a buffer and an
+   int, none converted through argtypes (measured warm: fourteen converted arguments
+   took longer than the tick they called). a: the entry's address, then its first
+   twelve arguments as 64-bit words (NativeTick's argument block). */
+typedef long long (*daedalus_entry)(void *, long long, void *, void *, long long, void *,
+                                    void *, void *, void *, long long, void *, long long,
+                                    const char *, long long);
+long long daedalus_plain_tick(const long long *a, const char *rec, int size) {
+    daedalus_entry f = (daedalus_entry)a[0];
+    return f((void *)a[1], a[2], (void *)a[3], (void *)a[4], a[5], (void *)a[6],
+             (void *)a[7], (void *)a[8], (void *)a[9], a[10], (void *)a[11], a[12],
+             rec, (long long)size);
+}
 """
-# ints, n ints, reals, genes, n genes, f, f as bytes, ids, spins, scratch size, out,
-# out size, the perception record, its size
-_ARGTYPES = [ctypes.c_void_p, ctypes.c_int64, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int64,
-             ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int64,
-             ctypes.c_void_p, ctypes.c_int64, ctypes.c_char_p, ctypes.c_int64]
+
+
+class Library(NamedTuple):
+    """The loaded library: ``entry``, the address of the compiled ``answer_record``
+    (ints, n ints, reals, genes, n genes, f, f as bytes, ids, spins, scratch size, out,
+    out size, the perception record, its size); ``call``, the C function an agent calls
+    with an argument block (``NativeTick``), a record and its size."""
+
+    entry: int
+    call: object
 
 
 class NativeError(RuntimeError):
@@ -185,9 +205,9 @@ def _object_code() -> tuple[bytes, str]:
     return machine.emit_object(module), cf.native_name
 
 
-def load(build_missing: bool = True):
-    """The library's function (a ctypes function), building the library first if it is
-    missing and ``build_missing``; NativeError if it cannot be had."""
+def load(build_missing: bool = True) -> Library:
+    """The library (:class:`Library`), building it first if it is missing and
+    ``build_missing``; NativeError if it cannot be had."""
     path = library_path()
     key = str(path)
     if key in _LOADED:
@@ -198,12 +218,14 @@ def load(build_missing: bool = True):
         build(path)
     try:
         symbol = json.loads(path.with_suffix(".json").read_text())["symbol"]
-        fn = getattr(ctypes.CDLL(str(path)), symbol)
+        lib = ctypes.CDLL(str(path))
+        entry = ctypes.cast(getattr(lib, symbol), ctypes.c_void_p).value
+        call = lib.daedalus_plain_tick
     except (OSError, ValueError, KeyError, AttributeError) as exc:
         raise NativeError(f"cannot load {path}: {exc}") from None
-    fn.argtypes, fn.restype = _ARGTYPES, ctypes.c_int64
-    _LOADED[key] = fn
-    return fn
+    call.restype = ctypes.c_int64  # no argtypes: each one would be converted every call
+    _LOADED[key] = got = Library(entry, call)
+    return got
 
 
 def robot_ints(ints, spin: int, ident: int, run_b: bytes) -> np.ndarray:
@@ -232,7 +254,7 @@ class NativeTick:
     ``(action record, tick, command)``, or None: the Python path then reads the record
     (it has the last word on validity and on the error's words)."""
 
-    def __init__(self, fn, run: str, ident: int, ints, reals, genes, spin: int,
+    def __init__(self, lib: Library, run: str, ident: int, ints, reals, genes, spin: int,
                  worthiness: float, mutation_rate: float, rules_version: int) -> None:
         run_b = run.encode()
         out = np.frombuffer(bytearray(tick.ActionMsg(
@@ -244,20 +266,21 @@ class NativeTick:
         f = np.zeros(SCRATCH_FLOATS)
         ids = np.zeros(SCRATCH_FLOATS, np.int64)
         spins = np.zeros(SCRATCH_FLOATS, np.int64)
-        self._keep = (ints, reals, genes, f, ids, spins, out)  # the memory the pointers name
-        ptr = ctypes.c_void_p
-        self._args = (ptr(ints.ctypes.data), ints.size, ptr(reals.ctypes.data),
-                      ptr(genes.ctypes.data), genes.size, ptr(f.ctypes.data),
-                      ptr(f.ctypes.data), ptr(ids.ctypes.data), ptr(spins.ctypes.data),
-                      SCRATCH_FLOATS, ptr(out.ctypes.data), out.size)
+        # the argument block daedalus_plain_tick hands on: the entry, then its arguments
+        block = np.array([lib.entry, ints.ctypes.data, ints.size, reals.ctypes.data,
+                          genes.ctypes.data, genes.size, f.ctypes.data, f.ctypes.data,
+                          ids.ctypes.data, spins.ctypes.data, SCRATCH_FLOATS,
+                          out.ctypes.data, out.size], np.uint64).view(np.int64)
+        self._keep = (ints, reals, genes, f, ids, spins, out, block)  # what the block names
+        self._block = ctypes.c_void_p(block.ctypes.data)
         self._out = out
         self._cmd_at = tick.ACTION.size + len(run_b)
-        self._fn = fn
+        self._fn = lib.call
 
     def __call__(self, data: bytes) -> tuple[bytes, int, tuple] | None:
-        if type(data) is not bytes:  # the C side reads exactly a bytes object's buffer
-            return None
-        t = self._fn(*self._args, data, len(data))
+        if type(data) is not bytes or len(data) > codec.MAX_MESSAGE:
+            return None  # the C side reads exactly a bytes object's buffer, its size an int
+        t = self._fn(self._block, data, len(data))
         if t < 0:
             return None
         out = self._out.tobytes()
