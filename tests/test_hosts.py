@@ -92,7 +92,7 @@ def test_the_world_sends_each_host_one_bundle(monkeypatch):
         def put(self, data):
             sent.setdefault(self.name, []).append(data)
 
-    w.pubs = [Pub(f"own{k}") for k in range(6)]
+    w.pubs = {k: Pub(f"own{k}") for k in range(6)}
     monkeypatch.setattr(w, "_host_pub", lambda name: Pub(name))
     from agents.protocol.bundle import decode_perceptions_columnar
     from world.process import _empty_perception

@@ -38,6 +38,8 @@ class Membership:
             reply = self._leave(req)
         else:
             reply = self._admit(req)
+            if reply.accepted and self.host_of[k] is None:
+                self._own_pub(k)  # before the reply: its route is being made as it joins
         try:
             query.reply(query.key_expr, reply.encode())
         finally:

@@ -169,8 +169,6 @@ class World(Membership, TickTraffic, WorldOutput):
         run = self.run
         block = zenoh.CongestionControl.BLOCK
         self._session = session
-        self.pubs = [session.declare_publisher(keys.perception(run, k), congestion_control=block)
-                     for k in range(self.N)]
         self.status_pub = session.declare_publisher(keys.status(run), congestion_control=block)
         self.tele_pub = session.declare_publisher(keys.telemetry(run, "world"),
                                                   congestion_control=zenoh.CongestionControl.DROP)
@@ -210,9 +208,7 @@ class World(Membership, TickTraffic, WorldOutput):
             for d in decls:
                 d.undeclare()
             token.undeclare()
-            for p in self.pubs:
-                p.undeclare()
-            self._undeclare_hosts()
+            self._undeclare_publishers()
             self.status_pub.undeclare()
             self.tele_pub.undeclare()
 
@@ -288,7 +284,8 @@ class World(Membership, TickTraffic, WorldOutput):
         waiting: list = []
         while time.monotonic() < end and not self._stop.is_set():
             waiting = [k for k in np.nonzero(self.joined)[0].tolist()
-                       if self.host_of[k] is None and not self.pubs[k].matching_status.matching]
+                       if self.host_of[k] is None
+                       and not self._own_pub(k).matching_status.matching]
             waiting += self._host_routes_waiting()
             if not waiting:
                 return

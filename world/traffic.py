@@ -48,6 +48,10 @@ class TickTraffic:
         self.host_ix = np.full(self.N, -1, np.int64)
         self.host_names: list[str] = []
         self.host_pubs: dict[str, object] = {}
+        # a robot in a process of its own: its perception publisher, declared on first
+        # use (declaring one per robot up front cost 24 s at 10,000 robots, growing with
+        # the count, while no join was answered; a host's robots never need one)
+        self.pubs: dict[int, object] = {}
 
     def _set_host(self, k: int, name: str | None) -> None:
         """Robot ``k`` joined with host ``name`` (None: in a process of its own)."""
@@ -71,6 +75,18 @@ class TickTraffic:
             self.host_pubs[name] = pub
         return pub
 
+    def _own_pub(self, k: int):
+        """The publisher of robot ``k``'s perceptions on its own key, declared on first
+        use."""
+        import zenoh
+
+        pub = self.pubs.get(k)
+        if pub is None:
+            pub = self._session.declare_publisher(
+                keys.perception(self.run, k), congestion_control=zenoh.CongestionControl.BLOCK)
+            self.pubs[k] = pub
+        return pub
+
     def _split_by_host(self, ids: np.ndarray) -> tuple[list[int], dict[str, list[int]]]:
         """``ids`` (ascending) as (robots of their own process, host -> its robots)."""
         ids = np.asarray(ids, np.int64)
@@ -86,9 +102,11 @@ class TickTraffic:
         bundle per host for the robots a host runs."""
         own, hosted = self._split_by_host(ids)
         if own:
+            pubs = self.pubs
             for k, data in zip(own, encode_perceptions(self.run, t, self.N, p, flags, own,
                                                        inboxes)):
-                self.pubs[k].put(data)
+                pub = pubs.get(k)
+                (self._own_pub(k) if pub is None else pub).put(data)
         for name, members in hosted.items():
             self._host_pub(name).put(encode_perceptions_columnar(
                 self.run, t, name, self.N, p, flags, members, inboxes))
@@ -115,9 +133,10 @@ class TickTraffic:
         names = {self.host_names[h] for h in np.unique(hix[hix >= 0]).tolist()}
         return sorted(n for n in names if not self._host_pub(n).matching_status.matching)
 
-    def _undeclare_hosts(self) -> None:
-        for pub in self.host_pubs.values():
+    def _undeclare_publishers(self) -> None:
+        for pub in [*self.pubs.values(), *self.host_pubs.values()]:
             pub.undeclare()
+        self.pubs.clear()
         self.host_pubs.clear()
 
     @_decode_time
