@@ -149,6 +149,7 @@ async def run_world(n: int, *, bare: bool = False, ticks: int = 300, seed: int =
     la = Launcher(list(range(n)), listen, run, extra=extra, wrap=wrap, per_process=per_process,
                   credentials=creds, nice=nice, on_exit=_failures_while(task, early))
     folder = _profile_folder(profile)
+    t_launch = time.monotonic()
     try:
         await la.start()
     finally:
@@ -181,6 +182,8 @@ async def run_world(n: int, *, bare: bool = False, ticks: int = 300, seed: int =
             "ticks": stats.ticks, "complete": stats.complete, "coasted": stats.coasted,
             "overruns": stats.overruns, "joined": int(stats.joins),
             "world_rss_mb": _rss_mb(os.getpid()), "tick_profile": tick_profile,
+            # s from starting the agents to the first tick (every robot joined and routed)
+            "join_s": world.stats.started - t_launch if world.stats.started else None,
             "cpu": _cpu_per_tick(*cpu, n) if len(cpu) == 2 else None,
             "early_exits": [{"first_id": k, "code": code, "reason": la.procs[k].reason}
                             for k, code in sorted(early.items())]}

@@ -98,7 +98,7 @@ def bench_scale(robots=(1000,), per_process=(DEFAULT_PER_PROCESS,), ticks: int =
             "robots": n, "agents": n, "processes": r["processes"], "per_process": k,
             "agent_nice": nice,
             "scenario": scenario_name, "ticks": ticks, "ticks_done": r["ticks"],
-            "joined": r["joined"],
+            "joined": r["joined"], "join_s": r["join_s"],
             "rate_hz": rate, "ticks_per_s": r["rate"], "batch_ticks_per_s": b_rate,
             "distributed/batch": r["rate"] / b_rate if b_rate else None,
             "world_serial_ms_p50": _serial_ms(r["serial"]).get("total"),
@@ -121,7 +121,8 @@ def bench_scale(robots=(1000,), per_process=(DEFAULT_PER_PROCESS,), ticks: int =
             report(f"the process of robot {e['first_id']} exited with {e['code']} during the "
                    f"run: {e['reason'] or '(nothing on stderr)'}")
         lm = row["latency_ms"]
-        report(f"{n} robots in {row['processes']} processes, {r['joined']} joined: "
+        joined_in = f" in {r['join_s']:.0f} s" if r["join_s"] is not None else ""
+        report(f"{n} robots in {row['processes']} processes, {r['joined']} joined{joined_in}: "
                f"{r['rate']:.1f} ticks/s (batch "
                f"engine {b_rate:.1f}); world serial p50 {row['world_serial_ms_p50'] or 0:.1f} "
                f"ms; RSS {row['rss_mb_per_robot'] or 0:.2f} MB/robot; latency p50 {lm['50']} "
