@@ -154,17 +154,7 @@ async def run_world(n: int, *, bare: bool = False, ticks: int = 300, seed: int =
         await la.start()
     finally:
         os.environ.pop(PROFILE_ENV, None)
-    rss: list[float] = []
-    cpu: list[tuple] = []
-    pids = [ap.proc.pid for ap in la.procs.values()]
-    deadline = time.monotonic() + 600
-    while not task.done() and time.monotonic() < deadline:
-        await asyncio.wait({task}, timeout=0.05)
-        done = world.stats.ticks
-        if not rss and done >= ticks // 2:
-            rss = [r for r in (_rss_total_mb(ap.proc.pid) for ap in la.procs.values()) if r]
-        if len(cpu) == 0 and done >= ticks // 4 or len(cpu) == 1 and done >= 3 * ticks // 4:
-            cpu.append(_cpu_sample(world, pids))
+    rss, cpu = await _sample_while(task, world, la, ticks)
     if not task.done():
         world.request_stop("bench timeout")
     stats = await task
@@ -187,6 +177,23 @@ async def run_world(n: int, *, bare: bool = False, ticks: int = 300, seed: int =
             "cpu": _cpu_per_tick(*cpu, n) if len(cpu) == 2 else None,
             "early_exits": [{"first_id": k, "code": code, "reason": la.procs[k].reason}
                             for k, code in sorted(early.items())]}
+
+
+async def _sample_while(task, world, la, ticks: int) -> tuple[list[float], list[tuple]]:
+    """While the world runs (at most 600 s): the agents' RSS (MB) at half way, and CPU
+    samples at a quarter and three quarters of the ``ticks``."""
+    rss: list[float] = []
+    cpu: list[tuple] = []
+    pids = [ap.proc.pid for ap in la.procs.values()]
+    deadline = time.monotonic() + 600
+    while not task.done() and time.monotonic() < deadline:
+        await asyncio.wait({task}, timeout=0.05)
+        done = world.stats.ticks
+        if not rss and done >= ticks // 2:
+            rss = [r for r in (_rss_total_mb(ap.proc.pid) for ap in la.procs.values()) if r]
+        if len(cpu) == 0 and done >= ticks // 4 or len(cpu) == 1 and done >= 3 * ticks // 4:
+            cpu.append(_cpu_sample(world, pids))
+    return rss, cpu
 
 
 def _failures_while(task, early: dict[int, int]):
