@@ -40,6 +40,7 @@ def _rss_total_mb(pid: int) -> float | None:
 
 
 _TICK_S = os.sysconf("SC_CLK_TCK")
+WARM_UP_TICKS = 20  # the untimed full run before the rounds (its first tick loads kernels)
 JOIN_WINDOW_S = 180.0  # s: how long the world waits for its agents, and they for it
 
 
@@ -324,6 +325,10 @@ def bench_distributed(counts=(20, 60, 100), ticks: int = 300, repeats: int = 2, 
     from daedalus.bench.costs import tick_costs
 
     rows = []
+    # untimed: the first full world of this process loads its compiled kernels at its
+    # first tick (about half a second here), which a 300-tick round of the first count
+    # would otherwise carry and the later rounds not
+    asyncio.run(_one(min(counts), False, WARM_UP_TICKS, seed))
     for n in counts:
         runs = {k: [] for k in ("full", "secure", "full_asyncio", "bare", "asyncio_echo",
                                 "callback_echo", "hosts")}
@@ -355,4 +360,5 @@ def bench_distributed(counts=(20, 60, 100), ticks: int = 300, repeats: int = 2, 
                f"{row['world_serial_ms'].get('total', 0):.2f} ms/tick; agent RSS max "
                f"{row['agent_rss_mb'] or 0:.1f} MB")
     return {"timing": f"median of {repeats} alternated rounds (bare, full, full secured, full "
-                      "with the asyncio tick, hosts, asyncio echo, callback echo)", "runs": rows}
+                      "with the asyncio tick, hosts, asyncio echo, callback echo), after one "
+                      f"untimed full run of {WARM_UP_TICKS} ticks", "runs": rows}
