@@ -215,6 +215,19 @@ def _cpu(row: dict, key: str) -> str:
     return ", ".join(_num(v, '.1f') for v in vals) + " ms" if vals else NOT_RECORDED
 
 
+def _joined(row: dict) -> str:
+    """Agents joined, in how long from their launch, and the deaths and rejoins the
+    world recorded."""
+    if "joined" not in row:
+        return NOT_RECORDED
+    out = _num(row["joined"], "d")
+    if row.get("join_s") is not None:
+        out += f" in {row['join_s']:.0f} s"
+    if row.get("deaths"):
+        out += f"; {row['deaths']} deaths, {_num(row.get('rejoins'), 'd')} rejoins"
+    return out
+
+
 def _scale(raw: dict) -> list[str]:
     lines = ["Latency: from a perception's publication to its action's arrival, over every "
              "action, then per robot (each robot's own p50 and p99: the median over robots "
@@ -230,8 +243,7 @@ def _scale(raw: dict) -> list[str]:
         rate = row.get("rate_hz")
         lines.append(f"| {row.get('robots', row.get('agents'))} | "
                      f"{_num(row.get('processes'), 'd')} | "
-                     f"{_num(row.get('joined'), 'd') if 'joined' in row else NOT_RECORDED} | "
-                     f"{row.get('ticks')} | "
+                     f"{_joined(row)} | {row.get('ticks')} | "
                      f"{'lockstep' if rate is None else _num(rate, 'g', ' Hz')} | "
                      f"{_num(row.get('ticks_per_s'), '.1f')} | "
                      f"{_num(row.get('batch_ticks_per_s'), '.0f')} | "

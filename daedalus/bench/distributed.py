@@ -172,6 +172,8 @@ async def run_world(n: int, *, bare: bool = False, ticks: int = 300, seed: int =
             "robot_latencies": [np.array(d) for d in world.robot_latencies],
             "ticks": stats.ticks, "complete": stats.complete, "coasted": stats.coasted,
             "overruns": stats.overruns, "joined": int(stats.joins),
+            # robots declared dead (lease or silent) in the run, and rejoins after one
+            "deaths": int(stats.deaths), "rejoins": int(stats.rejoins),
             "world_rss_mb": _rss_mb(os.getpid()), "tick_profile": tick_profile,
             # s from starting the agents to the first tick (every robot joined and routed)
             "join_s": world.stats.started - t_launch if world.stats.started else None,
