@@ -149,3 +149,40 @@ def test_the_tick_gate_waits_for_the_tick_in_flight_then_lets_none_through():
     assert done == ["tick", "closed"]
     with gate as open_:
         assert not open_
+
+
+class _Session:
+    """What the world declares, by key (a stand-in for a Zenoh session)."""
+
+    def __init__(self) -> None:
+        self.declared: list[str] = []
+
+    def declare_publisher(self, key: str, **_kw):
+        self.declared.append(str(key))
+        return object()
+
+
+class _Query:
+    def __init__(self, key: str) -> None:
+        self.key_expr, self.replies = key, []
+
+    def reply(self, key, data: bytes) -> None:
+        self.replies.append(data)
+
+    def drop(self) -> None:
+        pass
+
+
+def test_a_robot_of_its_own_process_gets_its_publisher_at_its_join_and_a_hosted_none():
+    """The world declares a robot's perception publisher when the robot joins alone in
+    its process (before the reply), never one for a host's robot, and none up front:
+    declarations cost more the more a session has (10,000 of them kept a world from
+    answering any join for tens of seconds)."""
+    w = _world()
+    w._session = _Session()
+    for k, host in [(0, None), (1, "ha"), (2, "ha"), (3, None)]:
+        q = _Query(keys.join("h", k))
+        w._on_join(q, JoinRequest("h", k, "sim", 100 + k, host=host).encode())
+        assert len(q.replies) == 1
+    assert w._session.declared == [keys.perception("h", 0), keys.perception("h", 3)]
+    assert sorted(w.pubs) == [0, 3]
