@@ -49,8 +49,8 @@ class TickTraffic:
         self.host_names: list[str] = []
         self.host_pubs: dict[str, object] = {}
         # a robot in a process of its own: its perception publisher, declared on first
-        # use (declaring one per robot up front cost 24 s at 10,000 robots, growing with
-        # the count, while no join was answered; a host's robots never need one)
+        # use (declared up front, one per robot, they kept a 10,000-robot world from
+        # answering any join for tens of seconds; a host's robots never need one)
         self.pubs: dict[int, object] = {}
 
     def _set_host(self, k: int, name: str | None) -> None:
@@ -65,26 +65,23 @@ class TickTraffic:
 
     def _host_pub(self, name: str):
         """The publisher of host ``name``'s perception bundles, declared on first use."""
-        import zenoh
-
         pub = self.host_pubs.get(name)
-        if pub is None:
-            pub = self._session.declare_publisher(
-                keys.host_perception(self.run, name),
-                congestion_control=zenoh.CongestionControl.BLOCK)
-            self.host_pubs[name] = pub
-        return pub
+        return pub if pub is not None else self._declare(
+            self.host_pubs, name, keys.host_perception(self.run, name))
 
     def _own_pub(self, k: int):
         """The publisher of robot ``k``'s perceptions on its own key, declared on first
         use."""
-        import zenoh
-
         pub = self.pubs.get(k)
-        if pub is None:
-            pub = self._session.declare_publisher(
-                keys.perception(self.run, k), congestion_control=zenoh.CongestionControl.BLOCK)
-            self.pubs[k] = pub
+        return pub if pub is not None else self._declare(
+            self.pubs, k, keys.perception(self.run, k))
+
+    def _declare(self, cache: dict, name, key: str):
+        """A BLOCK publisher on ``key``, kept as ``cache[name]``."""
+        import zenoh  # lazy: the world's module imports without the transport
+
+        pub = cache[name] = self._session.declare_publisher(
+            key, congestion_control=zenoh.CongestionControl.BLOCK)
         return pub
 
     def _split_by_host(self, ids: np.ndarray) -> tuple[list[int], dict[str, list[int]]]:
@@ -102,11 +99,9 @@ class TickTraffic:
         bundle per host for the robots a host runs."""
         own, hosted = self._split_by_host(ids)
         if own:
-            pubs = self.pubs
             for k, data in zip(own, encode_perceptions(self.run, t, self.N, p, flags, own,
                                                        inboxes)):
-                pub = pubs.get(k)
-                (self._own_pub(k) if pub is None else pub).put(data)
+                self._own_pub(k).put(data)
         for name, members in hosted.items():
             self._host_pub(name).put(encode_perceptions_columnar(
                 self.run, t, name, self.N, p, flags, members, inboxes))
