@@ -373,7 +373,7 @@ BLOCKS = [
     Block("scale", "bench-scale.json", "daedalus bench scale --robots 1000 --per-process "
           "50,100,250,500 --ticks 300 --artifact docs/artifacts/bench-scale.json", _scale),
     Block("scale-10000", "bench-scale-10000.json", "daedalus bench scale --robots 10000 "
-          "--per-process 500 --ticks 30 --artifact docs/artifacts/bench-scale-10000.json",
+          "--per-process 500 --ticks 300 --artifact docs/artifacts/bench-scale-10000.json",
           _scale),
     Block("scale-netns", "bench-scale-netns.json", "daedalus bench scale --netns --robots 1000 "
           "--ticks 100 --artifact docs/artifacts/bench-scale-netns.json", _scale),
@@ -392,7 +392,7 @@ DOC_BLOCKS = [
     Block("costs-scale", "bench-scale.json", "daedalus bench scale --robots 1000 --per-process "
           "50,100,250,500 --ticks 300 --artifact docs/artifacts/bench-scale.json", _costs),
     Block("costs-scale-10000", "bench-scale-10000.json", "daedalus bench scale --robots 10000 "
-          "--per-process 500 --ticks 30 --artifact docs/artifacts/bench-scale-10000.json",
+          "--per-process 500 --ticks 300 --artifact docs/artifacts/bench-scale-10000.json",
           _costs),
 ]
 DOCS = ROOT / "docs" / "distributed.md"

@@ -53,7 +53,7 @@ daedalus bench tests --artifact docs/artifacts/test-suite.json
 daedalus bench first-hour --artifact docs/artifacts/first-hour.json
 daedalus bench distributed --counts 60,100 --ticks 300 --repeats 3 --artifact docs/artifacts/bench-distributed.json
 daedalus bench scale --robots 1000 --per-process 50,100,250,500 --ticks 300 --artifact docs/artifacts/bench-scale.json
-daedalus bench scale --robots 10000 --per-process 500 --ticks 30 --artifact docs/artifacts/bench-scale-10000.json
+daedalus bench scale --robots 10000 --per-process 500 --ticks 300 --artifact docs/artifacts/bench-scale-10000.json
 daedalus bench scale --netns --robots 1000 --ticks 100 --artifact docs/artifacts/bench-scale-netns.json
 daedalus bench scale --robots 100 --per-process 1 --scenario corridor --rate 10 --ticks 300 --artifact docs/artifacts/bench-realtime-100.json
 daedalus bench scale --robots 1000 --rate 10 --ticks 300 --artifact docs/artifacts/bench-realtime-1000.json
