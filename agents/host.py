@@ -34,6 +34,13 @@ from agents.protocol.transport import bridge, liveliness_bridge
 
 log = logging.getLogger("daedalus.agent")
 JOIN_THREADS = 32  # the most join queries one host has in flight
+# A host's session lease (ms): the router drops a client it has heard nothing from for
+# this long. A robot alone in its process keeps the two seconds of LEASE_MS; a host
+# starting hundreds of robots on a machine whose cores the other hosts and the world's
+# admissions share missed that at 10,000 robots (the router's log: "expired after 2000
+# milliseconds"), and its joined robots were declared dead. The world's own detector
+# (WorldOptions.death_after, the same 10 s) still bounds a hung host's death.
+HOST_LEASE_MS = 10_000
 
 
 def host_name(ids: list[int]) -> str:
@@ -58,6 +65,7 @@ class Host:
         self.run = None if run is None else keys.check_run(run)
         self.connect = connect
         self.zenoh_kwargs = zenoh_kwargs or {}
+        self.lease_ms = HOST_LEASE_MS
         self.join_timeout = join_timeout
         self.parent_pid = parent_pid
         self.tick_thread = tick_thread

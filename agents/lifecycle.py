@@ -2,9 +2,10 @@
 session, finding the run, cleanup. Shared by one robot (``agents.process.Agent``) and a
 host of several (``agents.host.Host``).
 
-The owner has ``connect``, ``zenoh_kwargs``, ``run`` (None: the only world's),
-``join_timeout``, ``parent_pid``, ``exit_reason`` and ``label`` (for logs); ``run`` is
-set on it once found, ``exit_reason`` on every exit but a served one.
+The owner has ``connect``, ``zenoh_kwargs``, ``lease_ms`` (its session's Zenoh lease:
+how long the router waits for a sign of life before dropping it), ``run`` (None: the
+only world's), ``join_timeout``, ``parent_pid``, ``exit_reason`` and ``label`` (for
+logs); ``run`` is set on it once found, ``exit_reason`` on every exit but a served one.
 """
 
 from __future__ import annotations
@@ -51,7 +52,8 @@ async def run_session(owner, serve: Callable[..., Awaitable[int]],
     watcher = asyncio.ensure_future(watch_parent(owner, stop)) if owner.parent_pid else None
     try:
         try:
-            cfg = zenoh_config("client", connect=[owner.connect], **owner.zenoh_kwargs)
+            cfg = zenoh_config("client", connect=[owner.connect], lease_ms=owner.lease_ms,
+                              **owner.zenoh_kwargs)
             session = await loop.run_in_executor(None, zenoh.open, cfg)
         except Exception as exc:  # ZError for unreachable routers, ValueError for a config
             why = "" if owner.zenoh_kwargs.get("user") else (

@@ -55,7 +55,7 @@ from agents.protocol.messages import (
     ProtocolError,
 )
 from agents.protocol.tick import ActionBuffer, PerceptionView, read_perception
-from agents.protocol.transport import bridge, liveliness_bridge
+from agents.protocol.transport import LEASE_MS, bridge, liveliness_bridge
 from agents.snapshots import MindHistory
 from agents.tick_native import NativeError, NativeTick
 from agents.tick_profile import TickProfile
@@ -102,6 +102,7 @@ class Agent(RunVoices):
         self.noop = noop
         self.checkpoint = Path(checkpoint) if checkpoint else None
         self.zenoh_kwargs = zenoh_kwargs or {}
+        self.lease_ms = LEASE_MS
         self.join_timeout = join_timeout
         self.cfg: MindConfig | None = None
         self.state: MindState | None = None

@@ -4,7 +4,8 @@ Facts measured on this machine (eclipse-zenoh 1.10.2):
 - agents and observers are *clients* of a router (peer mode meshes every process);
 - multicast scouting off, endpoints explicit (the defaults listen on all interfaces);
 - ``transport.link.tx.lease`` 2000 ms: a hung process is declared dead in ~2 s (a killed
-  one in milliseconds, when its socket closes);
+  one in milliseconds, when its socket closes); a host of several robots asks for
+  ``agents.host.HOST_LEASE_MS`` (the router waits as long as the client's lease says);
 - callbacks copy the payload and hand it to the event loop with
   ``call_soon_threadsafe``; no Zenoh call is ever made inside a callback;
 - tick traffic uses congestion control BLOCK; publishers are declared once;
