@@ -18,8 +18,8 @@ from pathlib import Path
 
 from daedalus import artifacts
 from daedalus.evolve_table import SHIPPED, evolve_rows
-from observer.experiments import online_results
-from observer.experiments.rooms_table import markdown, title
+from observer.experiments import online_report
+from observer.experiments.rooms_report import markdown, title
 from observer.law_shapes_report import shapes_markdown
 
 ROOT = artifacts.ROOT
@@ -433,7 +433,7 @@ def _shapes(raw: dict) -> list[str]:
 
 def _online(part: str):
     def render(raw: dict) -> list[str]:
-        return getattr(online_results, f"{part}_markdown")(raw)
+        return getattr(online_report, f"{part}_markdown")(raw)
     return render
 
 

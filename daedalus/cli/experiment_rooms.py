@@ -13,7 +13,7 @@ from pathlib import Path
 from daedalus.cli.artifact_opt import add_artifact_option
 from daedalus.cli.common import add_robots_option, positive_int
 from daedalus.cli.errors import UserError
-from observer.experiments.rooms_table import fmt, write_tables
+from observer.experiments.rooms_report import fmt, plot_runs, write_tables
 
 
 def add_parser(kinds) -> None:
@@ -64,8 +64,6 @@ def main(args) -> int:
                 f"{row['seconds']:.0f} s")
     files = []
     if args.pictures:
-        from observer.experiments.rooms_plots import plot_runs
-
         run.say("  drawing one run per curve ...")
         files.append(str(plot_runs(CURVES, args.seed, run.out / "rooms-runs.png", steps,
                                    args.robots, args.scenario)))
