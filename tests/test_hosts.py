@@ -103,6 +103,34 @@ def test_the_world_sends_each_host_one_bundle(monkeypatch):
     assert [v.id for v in cols.views()] == [1, 3, 5]
 
 
+def test_every_bundle_of_a_tick_is_encoded_before_the_first_put(monkeypatch):
+    """A put wakes its host, which then takes a share of the cores from the encoding
+    still to do (docs/distributed.md, "Ten thousand robots are bound by the two cores")."""
+    from world import traffic
+    from world.process import _empty_perception
+
+    w = _world(8)
+    for k in range(8):
+        _join(w, k, f"h{k % 3}" if k else None)
+    order: list[str] = []
+    encode = traffic.encode_perceptions_columnar
+
+    def encoding(*args, **kw):
+        order.append("encode")
+        return encode(*args, **kw)
+
+    class Pub:
+        def put(self, _data):
+            order.append("put")
+
+    monkeypatch.setattr(traffic, "encode_perceptions_columnar", encoding)
+    monkeypatch.setattr(w, "_host_pub", lambda name: Pub())
+    w.pubs = {0: Pub()}
+    w._send(0, list(range(8)), _empty_perception(w.N, w.D), np.full(w.N, 1), {})
+    assert order.count("encode") == 3 and order.count("put") == 4
+    assert order[:3] == ["encode"] * 3  # every bundle before any put, the own robot's too
+
+
 @pytest.mark.parametrize("ids, k, want", [([0, 1, 2, 3, 4], 2, [[0, 1], [2, 3], [4]]),
                                           ([5, 9], 10, [[5, 9]])])
 def test_launcher_groups(ids, k, want):
