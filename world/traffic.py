@@ -100,8 +100,8 @@ class TickTraffic:
         own, hosted = self._split_by_host(ids)
         # Every message is encoded before the first is put: each put wakes an agent
         # process, and on a machine with fewer cores than processes every one awake takes
-        # its share of the world's core from the encoding still to do (measured at 2,000
-        # robots in hosts of 100: encode 4.3 ms while the hosts woke, 1.1 ms alone).
+        # its share of the world's core from the encoding still to do (docs/distributed.md,
+        # "Ten thousand robots are bound by the two cores").
         bundles = [(self._host_pub(name), encode_perceptions_columnar(
             self.run, t, name, self.N, p, flags, members, inboxes))
             for name, members in hosted.items()]
