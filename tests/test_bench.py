@@ -6,6 +6,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from daedalus import artifacts, tables
@@ -117,7 +118,24 @@ def test_bench_distributed_has_every_floor(tmp_path):
     assert row["ratios"]["full/bare"] == pytest.approx(row["ticks_per_s"] /
                                                        row["bare_ticks_per_s"])
     assert {len(v) for v in row["samples"].values()} == {1}
+    # one round: the round-by-round ratio is that round's, the ratio of medians too
+    paired = row["paired_ratios"]
+    assert set(paired) == {"full/callback_echo", "secure/open"}
+    for key, p in paired.items():
+        assert p["rounds"] == [pytest.approx(row["ratios"][key])] and p["se"] is None, key
     assert artifacts.read(path)["artifact"] == "bench-distributed"
+
+
+def test_per_round_ratios_pair_each_round_with_its_neighbour():
+    from daedalus.bench.distributed import per_round
+
+    p = per_round([60.0, 90.0, 30.0], [200.0, 150.0, 100.0])
+    assert p["rounds"] == pytest.approx([0.3, 0.6, 0.3])
+    assert p["median"] == pytest.approx(0.3) and p["mean"] == pytest.approx(0.4)
+    assert p["se"] == pytest.approx(np.std([0.3, 0.6, 0.3], ddof=1) / np.sqrt(3))
+    assert per_round([1.0], [4.0])["se"] is None
+    with pytest.raises(ValueError, match="equal"):
+        per_round([1.0, 2.0], [1.0])
 
 
 @pytest.mark.integration

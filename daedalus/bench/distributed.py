@@ -7,7 +7,9 @@ two thinnest-agent echo floors of :mod:`daedalus.bench.echo_floor` (one router, 
 agent processes answering from asyncio, or from inside the Zenoh callback). Alternating
 keeps a shared, noisy machine from favouring one side; medians are reported, with the
 ratios ``full / bare``, ``full / asyncio echo`` and ``full / callback echo`` (1.0 = no
-cost above that floor), all from the same run.
+cost above that floor), all from the same run. ``full / callback echo`` and ``secure /
+open`` are also taken round by round (``paired_ratios``: each round's two runs are
+neighbours), with their median and standard error.
 """
 
 from __future__ import annotations
@@ -266,7 +268,11 @@ def _round(n, ticks, seed, host_size, runs, echo_cpu) -> dict:
     the full run's measurement (rss, serial part, cpu)."""
     from daedalus.bench.echo_floor import router
 
+    e_cpu, c_cpu = {}, {}
     runs["bare"].append(asyncio.run(_one(n, True, ticks, seed))["rate"])
+    # the callback echo, the full run and the secured run back to back: the pairs of
+    # PAIRED are each taken minutes apart at most, on a machine whose speed drifts
+    runs["callback_echo"].append(router(n, ticks, "callback", cpu=c_cpu))
     full = asyncio.run(_one(n, False, ticks, seed))
     runs["full"].append(full["rate"])
     runs["secure"].append(asyncio.run(run_world(n, ticks=ticks, seed=seed, secure=True))["rate"])
@@ -274,11 +280,26 @@ def _round(n, ticks, seed, host_size, runs, echo_cpu) -> dict:
                                                  tick_thread="asyncio"))["rate"])
     runs["hosts"].append(asyncio.run(run_world(n, ticks=ticks, seed=seed,
                                                per_process=host_size))["rate"])
-    e_cpu, c_cpu = {}, {}
     runs["asyncio_echo"].append(router(n, ticks, "asyncio", cpu=e_cpu))
-    runs["callback_echo"].append(router(n, ticks, "callback", cpu=c_cpu))
     echo_cpu.append({"asyncio": e_cpu, "callback": c_cpu})
     return full
+
+
+# ratios also taken round by round (numerator, denominator): the two runs of a pair are
+# neighbours in a round, so a machine that drifts between rounds moves both
+PAIRED = {"full/callback_echo": ("full", "callback_echo"), "secure/open": ("secure", "full")}
+
+
+def per_round(num: list[float], den: list[float]) -> dict:
+    """The ratio ``num[i] / den[i]`` of each round, with their median, mean and the
+    mean's standard error (None for one round)."""
+    if len(num) != len(den) or not num:
+        raise ValueError(f"per_round needs two equal, non-empty lists, got {len(num)} "
+                         f"and {len(den)}")
+    r = [a / b for a, b in zip(num, den)]
+    se = statistics.stdev(r) / len(r) ** 0.5 if len(r) > 1 else None
+    return {"rounds": r, "median": statistics.median(r), "mean": statistics.fmean(r),
+            "se": se}
 
 
 def _row(n, ticks, repeats, host_size, runs, rss, serial, cpu, echo_cpu, costs) -> dict:
@@ -304,6 +325,9 @@ def _row(n, ticks, repeats, host_size, runs, rss, serial, cpu, echo_cpu, costs) 
                    "full/callback_echo": med["full"] / med["callback_echo"],
                    "callback_tick/asyncio_tick": med["full"] / med["full_asyncio"],
                    "hosts/callback_echo": med["hosts"] / med["callback_echo"]},
+        # the same ratios round by round (PAIRED): steadier than the ratio of medians
+        # when the machine's speed drifts between rounds
+        "paired_ratios": {k: per_round(runs[a], runs[b]) for k, (a, b) in PAIRED.items()},
         "ratio": med["bare"] / med["full"],  # bare / full, as before
         "agent_rss_mb": max(rss) if rss else None,
         "agent_rss_mb_median": statistics.median(rss) if rss else None,
@@ -358,9 +382,11 @@ def bench_distributed(counts=(20, 60, 100), ticks: int = 300, repeats: int = 2, 
                f"{med['secure']:.1f}: {r['secure/open']:.2f}x), asyncio tick "
                f"{med['full_asyncio']:.1f}, bare {med['bare']:.1f}, asyncio echo "
                f"{med['asyncio_echo']:.1f}, callback echo {med['callback_echo']:.1f}; "
-               f"full/callback echo {r['full/callback_echo']:.2f}; world serial "
+               f"full/callback echo {r['full/callback_echo']:.2f} (round by round: median "
+               f"{row['paired_ratios']['full/callback_echo']['median']:.2f}); world serial "
                f"{row['world_serial_ms'].get('total', 0):.2f} ms/tick; agent RSS max "
                f"{row['agent_rss_mb'] or 0:.1f} MB")
-    return {"timing": f"median of {repeats} alternated rounds (bare, full, full secured, full "
-                      "with the asyncio tick, hosts, asyncio echo, callback echo), after one "
-                      f"untimed full run of {WARM_UP_TICKS} ticks", "runs": rows}
+    return {"timing": f"median of {repeats} alternated rounds (bare, callback echo, full, full "
+                      "secured, full with the asyncio tick, hosts, asyncio echo), after one "
+                      f"untimed full run of {WARM_UP_TICKS} ticks; paired ratios round by "
+                      "round", "runs": rows}
