@@ -6,6 +6,8 @@ fork in a process that holds one hangs). Each agent watches its parent and stops
 the launcher disappears, so a killed launcher leaves nothing running; a normal stop
 sends SIGTERM, waits, then SIGKILLs stragglers. The last line an agent wrote on stderr
 is kept as its ``reason`` (an agent that cannot find its world says why in one line).
+The agents run the launcher's own code (:func:`own_daedalus`), even when it is started
+from a folder that holds another checkout of daedalus.
 """
 
 from __future__ import annotations
@@ -21,6 +23,35 @@ from pathlib import Path
 
 from agents.host import host_name
 from agents.protocol.transport import PASSWORD_ENV, agent_env
+
+# The folder that holds the daedalus package this process runs (a checkout, or
+# site-packages): the agents it starts import from there first.
+CODE_ROOT = Path(__file__).resolve().parents[1]
+# Python 3.10 has no -P: the same, by hand (the working directory is sys.path[0] of -c)
+_WITHOUT_CWD = ("import runpy, sys; sys.path.pop(0); "
+                "runpy.run_module('daedalus', run_name='__main__', alter_sys=True)")
+
+
+def own_daedalus() -> list[str]:
+    """The command that runs this process's own ``daedalus``: ``python -m daedalus``
+    without the working directory first on the module path, where a checkout of another
+    version would win (with :func:`own_code_env`, which puts :data:`CODE_ROOT` first)."""
+    if sys.version_info >= (3, 11):
+        return [sys.executable, "-P", "-m", "daedalus"]
+    return [sys.executable, "-c", _WITHOUT_CWD]
+
+
+def own_code_env(env: dict[str, str]) -> dict[str, str]:
+    """``env`` with :data:`CODE_ROOT` first on ``PYTHONPATH``, unless it is this
+    interpreter's site-packages (found there anyway; put first, it would come before the
+    standard library)."""
+    import sysconfig  # lazy: only where agents are started
+
+    paths = sysconfig.get_paths()
+    if str(CODE_ROOT) in {paths["purelib"], paths["platlib"]}:
+        return dict(env)
+    before = env.get("PYTHONPATH")
+    return {**env, "PYTHONPATH": str(CODE_ROOT) + (os.pathsep + before if before else "")}
 
 
 def parse_ids(text: str) -> list[int]:
@@ -123,7 +154,7 @@ class Launcher:
         group = self.groups.get(k, [k])
         who = (["--id", str(k)] if self.per_process == 1
                else ["--ids", ids_text(group)])
-        cmd = [sys.executable, "-m", "daedalus", "agent", *who, "--connect",
+        cmd = [*own_daedalus(), "agent", *who, "--connect",
                self.connect, *(["--run", self.run] if self.run is not None else []),
                "--parent-pid", str(os.getpid()), "--nice", str(self.nice), *self.extra]
         if self.per_agent_extra is not None:
@@ -147,7 +178,8 @@ class Launcher:
         if self.log_dir is not None:
             self.log_dir.mkdir(parents=True, exist_ok=True)
             out = err = open(self.log_dir / f"agent-{k}.log", "ab")
-        env = {**agent_env(), "PYTHONUNBUFFERED": "1"}
+        # the agents run this launcher's code, wherever it is started from
+        env = own_code_env({**agent_env(), "PYTHONUNBUFFERED": "1"})
         env.pop("PYTHONDONTWRITEBYTECODE", None)  # let a hundred starts share cached bytecode
         if self.credentials is not None:
             # Its own password alone: none of the others', none from this environment.
