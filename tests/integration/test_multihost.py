@@ -293,6 +293,7 @@ def test_cutting_a_hosts_link_mid_run(lan, tmp_path):
         assert any(j["id"] == e["id"] and j["tick"] >= e["tick"] for j in rejoins), e
 
 
+@pytest.mark.slow  # a benchmark run (the namespace hosts themselves: the tests above)
 @pytest.mark.timeout(900)
 def test_bench_scale_across_namespace_hosts():
     """``daedalus bench scale --netns``: the 1,000-robot world on host A, its robots in
