@@ -221,6 +221,9 @@ def _evaluation(report) -> dict:
 def _scale_in_namespaces(args, counts) -> dict:
     """Build three namespace hosts, run the scale benchmark inside host A with the agents
     on B and C, tear everything down (also on failure or Ctrl-C); the inner run's JSON."""
+    import os
+
+    from daedalus.launcher import own_code_env, own_daedalus
     from daedalus.netns import Network, unavailable_reason
 
     reason = unavailable_reason()
@@ -230,14 +233,15 @@ def _scale_in_namespaces(args, counts) -> dict:
     timeout = 120.0 + 900.0 * len(counts)
     with Network(3) as net:
         a = net["a"]
-        cmd = [sys.executable, "-m", "daedalus", "bench", "scale", "--robots",
+        cmd = [*own_daedalus(), "bench", "scale", "--robots",
                ",".join(map(str, counts)), "--ticks", str(args.ticks), "--inner-host", a.ip,
                "--per-process", str(args.per_process), "--scenario", args.scenario,
                *(["--rate", str(args.rate)] if args.rate is not None else []),
                "--agent-netns", f"{net['b'].netns},{net['c'].netns}", "--json"]
         print(f"hosts: world on {a.netns} ({a.ip}), agents on {net['b'].netns} and "
               f"{net['c'].netns}", file=sys.stderr, flush=True)
-        proc = a.popen(cmd, stdout=subprocess.PIPE, text=True)
+        proc = a.popen(cmd, stdout=subprocess.PIPE, text=True,
+                       env=own_code_env(dict(os.environ)))
         try:
             stdout, _ = proc.communicate(timeout=timeout)
         except subprocess.TimeoutExpired:
