@@ -296,10 +296,12 @@ def per_round(num: list[float], den: list[float]) -> dict:
     if len(num) != len(den) or not num:
         raise ValueError(f"per_round needs two equal, non-empty lists, got {len(num)} "
                          f"and {len(den)}")
+    # lazy: the experiment layer loads the engine, which a bench run loads anyway
+    from observer.experiments.layer import mean_se
+
     r = [a / b for a, b in zip(num, den)]
-    se = statistics.stdev(r) / len(r) ** 0.5 if len(r) > 1 else None
-    return {"rounds": r, "median": statistics.median(r), "mean": statistics.fmean(r),
-            "se": se}
+    mean, se = mean_se(r)
+    return {"rounds": r, "median": statistics.median(r), "mean": mean, "se": se}
 
 
 def _row(n, ticks, repeats, host_size, runs, rss, serial, cpu, echo_cpu, costs) -> dict:
