@@ -6,12 +6,12 @@ from __future__ import annotations
 NOT_RECORDED = "not recorded"
 
 
-def _num(x, fmt: str, unit: str = "") -> str:
+def num(x, fmt: str, unit: str = "") -> str:
     """``x`` as printed (never rescaled: the printed number is the artifact's value)."""
     if x is None or isinstance(x, bool) or not isinstance(x, (int, float)):
         return NOT_RECORDED
     return f"{x:{fmt}}{unit}"
 
 
-def _yes(x) -> str:
+def yes(x) -> str:
     return {True: "yes", False: "**no**"}.get(x, NOT_RECORDED)

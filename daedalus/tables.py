@@ -18,8 +18,10 @@ from pathlib import Path
 
 from daedalus import artifacts
 from daedalus.evolve_table import SHIPPED, evolve_rows
-from daedalus.table_cells import NOT_RECORDED, _num, _yes
-from daedalus.tables_distributed import _costs, _distributed, _in_situ, _scale
+from daedalus.table_cells import NOT_RECORDED
+from daedalus.table_cells import num as _num
+from daedalus.table_cells import yes as _yes
+from daedalus.tables_distributed import costs_table, distributed_table, in_situ_table, scale_table
 from observer.experiments import online_report
 from observer.experiments.rooms_report import markdown, title
 from observer.law_shapes_report import shapes_markdown
@@ -202,31 +204,31 @@ BLOCKS = [
     Block("kernel-package", "bench-kernel-package.json", "daedalus bench kernel --against "
           "48422e7 --artifact docs/artifacts/bench-kernel-package.json", _kernel),
     Block("distributed", "bench-distributed.json", "daedalus bench distributed --counts "
-          "60,100 --ticks 300 --artifact docs/artifacts/bench-distributed.json", _distributed),
+          "60,100 --ticks 300 --artifact docs/artifacts/bench-distributed.json", distributed_table),
     Block("scale", "bench-scale.json", "daedalus bench scale --robots 1000 --per-process "
-          "50,100,250,500 --ticks 300 --artifact docs/artifacts/bench-scale.json", _scale),
+          "50,100,250,500 --ticks 300 --artifact docs/artifacts/bench-scale.json", scale_table),
     Block("scale-10000", "bench-scale-10000.json", "daedalus bench scale --robots 10000 "
           "--per-process 500 --ticks 300 --artifact docs/artifacts/bench-scale-10000.json",
-          _scale),
+          scale_table),
     Block("scale-netns", "bench-scale-netns.json", "daedalus bench scale --netns --robots 1000 "
-          "--ticks 100 --artifact docs/artifacts/bench-scale-netns.json", _scale),
+          "--ticks 100 --artifact docs/artifacts/bench-scale-netns.json", scale_table),
     Block("realtime-100", "bench-realtime-100.json", "daedalus bench scale --robots 100 "
           "--per-process 1 --scenario corridor --rate 10 --ticks 300 --artifact "
-          "docs/artifacts/bench-realtime-100.json", _scale),
+          "docs/artifacts/bench-realtime-100.json", scale_table),
     Block("realtime-1000", "bench-realtime-1000.json", "daedalus bench scale --robots 1000 "
-          "--rate 10 --ticks 300 --artifact docs/artifacts/bench-realtime-1000.json", _scale),
+          "--rate 10 --ticks 300 --artifact docs/artifacts/bench-realtime-1000.json", scale_table),
 ]
 # Blocks of docs/distributed.md (rendered there when its markers are present)
 DOC_BLOCKS = [
     Block("costs", "bench-distributed.json", "daedalus bench distributed --counts 60,100 "
-          "--ticks 300 --artifact docs/artifacts/bench-distributed.json", _costs),
+          "--ticks 300 --artifact docs/artifacts/bench-distributed.json", costs_table),
     Block("tick-in-situ", "bench-distributed.json", "daedalus bench distributed --counts "
-          "60,100 --ticks 300 --artifact docs/artifacts/bench-distributed.json", _in_situ),
+          "60,100 --ticks 300 --artifact docs/artifacts/bench-distributed.json", in_situ_table),
     Block("costs-scale", "bench-scale.json", "daedalus bench scale --robots 1000 --per-process "
-          "50,100,250,500 --ticks 300 --artifact docs/artifacts/bench-scale.json", _costs),
+          "50,100,250,500 --ticks 300 --artifact docs/artifacts/bench-scale.json", costs_table),
     Block("costs-scale-10000", "bench-scale-10000.json", "daedalus bench scale --robots 10000 "
           "--per-process 500 --ticks 300 --artifact docs/artifacts/bench-scale-10000.json",
-          _costs),
+          costs_table),
 ]
 DOCS = ROOT / "docs" / "distributed.md"
 FIRST_HOUR = ROOT / "docs" / "first-hour.md"

@@ -4,10 +4,10 @@ artifacts' rows; :mod:`daedalus.tables` places them."""
 
 from __future__ import annotations
 
-from daedalus.table_cells import NOT_RECORDED, _num
+from daedalus.table_cells import NOT_RECORDED, num
 
 
-def _distributed(raw: dict) -> list[str]:
+def distributed_table(raw: dict) -> list[str]:
     lines = [f"Timing: {raw.get('timing', NOT_RECORDED)}; ticks/s. The tick runs on each "
              "agent's Zenoh callback thread (full) or on its asyncio loop (asyncio tick). "
              "Full is open; secured is the same run as `daedalus run` secures it by default "
@@ -24,20 +24,20 @@ def _distributed(raw: dict) -> list[str]:
         serial = (row.get("world_serial_ms") or {}).get("total")
         lines.append(
             f"| {row.get('agents')} | {row.get('ticks')} | "
-            f"{_num(row.get('ticks_per_s'), '.1f')} | "
-            f"{_num(row.get('secure_ticks_per_s'), '.1f')} | "
-            f"{_num(r.get('secure/open'), '.2f', 'x')} | "
-            f"{_num(row.get('asyncio_tick_ticks_per_s'), '.1f')} | "
-            f"{_num(row.get('bare_ticks_per_s'), '.1f')} | "
-            f"{_num(row.get('asyncio_echo_ticks_per_s'), '.1f')} | "
-            f"{_num(row.get('callback_echo_ticks_per_s'), '.1f')} | "
-            f"{_num(r.get('full/callback_echo'), '.2f')} | "
+            f"{num(row.get('ticks_per_s'), '.1f')} | "
+            f"{num(row.get('secure_ticks_per_s'), '.1f')} | "
+            f"{num(r.get('secure/open'), '.2f', 'x')} | "
+            f"{num(row.get('asyncio_tick_ticks_per_s'), '.1f')} | "
+            f"{num(row.get('bare_ticks_per_s'), '.1f')} | "
+            f"{num(row.get('asyncio_echo_ticks_per_s'), '.1f')} | "
+            f"{num(row.get('callback_echo_ticks_per_s'), '.1f')} | "
+            f"{num(r.get('full/callback_echo'), '.2f')} | "
             f"{_paired(row, 'full/callback_echo')} | "
-            f"{_num(r.get('full/asyncio_echo'), '.2f')} | "
-            f"{_num(serial, '.2f', ' ms')} | "
-            f"{_num(row.get('agent_rss_mb', row.get('agent_rss_mb_median')), '.1f', ' MB')} | "
+            f"{num(r.get('full/asyncio_echo'), '.2f')} | "
+            f"{num(serial, '.2f', ' ms')} | "
+            f"{num(row.get('agent_rss_mb', row.get('agent_rss_mb_median')), '.1f', ' MB')} | "
             f"{_cpu(row, 'agents_cpu_ms')} | {_cpu(row, 'world_cpu_ms')} | "
-            f"{_cpu(row, 'machine_cpu_ms')} | {_num(row.get('host_ticks_per_s'), '.1f')} "
+            f"{_cpu(row, 'machine_cpu_ms')} | {num(row.get('host_ticks_per_s'), '.1f')} "
             f"({row.get('host_per_process', NOT_RECORDED)} per process) |")
     return lines
 
@@ -48,21 +48,21 @@ def _paired(row: dict, key: str) -> str:
     p = (row.get("paired_ratios") or {}).get(key)
     if not p:
         return NOT_RECORDED
-    each = ", ".join(_num(v, '.2f') for v in p["rounds"])
-    se = "" if p.get("se") is None else f" ± {_num(p['se'], '.2f')}"
-    return f"{_num(p['mean'], '.2f')}{se}; median {_num(p['median'], '.2f')} ({each})"
+    each = ", ".join(num(v, '.2f') for v in p["rounds"])
+    se = "" if p.get("se") is None else f" ± {num(p['se'], '.2f')}"
+    return f"{num(p['mean'], '.2f')}{se}; median {num(p['median'], '.2f')} ({each})"
 
 
 def _per_robot(row: dict, p: str) -> str:
     r = row.get("latency_per_robot_ms") or {}
     med, worst = r.get(f"p50_of_robot_p{p}"), r.get(f"max_of_robot_p{p}")
-    return f"{_num(med, '.1f', ' ms')}, {_num(worst, '.1f', ' ms')}"
+    return f"{num(med, '.1f', ' ms')}, {num(worst, '.1f', ' ms')}"
 
 
 def _cpu(row: dict, key: str) -> str:
     """A CPU-per-tick figure (ms) of every round, as measured."""
     vals = [c[key] for c in row.get("cpu_per_tick") or [] if c and key in c]
-    return ", ".join(_num(v, '.1f') for v in vals) + " ms" if vals else NOT_RECORDED
+    return ", ".join(num(v, '.1f') for v in vals) + " ms" if vals else NOT_RECORDED
 
 
 def _joined(row: dict) -> str:
@@ -70,15 +70,15 @@ def _joined(row: dict) -> str:
     world recorded."""
     if "joined" not in row:
         return NOT_RECORDED
-    out = _num(row["joined"], "d")
+    out = num(row["joined"], "d")
     if row.get("join_s") is not None:
         out += f" in {row['join_s']:.0f} s"
     if row.get("deaths"):
-        out += f"; {row['deaths']} deaths, {_num(row.get('rejoins'), 'd')} rejoins"
+        out += f"; {row['deaths']} deaths, {num(row.get('rejoins'), 'd')} rejoins"
     return out
 
 
-def _scale(raw: dict) -> list[str]:
+def scale_table(raw: dict) -> list[str]:
     lines = ["Latency: from a perception's publication to its action's arrival, over every "
              "action, then per robot (each robot's own p50 and p99: the median over robots "
              "and the worst robot).", "",
@@ -89,21 +89,21 @@ def _scale(raw: dict) -> list[str]:
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for row in raw.get("runs", []):
         lat = row.get("latency_ms") or {}
-        p = [_num(lat.get(k, lat.get(int(k))), '.1f', ' ms') for k in ("50", "90", "99")]
+        p = [num(lat.get(k, lat.get(int(k))), '.1f', ' ms') for k in ("50", "90", "99")]
         rate = row.get("rate_hz")
         lines.append(f"| {row.get('robots', row.get('agents'))} | "
-                     f"{_num(row.get('processes'), 'd')} | "
+                     f"{num(row.get('processes'), 'd')} | "
                      f"{_joined(row)} | {row.get('ticks')} | "
-                     f"{'lockstep' if rate is None else _num(rate, 'g', ' Hz')} | "
-                     f"{_num(row.get('ticks_per_s'), '.1f')} | "
-                     f"{_num(row.get('batch_ticks_per_s'), '.0f')} | "
-                     f"{_num(row.get('world_serial_ms_p50'), '.1f', ' ms')} | "
-                     f"{_num(row.get('rss_mb_per_robot'), '.2f', ' MB')} | "
+                     f"{'lockstep' if rate is None else num(rate, 'g', ' Hz')} | "
+                     f"{num(row.get('ticks_per_s'), '.1f')} | "
+                     f"{num(row.get('batch_ticks_per_s'), '.0f')} | "
+                     f"{num(row.get('world_serial_ms_p50'), '.1f', ' ms')} | "
+                     f"{num(row.get('rss_mb_per_robot'), '.2f', ' MB')} | "
                      f"{p[0]} | {p[1]} | {p[2]} | {_per_robot(row, '50')} | "
                      f"{_per_robot(row, '99')} | "
-                     f"{_num(row.get('complete_ticks'), 'd')} of "
-                     f"{_num(row.get('ticks_done'), 'd')} | "
-                     f"{_num(row.get('coasted_actions'), 'd')} |")
+                     f"{num(row.get('complete_ticks'), 'd')} of "
+                     f"{num(row.get('ticks_done'), 'd')} | "
+                     f"{num(row.get('coasted_actions'), 'd')} |")
     return lines
 
 
@@ -124,19 +124,19 @@ def _costs_rows(row: dict) -> list[str]:
     cpu = _live_cpu(row)
     threads = ", ".join(f"{k} {v:.0f}" for k, v in
                         (cpu.get("agent_threads_us_per_robot") or {}).items()) or NOT_RECORDED
-    return [f"| {n} | {_num(row.get('processes', n), 'd')} | "
-            f"{_num(costs.get('neighbours_mean'), '.1f')} | "
-            f"{_num(w.get('visibility'), '.2f')} | {_num(w.get('perceive'), '.2f')} | "
-            f"{_num(w.get('perception_encode'), '.2f')} | {_num(w.get('action_decode'), '.2f')} | "
-            f"{_num(w.get('action_decode_columnar'), '.2f')} | {_num(w.get('physics'), '.2f')} | "
-            f"{_num(w.get('serial_total'), '.2f')} | {_num(live.get('total'), '.2f')} | "
-            f"{_num(a.get('perception_decode'), '.1f')} | {_num(a.get('mind'), '.1f')} | "
-            f"{_num(a.get('action_encode'), '.1f')} | {threads} | "
-            f"{_num(cpu.get('agent_context_switches_per_robot'), '.1f')} | "
-            f"{_num(cpu.get('agents_cpu_ms'), '.1f')} | {_num(cpu.get('wall_ms'), '.1f')} |"]
+    return [f"| {n} | {num(row.get('processes', n), 'd')} | "
+            f"{num(costs.get('neighbours_mean'), '.1f')} | "
+            f"{num(w.get('visibility'), '.2f')} | {num(w.get('perceive'), '.2f')} | "
+            f"{num(w.get('perception_encode'), '.2f')} | {num(w.get('action_decode'), '.2f')} | "
+            f"{num(w.get('action_decode_columnar'), '.2f')} | {num(w.get('physics'), '.2f')} | "
+            f"{num(w.get('serial_total'), '.2f')} | {num(live.get('total'), '.2f')} | "
+            f"{num(a.get('perception_decode'), '.1f')} | {num(a.get('mind'), '.1f')} | "
+            f"{num(a.get('action_encode'), '.1f')} | {threads} | "
+            f"{num(cpu.get('agent_context_switches_per_robot'), '.1f')} | "
+            f"{num(cpu.get('agents_cpu_ms'), '.1f')} | {num(cpu.get('wall_ms'), '.1f')} |"]
 
 
-def _costs(raw: dict) -> list[str]:
+def costs_table(raw: dict) -> list[str]:
     """Where the time of a tick goes (bench distributed rows, and bench scale's costs)."""
     lines = ["World pieces in ms per tick (one robot per process sends per-robot action "
              "messages, a host one columnar bundle: both decodes are timed), agent pieces in "
@@ -157,7 +157,7 @@ def _costs(raw: dict) -> list[str]:
     return lines
 
 
-def _in_situ(raw: dict) -> list[str]:
+def in_situ_table(raw: dict) -> list[str]:
     """One agent's tick in a live run (``agents.tick_profile``) beside the same work
     timed hot in one process (``daedalus.bench.costs``), microseconds per robot."""
     lines = ["Microseconds of thread CPU per perception, median over the agents of one more "
@@ -169,9 +169,9 @@ def _in_situ(raw: dict) -> list[str]:
     for row in raw.get("runs", []):
         live = row.get("agent_tick_us_in_situ") or {}
         hot = (row.get("costs") or {}).get("agent_us_per_robot") or {}
-        lines.append(f"| {row['agents']} | {_num(live.get('agents'), 'd')} | "
-                     f"{_num(live.get('receive'), '.1f')} | {_num(live.get('answer'), '.1f')} | "
-                     f"{_num(live.get('send'), '.1f')} | "
-                     f"{_num(hot.get('perception_decode'), '.1f')} | "
-                     f"{_num(hot.get('mind'), '.1f')} | {_num(hot.get('action_encode'), '.1f')} |")
+        lines.append(f"| {row['agents']} | {num(live.get('agents'), 'd')} | "
+                     f"{num(live.get('receive'), '.1f')} | {num(live.get('answer'), '.1f')} | "
+                     f"{num(live.get('send'), '.1f')} | "
+                     f"{num(hot.get('perception_decode'), '.1f')} | "
+                     f"{num(hot.get('mind'), '.1f')} | {num(hot.get('action_encode'), '.1f')} |")
     return lines
