@@ -92,11 +92,21 @@ class TickGate:
     Publishers a tick puts on must not be undeclared while a put is in flight (the
     binding refuses: "Already borrowed", found by the operator abort test), so the loop
     closes the gate (waiting at most ``timeout`` s for the tick in flight: a BLOCK put is
-    bounded by Zenoh's wait_before_close) before it undeclares anything."""
+    bounded by Zenoh's wait_before_close) before it undeclares anything.
+
+    The gate also holds the fast lane of :func:`fast_callback`: ``fast[0]``, the parts of
+    a compiled tick the callback may answer with under the gate's lock alone (None: every
+    perception takes the full path), and ``count[0]``, the ticks it answered. Closing
+    empties the lane under the lock, so no fast tick follows the close."""
 
     def __init__(self) -> None:
         self._lock = threading.Lock()
+        # arm() must not wait for the tick lock: the loop arms under the agent's state
+        # lock, which the full path takes inside this gate's lock
+        self._arming = threading.Lock()
         self.closed = False
+        self.fast: list = [None]
+        self.count = [0]
 
     def __enter__(self) -> bool:
         """True if the tick may run."""
@@ -106,13 +116,63 @@ class TickGate:
     def __exit__(self, *exc) -> None:
         self._lock.release()
 
+    def arm(self, parts) -> None:
+        """Open the fast lane with ``parts`` (``NativeTick.parts``), or close it (None)."""
+        with self._arming:
+            self.fast[0] = None if self.closed else parts
+
     def close(self, timeout: float = 10.0) -> None:
         got = self._lock.acquire(timeout=timeout)
-        self.closed = True
+        with self._arming:
+            self.closed = True
+            self.fast[0] = None
         if got:
             self._lock.release()
         else:
             log.warning("a tick still in flight after %.0f s; undeclaring anyway", timeout)
+
+
+def fast_callback(gate: TickGate, put, act, slow, max_size: int):
+    """A perception subscriber's callback with the gate's fast lane.
+
+    While ``gate.fast[0]`` holds a compiled tick's parts ``(call, block, out, unpack,
+    at)``, a perception of at most ``max_size`` bytes is answered under the gate's lock
+    alone: the compiled call, ``act`` (the body) with the command it wrote, ``put`` of
+    its record. Anything else, and any perception the compiled tick does not answer
+    (invalid, not for this robot: it returns a negative tick), goes to ``slow`` (the
+    full path, which has the last word on validity). One Python frame per tick: with a
+    hundred processes on two cores every tick runs with cold caches, and each frame and
+    attribute of the full path costs many times its warm price (docs/distributed.md)."""
+    lock, cell, count = gate._lock, gate.fast, gate.count
+
+    def on_sample(sample) -> None:
+        data = sample.payload.to_bytes()
+        with lock:
+            c = cell[0]
+            if c is not None and len(data) <= max_size:
+                if c[0](c[1], data, len(data)) >= 0:
+                    out = c[2].tobytes()
+                    act(c[3](out, c[4]))
+                    put(out)
+                    count[0] += 1
+                    return
+        slow(data)
+
+    return on_sample
+
+
+def say_leave(session, key: str, payload: bytes, label: str) -> None:
+    """Stopped on purpose (a signal): tell the world (a leave join request ``payload``
+    on ``key``), so it is not taken for a death. Bounded: a world that does not answer
+    within a second is not waited for."""
+    import zenoh
+
+    try:
+        for _ in session.get(key, payload=payload, timeout=1.0,
+                             consolidation=zenoh.ConsolidationMode.NONE):
+            break
+    except Exception as exc:  # noqa: BLE001  (a closing session: nothing to tell)
+        log.info("%s: could not say it leaves (%s)", label, exc)
 
 
 def undeclare_all(items) -> None:

@@ -40,11 +40,18 @@ from agents.agent_voices import RunVoices
 from agents.body import Body, SimBody
 from agents.discovery import live_runs
 from agents.genome import LENNARD_JONES, NEWTONIAN
-from agents.lifecycle import JoinProgress, TickGate, run_session, undeclare_all
+from agents.lifecycle import (
+    JoinProgress,
+    TickGate,
+    fast_callback,
+    run_session,
+    say_leave,
+    undeclare_all,
+)
 from agents.mind import MindConfig, MindState, initial_state, mind_step
 from agents.mind_config import mind_config_of, perception_of
 from agents.mind_one import control_lists, plane_ints, plane_reals
-from agents.protocol import keys
+from agents.protocol import codec, keys
 from agents.protocol.messages import (
     FLAG_ACTIVE,
     ActionMsg,
@@ -56,6 +63,7 @@ from agents.protocol.messages import (
 )
 from agents.protocol.tick import ActionBuffer, PerceptionView, read_perception
 from agents.protocol.transport import LEASE_MS, bridge, liveliness_bridge
+from agents.radio import outbox_to_messages
 from agents.snapshots import MindHistory
 from agents.tick_native import NativeError, NativeTick
 from agents.tick_profile import TickProfile
@@ -138,8 +146,9 @@ class Agent(RunVoices):
         return await run_session(self, self._serve, self._cleanup)
 
     def _cleanup(self) -> None:
+        fast = self.gate.count[0]
         log.info("agent %d: %d ticks answered, %d of them by the compiled tick", self.id,
-                 self.ticks, self.compiled_ticks)
+                 self.ticks + fast, self.compiled_ticks + fast)
         self.body.stop()
         if self.profile is not None:
             self.profile.write()
@@ -174,18 +183,19 @@ class Agent(RunVoices):
                 keys.alive(self.run, "world", 0),
                 liveliness_bridge(loop, lambda k, alive: self._on_world(alive))),
         ]
-        if self.tick_in_callback and self.profile is not None:
-            on_sample = self.profile.callback(self.gate, self.answer_msg, self.send)
-        elif self.tick_in_callback:
-            def on_sample(sample) -> None:
-                self._on_perception(sample.payload.to_bytes())
-        else:
-            on_sample = bridge(loop, lambda k, d: self._on_perception(d))
         pub = session.declare_publisher(keys.action(self.run, self.id),
                                         congestion_control=zenoh.CongestionControl.BLOCK)
         self._pub = pub
+        if self.tick_in_callback and self.profile is not None:
+            on_sample = self.profile.callback(self.gate, self.answer_msg, self.send)
+        elif self.tick_in_callback:
+            on_sample = fast_callback(self.gate, pub.put, self.body.act, self._on_perception,
+                                      codec.MAX_MESSAGE)
+        else:
+            on_sample = bridge(loop, lambda k, d: self._on_perception(d))
         perception = session.declare_subscriber(keys.perception(self.run, self.id), on_sample)
         stopper = asyncio.ensure_future(stop.wait())
+        stopper.add_done_callback(lambda _f: self.gate.arm(None))  # stopped: no fast tick
         try:
             return await self.supervise(session, loop, stopper)
         finally:
@@ -215,10 +225,14 @@ class Agent(RunVoices):
         if code is not None:
             return code
         self._last_seen = time.monotonic()
+        fast_seen = self.gate.count[0]
         while not stop.is_set():
             await asyncio.wait({stopper}, timeout=max(self.silence / 4, 0.05))
             if stop.is_set():
                 break
+            if self.gate.count[0] != fast_seen:  # the fast lane answered since: heard
+                fast_seen = self.gate.count[0]
+                self._last_seen = time.monotonic()
             gone = self._world_gone
             if time.monotonic() - self._last_seen >= self.silence or gone:
                 self.body.stop()
@@ -235,27 +249,17 @@ class Agent(RunVoices):
                 self._last_seen = time.monotonic()
         if not self.exit_reason:
             self.exit_reason = "signal"
-            await loop.run_in_executor(None, self._say_leave, session)
+            req = JoinRequest(self.run, self.id, self.body.kind, os.getpid(), leave=True)
+            await loop.run_in_executor(None, say_leave, session, keys.join(self.run, self.id),
+                                       req.encode(), self.label)
         return self._code
-
-    def _say_leave(self, session) -> None:
-        """Stopped on purpose (a signal): tell the world, so it is not taken for a death.
-        Bounded: a world that does not answer within a second is not waited for."""
-        import zenoh
-
-        req = JoinRequest(self.run, self.id, self.body.kind, os.getpid(), leave=True)
-        try:
-            for _ in session.get(keys.join(self.run, self.id), payload=req.encode(),
-                                 timeout=1.0, consolidation=zenoh.ConsolidationMode.NONE):
-                break
-        except Exception as exc:  # noqa: BLE001  (a closing session: nothing to tell)
-            log.info("agent %d: could not say it leaves (%s)", self.id, exc)
 
     def _finish(self, code: int, reason: str) -> None:
         self.body.stop()
         self._code = code
         self.exit_reason = reason
         self._stop.set()
+        self.gate.arm(None)
 
     def _on_world(self, alive: bool) -> None:
         if not alive and self.state is not None:
@@ -395,6 +399,7 @@ class Agent(RunVoices):
         # its number and command into it
         self._wire = ActionBuffer(self.run, self.id, self.dim, *self._report)
         self._fast = None
+        self.gate.arm(None)
         if not self._compiled_wanted():
             return
         if self._compiled_fn is None:
@@ -407,6 +412,17 @@ class Agent(RunVoices):
                                      daemon=True).start()
                 return
         self._fast = self._compiled_tick()
+        self._arm_fast()
+
+    def _arm_fast(self) -> None:
+        """Give the callback's fast lane this robot's compiled tick when nothing else
+        must see its ticks (no checkpoint to write, no profile, a simulated body, the
+        tick on the callback thread, not stopping); else close the lane."""
+        fast, stop = self._fast, getattr(self, "_stop", None)
+        ok = (fast is not None and self.checkpoint is None and self.profile is None
+              and type(self.body) is SimBody and self.tick_in_callback
+              and not (stop is not None and stop.is_set()))
+        self.gate.arm(fast.parts if ok else None)
 
     def _compiled_wanted(self) -> bool:
         """The compiled tick can answer this robot: the plain path of a plane robot under
@@ -433,6 +449,7 @@ class Agent(RunVoices):
             self._compiled_fn = fn
             if self.state is not None and self._compiled_wanted():
                 self._fast = self._compiled_tick()
+                self._arm_fast()
 
     # ------------------------------------------------------------------ tick
     def _on_perception(self, data: bytes) -> None:
@@ -548,7 +565,7 @@ class Agent(RunVoices):
         self.body.act(command[0])
         st = self.state
         out = ActionMsg(
-            self.run, v.tick, self.id, command[0], outbox=_outbox_list(outbox),
+            self.run, v.tick, self.id, command[0], outbox=outbox_to_messages(outbox),
             worthiness=float(st.worthiness[0]), mutation_rate=float(st.mutation_rate[0]),
             rules_version=int(st.rules_version[0]),
             stuck=_stuck(st.learner),
@@ -579,12 +596,3 @@ def _stuck(learner) -> bool:
     a user learner's ``"stuck"`` entry)."""
     flag = learner.get("stuck") if isinstance(learner, dict) else getattr(learner, "stuck", None)
     return False if flag is None else bool(flag[0])
-
-
-def _outbox_list(outbox) -> list:
-    if outbox is None:
-        return []
-    # lazy: the learner (about 25 ms) loads only when a world names one
-    from agents.learner import outbox_to_messages
-
-    return outbox_to_messages(outbox)

@@ -276,6 +276,8 @@ class NativeTick:
         self._out = out
         self._cmd_at = tick.ACTION.size + len(run_b)
         self._fn = lib.call
+        # what agents.lifecycle.fast_callback calls, without a Python frame of this class
+        self.parts = (lib.call, self._block, out, _CMD.unpack_from, self._cmd_at)
 
     def __call__(self, data: bytes) -> tuple[bytes, int, tuple] | None:
         if type(data) is not bytes or len(data) > codec.MAX_MESSAGE:
