@@ -68,6 +68,8 @@ def pytest_sessionstart(session):
     import time
     from pathlib import Path
 
+    if hasattr(session.config, "workerinput"):
+        return  # a pytest-xdist worker: the controller warmed the cache before it started
     t0 = time.monotonic()
     root = Path(__file__).resolve().parents[1]
     sys.stderr.write("warming the numba kernel cache (minutes on a cold cache, once)...\n")

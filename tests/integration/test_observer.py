@@ -87,8 +87,10 @@ def test_dashboard_renders_in_a_real_terminal(cluster_factory, tmp_path):  # noq
     session = f"daedalus-test-{os.getpid()}"
     cmd = (f"{sys.executable} -m daedalus observe --connect {c.endpoint} --run {c.run} "
            f"--duration 60 2> {tmp_path / 'observe.err'}")
+    # the terminal's own size, not the test runner's (pytest-xdist sets COLUMNS=80)
+    env = {k: v for k, v in os.environ.items() if k not in ("COLUMNS", "LINES")}
     subprocess.run(["tmux", "new-session", "-d", "-s", session, "-x", "160", "-y", "50", cmd],
-                   check=True, env={**os.environ, "TERM": "xterm-256color"})
+                   check=True, env={**env, "TERM": "xterm-256color"})
     try:
         def screen():
             out = subprocess.run(["tmux", "capture-pane", "-p", "-t", session],
