@@ -18,22 +18,10 @@ from agents.body import SimBody
 from agents.lifecycle import TickGate, fast_callback
 from agents.mind_one import plane_ints, plane_reals
 from agents.protocol.tick import encode_perceptions
+from tests.fake_sample import FakeSample
 from tests.test_tick_codec import _state
 
 RUN = "r"
-
-
-class _Payload:
-    def __init__(self, data: bytes) -> None:
-        self._data = data
-
-    def to_bytes(self) -> bytes:
-        return self._data
-
-
-class _Sample:
-    def __init__(self, data: bytes) -> None:
-        self.payload = _Payload(data)
 
 
 @pytest.fixture(scope="module")
@@ -59,7 +47,7 @@ def test_the_lane_answers_what_the_compiled_tick_answers(world):
     nt, mine, _other = world
     record, tick, command = nt(mine)
     gate, body, put, slow, cb = _lane(nt)
-    cb(_Sample(mine))
+    cb(FakeSample(mine))
     assert put == [record] and slow == [] and gate.count == [1]
     assert body.last_command == tuple(command) and tick == 12
 
@@ -67,7 +55,7 @@ def test_the_lane_answers_what_the_compiled_tick_answers(world):
 def test_an_unarmed_gate_sends_every_perception_to_the_full_path(world):
     nt, mine, _other = world
     gate, body, put, slow, cb = _lane()
-    cb(_Sample(mine))
+    cb(FakeSample(mine))
     assert put == [] and slow == [mine] and gate.count == [0]
     assert body.last_command is None
 
@@ -75,15 +63,15 @@ def test_an_unarmed_gate_sends_every_perception_to_the_full_path(world):
 def test_what_the_compiled_tick_refuses_takes_the_full_path(world):
     nt, _mine, other = world
     gate, body, put, slow, cb = _lane(nt)
-    cb(_Sample(other))  # robot 1's perception: robot 0's tick does not answer it
-    cb(_Sample(b"\x00" * 5))
+    cb(FakeSample(other))  # robot 1's perception: robot 0's tick does not answer it
+    cb(FakeSample(b"\x00" * 5))
     assert put == [] and slow == [other, b"\x00" * 5] and gate.count == [0]
 
 
 def test_a_message_over_the_limit_takes_the_full_path(world):
     nt, mine, _other = world
     gate, body, put, slow, cb = _lane(nt, max_size=len(mine) - 1)
-    cb(_Sample(mine))
+    cb(FakeSample(mine))
     assert put == [] and slow == [mine]
 
 
@@ -91,12 +79,12 @@ def test_disarming_and_closing_empty_the_lane_for_good(world):
     nt, mine, _other = world
     gate, body, put, slow, cb = _lane(nt)
     gate.arm(None)
-    cb(_Sample(mine))
+    cb(FakeSample(mine))
     assert put == [] and slow == [mine]
     gate.arm(nt.parts)
     gate.close()
     gate.arm(nt.parts)  # a late arm (a join adopted while closing) cannot reopen it
-    cb(_Sample(mine))
+    cb(FakeSample(mine))
     assert put == [] and slow == [mine, mine] and gate.fast == [None]
     with gate as open_:
         assert open_ is False
@@ -115,7 +103,7 @@ def test_close_waits_for_the_fast_tick_in_flight(world):
     gate = TickGate()
     cb = fast_callback(gate, put, SimBody().act, lambda d: order.append("slow"), 1 << 22)
     gate.arm(nt.parts)
-    t = threading.Thread(target=cb, args=(_Sample(mine),))
+    t = threading.Thread(target=cb, args=(FakeSample(mine),))
     t.start()
     assert entered.wait(5)
     closer = threading.Thread(target=lambda: (gate.close(), order.append("closed")))
@@ -125,5 +113,5 @@ def test_close_waits_for_the_fast_tick_in_flight(world):
     release.set()
     t.join(5)
     closer.join(5)
-    cb(_Sample(mine))
+    cb(FakeSample(mine))
     assert order == ["put", "closed", "slow"]

@@ -7,19 +7,7 @@ import json
 
 from agents.lifecycle import TickGate
 from agents.tick_profile import PARTS, PROFILE_ENV, TickProfile, read_profiles
-
-
-class _Payload:
-    def __init__(self, data: bytes) -> None:
-        self.data = data
-
-    def to_bytes(self) -> bytes:
-        return self.data
-
-
-class _Sample:
-    def __init__(self, data: bytes) -> None:
-        self.payload = _Payload(data)
+from tests.fake_sample import FakeSample
 
 
 def _burn(n: int) -> int:
@@ -38,10 +26,10 @@ def test_each_part_is_timed_and_an_unanswered_perception_sends_nothing(tmp_path,
     gate = TickGate()
     cb = prof.callback(gate, answer, sent.append)
     for data in (b"a", b"skip", b"b"):
-        cb(_Sample(data))
+        cb(FakeSample(data))
     assert sent == [b"A", b"B"] and prof.ticks == 3
     gate.close()  # the agent undeclares: a late perception is neither answered nor sent
-    cb(_Sample(b"c"))
+    cb(FakeSample(b"c"))
     assert sent == [b"A", b"B"] and prof.ticks == 3
     prof.write()
     got = json.loads((tmp_path / "agent-7.json").read_text())
