@@ -34,11 +34,11 @@ threading.Event().wait(60)  # bounded life: the test kills it long before
 def _token_dropped_during_a_stall(router_ep: str, session, lease_ms: int, key: str) -> bool:
     """Start a client with ``lease_ms`` holding token ``key``, freeze it for STALL_S s;
     True if the router dropped its token while it was frozen."""
-    dropped = threading.Event()
+    seen, dropped = threading.Event(), threading.Event()
 
     def on_token(sample) -> None:
-        if str(sample.key_expr) == key and str(sample.kind).endswith("DELETE"):
-            dropped.set()
+        if str(sample.key_expr) == key:
+            (dropped if str(sample.kind).endswith("DELETE") else seen).set()
 
     sub = session.liveliness().declare_subscriber(key, on_token)
     env = {**os.environ, **AGENT_ENV}
@@ -46,6 +46,9 @@ def _token_dropped_during_a_stall(router_ep: str, session, lease_ms: int, key: s
                          stdout=subprocess.PIPE, text=True, env=env)
     try:
         assert p.stdout.readline().strip() == "up"
+        # frozen only once the router has its token: declared is not yet sent, and a
+        # token the router never had is never dropped (seen under load)
+        assert seen.wait(10), "the router never saw the client's token"
         os.kill(p.pid, signal.SIGSTOP)
         try:
             return dropped.wait(STALL_S)
