@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from world import medium
@@ -54,6 +54,9 @@ def test_a_wall_blocks_every_sight_line_that_passes_through_it(p, q, a, b, h, t)
 @given(point, point, point, half)
 def test_a_zero_length_wall_is_a_disc(p, q, c, h):
     p, q, c = map(np.array, (p, q, c))
+    # a sight line that grazes the disc's rim is decided by the last bit of two different
+    # formulas (found: a segment ending 0.05 - 2e-16 from a disc of radius 0.05)
+    assume(abs(float(medium.segment_distance(p, q, c)) - h) > 1e-9 * h)
     wall = bool(medium.wall_blocks(p, q, c, c, np.array(h)))
     disc = not bool(medium.line_of_sight(p, q, c[None], np.array([h])))
     assert wall == disc

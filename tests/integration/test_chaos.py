@@ -170,7 +170,9 @@ def test_a_world_killed_five_times_resumes_into_the_uninterrupted_run(tmp_path, 
     # Checkpoints every 0.2 s (not the default 1 s): each kill waits for one 80 ticks past
     # the last resume, and a fast run would otherwise move on by a second of ticks more
     # each time, past the end of the run before the fifth kill.
-    extra = (LEARN if learning else []) + ["--checkpoint-every", "0.2"]
+    # A long deadline: the two runs must not coast a tick (they would differ by it), and
+    # a loaded machine (the other test process) can hold an agent past the default 2 s.
+    extra = (LEARN if learning else []) + ["--checkpoint-every", "0.2", "--deadline", "30"]
     (tmp_path / "ref").mkdir()
     (tmp_path / "cut").mkdir()
     ref = Cluster(tmp_path / "ref", robots=n, max_ticks=ticks, extra_world=extra)
