@@ -236,3 +236,37 @@ def test_the_busy_loop_ends_with_its_parent(tmp_path):
     finally:
         os.close(ended)
         parent.stdin.close()
+
+
+def test_thread_cpu_is_counted_to_the_nanosecond():
+    """The per-thread CPU of bench distributed comes from schedstat (ns), not from the
+    thread's 10-ms clock ticks (stat), which miscounted a short window by up to a tick
+    per thread: a thread that spins 35 ms is counted as its own clock says."""
+    import os
+    import threading
+    import time
+
+    from daedalus.bench.distributed import _threads_cpu_s
+
+    done, stop, spent = threading.Event(), threading.Event(), []
+
+    def spin() -> None:
+        tid = threading.get_native_id()
+        with open(f"/proc/self/task/{tid}/comm", "w") as f:  # its name in the sample
+            f.write("cpuprobe")
+        t0 = time.thread_time()
+        while time.thread_time() - t0 < 0.035:
+            pass
+        spent.append(time.thread_time())  # its whole life's CPU, as schedstat counts it
+        done.set()
+        stop.wait(10)
+
+    worker = threading.Thread(target=spin)
+    worker.start()
+    try:
+        assert done.wait(20)
+        counted = _threads_cpu_s(os.getpid()).get("cpuprobe")
+    finally:
+        stop.set()
+        worker.join(10)
+    assert counted == pytest.approx(spent[0], abs=0.002)

@@ -68,11 +68,14 @@ def _threads_cpu_s(pid: int) -> dict[str, float]:
     for t in tasks:
         try:
             name = (t / "comm").read_text().strip().split("-")[0]
-            f = (t / "stat").read_text().rsplit(")", 1)[1].split()
+            # schedstat's run time is in ns: stat's utime + stime count 10-ms clock
+            # ticks, and each thread's truncation lost ~5 ms of every sampling window
+            # (tens of microseconds per robot per tick at 150 ticks)
+            run_ns = int((t / "schedstat").read_text().split()[0])
             status = (t / "status").read_text().splitlines()
-        except (OSError, IndexError):
+        except (OSError, IndexError, ValueError):
             continue
-        out[name] = out.get(name, 0.0) + (int(f[11]) + int(f[12])) / _TICK_S
+        out[name] = out.get(name, 0.0) + run_ns / 1e9
         out["wakeups"] += sum(int(line.split()[1]) for line in status
                               if line.startswith(("voluntary_ctxt", "nonvoluntary_ctxt")))
     return out
