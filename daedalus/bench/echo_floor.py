@@ -47,17 +47,30 @@ def _config(mode: str, listen: str | None = None, connect: str | None = None):
     return cfg
 
 
-def agent(k: int, endpoint: str, mode: str, lifetime: float = 3600.0) -> None:
-    """One echo agent: answer every payload on ``echo/p/K`` on ``echo/a/K``."""
+PARENT_POLL_S = 0.5  # s between an echo agent's checks that its router is alive
+
+
+def _orphaned(parent: int | None) -> bool:
+    """The router process that started this agent is gone (the agent was re-parented)."""
+    return parent is not None and os.getppid() != parent
+
+
+def agent(k: int, endpoint: str, mode: str, lifetime: float = 3600.0,
+          parent: int | None = None) -> None:
+    """One echo agent: answer every payload on ``echo/p/K`` on ``echo/a/K``, until
+    ``lifetime`` s have passed or the router process ``parent`` is gone (a router killed
+    with SIGKILL cannot kill its agents)."""
     import zenoh
 
+    end = time.monotonic() + lifetime
     with zenoh.open(_config("client", connect=endpoint)) as s:
         pub = s.declare_publisher(f"echo/a/{k}",
                                   congestion_control=zenoh.CongestionControl.BLOCK)
         if mode == "callback":
             s.declare_subscriber(f"echo/p/{k}", lambda smp: pub.put(smp.payload.to_bytes()))
             s.liveliness().declare_token(f"echo/alive/{k}")
-            time.sleep(lifetime)
+            while time.monotonic() < end and not _orphaned(parent):
+                time.sleep(PARENT_POLL_S)
             return
 
         async def main() -> None:
@@ -68,14 +81,15 @@ def agent(k: int, endpoint: str, mode: str, lifetime: float = 3600.0) -> None:
 
             s.declare_subscriber(f"echo/p/{k}", callback)
             s.liveliness().declare_token(f"echo/alive/{k}")
-            await asyncio.sleep(lifetime)
+            while time.monotonic() < end and not _orphaned(parent):
+                await asyncio.sleep(PARENT_POLL_S)
 
         asyncio.run(main())
 
 
 def agent_command(k: int, endpoint: str, mode: str) -> list[str]:
     return [sys.executable, "-m", "daedalus.bench.echo_floor", "--agent", str(k),
-            "--endpoint", endpoint, "--mode", mode]
+            "--endpoint", endpoint, "--mode", mode, "--parent-pid", str(os.getpid())]
 
 
 def _cpu_s(pid: int) -> float:
@@ -164,9 +178,10 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     ap.add_argument("--mode", choices=list(MODES), default="asyncio")
     ap.add_argument("--agent", type=int, help=argparse.SUPPRESS)
     ap.add_argument("--endpoint", help=argparse.SUPPRESS)
+    ap.add_argument("--parent-pid", type=int, help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a.agent is not None:
-        agent(a.agent, a.endpoint, a.mode)
+        agent(a.agent, a.endpoint, a.mode, parent=a.parent_pid)
         return 0
     if a.agents < 1 or a.ticks < 1:
         ap.error("--agents and --ticks must be at least 1")
