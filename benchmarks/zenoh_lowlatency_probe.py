@@ -29,7 +29,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 
 SIZES = (100, 60_000, 70_000, 200_000, 1_000_000)  # bytes; the tick's are at the small end
 SETTLE_S = 0.5  # s between the sessions opening and the first burst
-DRAIN_S = 10.0  # s at most to wait for a burst's messages
+DRAIN_S = 5.0  # s at most to wait for the bursts' messages, both ways together
 
 
 def _config(mode: str, lowlatency: bool, endpoint: str):
@@ -90,8 +90,9 @@ def probe(lowlatency: bool, rounds: int) -> dict:
                 down.put(payload)
                 up.put(payload)
                 put += 1
+        deadline = time.monotonic() + DRAIN_S
         at_client.wait(put, DRAIN_S)
-        at_router.wait(put, DRAIN_S)
+        at_router.wait(put, max(0.0, deadline - time.monotonic()))
         for s in subs:
             s.undeclare()
     out = {}
