@@ -30,37 +30,25 @@ def test_echo_floor_rejects_bad_counts():
 
 
 PARENT = """
-import os, subprocess, sys, time, zenoh
+import os, subprocess, sys, threading, zenoh
 from agents.protocol.transport import AGENT_ENV, free_port
 from daedalus.bench.echo_floor import _config, agent_command
 endpoint = f"tcp/127.0.0.1:{free_port()}"
 s = zenoh.open(_config("router", listen=endpoint))
-alive = []
-s.liveliness().declare_subscriber("echo/alive/*", lambda smp: alive.append(1), history=True)
+alive = threading.Event()
+s.liveliness().declare_subscriber("echo/alive/*", lambda smp: alive.set(), history=True)
 p = subprocess.Popen(agent_command(0, endpoint, sys.argv[1]), env={**os.environ, **AGENT_ENV})
-end = time.monotonic() + 60
-while not alive and time.monotonic() < end:
-    time.sleep(0.05)
-print(p.pid if alive else -1, flush=True)
-time.sleep(120)
+print(p.pid if alive.wait(60) else -1, flush=True)
+threading.Event().wait(120)  # until the test kills this router
 """
-
-
-def _running(pid: int) -> bool:
-    """``pid`` exists and is not a zombie (an orphan's exit waits for init to reap it)."""
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except (OSError, IndexError):
-        return False
-    return state != "Z"
 
 
 @pytest.mark.parametrize("mode", ["asyncio", "callback"])
 def test_an_echo_agent_ends_with_its_router(mode):
     """A router killed with SIGKILL cannot kill its echo agents: they see it gone."""
     import os
+    import select
     import signal
-    import time
 
     root = str(Path(__file__).resolve().parents[2])
     parent = subprocess.Popen([sys.executable, "-c", PARENT, mode], stdout=subprocess.PIPE,
@@ -68,14 +56,15 @@ def test_an_echo_agent_ends_with_its_router(mode):
     try:
         pid = int(parent.stdout.readline() or -1)
         assert pid > 0, "the echo agent did not come up"
-        parent.send_signal(signal.SIGKILL)
-        parent.wait(10)
-        end = time.monotonic() + 10
-        while time.monotonic() < end and _running(pid):
-            time.sleep(0.1)
-        gone = not _running(pid)
-        if not gone:
-            os.kill(pid, signal.SIGKILL)
+        exited = os.pidfd_open(pid)  # readable once the agent has exited (zombie or reaped)
+        try:
+            parent.send_signal(signal.SIGKILL)
+            parent.wait(10)
+            gone = bool(select.select([exited], [], [], 10)[0])
+            if not gone:
+                os.kill(pid, signal.SIGKILL)
+        finally:
+            os.close(exited)
         assert gone, "the echo agent outlived its router"
     finally:
         if parent.poll() is None:
