@@ -10,8 +10,8 @@ default::
 
 A router and a client on loopback, both with the transport under test (``universal``:
 Zenoh's default; ``lowlatency``: with QoS off, as it requires), subscribe to each
-other; each then puts bursts of messages of several sizes (BLOCK congestion control,
-the tick traffic's) right after the session opens and again once it has settled.
+other; half a second after the sessions open, each puts ``--rounds`` bursts of messages
+of several sizes back to back (BLOCK congestion control, the tick traffic's).
 Prints, per transport and direction, how many of the messages put arrived. Nothing is
 retried: a message lost is one the transport dropped without an error.
 """
@@ -33,16 +33,12 @@ DRAIN_S = 5.0  # s at most to wait for the bursts' messages, both ways together
 
 
 def _config(mode: str, lowlatency: bool, endpoint: str):
-    import zenoh
+    """The echo floor's loopback config (scouting off, explicit endpoints), with the
+    transport under test."""
+    from daedalus.bench.echo_floor import _config as echo_config
 
-    cfg = zenoh.Config()
-    cfg.insert_json5("mode", json.dumps(mode))
-    cfg.insert_json5("scouting/multicast/enabled", "false")
-    cfg.insert_json5("scouting/gossip/enabled", "false")
-    key = "listen/endpoints" if mode == "router" else "connect/endpoints"
-    cfg.insert_json5(key, json.dumps([endpoint]))
-    if mode != "router":
-        cfg.insert_json5("listen/endpoints", "[]")
+    cfg = (echo_config("router", listen=endpoint) if mode == "router"
+           else echo_config("client", connect=endpoint))
     if lowlatency:
         cfg.insert_json5("transport/unicast/lowlatency", "true")
         cfg.insert_json5("transport/unicast/qos/enabled", "false")

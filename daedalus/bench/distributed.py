@@ -69,8 +69,8 @@ def _threads_cpu_s(pid: int) -> dict[str, float]:
         try:
             name = (t / "comm").read_text().strip().split("-")[0]
             # schedstat's run time is in ns: stat's utime + stime count 10-ms clock
-            # ticks, and each thread's truncation lost ~5 ms of every sampling window
-            # (tens of microseconds per robot per tick at 150 ticks)
+            # ticks, which miscounted each thread of a sampling window by up to a tick
+            # (tens of microseconds per robot per tick over 150 ticks)
             run_ns = int((t / "schedstat").read_text().split()[0])
             status = (t / "status").read_text().splitlines()
         except (OSError, IndexError, ValueError):
