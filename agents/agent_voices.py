@@ -20,7 +20,8 @@ log = logging.getLogger("daedalus.agent")
 
 class RunVoices:
     """Needs the agent's ``run``, ``id``, ``world``, ``state``, ``body``, ``history``,
-    ``_lock``, ``_world_gone``, ``_last_seen``, ``_finish`` and ``_count``."""
+    ``_lock``, ``_world_gone``, ``_restarted_by``, ``_last_seen``, ``_finish`` and
+    ``_count``."""
 
     def _on_status(self, data: bytes) -> None:
         try:
@@ -35,7 +36,7 @@ class RunVoices:
             # died): its "waiting" status must not pass for the joined world's voice.
             if self.state is not None and not self._world_gone:
                 self.body.stop()
-                self._world_gone = "restarted"
+                self._world_gone, self._restarted_by = "restarted", s.world
             return
         if s.checkpoint > 0:
             with self._lock:

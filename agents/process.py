@@ -128,6 +128,7 @@ class Agent(RunVoices):
         self.world = 0  # the incarnation of the world this robot joined (0: none yet)
         self.history = MindHistory()  # minds a resumed world may take this robot back to
         self.rolled_back: list[tuple[int, int]] = []  # (from tick, to tick) per resume
+        self._world_gone, self._restarted_by = False, None  # by: the world that said so
         self._last_tick = -1  # the newest perception tick answered
         self.profile = TickProfile.from_env(agent_id)  # opt-in (benchmarks)
         # A host's robots share one JoinProgress: while the world admits any of them, it
@@ -352,6 +353,8 @@ class Agent(RunVoices):
                 and self.state.rules.size == reply.rules.size else None)
         restarted = bool(self.world) and reply.world != self.world
         self.world = reply.world
+        if self._world_gone == "restarted" and self._restarted_by == reply.world:
+            self._world_gone = False  # its status, heard while this join was on its way
         if kept is not None and self.cfg.learner is not None:
             # A rejoin: the mind keeps what it learned, except from ticks a world
             # resumed from its checkpoint has forgotten (agents.snapshots).

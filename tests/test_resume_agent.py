@@ -102,3 +102,25 @@ def test_history_keeps_only_what_a_resumed_world_can_ask_for():
     assert h.before(8).worthiness[0] == 8
     h.keep(5, s)  # older than the checkpoint: never asked for again
     assert h.before(5) is None
+
+
+def test_the_status_of_the_world_being_joined_does_not_send_the_agent_back_again():
+    """The resumed world's status says "another world" until its join reply arrives: heard
+    again while the join is on its way, it must not call for a second rejoin (which took
+    a learning robot off its tick beside the uninterrupted run: the five-kills test)."""
+    a = _agent()
+    a._adopt(_reply(world=11, tick=0))
+    a._on_status(StatusMsg(RUN, "waiting", 2, world=12).encode())
+    assert a._world_gone == "restarted"
+    a._world_gone = False  # supervise: the body stopped, a join on its way
+    a._on_status(StatusMsg(RUN, "waiting", 2, world=12).encode())
+    a._adopt(_reply(world=12, tick=8))
+    assert a._world_gone is False and a.world == 12
+
+
+def test_a_third_world_heard_while_joining_still_sends_the_agent_back():
+    a = _agent()
+    a._adopt(_reply(world=11, tick=0))
+    a._on_status(StatusMsg(RUN, "waiting", 2, world=13).encode())
+    a._adopt(_reply(world=12, tick=8))
+    assert a._world_gone == "restarted"
